@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# amrvr's two set-up commands on a fresh Debian 12 machine:
+#   ./amrvr.sh demo   install what is missing, build Release into build/, render the sample
+#   ./amrvr.sh test   same set-up, then the whole test suite (and the sanitizer build's unit tests)
+#   ./amrvr.sh fuzz [SECONDS]   build the libFuzzer targets with clang and run them
+# Idempotent: a second run with nothing changed only re-checks.
+set -euo pipefail
+cd "$(dirname "$0")"
+
+PACKAGES=(cmake g++ pkg-config libvulkan-dev mesa-vulkan-drivers glslang-tools libglm-dev
+  libglfw3-dev libzmq3-dev cppzmq-dev doctest-dev vulkan-validationlayers libpng-dev
+  nlohmann-json3-dev libcli11-dev python3-yt xvfb)
+FUZZ_PACKAGES=(clang libclang-rt-14-dev)
+JOBS=${AMRVR_JOBS:-$(nproc)}
+
+ensure_packages() {
+  local missing=()
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  ((${#missing[@]} == 0)) && return 0
+  if [[ $(id -u) -eq 0 ]]; then
+    echo "amrvr.sh: installing ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  else
+    echo "amrvr.sh: missing packages; run as root:"
+    echo "  sudo apt-get install -y ${missing[*]}"
+    exit 1
+  fi
+}
+
+configure_and_build() { # dir, extra cmake args...
+  local dir=$1
+  shift
+  if [[ ! -f $dir/CMakeCache.txt ]]; then
+    cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  fi
+  cmake --build "$dir" -j "$JOBS"
+}
+
+# lavapipe: keep its threads to what the machine has, and give it a runtime dir.
+export LP_NUM_THREADS=${LP_NUM_THREADS:-$(nproc)}
+export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp/amrvr-runtime-$(id -u)}
+mkdir -p "$XDG_RUNTIME_DIR" && chmod 700 "$XDG_RUNTIME_DIR"
+
+cmd=${1:-demo}
+case $cmd in
+demo)
+  ensure_packages "${PACKAGES[@]}"
+  configure_and_build build
+  sample=build/samples/bubble
+  [[ -f $sample/Header ]] || ./build/amrvr gen --preset bubble --out "$sample"
+  ./build/amrvr info "$sample"
+  ;;
+test)
+  ensure_packages "${PACKAGES[@]}"
+  configure_and_build build
+  (cd build && ctest --output-on-failure -j "$JOBS")
+  # Memory errors fail CI, not users: the non-GPU tests again under ASan and UBSan.
+  configure_and_build build-asan -DAMRVR_SANITIZE=ON -DAMRVR_WITH_VULKAN=OFF
+  (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ctest --output-on-failure -j "$JOBS" -L unit)
+  ;;
+fuzz)
+  ensure_packages "${PACKAGES[@]}" "${FUZZ_PACKAGES[@]}"
+  configure_and_build build-fuzz -DAMRVR_FUZZ=ON -DAMRVR_WITH_VULKAN=OFF -DAMRVR_BUILD_TESTS=OFF \
+    -DCMAKE_CXX_COMPILER=clang++
+  seconds=${2:-60}
+  for f in build-fuzz/fuzz/fuzz_*; do
+    name=$(basename "$f")
+    mkdir -p "build-fuzz/corpus/$name"
+    "$f" -max_total_time="$seconds" -print_final_stats=1 "build-fuzz/corpus/$name" fuzz/seeds/"${name#fuzz_}"
+  done
+  ;;
+*)
+  echo "usage: ./amrvr.sh demo|test|fuzz [SECONDS]" >&2
+  exit 2
+  ;;
+esac

@@ -1,0 +1,9 @@
+find_package(CLI11 REQUIRED)
+file(GLOB amrvr_app_sources CONFIGURE_DEPENDS *.cpp)
+add_executable(amrvr ${amrvr_app_sources})
+target_link_libraries(amrvr PRIVATE amrvr::engine CLI11::CLI11 amrvr::warnings)
+if(AMRVR_WITH_VULKAN)
+  target_link_libraries(amrvr PRIVATE amrvr::vk)
+endif()
+# The one binary of the project lives at build/amrvr.
+set_target_properties(amrvr PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

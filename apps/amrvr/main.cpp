@@ -1,0 +1,27 @@
+// amrvr: one binary, every subcommand. Errors from bad input or the environment end here as
+// "error: …" and a non-zero exit.
+#include "commands.hpp"
+
+#include "core/error.hpp"
+
+#include <cstdio>
+#include <exception>
+
+int main(int argc, char** argv) {
+  CLI::App app{"amrvr: direct volume rendering of AMR hierarchies (Kreylos et al.)", "amrvr"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "amrvr 0.1.0");
+  // One line per subcommand (declared in commands.hpp, defined in cmd_<name>.cpp).
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const amrvr::DataError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,86 @@
+#pragma once
+// A Berger–Colella AMR hierarchy: levels of non-overlapping Cartesian grids, each level refining
+// the previous one by an integer ratio. Holds the structure only; cell data is read on demand
+// through a GridSource and cached (with accounting) by a GridCache.
+#include "amr/box.hpp"
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace amrvr::amr {
+
+using Vec3d = std::array<double, 3>;
+
+struct FieldRange {
+  double min = 0.0;
+  double max = 0.0;
+};
+
+struct Grid {
+  Box box;                         // in its level's index space, inclusive
+  std::vector<FieldRange> ranges;  // per component; empty when the file has no min/max table
+};
+
+struct Level {
+  Box domain;                 // the level's whole index domain
+  int ratio_to_next = 0;      // refinement ratio to the next finer level; 0 on the finest
+  std::vector<Grid> grids;
+  [[nodiscard]] std::int64_t num_cells() const;
+};
+
+// Identifies one grid of a hierarchy.
+struct GridRef {
+  int level = 0;
+  int index = 0;
+  friend bool operator==(const GridRef&, const GridRef&) = default;
+};
+
+class GridSource;
+
+class Hierarchy {
+public:
+  std::string name;                  // file or preset name, for messages
+  std::vector<std::string> fields;   // component names
+  double time = 0.0;
+  Vec3d prob_lo{0, 0, 0};
+  Vec3d prob_hi{1, 1, 1};
+  std::vector<Level> levels;
+
+  [[nodiscard]] int num_levels() const { return static_cast<int>(levels.size()); }
+  [[nodiscard]] int finest_level() const { return num_levels() - 1; }
+  [[nodiscard]] const Grid& grid(GridRef g) const { return levels.at(g.level).grids.at(g.index); }
+  [[nodiscard]] std::int64_t num_grids() const;
+  [[nodiscard]] std::int64_t num_cells() const;
+
+  // Index of a component by name; throws DataError listing the available names.
+  [[nodiscard]] int field_index(const std::string& field) const;
+
+  // Product of refinement ratios from level `from` up to (finer) level `to` (1 when equal).
+  [[nodiscard]] int ratio_between(int from, int to) const;
+  // Cell size of a level in world units, derived from the integer domain and prob_lo/hi.
+  [[nodiscard]] Vec3d cell_size(int level) const;
+  // World-space corners of an index box of a level.
+  [[nodiscard]] std::pair<Vec3d, Vec3d> world_bounds(int level, const Box& box) const;
+
+  // Cell data on demand (the structure never needs it).
+  void set_source(std::shared_ptr<const GridSource> source) { source_ = std::move(source); }
+  [[nodiscard]] const std::shared_ptr<const GridSource>& source() const { return source_; }
+
+private:
+  std::shared_ptr<const GridSource> source_;
+};
+
+// Where cell data comes from: a plotfile on disk or data generated in memory.
+class GridSource {
+public:
+  virtual ~GridSource() = default;
+  // Values of one component of one grid, x fastest, box.num_cells() entries. Throws DataError on
+  // bad or short data.
+  [[nodiscard]] virtual std::vector<double> read(GridRef grid, int component) const = 0;
+};
+
+} // namespace amrvr::amr

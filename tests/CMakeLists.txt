@@ -1,0 +1,26 @@
+find_package(doctest REQUIRED)
+include(doctest)
+
+# amrvr_add_test(<name> LABEL <label> SOURCES ...): one executable with doctest's main, one CTest
+# entry per test case, labelled so `ctest -L unit` runs what needs no GPU.
+function(amrvr_add_test name)
+  cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} main.cpp ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE amrvr::engine doctest::doctest amrvr::warnings ${T_LIBS})
+  target_compile_definitions(${name} PRIVATE
+    AMRVR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    AMRVR_BINARY="$<TARGET_FILE:amrvr>"
+    AMRVR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(${name} amrvr)
+  doctest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} TIMEOUT 600)
+endfunction()
+
+file(GLOB unit_sources CONFIGURE_DEPENDS unit/*.cpp)
+amrvr_add_test(amrvr_unit_tests LABEL unit SOURCES ${unit_sources} support/temp_dir.cpp)
+
+if(AMRVR_WITH_VULKAN)
+  file(GLOB gpu_sources CONFIGURE_DEPENDS gpu/*.cpp)
+  amrvr_add_test(amrvr_gpu_tests LABEL gpu SOURCES ${gpu_sources} support/temp_dir.cpp
+                 LIBS amrvr::vk amrvr::shaders)
+endif()
