@@ -28,3 +28,16 @@ void write_plotfile(const amr::Hierarchy& h, const std::filesystem::path& dir,
                     const PlotfileWriteOptions& options = {});
 
 } // namespace amrvr::io
+
+namespace amrvr::io {
+
+// What AMReX codes that keep ghost cells in their plotfiles write; for tests of the reader.
+struct PlotfileGhostOptions {
+  amr::IntVect ngrow{0, 0, 0};
+  bool ngrow_as_vector = false;  // "(1,1,1)" rather than "1" in Cell_H
+  double ghost_value = 0.0;      // stored in every ghost cell
+};
+void write_plotfile(const amr::Hierarchy& h, const std::filesystem::path& dir,
+                    const PlotfileWriteOptions& options, const PlotfileGhostOptions& ghosts);
+
+} // namespace amrvr::io
