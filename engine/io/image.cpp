@@ -1,0 +1,225 @@
+#include "io/image.hpp"
+
+#include "core/error.hpp"
+
+#include <png.h>
+
+#include <bit>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <string>
+
+namespace amrvr::io {
+
+static_assert(std::endian::native == std::endian::little, "the .npy writer assumes little-endian");
+
+namespace {
+
+struct FileCloser {
+  void operator()(std::FILE* f) const {
+    if (f != nullptr) std::fclose(f);
+  }
+};
+using FilePtr = std::unique_ptr<std::FILE, FileCloser>;
+
+// libpng reports errors through a callback; throwing from it (C++ through C frames) is unsafe,
+// so the message is kept and libpng's longjmp path is used.
+struct PngError {
+  std::string message;
+};
+
+void png_error_fn(png_structp png, png_const_charp msg) {
+  auto* e = static_cast<PngError*>(png_get_error_ptr(png));
+  if (e != nullptr) e->message = msg;
+  png_longjmp(png, 1);
+}
+
+void png_warning_fn(png_structp, png_const_charp) {}
+
+} // namespace
+
+void write_png(const std::filesystem::path& path, int width, int height,
+               std::span<const std::uint8_t> rgba) {
+  AMRVR_ASSERT(width > 0 && height > 0);
+  AMRVR_ASSERT(rgba.size() == static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 4);
+  FilePtr f(std::fopen(path.string().c_str(), "wb"));
+  if (!f) throw std::runtime_error(path.string() + ": cannot open for writing: " + std::strerror(errno));
+  PngError err;
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
+  if (png == nullptr) throw std::runtime_error(path.string() + ": libpng could not start");
+  png_infop info = png_create_info_struct(png);
+  std::vector<png_bytep> rows(static_cast<std::size_t>(height));
+  for (int j = 0; j < height; ++j)
+    rows[static_cast<std::size_t>(j)] = const_cast<png_bytep>(
+        rgba.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(width) * 4);
+  volatile bool ok = false; // read after a possible longjmp
+  if (info != nullptr && setjmp(png_jmpbuf(png)) == 0) {
+    png_init_io(png, f.get());
+    png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
+                 PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+                 PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    png_write_image(png, rows.data());
+    png_write_end(png, nullptr);
+    ok = true;
+  }
+  png_destroy_write_struct(&png, info != nullptr ? &info : nullptr);
+  if (!ok) throw std::runtime_error(path.string() + ": writing PNG failed: " + err.message);
+  if (std::fflush(f.get()) != 0 || std::ferror(f.get()) != 0)
+    throw std::runtime_error(path.string() + ": write error");
+}
+
+Rgba8Image read_png(const std::filesystem::path& path) {
+  FilePtr f(std::fopen(path.string().c_str(), "rb"));
+  if (!f) throw DataError(path.string() + ": cannot open PNG file");
+  unsigned char sig[8] = {};
+  if (std::fread(sig, 1, 8, f.get()) != 8 || png_sig_cmp(sig, 0, 8) != 0)
+    throw DataError(path.string() + ": not a PNG file (bad signature)");
+  PngError err;
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
+  if (png == nullptr) throw std::runtime_error(path.string() + ": libpng could not start");
+  png_infop info = png_create_info_struct(png);
+  Rgba8Image img;
+  std::vector<png_bytep> rows; // outside the setjmp scope: a longjmp must not skip destructors
+  volatile bool ok = false; // read after a possible longjmp
+  if (info != nullptr && setjmp(png_jmpbuf(png)) == 0) {
+    png_init_io(png, f.get());
+    png_set_sig_bytes(png, 8);
+    png_read_info(png, info);
+    const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
+    const int bit_depth = png_get_bit_depth(png, info);
+    const int color = png_get_color_type(png, info);
+    if (bit_depth == 16) png_set_strip_16(png);
+    if (color == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
+    if (color == PNG_COLOR_TYPE_GRAY && bit_depth < 8) png_set_expand_gray_1_2_4_to_8(png);
+    if (png_get_valid(png, info, PNG_INFO_tRNS) != 0) png_set_tRNS_to_alpha(png);
+    if (color == PNG_COLOR_TYPE_GRAY || color == PNG_COLOR_TYPE_GRAY_ALPHA) png_set_gray_to_rgb(png);
+    if (color == PNG_COLOR_TYPE_RGB || color == PNG_COLOR_TYPE_GRAY || color == PNG_COLOR_TYPE_PALETTE)
+      png_set_filler(png, 0xff, PNG_FILLER_AFTER);
+    png_read_update_info(png, info);
+    if (w == 0 || h == 0 || w > 65536 || h > 65536 || png_get_rowbytes(png, info) != w * 4) {
+      err.message = "unsupported size or layout";
+    } else {
+      img.width = static_cast<int>(w);
+      img.height = static_cast<int>(h);
+      img.rgba.resize(static_cast<std::size_t>(w) * h * 4);
+      rows.resize(h);
+      for (png_uint_32 j = 0; j < h; ++j) rows[j] = img.rgba.data() + static_cast<std::size_t>(j) * w * 4;
+      png_read_image(png, rows.data());
+      png_read_end(png, nullptr);
+      ok = true;
+    }
+  }
+  png_destroy_read_struct(&png, info != nullptr ? &info : nullptr, nullptr);
+  if (!ok) throw DataError(path.string() + ": bad PNG: " + err.message);
+  return img;
+}
+
+void write_npy(const std::filesystem::path& path, std::span<const float> data,
+               const std::vector<std::size_t>& shape) {
+  std::size_t count = 1;
+  std::string dims;
+  for (std::size_t d : shape) {
+    count *= d;
+    dims += std::to_string(d) + ", ";
+  }
+  AMRVR_ASSERT(count == data.size());
+  if (shape.size() > 1) dims.resize(dims.size() - 1); // "(3, 4, 2," → numpy wants "(3, 4, 2)"
+  if (shape.size() > 1) dims.pop_back();
+  if (shape.size() == 1) dims.pop_back(); // "(5,)"
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + dims + "), }";
+  // Magic (6) + version (2) + length (2) + header + '\n' is a multiple of 64 (NEP 1).
+  const std::size_t total = 10 + header.size() + 1;
+  header.append((64 - total % 64) % 64, ' ');
+  header.push_back('\n');
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing");
+  const char magic[] = {'\x93', 'N', 'U', 'M', 'P', 'Y', 1, 0};
+  out.write(magic, 8);
+  const auto len = static_cast<std::uint16_t>(header.size());
+  const char len_bytes[2] = {static_cast<char>(len & 0xff), static_cast<char>(len >> 8)};
+  out.write(len_bytes, 2);
+  out.write(header.data(), static_cast<std::streamsize>(header.size()));
+  out.write(reinterpret_cast<const char*>(data.data()),
+            static_cast<std::streamsize>(data.size() * sizeof(float)));
+  if (!out) throw std::runtime_error(path.string() + ": write error");
+}
+
+NpyArray read_npy(const std::filesystem::path& path) {
+  const std::string p = path.string();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DataError(p + ": cannot open .npy file");
+  char magic[8] = {};
+  in.read(magic, 8);
+  if (!in || std::memcmp(magic, "\x93NUMPY", 6) != 0)
+    throw DataError(p + ": not a .npy file (bad magic)");
+  const int major = magic[6];
+  std::size_t header_len = 0;
+  if (major == 1) {
+    unsigned char b[2] = {};
+    in.read(reinterpret_cast<char*>(b), 2);
+    header_len = b[0] | (std::size_t{b[1]} << 8);
+  } else if (major == 2 || major == 3) {
+    unsigned char b[4] = {};
+    in.read(reinterpret_cast<char*>(b), 4);
+    header_len = b[0] | (std::size_t{b[1]} << 8) | (std::size_t{b[2]} << 16) | (std::size_t{b[3]} << 24);
+  } else {
+    throw DataError(p + ": unsupported .npy version " + std::to_string(major));
+  }
+  if (!in || header_len > (1u << 20)) throw DataError(p + ": truncated or oversized .npy header");
+  std::string header(header_len, '\0');
+  in.read(header.data(), static_cast<std::streamsize>(header_len));
+  if (!in) throw DataError(p + ": truncated .npy header");
+
+  auto value_of = [&](const std::string& key) {
+    const auto k = header.find("'" + key + "'");
+    if (k == std::string::npos) throw DataError(p + ": .npy header has no '" + key + "'");
+    const auto colon = header.find(':', k);
+    if (colon == std::string::npos) throw DataError(p + ": malformed .npy header");
+    return colon + 1;
+  };
+  const auto dpos = header.find('\'', value_of("descr"));
+  const auto dend = header.find('\'', dpos + 1);
+  if (dpos == std::string::npos || dend == std::string::npos) throw DataError(p + ": malformed descr");
+  const std::string descr = header.substr(dpos + 1, dend - dpos - 1);
+  if (descr != "<f4" && descr != "<f8")
+    throw DataError(p + ": .npy dtype '" + descr + "' not supported (expected '<f4' or '<f8')");
+  const auto fpos = value_of("fortran_order");
+  if (header.compare(header.find_first_not_of(' ', fpos), 5, "False") != 0)
+    throw DataError(p + ": Fortran-order .npy arrays are not supported");
+  const auto s0 = header.find('(', value_of("shape"));
+  const auto s1 = header.find(')', s0);
+  if (s0 == std::string::npos || s1 == std::string::npos) throw DataError(p + ": malformed shape");
+  NpyArray arr;
+  std::size_t count = 1;
+  std::string dims = header.substr(s0 + 1, s1 - s0 - 1);
+  std::size_t pos = 0;
+  while (pos < dims.size()) {
+    const auto next = dims.find(',', pos);
+    std::string tok = dims.substr(pos, next == std::string::npos ? std::string::npos : next - pos);
+    pos = next == std::string::npos ? dims.size() : next + 1;
+    if (tok.find_first_not_of(' ') == std::string::npos) continue;
+    try {
+      arr.shape.push_back(std::stoull(tok));
+    } catch (const std::exception&) {
+      throw DataError(p + ": bad shape entry '" + tok + "'");
+    }
+    count *= arr.shape.back();
+  }
+  if (count > (std::size_t{1} << 32)) throw DataError(p + ": .npy array too large");
+  arr.data.resize(count);
+  if (descr == "<f4") {
+    in.read(reinterpret_cast<char*>(arr.data.data()), static_cast<std::streamsize>(count * 4));
+  } else {
+    std::vector<double> tmp(count);
+    in.read(reinterpret_cast<char*>(tmp.data()), static_cast<std::streamsize>(count * 8));
+    for (std::size_t i = 0; i < count; ++i) arr.data[i] = static_cast<float>(tmp[i]);
+  }
+  if (!in)
+    throw DataError(p + ": .npy data truncated: expected " + std::to_string(count) + " values");
+  return arr;
+}
+
+} // namespace amrvr::io

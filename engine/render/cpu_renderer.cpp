@@ -1,0 +1,337 @@
+#include "render/cpu_renderer.hpp"
+
+#include "amr/grid_cache.hpp"
+#include "core/error.hpp"
+#include "render/ray_walker.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+namespace amrvr::render {
+
+CpuIntegration parse_cpu_integration(const std::string& s) {
+  if (s == "exact") return CpuIntegration::Exact;
+  if (s == "slice") return CpuIntegration::Slice;
+  throw DataError("cpu integration: expected exact or slice, got '" + s + "'");
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct PatchData {
+  std::shared_ptr<const amr::GridData> data;
+  amr::Box grid_box;
+  amr::Box box;
+  int index = 0;                // into the kd-tree's patches
+  int level = 0;
+  bool visible = true;
+  double linear_step = 0.0;     // exact+linear: longest sub-segment
+  Vec3 face_lo{};               // world position of the patch's low faces
+  Vec3 inv_dx{};                // cells per world unit of the patch's level
+};
+
+struct ThreadStats {
+  std::int64_t segments = 0, nonfinite = 0, dropped = 0;
+};
+
+// Accumulates one pixel; the meaning of each mode is documented in frame.hpp.
+class Pixel {
+public:
+  Pixel(RenderMode mode, const TransferFunction* tf, double ref) : mode_(mode), tf_(tf), ref_(ref) {}
+
+  void add(double value, double s, ThreadStats& st) {
+    if (!(s > 0.0)) return;
+    ++st.segments;
+    if (!std::isfinite(value)) {
+      ++st.nonfinite;
+      return;
+    }
+    if (tf_ == nullptr) {
+      if (mode_ == RenderMode::Emission) {
+        for (int c = 0; c < 3; ++c) rgba_[c] += value * s;
+        rgba_[3] += s;
+      } else {
+        raw_max_ = std::max(raw_max_, value);
+        hit_ = true;
+      }
+      return;
+    }
+    const Rgba t = tf_->lookup(value);
+    switch (mode_) {
+    case RenderMode::Dvr: {
+      const double w = (1.0 - rgba_[3]) * segment_opacity(t[3], s, ref_);
+      for (int c = 0; c < 3; ++c) rgba_[c] += w * t[c];
+      rgba_[3] += w;
+      break;
+    }
+    case RenderMode::Emission: {
+      const double k = t[3] * s / ref_;
+      for (int c = 0; c < 3; ++c) rgba_[c] += k * t[c];
+      rgba_[3] += k;
+      break;
+    }
+    case RenderMode::Mip:
+      for (int c = 0; c < 3; ++c) rgba_[c] = std::max(rgba_[c], t[c] * t[3]);
+      rgba_[3] = std::max(rgba_[3], t[3]);
+      break;
+    }
+  }
+
+  // An opaque dvr pixel cannot change any more.
+  [[nodiscard]] bool done() const { return mode_ == RenderMode::Dvr && rgba_[3] >= 1.0; }
+
+  void store(double* out) const {
+    if (tf_ == nullptr && mode_ == RenderMode::Mip) {
+      const double v = hit_ ? raw_max_ : 0.0;
+      out[0] = out[1] = out[2] = v;
+      out[3] = hit_ ? 1.0 : 0.0;
+      return;
+    }
+    for (int c = 0; c < 4; ++c) out[c] = rgba_[c];
+  }
+
+private:
+  RenderMode mode_;
+  const TransferFunction* tf_;
+  double ref_;
+  double rgba_[4] = {0, 0, 0, 0};
+  double raw_max_ = -std::numeric_limits<double>::infinity();
+  bool hit_ = false;
+};
+
+class Renderer {
+public:
+  Renderer(const amr::Hierarchy& h, const spatial::KdTree& tree, const ResolvedFrame& rf,
+           const CpuRenderOptions& opt, RenderStats& stats)
+      : h_(h), walker_(h, tree), rf_(rf), opt_(opt),
+        camera_(*rf.desc.camera, rf.desc.width, rf.desc.height),
+        planes_(slice_planes(h, camera_, rf.desc.samples_per_cell)),
+        tf_(rf.desc.tf ? &*rf.desc.tf : nullptr) {
+    load(stats);
+  }
+
+  void render_pixel(int i, int j, std::vector<PatchSegment>& segs, std::vector<CellSegment>& cells,
+                    double* out, ThreadStats& st) const {
+    const Ray ray = camera_.ray(i + 0.5, j + 0.5);
+    Pixel px(rf_.desc.mode, tf_, rf_.desc.reference_length);
+    walker_.patches_along(ray, segs);
+    for (const PatchSegment& seg : segs) {
+      const PatchData& pd = patches_[static_cast<std::size_t>(seg.patch)];
+      if (!pd.visible) continue;
+      if (opt_.integration == CpuIntegration::Slice) {
+        slice_patch(ray, seg, pd, px, st);
+      } else {
+        walker_.cells_along(ray, seg.patch, seg.t0, seg.t1, cells);
+        if (rf_.desc.sampling == Sampling::Nearest) {
+          for (const CellSegment& c : cells) px.add(cell_value(pd, c.cell), c.t1 - c.t0, st);
+        } else {
+          for (const CellSegment& c : cells) {
+            const double s = c.t1 - c.t0;
+            const double nf = std::max(1.0, std::ceil(s / pd.linear_step));
+            const auto n = static_cast<std::int64_t>(nf);
+            const double ds = s / nf;
+            for (std::int64_t k = 0; k < n; ++k) {
+              const double t = c.t0 + (static_cast<double>(k) + 0.5) * ds;
+              px.add(linear_value(pd, ray.origin + t * ray.dir), ds, st);
+            }
+          }
+        }
+      }
+      if (px.done()) break;
+    }
+    px.store(out);
+  }
+
+private:
+  void load(RenderStats& stats) {
+    const auto t_start = Clock::now();
+    const auto& patches = walker_.tree().patches();
+    patches_.resize(patches.size());
+    amr::GridCache cache(h_);
+    for (std::size_t p = 0; p < patches.size(); ++p) {
+      const auto& patch = patches[p];
+      PatchData& pd = patches_[p];
+      pd.index = static_cast<int>(p);
+      pd.level = patch.grid.level;
+      pd.box = patch.box;
+      pd.grid_box = h_.grid(patch.grid).box;
+      const auto& ranges = h_.grid(patch.grid).ranges;
+      const auto comp = static_cast<std::size_t>(rf_.component);
+      if (tf_ != nullptr && comp < ranges.size())
+        pd.visible = tf_->max_opacity_in(ranges[comp].min, ranges[comp].max) > 0.0;
+      if (!pd.visible) {
+        ++stats.patches_skipped;
+        continue;
+      }
+      pd.data = cache.get(patch.grid, rf_.component);
+      if (static_cast<std::int64_t>(pd.data->size()) != pd.grid_box.num_cells())
+        throw DataError(h_.name + ": grid " + std::to_string(patch.grid.index) + " of level " +
+                        std::to_string(patch.grid.level) + " has " +
+                        std::to_string(pd.data->size()) + " values, expected " +
+                        std::to_string(pd.grid_box.num_cells()));
+      double min_dx = std::numeric_limits<double>::infinity();
+      for (int a = 0; a < 3; ++a) {
+        const int ai = static_cast<int>(p);
+        pd.face_lo[a] = walker_.patch_face(ai, a, patch.box.lo[a]);
+        const double hi = walker_.patch_face(ai, a, patch.box.hi[a] + 1);
+        const double dx = (hi - pd.face_lo[a]) / patch.box.length(a);
+        pd.inv_dx[a] = 1.0 / dx;
+        min_dx = std::min(min_dx, dx);
+      }
+      pd.linear_step = min_dx / opt_.linear_steps_per_cell;
+    }
+    stats.patches = static_cast<int>(patches.size());
+    stats.seconds_load = std::chrono::duration<double>(Clock::now() - t_start).count();
+  }
+
+  static double cell_value(const PatchData& pd, const amr::IntVect& cell) {
+    return (*pd.data)[static_cast<std::size_t>(pd.grid_box.offset(cell))];
+  }
+
+  // Trilinear on the owning grid, clamp-to-edge (frame.hpp); position taken relative to the
+  // patch so that large world coordinates lose no precision in the fraction.
+  static double linear_value(const PatchData& pd, const Vec3& p) {
+    int i0[3], i1[3];
+    double w[3];
+    for (int a = 0; a < 3; ++a) {
+      const double g = pd.box.lo[a] + (p[a] - pd.face_lo[a]) * pd.inv_dx[a] - 0.5;
+      const double lo = pd.grid_box.lo[a], hi = pd.grid_box.hi[a];
+      const double gc = std::clamp(g, lo, hi);
+      double f = std::floor(gc);
+      if (f >= hi && hi > lo) f = hi - 1;
+      i0[a] = static_cast<int>(f);
+      i1[a] = std::min(i0[a] + 1, pd.grid_box.hi[a]);
+      w[a] = gc - f;
+    }
+    auto v = [&](int x, int y, int z) { return cell_value(pd, {x, y, z}); };
+    const double c00 = v(i0[0], i0[1], i0[2]) + w[0] * (v(i1[0], i0[1], i0[2]) - v(i0[0], i0[1], i0[2]));
+    const double c10 = v(i0[0], i1[1], i0[2]) + w[0] * (v(i1[0], i1[1], i0[2]) - v(i0[0], i1[1], i0[2]));
+    const double c01 = v(i0[0], i0[1], i1[2]) + w[0] * (v(i1[0], i0[1], i1[2]) - v(i0[0], i0[1], i1[2]));
+    const double c11 = v(i0[0], i1[1], i1[2]) + w[0] * (v(i1[0], i1[1], i1[2]) - v(i0[0], i1[1], i1[2]));
+    const double c0 = c00 + w[1] * (c10 - c00);
+    const double c1 = c01 + w[1] * (c11 - c01);
+    return c0 + w[2] * (c1 - c0);
+  }
+
+  void slice_patch(const Ray& ray, const PatchSegment& seg, const PatchData& pd, Pixel& px,
+                   ThreadStats& st) const {
+    const double delta = planes_.spacing[static_cast<std::size_t>(pd.level)];
+    const double d0 = dot(ray.origin - planes_.reference_point, planes_.normal);
+    const double g = dot(ray.dir, planes_.normal);
+    AMRVR_ASSERT(g > 0.0);
+    auto t_of = [&](double k) { return (k * delta - d0) / g; };
+    double k = std::ceil((d0 + seg.t0 * g) / delta);
+    while (t_of(k) < seg.t0) k += 1.0;
+    while (t_of(k - 1.0) >= seg.t0) k -= 1.0;
+    double tk = t_of(k);
+    if (!(tk < seg.t1)) {
+      ++st.dropped;
+      return;
+    }
+    bool first = true;
+    while (tk < seg.t1) {
+      const double tnext = t_of(k + 1.0);
+      const double s = std::min(tnext, seg.t1) - (first ? seg.t0 : tk);
+      const Vec3 p = ray.origin + tk * ray.dir;
+      const double v = rf_.desc.sampling == Sampling::Nearest
+                           ? cell_value(pd, walker_.patch_cell_at(pd.index, p))
+                           : linear_value(pd, p);
+      px.add(v, s, st);
+      first = false;
+      k += 1.0;
+      tk = tnext;
+    }
+  }
+
+  const amr::Hierarchy& h_;
+  RayWalker walker_;
+  const ResolvedFrame& rf_;
+  CpuRenderOptions opt_;
+  CameraFrame camera_;
+  SlicePlanes planes_;
+  const TransferFunction* tf_;
+  std::vector<PatchData> patches_;
+};
+
+} // namespace
+
+CpuRenderResult render_cpu(const amr::Hierarchy& h, const spatial::KdTree& tree,
+                           const FrameDescription& frame, const CpuRenderOptions& options) {
+  const ResolvedFrame rf = resolve(frame, h);
+  if (options.linear_steps_per_cell < 1 || options.linear_steps_per_cell > 4096)
+    throw DataError("linear steps per cell must be in 1..4096, got " +
+                    std::to_string(options.linear_steps_per_cell));
+  if (options.tile_size < 1) throw DataError("tile size must be positive");
+  if (options.threads < 0) throw DataError("thread count must be >= 0");
+  if (tree.root() < 0 || tree.nodes().empty())
+    throw DataError(h.name + ": the kd-tree is empty (was it built?)");
+  for (const auto& p : tree.patches())
+    if (p.grid.level > rf.max_level)
+      throw DataError("the kd-tree holds level " + std::to_string(p.grid.level) +
+                      " patches, the frame asks for max level " + std::to_string(rf.max_level));
+
+  CpuRenderResult result;
+  const Renderer renderer(h, tree, rf, options, result.stats);
+  const int w = rf.desc.width, ht = rf.desc.height, ts = options.tile_size;
+  result.image.width = w;
+  result.image.height = ht;
+  result.image.rgba.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(ht) * 4, 0.0);
+  const int tiles_x = (w + ts - 1) / ts, tiles_y = (ht + ts - 1) / ts;
+  const int num_tiles = tiles_x * tiles_y;
+  int threads = options.threads > 0 ? options.threads
+                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = std::min(threads, num_tiles);
+
+  const auto t_start = Clock::now();
+  std::atomic<int> next_tile{0};
+  std::vector<ThreadStats> per_thread(static_cast<std::size_t>(threads));
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto work = [&](int tid) {
+    try {
+      std::vector<PatchSegment> segs;
+      std::vector<CellSegment> cells;
+      ThreadStats& st = per_thread[static_cast<std::size_t>(tid)];
+      for (int tile = next_tile++; tile < num_tiles; tile = next_tile++) {
+        const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
+        for (int j = y0; j < std::min(y0 + ts, ht); ++j)
+          for (int i = x0; i < std::min(x0 + ts, w); ++i) {
+            double* out = result.image.rgba.data() +
+                          (static_cast<std::size_t>(j) * static_cast<std::size_t>(w) +
+                           static_cast<std::size_t>(i)) * 4;
+            renderer.render_pixel(i, j, segs, cells, out, st);
+          }
+      }
+    } catch (...) {
+      const std::lock_guard lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      next_tile = num_tiles;
+    }
+  };
+  if (threads == 1) {
+    work(0);
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(work, t);
+    for (auto& t : pool) t.join();
+  }
+  if (failure) std::rethrow_exception(failure);
+  for (const auto& st : per_thread) {
+    result.stats.segments += st.segments;
+    result.stats.nonfinite_samples += st.nonfinite;
+    result.stats.dropped_segments += st.dropped;
+  }
+  result.stats.rays = static_cast<std::int64_t>(w) * ht;
+  result.stats.seconds_render = std::chrono::duration<double>(Clock::now() - t_start).count();
+  return result;
+}
+
+} // namespace amrvr::render
