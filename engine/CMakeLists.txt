@@ -19,6 +19,13 @@ if(AMRVR_WITH_VULKAN)
   add_library(amrvr_vk STATIC ${vk_sources})
   add_library(amrvr::vk ALIAS amrvr_vk)
   target_include_directories(amrvr_vk PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(amrvr_vk PUBLIC amrvr::engine Vulkan::Vulkan PRIVATE amrvr::shaders amrvr::warnings)
+  # Headers only: Vulkan-Hpp's raii::Context dlopen()s libvulkan.so.1 at run time, so a machine
+  # without a Vulkan loader still runs every non-GPU subcommand and gets a clear "no Vulkan device"
+  # error from the GPU ones instead of a dynamic-linker failure at start-up.
+  target_link_libraries(amrvr_vk PUBLIC amrvr::engine Vulkan::Headers ${CMAKE_DL_LIBS}
+                                 PRIVATE amrvr::shaders amrvr::warnings)
+  # Plain (non-raii) Vulkan-Hpp calls such as ::vk::CommandBuffer::dispatch go through a dynamic
+  # dispatcher that Context fills from the dlopen()ed loader; every TU must agree on it.
+  target_compile_definitions(amrvr_vk PUBLIC VULKAN_HPP_DISPATCH_LOADER_DYNAMIC=1)
   target_compile_definitions(amrvr_engine PUBLIC AMRVR_WITH_VULKAN=1)
 endif()

@@ -16,6 +16,11 @@ using uint = std::uint32_t;
 AMRVR_CONST kFillRampBinding = 0;
 AMRVR_CONST kFillRampLocalSize = 64;
 
+// sample_volume.comp: out[i] = texelFetch(volume, voxel i) with i = x + nx * (y + ny * z).
+AMRVR_CONST kSampleVolumeImageBinding = 0;
+AMRVR_CONST kSampleVolumeOutBinding = 1;
+AMRVR_CONST kSampleVolumeLocalSize = 64;
+
 #ifdef __cplusplus
 struct FillRampPush {
   uint count;
@@ -24,12 +29,25 @@ struct FillRampPush {
   uint pad_;
 };
 static_assert(sizeof(FillRampPush) == 16);
+struct SampleVolumePush {
+  uint nx;
+  uint ny;
+  uint nz;
+  uint pad_;
+};
+static_assert(sizeof(SampleVolumePush) == 16);
 } // namespace amrvr::shader
 #else
 struct FillRampPush {
   uint count;
   float scale;
   float offset;
+  uint pad_;
+};
+struct SampleVolumePush {
+  uint nx;
+  uint ny;
+  uint nz;
   uint pad_;
 };
 #endif

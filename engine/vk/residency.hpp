@@ -1,0 +1,79 @@
+#pragma once
+// Grid images on the GPU under a byte budget: only the grids a frame asks for are resident; a
+// miss reads the grid through the hierarchy's GridSource, splits it into pieces that fit
+// maxImageDimension3D, and records the uploads in one staging batch; when the budget is full the
+// least recently used grids of earlier frames are evicted (LruBudget).
+//
+// Frames are synchronous here: call begin_frame() only after the previous frame's GPU work has
+// finished, because evicted images are destroyed at once (a renderer with frames in flight must
+// defer that to the frame's fence).
+#include "amr/hierarchy.hpp"
+#include "vk/brick_split.hpp"
+#include "vk/lru_budget.hpp"
+#include "vk/resources.hpp"
+#include "vk/volume.hpp"
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <unordered_map>
+#include <vector>
+
+namespace amrvr::vk {
+
+struct ResidentPiece {
+  BoxPiece piece; // in the grid's level index space
+  Image3D image;  // holds piece.stored
+};
+
+struct ResidencyStats {
+  std::uint64_t hits = 0;
+  std::uint64_t misses = 0; // grids loaded and uploaded
+  std::uint64_t evictions = 0;
+  std::uint64_t bytes_uploaded = 0;
+  std::uint64_t resident_bytes = 0; // GPU memory of resident images
+  std::uint64_t budget_bytes = 0;
+  std::size_t resident_grids = 0;
+  std::uint64_t over_budget_frames = 0; // frames whose own grids alone exceeded the budget
+};
+
+struct GridRefHash {
+  std::size_t operator()(const amr::GridRef& g) const {
+    return std::hash<std::uint64_t>{}((std::uint64_t(std::uint32_t(g.level)) << 32U) | std::uint32_t(g.index));
+  }
+};
+
+class GridResidency {
+public:
+  // `overlap` cells are shared between the pieces of a split grid (1 lets linear sampling cross
+  // piece boundaries); `max_image_dim` 0 means the device's maxImageDimension3D.
+  GridResidency(Context& ctx, const amr::Hierarchy& h, int component, VolumePrecision precision,
+                std::uint64_t budget_bytes, int overlap = 1, std::uint32_t max_image_dim = 0);
+  ~GridResidency();
+  GridResidency(const GridResidency&) = delete;
+  GridResidency& operator=(const GridResidency&) = delete;
+
+  void begin_frame();
+  // The grid's pieces, resident from now until a later frame evicts them. Uploads are recorded,
+  // not submitted: call flush() after acquiring a frame's grids and before drawing.
+  const std::vector<ResidentPiece>& acquire(amr::GridRef grid);
+  void flush();
+
+  [[nodiscard]] bool resident(amr::GridRef grid) const { return grids_.count(grid) != 0; }
+  [[nodiscard]] ResidencyStats stats() const;
+
+private:
+  Context& ctx_;
+  const amr::Hierarchy& h_;
+  int component_;
+  VolumePrecision precision_;
+  int overlap_;
+  std::uint32_t max_dim_;
+  StagingUploader uploader_;
+  LruBudget<amr::GridRef, GridRefHash> lru_;
+  std::unordered_map<amr::GridRef, std::vector<ResidentPiece>, GridRefHash> grids_;
+  ResidencyStats stats_;
+  bool frame_over_budget_ = false;
+};
+
+} // namespace amrvr::vk

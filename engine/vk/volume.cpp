@@ -1,0 +1,58 @@
+// Grid values -> 3D image texels (see volume.hpp).
+#include "vk/volume.hpp"
+
+#include "vk/half.hpp"
+
+#include <cstring>
+#include <stdexcept>
+
+namespace amrvr::vk {
+
+::vk::Format volume_format(VolumePrecision p) {
+  return p == VolumePrecision::Float16 ? ::vk::Format::eR16Sfloat : ::vk::Format::eR32Sfloat;
+}
+
+std::uint32_t volume_texel_bytes(VolumePrecision p) { return p == VolumePrecision::Float16 ? 2 : 4; }
+
+std::vector<std::byte> volume_texels(const amr::Box& grid, std::span<const double> values, const amr::Box& piece,
+                                     VolumePrecision p) {
+  if (static_cast<std::int64_t>(values.size()) != grid.num_cells())
+    throw std::runtime_error("volume_texels: " + std::to_string(values.size()) + " values for grid " + grid.str() +
+                             " of " + std::to_string(grid.num_cells()) + " cells");
+  AMRVR_ASSERT(grid.contains(piece) && !piece.empty());
+  const std::uint32_t tb = volume_texel_bytes(p);
+  std::vector<std::byte> out(static_cast<std::size_t>(piece.num_cells()) * tb);
+  std::byte* dst = out.data();
+  for (int z = piece.lo[2]; z <= piece.hi[2]; ++z)
+    for (int y = piece.lo[1]; y <= piece.hi[1]; ++y) {
+      const double* row = values.data() + grid.offset({piece.lo[0], y, z});
+      for (int i = 0; i < piece.length(0); ++i) {
+        const float f = static_cast<float>(row[i]);
+        if (p == VolumePrecision::Float16) {
+          const std::uint16_t h = float_to_half(f);
+          std::memcpy(dst, &h, 2);
+        } else {
+          std::memcpy(dst, &f, 4);
+        }
+        dst += tb;
+      }
+    }
+  return out;
+}
+
+Image3D upload_volume(Context& ctx, StagingUploader& uploader, const amr::Box& grid, std::span<const double> values,
+                      const amr::Box& piece, VolumePrecision p, const std::string& name) {
+  const auto size = piece.size();
+  Image3D img(ctx, Image3DDesc{.width = static_cast<std::uint32_t>(size[0]),
+                               .height = static_cast<std::uint32_t>(size[1]),
+                               .depth = static_cast<std::uint32_t>(size[2]),
+                               .format = volume_format(p),
+                               .usage = ::vk::ImageUsageFlagBits::eSampled | ::vk::ImageUsageFlagBits::eTransferDst |
+                                        ::vk::ImageUsageFlagBits::eTransferSrc,
+                               .name = name});
+  const auto texels = volume_texels(grid, values, piece, p);
+  uploader.upload(img, texels);
+  return img;
+}
+
+} // namespace amrvr::vk
