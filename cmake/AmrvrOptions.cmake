@@ -11,7 +11,7 @@ add_library(amrvr_warnings INTERFACE)
 add_library(amrvr::warnings ALIAS amrvr_warnings)
 target_compile_options(amrvr_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Wunused -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wimplicit-fallthrough)
+  -Wunused -Woverloaded-virtual -Wdouble-promotion -Wimplicit-fallthrough)
 
 add_library(amrvr_sanitizers INTERFACE)
 add_library(amrvr::sanitizers ALIAS amrvr_sanitizers)

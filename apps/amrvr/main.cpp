@@ -12,6 +12,13 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "amrvr 0.1.0");
   // One line per subcommand (declared in commands.hpp, defined in cmd_<name>.cpp).
+  amrvr::app::add_info_command(app);
+  amrvr::app::add_devices_command(app);
+  amrvr::app::add_gen_command(app);
+  amrvr::app::add_render_command(app);
+  amrvr::app::add_patches_command(app);
+  amrvr::app::add_decompose_command(app);
+  amrvr::app::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

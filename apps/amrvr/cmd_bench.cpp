@@ -1,0 +1,93 @@
+// amrvr bench <what>: benchmarks that print tables. Speed targets live here, never in timed tests.
+//   bench io   structure load of a large plotfile (the `cluster` preset) and `bubble` generation
+#include "commands.hpp"
+
+#include "gen/presets.hpp"
+#include "io/plotfile.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace amrvr::app {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Median wall time of `repeats` runs of f.
+double median_seconds(int repeats, const std::function<void()>& f) {
+  std::vector<double> t;
+  for (int i = 0; i < repeats; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    t.push_back(seconds_since(t0));
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+// A plotfile of `preset` under data_dir, generated once and reused by later runs.
+std::filesystem::path ensure_plotfile(const std::filesystem::path& data_dir,
+                                      const std::string& preset) {
+  const auto dir = data_dir / preset;
+  if (!std::filesystem::exists(dir / "Header")) {
+    std::printf("generating %s into %s (once) ...\n", preset.c_str(), dir.c_str());
+    std::fflush(stdout);
+    const auto tmp = data_dir / (preset + ".partial");
+    std::filesystem::remove_all(tmp);
+    io::write_plotfile(gen::make_preset(preset), tmp);
+    std::filesystem::remove_all(dir);
+    std::filesystem::rename(tmp, dir);
+  }
+  return dir;
+}
+
+void bench_io(const std::filesystem::path& data_dir, int repeats) {
+  std::filesystem::create_directories(data_dir);
+  std::printf("| what | grids | cells | median of %d (s) | target (s) |\n|---|---|---|---|---|\n",
+              repeats);
+  for (const std::string preset : {"bubble", "cluster"}) {
+    const auto dir = ensure_plotfile(data_dir, preset);
+    amr::Hierarchy h;
+    const double t = median_seconds(repeats, [&] { h = io::read_plotfile(dir); });
+    std::printf("| structure load of `%s` plotfile (Header + Cell_H + validation) | %lld | %lld | "
+                "%.3f | %s |\n",
+                preset.c_str(), static_cast<long long>(h.num_grids()),
+                static_cast<long long>(h.num_cells()), t, preset == "cluster" ? "< 0.3" : "-");
+  }
+  for (const std::string preset : {"small", "bubble"}) {
+    amr::Hierarchy h;
+    const double t = median_seconds(std::min(repeats, 3), [&] { h = gen::make_preset(preset); });
+    std::printf("| generate `%s` in memory | %lld | %lld | %.3f | %s |\n", preset.c_str(),
+                static_cast<long long>(h.num_grids()), static_cast<long long>(h.num_cells()), t,
+                preset == "bubble" ? "< 10" : "-");
+  }
+}
+
+} // namespace
+
+void add_bench_command(CLI::App& app) {
+  auto* bench = app.add_subcommand("bench", "Benchmarks (tables of measured times)");
+  bench->require_subcommand(1);
+  struct IoOptions {
+    std::string data_dir = "build/bench-data";
+    int repeats = 5;
+  };
+  auto io_opt = std::make_shared<IoOptions>();
+  auto* io_cmd = bench->add_subcommand("io", "Plotfile structure load and sample generation times");
+  io_cmd->add_option("--data-dir", io_opt->data_dir, "where generated plotfiles are kept")
+      ->capture_default_str();
+  io_cmd->add_option("--repeats", io_opt->repeats, "timed repetitions (median reported)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  io_cmd->callback([io_opt] { bench_io(io_opt->data_dir, io_opt->repeats); });
+}
+
+} // namespace amrvr::app
