@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # amrvr's two set-up commands on a fresh Debian 12 machine:
-#   ./amrvr.sh demo   install what is missing, build Release into build/, render the sample
+#   ./amrvr.sh demo   install what is missing, build Release into build/, generate the bubble
+#                     sample, print its info and render it to demo.png
 #   ./amrvr.sh test   same set-up, then the whole test suite (and the sanitizer build's unit tests)
 #   ./amrvr.sh fuzz [SECONDS]   build the libFuzzer targets with clang and run them
 # Idempotent: a second run with nothing changed only re-checks.
@@ -53,6 +54,9 @@ demo)
   sample=build/samples/bubble
   [[ -f $sample/Header ]] || ./build/amrvr gen --preset bubble --out "$sample"
   ./build/amrvr info "$sample"
+  # The exact CPU renderer until the Vulkan slicer is the default (issue 4).
+  ./build/amrvr render "$sample" --renderer cpu --size 800x600 --out demo.png
+  echo "amrvr.sh: wrote $(pwd)/demo.png"
   ;;
 test)
   ensure_packages "${PACKAGES[@]}"
