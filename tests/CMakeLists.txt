@@ -24,3 +24,7 @@ if(AMRVR_WITH_VULKAN)
   amrvr_add_test(amrvr_gpu_tests LABEL gpu SOURCES ${gpu_sources} support/temp_dir.cpp
                  LIBS amrvr::vk amrvr::shaders)
 endif()
+
+file(GLOB cluster_sources CONFIGURE_DEPENDS cluster/*.cpp)
+amrvr_add_test(amrvr_cluster_tests LABEL cluster SOURCES ${cluster_sources} support/temp_dir.cpp
+               LIBS amrvr::cluster)

@@ -1,0 +1,306 @@
+#include "cluster/transport.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <iostream>
+
+namespace amrvr::cluster {
+namespace {
+
+// Parts beyond this are drained and dropped, so a flood of parts cannot exhaust memory; decode()
+// then reports the wrong frame count. 4 frames + the ROUTER's routing id + slack.
+constexpr std::size_t kMaxParts = 8;
+
+// One whole multipart message, without blocking; false when none is queued. ZeroMQ delivers the
+// parts of a message atomically, so once the first is here the rest are too.
+bool recv_parts(zmq::socket_t& s, std::vector<std::string>& parts) {
+  zmq::message_t msg;
+  if (!s.recv(msg, zmq::recv_flags::dontwait)) return false;
+  parts.clear();
+  for (;;) {
+    if (parts.size() < kMaxParts) parts.emplace_back(msg.to_string());
+    if (!msg.more()) return true;
+    if (!s.recv(msg, zmq::recv_flags::none)) return true;
+  }
+}
+
+// An ERROR is never answered, even an undecodable one: two peers of different versions would
+// otherwise bounce ERRORs forever.
+bool is_error_command(const Frames& f) {
+  return f.size() >= 2 && f[1].size() == 1 &&
+         static_cast<std::uint8_t>(f[1][0]) == static_cast<std::uint8_t>(Command::Error);
+}
+
+void send_parts(zmq::socket_t& s, const std::string* first, const Frames& frames) {
+  // dontwait: a full queue (a peer that stopped reading) drops the message instead of blocking
+  // this loop; heartbeat expiry deals with such peers.
+  if (first != nullptr &&
+      !s.send(zmq::buffer(*first), zmq::send_flags::sndmore | zmq::send_flags::dontwait))
+    return;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto more = i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none;
+    (void)s.send(zmq::buffer(frames[i]), more | zmq::send_flags::dontwait);
+  }
+}
+
+void wait_for_input(zmq::socket_t& s, Clock::time_point until) {
+  const auto now = Clock::now();
+  if (until <= now) return;
+  // Round up so we never wake a hair early and spin.
+  const auto ms = std::chrono::ceil<std::chrono::milliseconds>(until - now);
+  zmq_pollitem_t items[] = {{s.handle(), 0, ZMQ_POLLIN, 0}};
+  try {
+    (void)zmq::poll(items, 1, ms);
+  } catch (const zmq::error_t& e) {
+    if (e.num() != EINTR) throw;
+  }
+}
+
+void configure(zmq::socket_t& s, const TransportOptions& options) {
+  s.set(zmq::sockopt::linger, 0);
+  s.set(zmq::sockopt::maxmsgsize, options.max_frame_bytes);
+}
+
+} // namespace
+
+std::string printable(const NodeId& id) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (const char c : id) {
+    const auto u = static_cast<unsigned char>(c);
+    out.push_back(kHex[u >> 4]);
+    out.push_back(kHex[u & 15u]);
+  }
+  return out;
+}
+
+// ---- Coordinator ---------------------------------------------------------------------------
+
+Coordinator::Coordinator(zmq::context_t& ctx, const std::string& endpoint, TransportOptions options)
+    : options_(std::move(options)), socket_(ctx, zmq::socket_type::router) {
+  configure(socket_, options_);
+  try {
+    socket_.bind(endpoint);
+  } catch (const zmq::error_t& e) {
+    throw std::runtime_error("coordinator: cannot bind " + endpoint + ": " + e.what());
+  }
+  endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
+  next_heartbeat_ = Clock::now() + options_.heartbeat.interval;
+}
+
+void Coordinator::log(const std::string& line) const {
+  if (options_.log)
+    options_.log(line);
+  else
+    std::cerr << "amrvr coordinator: " << line << '\n';
+}
+
+std::vector<CoordinatorEvent> Coordinator::poll(std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  std::vector<CoordinatorEvent> events;
+  std::vector<std::string> parts;
+  for (;;) {
+    // Bounded drain: a flood from one peer cannot starve the timers.
+    for (int i = 0; i < 1000 && recv_parts(socket_, parts); ++i)
+      handle(std::move(parts), events);
+    timers(events);
+    const auto now = Clock::now();
+    if (!events.empty() || now >= deadline) return events;
+    auto wake = std::min(deadline, next_heartbeat_);
+    for (const auto& n : nodes_)
+      wake = std::min(wake, n.last_seen + options_.heartbeat.expiry());
+    wait_for_input(socket_, wake);
+  }
+}
+
+void Coordinator::handle(std::vector<std::string> parts, std::vector<CoordinatorEvent>& events) {
+  if (parts.empty()) return;
+  const NodeId id = std::move(parts.front());
+  const Frames frames(std::make_move_iterator(parts.begin() + 1),
+                      std::make_move_iterator(parts.end()));
+  const auto it =
+      std::find_if(nodes_.begin(), nodes_.end(), [&](const NodeInfo& n) { return n.id == id; });
+  const bool known = it != nodes_.end();
+  if (known) it->last_seen = Clock::now(); // garbage is still a sign of life
+
+  Message m;
+  try {
+    m = decode(frames, options_.limits);
+  } catch (const ProtocolError& e) {
+    if (is_error_command(frames)) {
+      log("undecodable ERROR from node " + printable(id) + " (not answered): " + e.what());
+      return;
+    }
+    reject(id, error_reply(e), events);
+    return;
+  }
+  switch (command_of(m)) {
+  case Command::Hello: {
+    const auto& hello = std::get<Hello>(m);
+    if (known)
+      it->hello = hello;
+    else
+      nodes_.push_back({id, hello, Clock::now()});
+    events.push_back({CoordinatorEvent::Kind::Joined, id, m, hello.name});
+    return;
+  }
+  case Command::Heartbeat:
+    if (!known) reject(id, {ErrorCode::NotRegistered, 0, "HEARTBEAT before HELLO"}, events);
+    return;
+  case Command::Bye:
+    if (known) {
+      events.push_back({CoordinatorEvent::Kind::Left, id, std::nullopt, it->hello.name});
+      nodes_.erase(it);
+    }
+    return;
+  default:
+    if (!known) {
+      if (command_of(m) != Command::Error)
+        reject(
+            id,
+            {ErrorCode::NotRegistered, 0, std::string(to_string(command_of(m))) + " before HELLO"},
+            events);
+      return;
+    }
+    events.push_back({CoordinatorEvent::Kind::Received, id, std::move(m), {}});
+    return;
+  }
+}
+
+void Coordinator::reject(const NodeId& node, const Error& reply,
+                         std::vector<CoordinatorEvent>& events) {
+  log("rejected a message from node " + printable(node) + ": " + reply.message);
+  send(node, reply);
+  events.push_back({CoordinatorEvent::Kind::Rejected, node, std::nullopt, reply.message});
+}
+
+void Coordinator::timers(std::vector<CoordinatorEvent>& events) {
+  const auto now = Clock::now();
+  if (now >= next_heartbeat_) {
+    for (const auto& n : nodes_)
+      send(n.id, Heartbeat{});
+    next_heartbeat_ = now + options_.heartbeat.interval;
+  }
+  for (auto it = nodes_.begin(); it != nodes_.end();) {
+    const auto silent = std::chrono::duration_cast<std::chrono::milliseconds>(now - it->last_seen);
+    if (silent >= options_.heartbeat.expiry()) {
+      const std::string what = "node " + it->hello.name + " (" + printable(it->id) +
+                               ") silent for " + std::to_string(silent.count()) +
+                               " ms: declared dead";
+      log(what);
+      events.push_back({CoordinatorEvent::Kind::Died, it->id, std::nullopt, what});
+      it = nodes_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+void Coordinator::send(const NodeId& node, const Message& m) {
+  send_parts(socket_, &node, encode(m, options_.limits));
+}
+
+std::vector<NodeId> Coordinator::live_nodes() const {
+  std::vector<NodeId> out;
+  for (const auto& n : nodes_)
+    out.push_back(n.id);
+  return out;
+}
+
+const NodeInfo* Coordinator::find(const NodeId& node) const {
+  const auto it =
+      std::find_if(nodes_.begin(), nodes_.end(), [&](const NodeInfo& n) { return n.id == node; });
+  return it == nodes_.end() ? nullptr : &*it;
+}
+
+// ---- NodeConnection ------------------------------------------------------------------------
+
+NodeConnection::NodeConnection(zmq::context_t& ctx, std::string endpoint, Hello hello,
+                               TransportOptions options)
+    : ctx_(ctx), endpoint_(std::move(endpoint)), hello_(std::move(hello)),
+      options_(std::move(options)) {
+  open();
+}
+
+void NodeConnection::log(const std::string& line) const {
+  if (options_.log)
+    options_.log(line);
+  else
+    std::cerr << "amrvr node: " << line << '\n';
+}
+
+void NodeConnection::open() {
+  socket_ = zmq::socket_t(ctx_, zmq::socket_type::dealer);
+  configure(socket_, options_);
+  try {
+    socket_.connect(endpoint_);
+  } catch (const zmq::error_t& e) {
+    throw std::runtime_error("node: cannot connect to " + endpoint_ + ": " + e.what());
+  }
+  const auto now = Clock::now();
+  last_seen_ = now;
+  next_heartbeat_ = now + options_.heartbeat.interval;
+  send(hello_);
+}
+
+void NodeConnection::send_frames(const Frames& f) {
+  AMRVR_ASSERT_MSG(socket_.handle() != nullptr, "NodeConnection used after close()");
+  send_parts(socket_, nullptr, f);
+}
+
+void NodeConnection::send(const Message& m) {
+  send_frames(encode(m, options_.limits));
+}
+
+std::optional<Message> NodeConnection::poll(std::chrono::milliseconds timeout) {
+  AMRVR_ASSERT_MSG(socket_.handle() != nullptr, "NodeConnection used after close()");
+  const auto deadline = Clock::now() + timeout;
+  std::vector<std::string> parts;
+  for (;;) {
+    auto now = Clock::now();
+    if (now - last_seen_ >= options_.heartbeat.expiry()) {
+      log("coordinator at " + endpoint_ + " silent; reconnecting");
+      ++reconnects_;
+      open();
+      now = Clock::now();
+    }
+    if (now >= next_heartbeat_) {
+      send(Heartbeat{});
+      next_heartbeat_ = now + options_.heartbeat.interval;
+    }
+    while (recv_parts(socket_, parts)) {
+      last_seen_ = Clock::now();
+      Message m;
+      try {
+        m = decode(parts, options_.limits);
+      } catch (const ProtocolError& e) {
+        log(std::string("rejected a message from the coordinator: ") + e.what());
+        if (!is_error_command(parts)) send(error_reply(e));
+        continue;
+      }
+      if (std::holds_alternative<Heartbeat>(m)) continue;
+      if (const auto* err = std::get_if<Error>(&m); err && err->code == ErrorCode::NotRegistered) {
+        send(hello_); // the coordinator forgot us (declared dead, or restarted)
+        continue;
+      }
+      return m;
+    }
+    if (now >= deadline) return std::nullopt;
+    wait_for_input(socket_,
+                   std::min({deadline, next_heartbeat_, last_seen_ + options_.heartbeat.expiry()}));
+  }
+}
+
+void NodeConnection::close() {
+  if (socket_.handle() == nullptr) return;
+  send(Bye{});
+  // LINGER 0 would discard the BYE still queued; a short bounded linger lets it go out.
+  socket_.set(zmq::sockopt::linger, 200);
+  socket_.close();
+}
+
+bool NodeConnection::coordinator_alive() const {
+  return Clock::now() - last_seen_ < options_.heartbeat.expiry();
+}
+
+} // namespace amrvr::cluster

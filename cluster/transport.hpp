@@ -1,0 +1,122 @@
+#pragma once
+// ZeroMQ transport of the cluster protocol (zguide ch. 4, "Paranoid Pirate"): one ROUTER socket at
+// the coordinator, one DEALER per render node. Both sides send HEARTBEAT every interval and count
+// any message as a sign of life; a peer silent for `liveness` intervals is dead. Every wait has a
+// deadline; a malformed or wrong-version message is answered with ERROR, logged, and otherwise
+// ignored, so one bad peer disturbs nobody else.
+#include "cluster/protocol.hpp"
+
+#include <zmq.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace amrvr::cluster {
+
+using Clock = std::chrono::steady_clock;
+
+struct HeartbeatSettings {
+  std::chrono::milliseconds interval{1000};
+  int liveness = 3; // silent intervals before a peer is declared dead: 3 s by default
+  [[nodiscard]] std::chrono::milliseconds expiry() const { return interval * liveness; }
+};
+
+struct TransportOptions {
+  HeartbeatSettings heartbeat;
+  Limits limits;
+  std::int64_t max_frame_bytes = std::int64_t{512} << 20; // ZMQ_MAXMSGSIZE: larger peers are cut
+  // Where log lines go (malformed messages, deaths); stderr when empty.
+  std::function<void(std::string_view)> log;
+};
+
+// A node as the coordinator's ROUTER sees it: its routing id (opaque bytes).
+using NodeId = std::string;
+[[nodiscard]] std::string printable(const NodeId& id); // hex, for logs
+
+struct NodeInfo {
+  NodeId id;
+  Hello hello;
+  Clock::time_point last_seen;
+};
+
+struct CoordinatorEvent {
+  enum class Kind {
+    Joined,   // HELLO from a new (or re-connecting) node; message holds the Hello
+    Received, // an application message (RESULT, ERROR, ...) from a live node
+    Died,     // silent for the expiry time: the node is forgotten
+    Left,     // BYE: the node is forgotten
+    Rejected, // a malformed, wrong-version or unregistered message, answered with ERROR
+  };
+  Kind kind = Kind::Received;
+  NodeId node;
+  std::optional<Message> message;
+  std::string detail;
+};
+
+class Coordinator {
+public:
+  // Binds `endpoint` (loopback with a free port by default) and reads back the bound endpoint.
+  Coordinator(zmq::context_t& ctx, const std::string& endpoint = "tcp://127.0.0.1:*",
+              TransportOptions options = {});
+  [[nodiscard]] const std::string& endpoint() const { return endpoint_; }
+
+  // Waits at most `timeout` for traffic; meanwhile answers heartbeats and bad messages, sends
+  // heartbeats when due and expires silent nodes. Returns as soon as something happened.
+  std::vector<CoordinatorEvent> poll(std::chrono::milliseconds timeout);
+  // To a node that is gone the message is silently dropped (ROUTER semantics): the heartbeat
+  // expiry is what notices its absence.
+  void send(const NodeId& node, const Message& m);
+
+  [[nodiscard]] std::vector<NodeId> live_nodes() const; // in join order
+  [[nodiscard]] const NodeInfo* find(const NodeId& node) const;
+
+private:
+  void handle(std::vector<std::string> parts, std::vector<CoordinatorEvent>& events);
+  void reject(const NodeId& node, const Error& reply, std::vector<CoordinatorEvent>& events);
+  void timers(std::vector<CoordinatorEvent>& events);
+  void log(const std::string& line) const;
+
+  TransportOptions options_;
+  zmq::socket_t socket_;
+  std::string endpoint_;
+  std::vector<NodeInfo> nodes_;
+  Clock::time_point next_heartbeat_;
+};
+
+class NodeConnection {
+public:
+  // Connects and sends HELLO.
+  NodeConnection(zmq::context_t& ctx, std::string endpoint, Hello hello,
+                 TransportOptions options = {});
+  // Waits at most `timeout`; heartbeats both ways; returns the next application message (WORK,
+  // ERROR, BYE ...) or nothing. After `liveness` silent intervals it reconnects with a fresh
+  // socket and says HELLO again (the coordinator may have restarted).
+  std::optional<Message> poll(std::chrono::milliseconds timeout);
+  void send(const Message& m);
+  // BYE, then the socket is closed; the object is unusable afterwards.
+  void close();
+
+  [[nodiscard]] bool coordinator_alive() const;
+  [[nodiscard]] int reconnects() const { return reconnects_; }
+
+private:
+  void open();
+  void send_frames(const Frames& f);
+  void log(const std::string& line) const;
+
+  zmq::context_t& ctx_;
+  std::string endpoint_;
+  Hello hello_;
+  TransportOptions options_;
+  zmq::socket_t socket_;
+  Clock::time_point last_seen_;
+  Clock::time_point next_heartbeat_;
+  int reconnects_ = 0;
+};
+
+} // namespace amrvr::cluster

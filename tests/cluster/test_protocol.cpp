@@ -1,0 +1,200 @@
+// The wire codec: every message round-trips, and every class of malformed message is rejected
+// with a ProtocolError naming the frame and field.
+#include "cluster/protocol.hpp"
+
+#include <doctest/doctest.h>
+
+#include <string>
+
+using namespace amrvr::cluster;
+
+namespace {
+
+Frames frames_of(const Message& m) {
+  return encode(m);
+}
+
+std::string error_of(const Frames& f) {
+  try {
+    (void)decode(f);
+  } catch (const VersionMismatch& e) {
+    return std::string("version: ") + e.what();
+  } catch (const amrvr::ProtocolError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+Result sample_result() {
+  Result r;
+  r.frame_id = 0x0102030405060708ULL;
+  r.part = 0x0a0b0c0d;
+  r.rect = {-3, 7, 2, 3};
+  r.format = PixelFormat::Rgba16F;
+  r.pixels = std::string(2 * 3 * 8, '\0');
+  for (std::size_t i = 0; i < r.pixels.size(); ++i)
+    r.pixels[i] = static_cast<char>(i * 7);
+  return r;
+}
+
+Work sample_work() {
+  Work w;
+  w.frame_id = 42;
+  w.part = 3;
+  w.patches = {5, 0, 0xfffffffeu, 17};
+  w.settings = std::string("camera\0blob", 11);
+  return w;
+}
+
+} // namespace
+
+TEST_CASE("cluster protocol: every message round-trips") {
+  const Message all[] = {Hello{3, "host:1234"},
+                         Heartbeat{},
+                         sample_work(),
+                         Work{},
+                         sample_result(),
+                         Result{9, 2, {0, 0, 0, 0}, PixelFormat::Rgba32F, ""},
+                         Error{ErrorCode::VersionMismatch, 77, "version 2, expected 1"},
+                         Bye{}};
+  for (const auto& m : all) {
+    CAPTURE(to_string(command_of(m)));
+    const Frames f = encode(m);
+    REQUIRE(f.size() == 4);
+    CHECK(decode(f) == m);
+  }
+}
+
+TEST_CASE("cluster protocol: little-endian layout, whatever the host") {
+  const Frames f = encode(sample_work());
+  CHECK(f[0] == std::string("AMRVR\x01\x00", 7));
+  CHECK(f[1] == std::string("\x03", 1));
+  // u64 frame id 42, u32 patch count 4, u32 settings bytes 11, u32 part 3.
+  CHECK(f[2] == std::string("\x2a\0\0\0\0\0\0\0\x04\0\0\0\x0b\0\0\0\x03\0\0\0", 20));
+  CHECK(f[3].substr(0, 8) == std::string("\x05\0\0\0\0\0\0\0", 8));
+  CHECK(f[3].substr(8, 4) == std::string("\xfe\xff\xff\xff", 4));
+  const Frames r = encode(sample_result());
+  CHECK(r[2].substr(0, 8) == std::string("\x08\x07\x06\x05\x04\x03\x02\x01", 8));
+  CHECK(r[2].substr(8, 4) == std::string("\xfd\xff\xff\xff", 4)); // x = -3
+  CHECK(r[2].size() == 40);
+  CHECK(r[2].substr(36, 4) == std::string("\x0d\x0c\x0b\x0a", 4)); // part
+}
+
+TEST_CASE("cluster protocol: wrong frame count") {
+  Frames f = frames_of(Heartbeat{});
+  f.pop_back();
+  CHECK(error_of(f).find("expected 4 frames") != std::string::npos);
+  CHECK(error_of(f).find("got 3") != std::string::npos);
+  f.push_back("");
+  f.push_back("");
+  CHECK(error_of(f).find("got 5") != std::string::npos);
+  CHECK(error_of({}).find("got 0") != std::string::npos);
+}
+
+TEST_CASE("cluster protocol: wrong id and wrong version are told apart") {
+  Frames f = frames_of(Heartbeat{});
+  f[0] = "ZMQ";
+  CHECK(error_of(f).find("frame 0 (protocol id)") != std::string::npos);
+  f[0] = std::string("AMRVX\x01\x00", 7);
+  CHECK(error_of(f).find("another id") != std::string::npos);
+  f[0] = std::string("AMRVR\x02\x00", 7);
+  try {
+    (void)decode(f);
+    FAIL("no exception");
+  } catch (const VersionMismatch& e) {
+    CHECK(e.received() == 2);
+    CHECK(e.expected() == 1);
+    const Error reply = error_reply(e);
+    CHECK(reply.code == ErrorCode::VersionMismatch);
+    CHECK(reply.message == "protocol version 2, expected 1");
+  }
+  f[0] = std::string("AMRVR\x01\x01", 7); // version 257: the high byte is read too
+  CHECK(error_of(f) == "version: protocol version 257, expected 1");
+}
+
+TEST_CASE("cluster protocol: unknown command and short or long headers") {
+  Frames f = frames_of(sample_work());
+  f[1] = std::string("\x09", 1);
+  CHECK(error_of(f).find("unknown command 9") != std::string::npos);
+  f[1] = "";
+  CHECK(error_of(f).find("frame 1 (command): expected 1 bytes, got 0") != std::string::npos);
+
+  f = frames_of(sample_work());
+  f[2].pop_back();
+  CHECK(error_of(f).find("frame 2 (WORK header): expected 20 bytes, got 19") != std::string::npos);
+  f = frames_of(sample_result());
+  f[2] += "x";
+  CHECK(error_of(f).find("frame 2 (RESULT header): expected 40 bytes, got 41") !=
+        std::string::npos);
+  f = frames_of(Heartbeat{});
+  f[2].push_back('x');
+  CHECK(error_of(f).find("HEARTBEAT header") != std::string::npos);
+  f = frames_of(Bye{});
+  f[3].push_back('x');
+  CHECK(error_of(f).find("frame 3 (BYE body): expected 0 bytes, got 1") != std::string::npos);
+  const Error reply = error_reply(amrvr::ProtocolError("x"));
+  CHECK(reply.code == ErrorCode::Malformed);
+}
+
+TEST_CASE("cluster protocol: body size must match the header") {
+  Frames f = frames_of(sample_work());
+  f[3].pop_back();
+  CHECK(error_of(f).find("frame 3 (WORK body): expected 27 bytes, got 26") != std::string::npos);
+  f = frames_of(sample_result());
+  f[3] += "extra";
+  CHECK(error_of(f).find("frame 3 (RESULT body): expected 48 bytes, got 53") != std::string::npos);
+  f = frames_of(Hello{1, "abc"});
+  f[3] = "ab";
+  CHECK(error_of(f).find("frame 3 (HELLO body): expected 3 bytes, got 2") != std::string::npos);
+  f = frames_of(Error{ErrorCode::Internal, 0, "boom"});
+  f[3] = "";
+  CHECK(error_of(f).find("frame 3 (ERROR body): expected 4 bytes, got 0") != std::string::npos);
+  // RESULT's pixel_bytes must agree with width x height x format.
+  f = frames_of(sample_result());
+  f[2][28] = 49; // pixel_bytes low byte: 48 -> 49
+  CHECK(error_of(f).find("pixel_bytes: expected 48 (2x3 pixels), got 49") != std::string::npos);
+}
+
+TEST_CASE("cluster protocol: absurd counts are rejected before allocation") {
+  Frames f = frames_of(sample_work());
+  f[2][8] = '\xff'; // patch_count = 0xffffffff
+  f[2][9] = '\xff';
+  f[2][10] = '\xff';
+  f[2][11] = '\xff';
+  CHECK(error_of(f).find("patch_count = 4294967295 exceeds the limit 1048576") !=
+        std::string::npos);
+  f = frames_of(sample_work());
+  f[2][15] = '\x7f'; // settings_bytes huge
+  CHECK(error_of(f).find("settings_bytes") != std::string::npos);
+  f = frames_of(sample_result());
+  f[2][19] = '\x01'; // width = 2 + 2^24
+  CHECK(error_of(f).find("(RESULT header) width = 16777218") != std::string::npos);
+  f = frames_of(sample_result());
+  f[2][24] = 7; // format
+  CHECK(error_of(f).find("unknown pixel format 7") != std::string::npos);
+  f = frames_of(sample_result());
+  f[2][25] = 1;
+  CHECK(error_of(f).find("reserved") != std::string::npos);
+  f = frames_of(sample_result());
+  f[2][8] = '\xff'; // x = INT32_MAX-ish: x + w overflows
+  f[2][9] = '\xff';
+  f[2][10] = '\xff';
+  f[2][11] = '\x7f';
+  CHECK(error_of(f).find("overflows int32") != std::string::npos);
+  f = frames_of(Hello{0, "n"});
+  f[2][7] = 1; // name_bytes = 2^24 + 1
+  CHECK(error_of(f).find("name_bytes") != std::string::npos);
+  f = frames_of(Error{ErrorCode::Internal, 0, ""});
+  f[2][0] = 0;
+  CHECK(error_of(f).find("unknown error code 0") != std::string::npos);
+
+  Limits tight;
+  tight.max_patches = 3;
+  CHECK_THROWS_AS((void)decode(encode(sample_work()), tight), amrvr::ProtocolError);
+}
+
+TEST_CASE("cluster protocol: texts are clipped to the limit on encode") {
+  const std::string long_text(5000, 'e');
+  const auto m = std::get<Error>(decode(encode(Error{ErrorCode::Internal, 1, long_text})));
+  CHECK(m.message.size() == Limits{}.max_text_bytes);
+}
