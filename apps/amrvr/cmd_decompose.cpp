@@ -2,6 +2,7 @@
 // --dir X,Y,Z] [--max-level L] [--json]: how the patches of the kd-tree split over N rendering
 // nodes (§3.3): load imbalance, the grids each node loads, replication.
 #include "commands.hpp"
+#include "option_parsing.hpp"
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
@@ -18,15 +19,6 @@
 namespace amrvr::app {
 namespace {
 
-amr::Vec3d parse_xyz(const std::string& text, const std::string& option) {
-  amr::Vec3d v{};
-  std::istringstream in(text);
-  char c1 = 0, c2 = 0;
-  std::string rest;
-  if (!(in >> v[0] >> c1 >> v[1] >> c2 >> v[2]) || c1 != ',' || c2 != ',' || (in >> rest))
-    throw DataError(option + ": expected X,Y,Z (three numbers), got '" + text + "'");
-  return v;
-}
 
 // "N" or "A..B" (inclusive), 1 <= A <= B <= 4096.
 std::pair<int, int> parse_nodes(const std::string& text) {
@@ -102,8 +94,8 @@ void add_decompose_command(CLI::App& app) {
     const amr::Hierarchy h = io::open_dataset(opt->dataset);
     const spatial::KdTree tree = spatial::KdTree::build(h, opt->max_level);
     const spatial::Viewpoint view =
-        !opt->eye.empty() ? spatial::Viewpoint::eye(parse_xyz(opt->eye, "--eye"))
-        : !opt->dir.empty() ? spatial::Viewpoint::direction(parse_xyz(opt->dir, "--dir"))
+        !opt->eye.empty() ? spatial::Viewpoint::eye(parse_vec3(opt->eye, "--eye"))
+        : !opt->dir.empty() ? spatial::Viewpoint::direction(parse_vec3(opt->dir, "--dir"))
                             : spatial::Viewpoint::direction({-1.0, -0.8, -0.6});
     if (view.orthographic && view.v[0] == 0.0 && view.v[1] == 0.0 && view.v[2] == 0.0)
       throw DataError("--dir: the view direction must not be zero");

@@ -2,6 +2,7 @@
 // or preset:NAME[:SEED]) with the CPU reference renderer (the Vulkan one when it is built).
 // The options translate into a render::FrameDescription; all meaning lives in engine/render.
 #include "commands.hpp"
+#include "option_parsing.hpp"
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
@@ -50,33 +51,6 @@ struct RenderOptions {
   std::string background = "0,0,0";
   bool quiet = false;
 };
-
-std::vector<double> parse_numbers(const std::string& text, std::size_t n, const std::string& option) {
-  std::vector<double> v;
-  std::stringstream ss(text);
-  std::string tok;
-  while (std::getline(ss, tok, ',')) {
-    std::size_t used = 0;
-    double x = 0.0;
-    try {
-      x = std::stod(tok, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || tok.find_first_not_of(" \t", used) != std::string::npos || !std::isfinite(x))
-      throw DataError(option + ": '" + tok + "' is not a finite number (in '" + text + "')");
-    v.push_back(x);
-  }
-  if (v.size() != n)
-    throw DataError(option + ": expected " + std::to_string(n) + " comma-separated numbers, got '" +
-                    text + "'");
-  return v;
-}
-
-render::Vec3 parse_vec3(const std::string& text, const std::string& option) {
-  const auto v = parse_numbers(text, 3, option);
-  return {v[0], v[1], v[2]};
-}
 
 void parse_size(const std::string& s, int& w, int& h) {
   const auto x = s.find('x');

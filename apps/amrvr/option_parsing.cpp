@@ -1,0 +1,38 @@
+#include "option_parsing.hpp"
+
+#include "core/error.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace amrvr::app {
+
+std::vector<double> parse_numbers(const std::string& text, std::size_t n,
+                                  const std::string& option) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string tok;
+  while (std::getline(ss, tok, ',')) {
+    std::size_t used = 0;
+    double x = 0.0;
+    try {
+      x = std::stod(tok, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || tok.find_first_not_of(" \t", used) != std::string::npos || !std::isfinite(x))
+      throw DataError(option + ": '" + tok + "' is not a finite number (in '" + text + "')");
+    v.push_back(x);
+  }
+  if (v.size() != n)
+    throw DataError(option + ": expected " + std::to_string(n) + " comma-separated numbers, got '" +
+                    text + "'");
+  return v;
+}
+
+amr::Vec3d parse_vec3(const std::string& text, const std::string& option) {
+  const auto v = parse_numbers(text, 3, option);
+  return {v[0], v[1], v[2]};
+}
+
+} // namespace amrvr::app
