@@ -62,15 +62,18 @@ test)
   ensure_packages "${PACKAGES[@]}"
   configure_and_build build
   (cd build && ctest --output-on-failure -j "$JOBS")
-  # Memory errors fail CI, not users: the non-GPU tests again under ASan and UBSan.
+  # Memory errors fail CI, not users: every non-GPU test (unit, cluster) again under ASan and UBSan.
   configure_and_build build-asan -DAMRVR_SANITIZE=ON -DAMRVR_WITH_VULKAN=OFF
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    ctest --output-on-failure -j "$JOBS" -L unit)
+    ctest --output-on-failure -j "$JOBS")
   ;;
 fuzz)
   ensure_packages "${PACKAGES[@]}" "${FUZZ_PACKAGES[@]}"
-  configure_and_build build-fuzz -DAMRVR_FUZZ=ON -DAMRVR_WITH_VULKAN=OFF -DAMRVR_BUILD_TESTS=OFF \
-    -DCMAKE_CXX_COMPILER=clang++
+  if [[ ! -f build-fuzz/CMakeCache.txt ]]; then
+    cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release -DAMRVR_FUZZ=ON -DAMRVR_WITH_VULKAN=OFF \
+      -DAMRVR_BUILD_TESTS=OFF -DCMAKE_CXX_COMPILER=clang++ >/dev/null
+  fi
+  cmake --build build-fuzz -j "$JOBS" --target fuzz_header fuzz_cell_h fuzz_fab fuzz_protocol
   seconds=${2:-60}
   for f in build-fuzz/fuzz/fuzz_*; do
     name=$(basename "$f")
