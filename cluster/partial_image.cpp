@@ -1,6 +1,6 @@
 #include "cluster/partial_image.hpp"
 
-#include "cluster/half.hpp"
+#include "core/half.hpp"
 
 #include <algorithm>
 #include <bit>

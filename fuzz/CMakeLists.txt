@@ -23,5 +23,5 @@ foreach(name fuzz_header fuzz_cell_h fuzz_fab fuzz_protocol)
 endforeach()
 # fuzz_protocol: the cluster wire codec (issue 6), on top of the common flags above.
 target_sources(fuzz_protocol PRIVATE ${PROJECT_SOURCE_DIR}/cluster/protocol.cpp
-               ${PROJECT_SOURCE_DIR}/cluster/partial_image.cpp ${PROJECT_SOURCE_DIR}/cluster/half.cpp)
+               ${PROJECT_SOURCE_DIR}/cluster/partial_image.cpp)
 target_include_directories(fuzz_protocol PRIVATE ${PROJECT_SOURCE_DIR})

@@ -1,7 +1,7 @@
 // Grid values -> 3D image texels (see volume.hpp).
 #include "vk/volume.hpp"
 
-#include "vk/half.hpp"
+#include "core/half.hpp"
 
 #include <cstring>
 #include <stdexcept>

@@ -4,7 +4,7 @@
 #include "gpu_helpers.hpp"
 
 #include "vk/compute.hpp"
-#include "vk/half.hpp"
+#include "core/half.hpp"
 #include "vk/resources.hpp"
 #include "vk/volume.hpp"
 
@@ -68,7 +68,7 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: half-precision R16_SFLOAT image of a grid pi
     for (int y = piece.lo[1]; y <= piece.hi[1]; ++y)
       for (int x = piece.lo[0]; x <= piece.hi[0]; ++x, ++i) {
         const double v = values[static_cast<std::size_t>(grid.offset({x, y, z}))];
-        const float expected = avk::half_to_float(avk::float_to_half(static_cast<float>(v)));
+        const float expected = amrvr::half_to_float(amrvr::float_to_half(static_cast<float>(v)));
         wrong += got[i] != expected;
         if (std::abs(v) > 1e-2) max_rel = std::max(max_rel, std::abs(static_cast<double>(got[i]) - v) / std::abs(v));
       }

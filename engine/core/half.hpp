@@ -1,12 +1,12 @@
 #pragma once
-// IEEE 754 binary16 conversion for `--volume-precision half` volumes (R16_SFLOAT images), done on
-// the CPU before staging so uploads move half the bytes. Round to nearest even, like the GPU's
-// own float->half conversions; NaN stays NaN, overflow becomes infinity, tiny values become
-// subnormals. No Vulkan here: unit-tested exhaustively on the CPU.
+// IEEE 754 binary16 conversion, written out so nothing depends on compiler support for _Float16:
+// half-precision volumes (R16_SFLOAT images, converted before staging so uploads move half the
+// bytes) and float16 partial images on the cluster wire. Round to nearest even, like the GPU's own
+// float->half conversions; NaN stays NaN, overflow becomes infinity, tiny values become subnormals.
 #include <bit>
 #include <cstdint>
 
-namespace amrvr::vk {
+namespace amrvr {
 
 inline std::uint16_t float_to_half(float value) {
   const std::uint32_t f = std::bit_cast<std::uint32_t>(value);
@@ -47,4 +47,4 @@ inline float half_to_float(std::uint16_t h) {
   return std::bit_cast<float>(sign | ((exp + 112U) << 23U) | (mant << 13U));
 }
 
-} // namespace amrvr::vk
+} // namespace amrvr

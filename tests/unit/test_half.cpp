@@ -1,5 +1,5 @@
 // float <-> half against known bit patterns, round-to-nearest-even ties, and brute force.
-#include "cluster/half.hpp"
+#include "core/half.hpp"
 
 #include <doctest/doctest.h>
 
@@ -9,10 +9,10 @@
 #include <limits>
 #include <random>
 
-using amrvr::cluster::float_to_half;
-using amrvr::cluster::half_to_float;
+using amrvr::float_to_half;
+using amrvr::half_to_float;
 
-TEST_CASE("half: known bit patterns") {
+TEST_CASE("float16: known bit patterns") {
   CHECK(float_to_half(0.0f) == 0x0000);
   CHECK(float_to_half(-0.0f) == 0x8000);
   CHECK(float_to_half(1.0f) == 0x3c00);
@@ -36,7 +36,7 @@ TEST_CASE("half: known bit patterns") {
   CHECK(std::signbit(half_to_float(0x8000)));
 }
 
-TEST_CASE("half: ties round to even, overflow to infinity, underflow to zero") {
+TEST_CASE("float16: ties round to even, overflow to infinity, underflow to zero") {
   CHECK(float_to_half(1.0f + std::ldexp(1.0f, -11)) == 0x3c00);     // tie -> even 0x3c00
   CHECK(float_to_half(1.0f + 3 * std::ldexp(1.0f, -11)) == 0x3c02); // tie -> even 0x3c02
   CHECK(float_to_half(1.0f + std::ldexp(1.0f, -11) + std::ldexp(1.0f, -20)) == 0x3c01);
@@ -52,7 +52,7 @@ TEST_CASE("half: ties round to even, overflow to infinity, underflow to zero") {
   CHECK(float_to_half(std::ldexp(1.0f, -14) - std::ldexp(1.0f, -25)) == 0x0400);
 }
 
-TEST_CASE("half: every half survives a round trip and random floats go to the nearest half") {
+TEST_CASE("float16: every half survives a round trip and random floats go to the nearest half") {
   for (std::uint32_t h = 0; h < 0x10000u; ++h) {
     const auto hh = static_cast<std::uint16_t>(h);
     if ((hh & 0x7c00) == 0x7c00 && (hh & 0x03ff) != 0) continue; // NaN payloads
