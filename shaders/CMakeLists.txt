@@ -1,5 +1,8 @@
 amrvr_add_shaders(amrvr_shaders
   fill_ramp.comp
   sample_volume.comp
+  slice_geometry.comp
+  slice.vert
+  slice.frag
 )
 add_library(amrvr::shaders ALIAS amrvr_shaders)

@@ -10,6 +10,9 @@
 #include "render/cpu_renderer.hpp"
 #include "render/frame.hpp"
 #include "spatial/kd_tree.hpp"
+#ifdef AMRVR_WITH_VULKAN
+#include "vk/slice_renderer.hpp"
+#endif
 
 #include <chrono>
 #include <cmath>
@@ -45,6 +48,10 @@ struct RenderOptions {
   double samples_per_cell = 1.0;
   double reference_length = 0.0;
   std::string renderer = "cpu";
+  std::string target = "rgba16f"; // Vulkan render target format
+  std::string device;             // Vulkan device index or name substring
+  std::string volume_precision = "float";
+  double gpu_memory_budget_mib = 1024.0;
   int threads = 0;
   std::string cpu_integration = "exact";
   int linear_steps = 8;
@@ -82,8 +89,11 @@ render::TfScale parse_scale(const std::string& s) {
 
 void run_render(const RenderOptions& o) {
   if (o.out.empty() && o.raw.empty()) throw DataError("render: give --out IMG.png and/or --raw IMG.npy");
-  if (o.renderer == "vulkan") throw DataError("the Vulkan renderer is not built yet");
-  if (o.renderer != "cpu") throw DataError("--renderer: expected cpu or vulkan, got '" + o.renderer + "'");
+#ifndef AMRVR_WITH_VULKAN
+  if (o.renderer == "vulkan")
+    throw DataError("--renderer vulkan: amrvr was built without Vulkan (configure with -DAMRVR_WITH_VULKAN=ON)");
+#endif
+  if (o.renderer != "cpu" && o.renderer != "vulkan") throw DataError("--renderer: expected cpu or vulkan, got '" + o.renderer + "'");
 
   const auto t0 = std::chrono::steady_clock::now();
   const amr::Hierarchy h = io::open_dataset(o.dataset);
@@ -153,6 +163,43 @@ void run_render(const RenderOptions& o) {
   const auto t2 = std::chrono::steady_clock::now();
   const spatial::KdTree tree = spatial::KdTree::build(h, rf.max_level);
   const auto t3 = std::chrono::steady_clock::now();
+#ifdef AMRVR_WITH_VULKAN
+  if (o.renderer == "vulkan") {
+    const vk::TargetFormat target = vk::parse_target_format(o.target);
+    vk::ContextOptions co;
+    co.device = o.device;
+    vk::Context ctx(co);
+    if (o.volume_precision != "float" && o.volume_precision != "half")
+      throw DataError("--volume-precision: expected float or half, got '" + o.volume_precision + "'");
+    if (!(o.gpu_memory_budget_mib > 0.0))
+      throw DataError("--gpu-memory-budget: expected a positive number of MiB");
+    vk::SliceRenderer slicer(ctx, h,
+                             {.target = target,
+                              .half_volume = o.volume_precision == "half",
+                              .gpu_memory_budget = static_cast<std::uint64_t>(o.gpu_memory_budget_mib * 1048576.0)});
+    vk::SliceRenderStats st;
+    const render::Image image = slicer.render(tree, rf, &st);
+    if (!o.raw.empty())
+      io::write_npy(o.raw, render::to_float32(image),
+                    {static_cast<std::size_t>(image.height), static_cast<std::size_t>(image.width), 4});
+    if (!o.out.empty())
+      io::write_png(o.out, image.width, image.height,
+                    render::to_display_rgba8(image, !rf.desc.tf.has_value(), f.background));
+    if (!o.quiet) {
+      std::printf("%s: %dx%d %s/%s/vulkan %s on %s, field %s, max level %d, %d patches drawn (%d skipped), "
+                  "%llu slices\n",
+                  h.name.c_str(), image.width, image.height, render::to_string(rf.desc.mode),
+                  render::to_string(rf.desc.sampling), vk::to_string(target), ctx.device().name.c_str(),
+                  rf.desc.field.c_str(), rf.max_level, st.patches_drawn, st.patches_skipped,
+                  static_cast<unsigned long long>(st.slices));
+      std::printf("time: open %.3f s, kd-tree %.3f s, upload %.3f s, gpu %.3f s, frame %.3f s; %llu bytes uploaded\n",
+                  std::chrono::duration<double>(t1 - t0).count(), std::chrono::duration<double>(t3 - t2).count(),
+                  st.seconds_upload, st.seconds_gpu, st.seconds_total,
+                  static_cast<unsigned long long>(st.bytes_uploaded));
+    }
+    return;
+  }
+#endif
   const render::CpuRenderResult r = render::render_cpu(h, tree, f, ro);
 
   if (!o.raw.empty())
@@ -213,6 +260,12 @@ void add_render_command(CLI::App& app) {
   cmd->add_option("--reference-length", o->reference_length,
                   "path length TF opacities refer to, world units (default: a level-0 cell)");
   cmd->add_option("--renderer", o->renderer, "cpu or vulkan")->capture_default_str();
+  cmd->add_option("--target", o->target, "Vulkan render target: rgba16f, rgba8 or rgba32f")->capture_default_str();
+  cmd->add_option("--device", o->device, "Vulkan device: index or name substring (default: the best one)");
+  cmd->add_option("--volume-precision", o->volume_precision, "Vulkan grid images: float or half")
+      ->capture_default_str();
+  cmd->add_option("--gpu-memory-budget", o->gpu_memory_budget_mib, "Vulkan grid image budget, MiB")
+      ->capture_default_str();
   cmd->add_option("--threads", o->threads, "CPU renderer threads (0: all cores)")->capture_default_str();
   cmd->add_option("--cpu-integration", o->cpu_integration,
                   "exact (cell segments) or slice (the GPU slicer's samples)")

@@ -21,6 +21,26 @@ AMRVR_CONST kSampleVolumeImageBinding = 0;
 AMRVR_CONST kSampleVolumeOutBinding = 1;
 AMRVR_CONST kSampleVolumeLocalSize = 64;
 
+// Slicer (issue 4). slice_geometry.comp: one invocation per (plane, patch) writes the plane's
+// polygon as kSliceVerticesPerPlane vertices (a fan of 4 triangles, unused ones degenerate) and
+// invocation 0 of each patch its VkDrawIndirectCommand. slice.vert/slice.frag draw them.
+AMRVR_CONST kSliceGeomPatchBinding = 0;
+AMRVR_CONST kSliceGeomVertexBinding = 1;
+AMRVR_CONST kSliceGeomDrawBinding = 2;
+AMRVR_CONST kSliceGeomLocalSize = 64;
+AMRVR_CONST kSliceVerticesPerPlane = 27; // up to 11 corners after frustum clipping
+AMRVR_CONST kSliceMaxClipPlanes = 5;
+AMRVR_CONST kSliceFrameBinding = 0;  // uniform SliceFrame
+AMRVR_CONST kSlicePatchBinding = 1;  // readonly SlicePatch[]
+AMRVR_CONST kSliceVertexBinding = 2; // readonly vec4[]: xyz world minus domain centre, w plane
+AMRVR_CONST kSliceTfBinding = 3;     // transfer function table, an N x 1 x 1 RGBA32F image
+AMRVR_CONST kSliceVolumeBinding = 4; // the patch's grid piece, R32F or R16F
+// Specialization constant ids of slice.frag.
+AMRVR_CONST kSliceSpecMode = 0;      // 0 dvr, 1 emission, 2 mip, 3 coverage (count, length)
+AMRVR_CONST kSliceSpecSampling = 1;  // 0 nearest, 1 linear
+AMRVR_CONST kSliceSpecHasTf = 2;     // 0: raw field (emission, mip)
+AMRVR_CONST kSliceSpecTfLog = 3;     // 1: log10 scale
+
 #ifdef __cplusplus
 struct FillRampPush {
   uint count;
@@ -36,6 +56,51 @@ struct SampleVolumePush {
   uint pad_;
 };
 static_assert(sizeof(SampleVolumePush) == 16);
+// All positions are world coordinates minus the domain centre (float precision stays uniform
+// over the domain). Planes are indexed in FINEST-level units: plane K lies at distance
+// K * fine_delta along forward; a level-L patch draws every ratio(L -> finest)-th of them.
+struct SliceFrame {
+  float clip[16];       // column-major world-minus-centre -> Vulkan clip
+  float origin[4];      // xyz: eye (perspective) or view-plane centre (ortho); w: 1 ortho
+  float forward[4];     // w: fine_delta
+  float right[4];       // w: half_w
+  float up[4];          // w: half_h
+  float target[4];      // width, height, reference length, TF entries
+  float fine_origin[4]; // prob_lo minus centre
+  float fine_inv_dx[4]; // 1 / finest cell size
+  float tf_range[4];    // scaled vmin, scaled vmax, raw vmin, raw vmax
+};
+static_assert(sizeof(SliceFrame) == 192);
+struct SlicePatch {
+  float geom_lo[4];     // slightly enlarged patch box (polygons are conservative)
+  float geom_hi[4];
+  float world_lo[4];    // the patch box (ray segment clipping)
+  float world_hi[4];
+  float own_lo[4];      // patch fine box lo, finest index space
+  float own_hi[4];      // fine box hi + 1
+  float level_inv_dx[4];
+  std::int32_t patch_lo[4]; // patch box, its level's index space (nearest clamps into it)
+  std::int32_t patch_hi[4];
+  std::int32_t grid_lo[4];  // the grid box (linear clamps to it)
+  std::int32_t grid_hi[4];
+  std::int32_t stored_lo[4]; // the image's first texel
+  std::int32_t planes[4];   // first K, plane count, first slot, K step
+};
+static_assert(sizeof(SlicePatch) == 208);
+// Polygons are clipped to the view frustum (widened by a few pixels; a near plane for
+// perspective) before rasterization: vertices near the eye plane would otherwise leave the
+// rasterizer's fixed-point range. Plane i keeps points with dot(p, clip[i].xyz) + clip[i].w >= 0.
+struct SliceGeometryPush {
+  float forward[4];     // w: fine_delta
+  float clip[5][4];
+  uint patch_count;
+  uint clip_count;
+  uint pad_[2];
+};
+static_assert(sizeof(SliceGeometryPush) == 112);
+struct SliceDrawPush {
+  uint patch_index;
+};
 } // namespace amrvr::shader
 #else
 struct FillRampPush {
@@ -49,6 +114,43 @@ struct SampleVolumePush {
   uint ny;
   uint nz;
   uint pad_;
+};
+struct SliceFrame {
+  mat4 clip;
+  vec4 origin;
+  vec4 forward;
+  vec4 right;
+  vec4 up;
+  vec4 target;
+  vec4 fine_origin;
+  vec4 fine_inv_dx;
+  vec4 tf_range;
+};
+struct SlicePatch {
+  vec4 geom_lo;
+  vec4 geom_hi;
+  vec4 world_lo;
+  vec4 world_hi;
+  vec4 own_lo;
+  vec4 own_hi;
+  vec4 level_inv_dx;
+  ivec4 patch_lo;
+  ivec4 patch_hi;
+  ivec4 grid_lo;
+  ivec4 grid_hi;
+  ivec4 stored_lo;
+  ivec4 planes;
+};
+struct SliceGeometryPush {
+  vec4 forward;
+  vec4 clip[5];
+  uint patch_count;
+  uint clip_count;
+  uint pad0_;
+  uint pad1_;
+};
+struct SliceDrawPush {
+  uint patch_index;
 };
 #endif
 

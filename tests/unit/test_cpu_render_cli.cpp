@@ -60,7 +60,7 @@ TEST_CASE("amrvr render: bad options are clear errors") {
     std::string args, message;
   };
   const std::vector<Bad> bad = {
-      {"render preset:small" + png + " --renderer vulkan", "the Vulkan renderer is not built yet"},
+      {"render preset:small" + png + " --renderer opengl", "expected cpu or vulkan"},
       {"render preset:small" + png + " --mode xray", "mode"},
       {"render preset:small" + png + " --sampling cubic", "sampling"},
       {"render preset:small" + png + " --eye 1,2", "--eye"},

@@ -1,0 +1,602 @@
+#include "vk/slice_renderer.hpp"
+
+#include "core/error.hpp"
+#include "render/camera.hpp"
+#include "vk/compute.hpp"
+#include "core/half.hpp"
+#include "vk/raii.hpp"
+#include "vk/residency.hpp"
+#include "vk/resources.hpp"
+
+#include "amrvr/spirv/slice_frag.h"
+#include "amrvr/spirv/slice_geometry_comp.h"
+#include "amrvr/spirv/slice_vert.h"
+#include "shared.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <optional>
+#include <vector>
+
+namespace amrvr::vk {
+
+namespace sh = amrvr::shader;
+using render::operator-;
+using render::operator+;
+using render::operator*;
+using Clock = std::chrono::steady_clock;
+
+TargetFormat parse_target_format(const std::string& s) {
+  if (s == "rgba16f") return TargetFormat::Rgba16f;
+  if (s == "rgba8") return TargetFormat::Rgba8;
+  if (s == "rgba32f") return TargetFormat::Rgba32f;
+  throw DataError("--target: unknown target format '" + s + "' (expected rgba16f, rgba8 or rgba32f)");
+}
+
+const char* to_string(TargetFormat f) {
+  switch (f) {
+  case TargetFormat::Rgba16f: return "rgba16f";
+  case TargetFormat::Rgba8: return "rgba8";
+  case TargetFormat::Rgba32f: return "rgba32f";
+  }
+  return "?";
+}
+
+namespace {
+
+::vk::Format vk_format(TargetFormat f) {
+  switch (f) {
+  case TargetFormat::Rgba16f: return ::vk::Format::eR16G16B16A16Sfloat;
+  case TargetFormat::Rgba8: return ::vk::Format::eR8G8B8A8Unorm;
+  case TargetFormat::Rgba32f: return ::vk::Format::eR32G32B32A32Sfloat;
+  }
+  return ::vk::Format::eR16G16B16A16Sfloat;
+}
+
+std::uint32_t texel_bytes(TargetFormat f) {
+  switch (f) {
+  case TargetFormat::Rgba16f: return 8;
+  case TargetFormat::Rgba8: return 4;
+  case TargetFormat::Rgba32f: return 16;
+  }
+  return 8;
+}
+
+void put(float (&dst)[4], const render::Vec3& v, double w) {
+  dst[0] = static_cast<float>(v[0]);
+  dst[1] = static_cast<float>(v[1]);
+  dst[2] = static_cast<float>(v[2]);
+  dst[3] = static_cast<float>(w);
+}
+
+void put_int(std::int32_t (&dst)[4], const amr::IntVect& v) {
+  dst[0] = v[0];
+  dst[1] = v[1];
+  dst[2] = v[2];
+  dst[3] = 0;
+}
+
+::vk::raii::ShaderModule make_module(const ContextImpl& c, std::span<const std::uint32_t> spirv) {
+  return ::vk::raii::ShaderModule(c.device, ::vk::ShaderModuleCreateInfo{{}, spirv.size_bytes(), spirv.data()});
+}
+
+// A 2D colour attachment that can be copied out.
+struct RenderTarget {
+  RenderTarget(Context& ctx, TargetFormat format, std::uint32_t w, std::uint32_t h)
+      : ctx_(&ctx.impl()), width(w), height(h) {
+    const ::vk::ImageCreateInfo ci{{},
+                                   ::vk::ImageType::e2D,
+                                   vk_format(format),
+                                   ::vk::Extent3D{w, h, 1},
+                                   1,
+                                   1,
+                                   ::vk::SampleCountFlagBits::e1,
+                                   ::vk::ImageTiling::eOptimal,
+                                   ::vk::ImageUsageFlagBits::eColorAttachment | ::vk::ImageUsageFlagBits::eTransferSrc,
+                                   ::vk::SharingMode::eExclusive,
+                                   {},
+                                   ::vk::ImageLayout::eUndefined};
+    image = ::vk::raii::Image(ctx_->device, ci);
+    allocation = ctx_->memory->allocate(image.getMemoryRequirements(), MemoryUsage::GpuOnly, ResourceKind::Optimal,
+                                        "slice render target");
+    image.bindMemory(allocation.memory(), allocation.offset);
+    view = ::vk::raii::ImageView(ctx_->device,
+                                 ::vk::ImageViewCreateInfo{{},
+                                                           *image,
+                                                           ::vk::ImageViewType::e2D,
+                                                           vk_format(format),
+                                                           {},
+                                                           {::vk::ImageAspectFlagBits::eColor, 0, 1, 0, 1}});
+    ctx_->set_debug_name(*image, "slice render target");
+  }
+  ~RenderTarget() {
+    view.clear();
+    image.clear();
+    if (allocation) ctx_->memory->free(allocation);
+  }
+  RenderTarget(const RenderTarget&) = delete;
+  RenderTarget& operator=(const RenderTarget&) = delete;
+
+  ContextImpl* ctx_;
+  std::uint32_t width, height;
+  ::vk::raii::Image image{nullptr};
+  Allocation allocation;
+  ::vk::raii::ImageView view{nullptr};
+};
+
+} // namespace
+
+struct SliceRenderer::Impl {
+  Impl(Context& c, const amr::Hierarchy& hier, SliceRendererOptions o)
+      : ctx(c), h(hier), opt(o),
+        geometry(c, ComputePipelineDesc{.spirv = amrvr_spv_slice_geometry_comp,
+                                        .bindings = {BindingType::StorageBuffer, BindingType::StorageBuffer,
+                                                     BindingType::StorageBuffer},
+                                        .push_constant_bytes = sizeof(sh::SliceGeometryPush),
+                                        .name = "slice_geometry"}) {
+    static_assert(sh::kSliceGeomPatchBinding == 0 && sh::kSliceGeomVertexBinding == 1 &&
+                  sh::kSliceGeomDrawBinding == 2);
+    auto& ci = ctx.impl();
+    sampler = ::vk::raii::Sampler(
+        ci.device, ::vk::SamplerCreateInfo{{},
+                                           ::vk::Filter::eNearest,
+                                           ::vk::Filter::eNearest,
+                                           ::vk::SamplerMipmapMode::eNearest,
+                                           ::vk::SamplerAddressMode::eClampToEdge,
+                                           ::vk::SamplerAddressMode::eClampToEdge,
+                                           ::vk::SamplerAddressMode::eClampToEdge});
+    using SS = ::vk::ShaderStageFlagBits;
+    const std::array<::vk::DescriptorSetLayoutBinding, 5> b{
+        ::vk::DescriptorSetLayoutBinding{sh::kSliceFrameBinding, ::vk::DescriptorType::eUniformBuffer, 1,
+                                         SS::eVertex | SS::eFragment},
+        ::vk::DescriptorSetLayoutBinding{sh::kSlicePatchBinding, ::vk::DescriptorType::eStorageBuffer, 1,
+                                         SS::eFragment},
+        ::vk::DescriptorSetLayoutBinding{sh::kSliceVertexBinding, ::vk::DescriptorType::eStorageBuffer, 1,
+                                         SS::eVertex},
+        ::vk::DescriptorSetLayoutBinding{sh::kSliceTfBinding, ::vk::DescriptorType::eCombinedImageSampler, 1,
+                                         SS::eFragment},
+        ::vk::DescriptorSetLayoutBinding{sh::kSliceVolumeBinding, ::vk::DescriptorType::eCombinedImageSampler, 1,
+                                         SS::eFragment}};
+    set_layout = ::vk::raii::DescriptorSetLayout(ci.device, ::vk::DescriptorSetLayoutCreateInfo{{}, b});
+    const ::vk::PushConstantRange range{SS::eFragment, 0, sizeof(sh::SliceDrawPush)};
+    layout = ::vk::raii::PipelineLayout(ci.device, ::vk::PipelineLayoutCreateInfo{{}, *set_layout, range});
+    vert = make_module(ci, amrvr_spv_slice_vert);
+    frag = make_module(ci, amrvr_spv_slice_frag);
+    // An empty transfer function table for raw-field frames (the binding must hold an image).
+    dummy_tf = Image3D(ctx, Image3DDesc{.width = 1, .format = ::vk::Format::eR32G32B32A32Sfloat, .name = "empty tf"});
+    StagingUploader up(ctx, 1U << 16U);
+    const std::array<float, 4> zero{0, 0, 0, 0};
+    up.upload(dummy_tf, std::as_bytes(std::span(zero)));
+    up.flush();
+  }
+
+  ::vk::Pipeline pipeline(int mode, render::Sampling sampling, bool has_tf, bool tf_log) {
+    const int key = mode * 1000 + (sampling == render::Sampling::Linear ? 100 : 0) + (has_tf ? 10 : 0) +
+                    (tf_log ? 1 : 0);
+    auto it = pipelines.find(key);
+    if (it != pipelines.end()) return **it->second;
+    auto& ci = ctx.impl();
+    const std::array<std::int32_t, 4> spec_values{mode, sampling == render::Sampling::Linear ? 1 : 0, has_tf ? 1 : 0,
+                                                  tf_log ? 1 : 0};
+    std::array<::vk::SpecializationMapEntry, 4> entries;
+    for (std::uint32_t i = 0; i < 4; ++i) entries[i] = ::vk::SpecializationMapEntry(i, i * 4U, 4);
+    const ::vk::SpecializationInfo spec(4, entries.data(), sizeof spec_values, spec_values.data());
+    const std::array<::vk::PipelineShaderStageCreateInfo, 2> stages{
+        ::vk::PipelineShaderStageCreateInfo{{}, ::vk::ShaderStageFlagBits::eVertex, *vert, "main"},
+        ::vk::PipelineShaderStageCreateInfo{{}, ::vk::ShaderStageFlagBits::eFragment, *frag, "main", &spec}};
+    const ::vk::PipelineVertexInputStateCreateInfo vertex_input{};
+    const ::vk::PipelineInputAssemblyStateCreateInfo assembly{{}, ::vk::PrimitiveTopology::eTriangleList};
+    const ::vk::PipelineViewportStateCreateInfo viewport{{}, 1, nullptr, 1, nullptr};
+    ::vk::PipelineRasterizationStateCreateInfo raster{};
+    raster.setPolygonMode(::vk::PolygonMode::eFill).setCullMode(::vk::CullModeFlagBits::eNone).setLineWidth(1.0F);
+    const ::vk::PipelineMultisampleStateCreateInfo multisample{};
+    ::vk::PipelineColorBlendAttachmentState blend{};
+    blend.setBlendEnable(VK_TRUE).setColorWriteMask(
+        ::vk::ColorComponentFlagBits::eR | ::vk::ColorComponentFlagBits::eG | ::vk::ColorComponentFlagBits::eB |
+        ::vk::ColorComponentFlagBits::eA);
+    using BF = ::vk::BlendFactor;
+    if (mode == 0) { // premultiplied over, back to front
+      blend.setSrcColorBlendFactor(BF::eOne).setDstColorBlendFactor(BF::eOneMinusSrcAlpha);
+      blend.setSrcAlphaBlendFactor(BF::eOne).setDstAlphaBlendFactor(BF::eOneMinusSrcAlpha);
+    } else if (mode == 2) {
+      blend.setColorBlendOp(::vk::BlendOp::eMax).setAlphaBlendOp(::vk::BlendOp::eMax);
+      blend.setSrcColorBlendFactor(BF::eOne).setDstColorBlendFactor(BF::eOne);
+      blend.setSrcAlphaBlendFactor(BF::eOne).setDstAlphaBlendFactor(BF::eOne);
+    } else { // emission, coverage: additive
+      blend.setSrcColorBlendFactor(BF::eOne).setDstColorBlendFactor(BF::eOne);
+      blend.setSrcAlphaBlendFactor(BF::eOne).setDstAlphaBlendFactor(BF::eOne);
+    }
+    const ::vk::PipelineColorBlendStateCreateInfo blending{{}, VK_FALSE, ::vk::LogicOp::eCopy, blend};
+    const std::array<::vk::DynamicState, 2> dyn{::vk::DynamicState::eViewport, ::vk::DynamicState::eScissor};
+    const ::vk::PipelineDynamicStateCreateInfo dynamic{{}, dyn};
+    const ::vk::Format color_format = vk_format(opt.target);
+    const ::vk::PipelineRenderingCreateInfo rendering{0, color_format};
+    ::vk::GraphicsPipelineCreateInfo gp{{}, stages, &vertex_input, &assembly, nullptr, &viewport, &raster,
+                                        &multisample, nullptr, &blending, &dynamic, *layout};
+    gp.setPNext(&rendering);
+    auto p = std::make_unique<::vk::raii::Pipeline>(ci.device, nullptr, gp);
+    const ::vk::Pipeline handle = **p;
+    pipelines.emplace(key, std::move(p));
+    return handle;
+  }
+
+  Context& ctx;
+  const amr::Hierarchy& h;
+  SliceRendererOptions opt;
+  ComputePipeline geometry;
+  ::vk::raii::Sampler sampler{nullptr};
+  ::vk::raii::DescriptorSetLayout set_layout{nullptr};
+  ::vk::raii::PipelineLayout layout{nullptr};
+  ::vk::raii::ShaderModule vert{nullptr};
+  ::vk::raii::ShaderModule frag{nullptr};
+  std::map<int, std::unique_ptr<::vk::raii::Pipeline>> pipelines;
+  Image3D dummy_tf;
+  std::unique_ptr<GridResidency> residency;
+  int residency_component = -1;
+};
+
+SliceRenderer::SliceRenderer(Context& ctx, const amr::Hierarchy& h, SliceRendererOptions options)
+    : impl_(std::make_unique<Impl>(ctx, h, options)) {}
+
+SliceRenderer::~SliceRenderer() = default;
+
+render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
+                                    SliceRenderStats* stats_out) {
+  Impl& m = *impl_;
+  auto& ci = m.ctx.impl();
+  const auto t_start = Clock::now();
+  SliceRenderStats stats;
+  const auto& desc = frame.desc;
+  const render::CameraFrame cam(*desc.camera, desc.width, desc.height);
+  const render::SlicePlanes planes = render::slice_planes(m.h, cam, desc.samples_per_cell);
+  const int fine = tree.max_level();
+  AMRVR_ASSERT(fine <= frame.max_level && fine < static_cast<int>(planes.spacing.size()));
+  const render::Vec3 centre = planes.reference_point;
+  const render::Vec3 f = planes.normal;
+  const double fine_delta = planes.spacing[static_cast<std::size_t>(fine)];
+  const render::TransferFunction* tf = desc.tf ? &*desc.tf : nullptr;
+  const bool has_tf = tf != nullptr && !tf->empty();
+
+  if (!m.residency || m.residency_component != frame.component) {
+    m.residency.reset();
+    m.residency = std::make_unique<GridResidency>(
+        m.ctx, m.h, frame.component, m.opt.half_volume ? VolumePrecision::Float16 : VolumePrecision::Float32,
+        m.opt.gpu_memory_budget);
+    m.residency_component = frame.component;
+  }
+
+  // Patches back to front, invisible ones skipped the same way as the CPU renderer does.
+  const auto order = desc.camera->projection == render::Projection::Perspective
+                         ? tree.back_to_front(desc.camera->eye)
+                         : tree.back_to_front_ortho(f);
+  const auto& patches = tree.patches();
+  const render::Vec3 fine_dx = m.h.cell_size(fine);
+  const render::Vec3 fine_origin = m.h.prob_lo - centre;
+  const render::Vec3 eye_rel = cam.origin() - centre;
+  const bool ortho = desc.camera->projection == render::Projection::Orthographic;
+  std::vector<sh::SlicePatch> gpu_patches;
+  std::vector<const Image3D*> images;
+  std::uint32_t slots = 0;
+  std::uint32_t max_count = 0;
+  m.residency->begin_frame();
+  const auto t_upload = Clock::now();
+  for (const int pi : order) {
+    const spatial::Patch& patch = patches[static_cast<std::size_t>(pi)];
+    const amr::Grid& grid = m.h.grid(patch.grid);
+    const auto comp = static_cast<std::size_t>(frame.component);
+    if (has_tf && comp < grid.ranges.size() && !(tf->max_opacity_in(grid.ranges[comp].min, grid.ranges[comp].max) > 0.0)) {
+      ++stats.patches_skipped;
+      continue;
+    }
+    const auto& pieces = m.residency->acquire(patch.grid);
+    if (pieces.size() != 1)
+      throw std::runtime_error("slice renderer: grid " + std::to_string(patch.grid.index) + " of level " +
+                               std::to_string(patch.grid.level) + " is split into " +
+                               std::to_string(pieces.size()) + " images; split grids are not supported yet");
+    const int level = patch.grid.level;
+    const int step = m.h.ratio_between(level, fine);
+    const render::Vec3 dx = m.h.cell_size(level);
+    sh::SlicePatch sp{};
+    render::Vec3 wlo{}, whi{};
+    for (int a = 0; a < 3; ++a) {
+      const auto ua = static_cast<std::size_t>(a);
+      wlo[ua] = fine_origin[ua] + patch.fine_box.lo[ua] * fine_dx[ua];
+      whi[ua] = fine_origin[ua] + (patch.fine_box.hi[ua] + 1) * fine_dx[ua];
+    }
+    // Polygons grow by a margin larger than any rasterization or float error (a tenth of a cell,
+    // at least a twentieth of a pixel's footprint at the patch's far side: ~13 units of the usual
+    // 8-bit subpixel grid), so every pixel centre the patch owns is covered; slice.frag throws
+    // away what it does not own. More margin is overdraw: every extra fragment is discarded.
+    double far_dist = 0.0;
+    for (int c = 0; c < 8; ++c) {
+      const render::Vec3 p{(c & 1) != 0 ? whi[0] : wlo[0], (c & 2) != 0 ? whi[1] : wlo[1],
+                           (c & 4) != 0 ? whi[2] : wlo[2]};
+      far_dist = std::max(far_dist, std::abs(render::dot(p - eye_rel, f)));
+    }
+    const double pixel = desc.camera->projection == render::Projection::Perspective
+                             ? 2.0 * far_dist * cam.half_h() / desc.height
+                             : 2.0 * cam.half_h() / desc.height;
+    // Near the eye, vertices close to w = 0 would leave the rasterizer's guard band: the margin
+    // never brings the box closer to the eye than half its distance.
+    double eye_gap = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const auto ua = static_cast<std::size_t>(a);
+      eye_gap = std::max({eye_gap, wlo[ua] - eye_rel[ua], eye_rel[ua] - whi[ua]});
+    }
+    const double cell_margin = 0.1 * std::min({dx[0], dx[1], dx[2]});
+    double margin = std::max(cell_margin, 0.05 * pixel);
+    if (desc.camera->projection == render::Projection::Perspective)
+      margin = std::max(cell_margin, std::min(margin, 0.5 * eye_gap));
+    const render::Vec3 glo{wlo[0] - margin, wlo[1] - margin, wlo[2] - margin};
+    const render::Vec3 ghi{whi[0] + margin, whi[1] + margin, whi[2] + margin};
+    double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
+    for (int c = 0; c < 8; ++c) {
+      const render::Vec3 p{(c & 1) != 0 ? ghi[0] : glo[0], (c & 2) != 0 ? ghi[1] : glo[1],
+                           (c & 4) != 0 ? ghi[2] : glo[2]};
+      dmin = std::min(dmin, render::dot(p, f));
+      dmax = std::max(dmax, render::dot(p, f));
+    }
+    const double delta_level = fine_delta * step;
+    const double k_lo = std::ceil(dmin / delta_level), k_hi = std::floor(dmax / delta_level);
+    const auto count = static_cast<std::uint32_t>(std::max(0.0, k_hi - k_lo + 1.0));
+    put(sp.geom_lo, glo, 0.0);
+    put(sp.geom_hi, ghi, 0.0);
+    put(sp.world_lo, wlo, 0.0);
+    put(sp.world_hi, whi, 0.0);
+    const amr::IntVect& flo = patch.fine_box.lo;
+    const amr::IntVect& fhi = patch.fine_box.hi;
+    put(sp.own_lo, render::Vec3{double(flo[0]), double(flo[1]), double(flo[2])}, 0.0);
+    put(sp.own_hi, render::Vec3{double(fhi[0] + 1), double(fhi[1] + 1), double(fhi[2] + 1)}, 0.0);
+    put(sp.level_inv_dx, render::Vec3{1.0 / dx[0], 1.0 / dx[1], 1.0 / dx[2]}, 0.0);
+    put_int(sp.patch_lo, patch.box.lo);
+    put_int(sp.patch_hi, patch.box.hi);
+    put_int(sp.grid_lo, grid.box.lo);
+    put_int(sp.grid_hi, grid.box.hi);
+    put_int(sp.stored_lo, pieces.front().piece.stored.lo);
+    sp.planes[0] = static_cast<std::int32_t>(k_lo) * step;
+    sp.planes[1] = static_cast<std::int32_t>(count);
+    sp.planes[2] = static_cast<std::int32_t>(slots);
+    sp.planes[3] = step;
+    slots += count;
+    max_count = std::max(max_count, count);
+    gpu_patches.push_back(sp);
+    images.push_back(&pieces.front().image);
+  }
+  m.residency->flush();
+  stats.seconds_upload = std::chrono::duration<double>(Clock::now() - t_upload).count();
+  stats.patches_drawn = static_cast<int>(gpu_patches.size());
+  stats.slices = slots;
+
+  // Frame uniforms.
+  sh::SliceFrame fr{};
+  double near_d = 0.0, far_d = 0.0;
+  {
+    // Near/far from the domain corners along forward (no depth buffer: they only bound clipping).
+    const render::Vec3 lo = m.h.prob_lo, hi = m.h.prob_hi;
+    double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
+    const render::Vec3 o = cam.origin();
+    for (int c = 0; c < 8; ++c) {
+      const render::Vec3 p{(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1], (c & 4) != 0 ? hi[2] : lo[2]};
+      const double d = render::dot(p - o, f);
+      dmin = std::min(dmin, d);
+      dmax = std::max(dmax, d);
+    }
+    const double extent = std::max(dmax - dmin, 1e-30);
+    if (desc.camera->projection == render::Projection::Perspective) {
+      far_d = std::max(dmax, 0.0) + 0.01 * extent + 1e-30;
+      near_d = far_d * 1e-6;
+    } else {
+      near_d = dmin - 0.01 * extent;
+      far_d = dmax + 0.01 * extent;
+    }
+    render::Mat4 translate{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, centre[0], centre[1], centre[2], 1};
+    const render::Mat4 clip = render::multiply(cam.world_to_clip(near_d, far_d), translate);
+    // Constant NDC depth 0.5: with no depth buffer, depth only decides clipping, and a far plane
+    // at 1 - near/w from 1 would clip distant slices by rounding. The compute shader already
+    // clipped every polygon to the frustum (near plane included), so nothing is clipped here.
+    render::Mat4 flat = clip;
+    for (std::size_t col = 0; col < 4; ++col) flat[col * 4 + 2] = 0.5 * clip[col * 4 + 3];
+    for (std::size_t i = 0; i < 16; ++i) fr.clip[i] = static_cast<float>(flat[i]);
+  }
+  put(fr.origin, cam.origin() - centre, ortho ? 1.0 : 0.0);
+  put(fr.forward, f, fine_delta);
+  put(fr.right, cam.right(), cam.half_w());
+  put(fr.up, cam.true_up(), cam.half_h());
+  put(fr.fine_origin, fine_origin, 0.0);
+  put(fr.fine_inv_dx, render::Vec3{1.0 / fine_dx[0], 1.0 / fine_dx[1], 1.0 / fine_dx[2]}, 0.0);
+  fr.target[0] = static_cast<float>(desc.width);
+  fr.target[1] = static_cast<float>(desc.height);
+  fr.target[2] = static_cast<float>(desc.reference_length);
+  fr.target[3] = has_tf ? static_cast<float>(tf->entries()) : 1.0F;
+  bool tf_log = false;
+  if (has_tf) {
+    tf_log = tf->scale() == render::TfScale::Log;
+    const double lmin = tf_log ? std::log10(tf->vmin()) : tf->vmin();
+    const double lmax = tf_log ? std::log10(tf->vmax()) : tf->vmax();
+    fr.tf_range[0] = static_cast<float>(lmin);
+    fr.tf_range[1] = static_cast<float>(lmax);
+    fr.tf_range[2] = static_cast<float>(tf->vmin());
+    fr.tf_range[3] = static_cast<float>(tf->vmax());
+  }
+
+  // Buffers of this frame.
+  using BU = ::vk::BufferUsageFlagBits;
+  Buffer frame_buf(m.ctx, sizeof(sh::SliceFrame), BU::eUniformBuffer, MemoryUsage::Upload, "slice frame");
+  std::memcpy(frame_buf.mapped(), &fr, sizeof fr);
+  const std::size_t n_patches = gpu_patches.size();
+  Buffer patch_buf(m.ctx, std::max<std::size_t>(1, n_patches) * sizeof(sh::SlicePatch), BU::eStorageBuffer,
+                   MemoryUsage::Upload, "slice patches");
+  if (n_patches > 0) std::memcpy(patch_buf.mapped(), gpu_patches.data(), n_patches * sizeof(sh::SlicePatch));
+  Buffer vertex_buf(m.ctx, std::max<std::uint64_t>(1, slots) * sh::kSliceVerticesPerPlane * 16, BU::eStorageBuffer,
+                    MemoryUsage::GpuOnly, "slice vertices");
+  Buffer draw_buf(m.ctx, std::max<std::size_t>(1, n_patches) * 16, BU::eStorageBuffer | BU::eIndirectBuffer,
+                  MemoryUsage::GpuOnly, "slice draws");
+  const std::uint32_t w = static_cast<std::uint32_t>(desc.width), hgt = static_cast<std::uint32_t>(desc.height);
+  RenderTarget target(m.ctx, m.opt.target, w, hgt);
+  const std::uint32_t tb = texel_bytes(m.opt.target);
+  Buffer readback(m.ctx, std::uint64_t{w} * hgt * tb, BU::eTransferDst, MemoryUsage::Readback, "slice readback");
+
+  // Transfer function table as an N x 1 x 1 RGBA32F image.
+  Image3D tf_image;
+  if (has_tf) {
+    const auto& table = tf->table();
+    std::vector<float> texels;
+    texels.reserve(table.size() * 4);
+    for (const auto& e : table)
+      for (const double c : e) texels.push_back(static_cast<float>(c));
+    tf_image = Image3D(m.ctx, Image3DDesc{.width = static_cast<std::uint32_t>(table.size()),
+                                          .format = ::vk::Format::eR32G32B32A32Sfloat,
+                                          .name = "transfer function"});
+    StagingUploader up(m.ctx, std::max<std::uint64_t>(1U << 16U, texels.size() * 4 + 256));
+    up.upload(tf_image, std::as_bytes(std::span(texels)));
+    up.flush();
+  }
+  const Image3D& tf_bound = has_tf ? tf_image : m.dummy_tf;
+
+  // One descriptor set per drawn patch (they differ in the grid image only).
+  const auto n_sets = static_cast<std::uint32_t>(std::max<std::size_t>(1, n_patches));
+  const std::array<::vk::DescriptorPoolSize, 3> sizes{
+      ::vk::DescriptorPoolSize{::vk::DescriptorType::eUniformBuffer, n_sets},
+      ::vk::DescriptorPoolSize{::vk::DescriptorType::eStorageBuffer, 2 * n_sets},
+      ::vk::DescriptorPoolSize{::vk::DescriptorType::eCombinedImageSampler, 2 * n_sets}};
+  ::vk::raii::DescriptorPool pool(ci.device, ::vk::DescriptorPoolCreateInfo{{}, n_sets, sizes});
+  std::vector<::vk::DescriptorSetLayout> layouts(n_patches, *m.set_layout);
+  std::vector<::vk::DescriptorSet> sets;
+  if (n_patches > 0) {
+    const ::vk::DescriptorSetAllocateInfo ai{*pool, layouts};
+    sets = (*ci.device).allocateDescriptorSets(ai);
+    const ::vk::DescriptorBufferInfo fb{frame_buf.handle(), 0, VK_WHOLE_SIZE};
+    const ::vk::DescriptorBufferInfo pb{patch_buf.handle(), 0, VK_WHOLE_SIZE};
+    const ::vk::DescriptorBufferInfo vb{vertex_buf.handle(), 0, VK_WHOLE_SIZE};
+    const ::vk::DescriptorImageInfo ti{*m.sampler, tf_bound.view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
+    std::vector<::vk::DescriptorImageInfo> vis(n_patches);
+    std::vector<::vk::WriteDescriptorSet> writes;
+    writes.reserve(n_patches * 5);
+    for (std::size_t i = 0; i < n_patches; ++i) {
+      vis[i] = ::vk::DescriptorImageInfo{*m.sampler, images[i]->view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
+      writes.emplace_back(sets[i], sh::kSliceFrameBinding, 0, 1, ::vk::DescriptorType::eUniformBuffer, nullptr, &fb);
+      writes.emplace_back(sets[i], sh::kSlicePatchBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &pb);
+      writes.emplace_back(sets[i], sh::kSliceVertexBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &vb);
+      writes.emplace_back(sets[i], sh::kSliceTfBinding, 0, 1, ::vk::DescriptorType::eCombinedImageSampler, &ti);
+      writes.emplace_back(sets[i], sh::kSliceVolumeBinding, 0, 1, ::vk::DescriptorType::eCombinedImageSampler,
+                          &vis[i]);
+    }
+    ci.device.updateDescriptorSets(writes, {});
+  }
+  const int mode = m.opt.coverage ? 3
+                   : desc.mode == render::RenderMode::Dvr      ? 0
+                   : desc.mode == render::RenderMode::Emission ? 1
+                                                               : 2;
+  const ::vk::Pipeline pipe = m.pipeline(mode, desc.sampling, has_tf, tf_log);
+
+  const auto t_gpu = Clock::now();
+  submit_one_shot(
+      m.ctx,
+      [&](::vk::CommandBuffer cmd) {
+        if (n_patches > 0) {
+          sh::SliceGeometryPush gp{};
+          put(gp.forward, f, fine_delta);
+          gp.patch_count = static_cast<std::uint32_t>(n_patches);
+          // Frustum widened by 4 pixels on every side.
+          const double mw = 1.0 + 8.0 / desc.width, mh = 1.0 + 8.0 / desc.height;
+          const render::Vec3 r = cam.right(), u = cam.true_up();
+          std::vector<std::pair<render::Vec3, double>> clips;
+          if (!ortho) {
+            for (const auto& nrm : {r + (mw * cam.half_w()) * f, (mw * cam.half_w()) * f - r,
+                                    u + (mh * cam.half_h()) * f, (mh * cam.half_h()) * f - u})
+              clips.emplace_back(nrm, -render::dot(eye_rel, nrm));
+            clips.emplace_back(f, -render::dot(eye_rel, f) - 2.0 * near_d);
+          } else {
+            clips.emplace_back(r, -render::dot(eye_rel, r) + mw * cam.half_w());
+            clips.emplace_back(-1.0 * r, render::dot(eye_rel, r) + mw * cam.half_w());
+            clips.emplace_back(u, -render::dot(eye_rel, u) + mh * cam.half_h());
+            clips.emplace_back(-1.0 * u, render::dot(eye_rel, u) + mh * cam.half_h());
+          }
+          for (std::size_t i = 0; i < clips.size(); ++i) put(gp.clip[i], clips[i].first, clips[i].second);
+          gp.clip_count = static_cast<std::uint32_t>(clips.size());
+          const std::uint32_t gx = std::max<std::uint32_t>(1, (max_count + sh::kSliceGeomLocalSize - 1) /
+                                                                  sh::kSliceGeomLocalSize);
+          const auto np = static_cast<std::uint32_t>(n_patches);
+          const std::uint32_t gy = std::min<std::uint32_t>(np, 65535U);
+          const std::uint32_t gz = (np + gy - 1) / gy;
+          m.geometry.record(cmd, {&patch_buf, &vertex_buf, &draw_buf}, push_bytes(gp), {gx, gy, gz});
+          const ::vk::MemoryBarrier2 mb{::vk::PipelineStageFlagBits2::eComputeShader,
+                                        ::vk::AccessFlagBits2::eShaderStorageWrite,
+                                        ::vk::PipelineStageFlagBits2::eDrawIndirect |
+                                            ::vk::PipelineStageFlagBits2::eVertexShader,
+                                        ::vk::AccessFlagBits2::eIndirectCommandRead |
+                                            ::vk::AccessFlagBits2::eShaderStorageRead};
+          cmd.pipelineBarrier2(::vk::DependencyInfo{{}, mb});
+        }
+        transition(cmd, *target.image, ::vk::ImageLayout::eUndefined, ::vk::ImageLayout::eColorAttachmentOptimal,
+                   ::vk::PipelineStageFlagBits2::eTopOfPipe, {},
+                   ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+                   ::vk::AccessFlagBits2::eColorAttachmentWrite | ::vk::AccessFlagBits2::eColorAttachmentRead);
+        const ::vk::ClearValue clear{::vk::ClearColorValue{std::array<float, 4>{0, 0, 0, 0}}};
+        const ::vk::RenderingAttachmentInfo color{*target.view,
+                                                  ::vk::ImageLayout::eColorAttachmentOptimal,
+                                                  ::vk::ResolveModeFlagBits::eNone,
+                                                  {},
+                                                  ::vk::ImageLayout::eUndefined,
+                                                  ::vk::AttachmentLoadOp::eClear,
+                                                  ::vk::AttachmentStoreOp::eStore,
+                                                  clear};
+        const ::vk::Rect2D area{{0, 0}, {w, hgt}};
+        cmd.beginRendering(::vk::RenderingInfo{{}, area, 1, 0, color});
+        if (n_patches > 0) {
+          cmd.bindPipeline(::vk::PipelineBindPoint::eGraphics, pipe);
+          cmd.setViewport(0, ::vk::Viewport{0, 0, static_cast<float>(w), static_cast<float>(hgt), 0, 1});
+          cmd.setScissor(0, area);
+          for (std::size_t i = 0; i < n_patches; ++i) {
+            cmd.bindDescriptorSets(::vk::PipelineBindPoint::eGraphics, *m.layout, 0, sets[i], {});
+            const sh::SliceDrawPush push{static_cast<std::uint32_t>(i)};
+            cmd.pushConstants(*m.layout, ::vk::ShaderStageFlagBits::eFragment, 0, sizeof push, &push);
+            cmd.drawIndirect(draw_buf.handle(), i * 16, 1, 16);
+          }
+        }
+        cmd.endRendering();
+        transition(cmd, *target.image, ::vk::ImageLayout::eColorAttachmentOptimal,
+                   ::vk::ImageLayout::eTransferSrcOptimal, ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+                   ::vk::AccessFlagBits2::eColorAttachmentWrite, ::vk::PipelineStageFlagBits2::eCopy,
+                   ::vk::AccessFlagBits2::eTransferRead);
+        const ::vk::BufferImageCopy region{0, 0, 0, {::vk::ImageAspectFlagBits::eColor, 0, 0, 1}, {0, 0, 0},
+                                           {w, hgt, 1}};
+        cmd.copyImageToBuffer(*target.image, ::vk::ImageLayout::eTransferSrcOptimal, readback.handle(), region);
+        const ::vk::MemoryBarrier2 hb{::vk::PipelineStageFlagBits2::eCopy, ::vk::AccessFlagBits2::eTransferWrite,
+                                      ::vk::PipelineStageFlagBits2::eHost, ::vk::AccessFlagBits2::eHostRead};
+        cmd.pipelineBarrier2(::vk::DependencyInfo{{}, hb});
+      },
+      "slice render");
+  stats.seconds_gpu = std::chrono::duration<double>(Clock::now() - t_gpu).count();
+
+  render::Image out;
+  out.width = desc.width;
+  out.height = desc.height;
+  const std::size_t n = std::size_t{w} * hgt * 4;
+  out.rgba.resize(n);
+  const std::byte* src = readback.mapped();
+  if (m.opt.target == TargetFormat::Rgba32f) {
+    std::vector<float> v(n);
+    std::memcpy(v.data(), src, n * 4);
+    for (std::size_t i = 0; i < n; ++i) out.rgba[i] = v[i];
+  } else if (m.opt.target == TargetFormat::Rgba16f) {
+    std::vector<std::uint16_t> v(n);
+    std::memcpy(v.data(), src, n * 2);
+    for (std::size_t i = 0; i < n; ++i) out.rgba[i] = half_to_float(v[i]);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) out.rgba[i] = static_cast<double>(std::to_integer<unsigned>(src[i])) / 255.0;
+  }
+  const auto rs = m.residency->stats();
+  stats.bytes_uploaded = rs.bytes_uploaded;
+  stats.bytes_resident = rs.resident_bytes;
+  stats.seconds_total = std::chrono::duration<double>(Clock::now() - t_start).count();
+  if (stats_out != nullptr) *stats_out = stats;
+  return out;
+}
+
+} // namespace amrvr::vk

@@ -1,0 +1,164 @@
+#version 450
+// One slice fragment (issue 4). The fragment's point on its plane is recomputed from
+// gl_FragCoord with the same float operations on the same uniforms for every patch, and the patch
+// keeps it only if it owns the point by the half-open rule own_lo <= f < own_hi in finest index
+// space: each (pixel, plane) point has exactly one owner, whatever the (conservative) polygons
+// cover. `precise` keeps the compiler from contracting these operations differently per pipeline.
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+
+layout(constant_id = kSliceSpecMode) const int kMode = 0;
+layout(constant_id = kSliceSpecSampling) const int kSampling = 0;
+layout(constant_id = kSliceSpecHasTf) const int kHasTf = 1;
+layout(constant_id = kSliceSpecTfLog) const int kTfLog = 0;
+
+layout(std140, binding = kSliceFrameBinding) uniform Frame { SliceFrame fr; };
+layout(std430, binding = kSlicePatchBinding) readonly buffer Patches { SlicePatch patches[]; };
+layout(binding = kSliceTfBinding) uniform sampler3D tf_table;
+layout(binding = kSliceVolumeBinding) uniform sampler3D volume;
+layout(push_constant) uniform Push { SliceDrawPush pc; };
+
+layout(location = 0) flat in int plane;
+layout(location = 0) out vec4 color;
+
+float value_at(ivec3 cell, SlicePatch P) { return texelFetch(volume, cell - P.stored_lo.xyz, 0).r; }
+
+// log1p and expm1 accurate near 0 (Goldberg's trick; GLSL has neither).
+float log1p_(float x) {
+  const float u = 1.0 + x;
+  return u == 1.0 ? x : log(u) * (x / (u - 1.0));
+}
+float expm1_(float x) {
+  const float u = exp(x);
+  if (u == 1.0) return x;
+  const float um1 = u - 1.0;
+  if (um1 == -1.0) return -1.0;
+  return um1 * (x / log(u));
+}
+
+vec4 tf_lookup(float v) {
+  const int n = int(fr.target.w);
+  float u;
+  if (fr.tf_range.z == fr.tf_range.w) {
+    u = v < fr.tf_range.z ? -1.0e30 : (v > fr.tf_range.w ? 1.0e30 : 0.5);
+  } else if (kTfLog != 0) {
+    u = v <= 0.0 ? -1.0e30 : (log2(v) * 0.30102999566398120 - fr.tf_range.x) / (fr.tf_range.y - fr.tf_range.x);
+  } else {
+    u = (v - fr.tf_range.x) / (fr.tf_range.y - fr.tf_range.x);
+  }
+  const float x = clamp(u * float(n) - 0.5, -1.0, float(n));
+  const float i0 = floor(x);
+  const float w = x - i0;
+  const int a = clamp(int(i0), 0, n - 1);
+  const int b = clamp(int(i0) + 1, 0, n - 1);
+  const vec4 ta = texelFetch(tf_table, ivec3(a, 0, 0), 0);
+  const vec4 tb = texelFetch(tf_table, ivec3(b, 0, 0), 0);
+  return ta + w * (tb - ta);
+}
+
+// The point of plane K on this pixel's ray, as a ray parameter (units of |dir|) and in finest
+// index coordinates. ONE function for the plane itself and its neighbours, in every patch.
+float plane_t(int K, float d0, float g) {
+  precise float t = (float(K) * fr.forward.w - d0) / g;
+  return t;
+}
+bool owns(SlicePatch P, vec3 o, vec3 dir, float t, out vec3 p) {
+  precise vec3 q = o + t * dir;
+  precise vec3 fi = (q - fr.fine_origin.xyz) * fr.fine_inv_dx.xyz;
+  p = q;
+  return all(greaterThanEqual(fi, P.own_lo.xyz)) && all(lessThan(fi, P.own_hi.xyz));
+}
+
+void main() {
+  const SlicePatch P = patches[pc.patch_index];
+  const bool ortho = fr.origin.w != 0.0;
+  precise vec2 ndc = vec2(2.0 * gl_FragCoord.x / fr.target.x - 1.0, 1.0 - 2.0 * gl_FragCoord.y / fr.target.y);
+  precise vec3 offs = ndc.x * fr.right.w * fr.right.xyz + ndc.y * fr.up.w * fr.up.xyz;
+  precise vec3 o = ortho ? fr.origin.xyz + offs : fr.origin.xyz;
+  precise vec3 dir = ortho ? fr.forward.xyz : fr.forward.xyz + offs;
+  precise float g = dot(fr.forward.xyz, dir);
+  precise float d0 = dot(o, fr.forward.xyz);
+  const float tk = plane_t(plane, d0, g);
+  vec3 p;
+  if (!owns(P, o, dir, tk, p)) discard;
+  if (!ortho && tk < 0.0) discard;
+
+  // The segment this sample stands for: to the next plane if this patch owns it, else to the
+  // patch exit; from the patch entry if this patch does not own the previous plane (the CPU
+  // slice integration's rule; deciding "first" and "last" by the same ownership test makes the
+  // segments of all patches tile the ray also where planes lie exactly on patch faces).
+  float tin = ortho ? -3.0e38 : 0.0;
+  float tout = 3.0e38;
+  for (int a = 0; a < 3; ++a) {
+    if (dir[a] != 0.0) {
+      const float t0 = (P.world_lo[a] - o[a]) / dir[a];
+      const float t1 = (P.world_hi[a] - o[a]) / dir[a];
+      tin = max(tin, min(t0, t1));
+      tout = max(min(tout, max(t0, t1)), tin);
+    }
+  }
+  const int step = P.planes.w;
+  const float tprev = plane_t(plane - step, d0, g);
+  const float tnext = plane_t(plane + step, d0, g);
+  vec3 unused;
+  const bool prev_owned = owns(P, o, dir, tprev, unused) && (ortho || tprev >= 0.0);
+  const bool next_owned = owns(P, o, dir, tnext, unused);
+  const float start = prev_owned ? tk : min(tin, tk);
+  const float end = next_owned ? tnext : max(tout, tk);
+  const float s = max(end - start, 0.0) * length(dir);
+
+  if (kMode == 3) {
+    color = vec4(1.0, s, 0.0, 0.0);
+    return;
+  }
+
+  const vec3 li = (p - fr.fine_origin.xyz) * P.level_inv_dx.xyz;
+  float v;
+  if (kSampling == 0) {
+    const ivec3 cell = clamp(ivec3(floor(li)), P.patch_lo.xyz, P.patch_hi.xyz);
+    v = value_at(cell, P);
+  } else {
+    ivec3 i0, i1;
+    vec3 w;
+    for (int a = 0; a < 3; ++a) {
+      const float lo = float(P.grid_lo[a]);
+      const float hi = float(P.grid_hi[a]);
+      const float gc = clamp(li[a] - 0.5, lo, hi);
+      float fl = floor(gc);
+      if (fl >= hi && hi > lo) fl = hi - 1.0;
+      i0[a] = int(fl);
+      i1[a] = min(i0[a] + 1, P.grid_hi[a]);
+      w[a] = gc - fl;
+    }
+    const float v000 = value_at(ivec3(i0.x, i0.y, i0.z), P), v100 = value_at(ivec3(i1.x, i0.y, i0.z), P);
+    const float v010 = value_at(ivec3(i0.x, i1.y, i0.z), P), v110 = value_at(ivec3(i1.x, i1.y, i0.z), P);
+    const float v001 = value_at(ivec3(i0.x, i0.y, i1.z), P), v101 = value_at(ivec3(i1.x, i0.y, i1.z), P);
+    const float v011 = value_at(ivec3(i0.x, i1.y, i1.z), P), v111 = value_at(ivec3(i1.x, i1.y, i1.z), P);
+    const float c00 = v000 + w.x * (v100 - v000);
+    const float c10 = v010 + w.x * (v110 - v010);
+    const float c01 = v001 + w.x * (v101 - v001);
+    const float c11 = v011 + w.x * (v111 - v011);
+    const float c0 = c00 + w.y * (c10 - c00);
+    const float c1 = c01 + w.y * (c11 - c01);
+    v = c0 + w.z * (c1 - c0);
+  }
+  if (isnan(v) || isinf(v)) discard;
+  const float ref = fr.target.z;
+
+  if (kHasTf == 0) {
+    if (kMode == 1) color = vec4(v * s, v * s, v * s, s);
+    else if (s > 0.0) color = vec4(v, v, v, 1.0);
+    else discard;
+    return;
+  }
+  const vec4 c = tf_lookup(v);
+  if (kMode == 0) {
+    const float a = c.a >= 1.0 ? (s > 0.0 ? 1.0 : 0.0) : -expm1_(s * log1p_(-c.a) / ref);
+    color = vec4(c.rgb * a, a);
+  } else if (kMode == 1) {
+    color = vec4(c.rgb * c.a, c.a) * (s / ref);
+  } else {
+    if (!(s > 0.0)) discard;
+    color = vec4(c.rgb * c.a, c.a);
+  }
+}

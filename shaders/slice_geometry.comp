@@ -1,0 +1,96 @@
+#version 450
+// Slice polygons on the GPU (issue 4): invocation (j, patch) cuts the patch's enlarged box with
+// its j-th plane counted from the back, so each patch's planes come out back to front. The
+// polygon (3 to 6 corners, sorted by angle around their centroid), clipped to the widened view
+// frustum (up to 11 corners), is written as a fan of nine triangles; unused triangles repeat one
+// corner (zero area, no fragments). Exact shared edges do
+// not depend on this geometry: it only has to cover the patch, slice.frag decides ownership.
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+
+layout(local_size_x = kSliceGeomLocalSize) in;
+layout(std430, binding = kSliceGeomPatchBinding) readonly buffer Patches { SlicePatch patches[]; };
+layout(std430, binding = kSliceGeomVertexBinding) writeonly buffer Vertices { vec4 vertices[]; };
+layout(std430, binding = kSliceGeomDrawBinding) writeonly buffer Draws { uvec4 draws[]; };
+layout(push_constant) uniform Push { SliceGeometryPush pc; };
+
+void main() {
+  // Patches along y and z: maxComputeWorkGroupCount may be 65535 per dimension.
+  const uint pi = gl_GlobalInvocationID.y + gl_GlobalInvocationID.z * gl_NumWorkGroups.y;
+  const uint j = gl_GlobalInvocationID.x;
+  if (pi >= pc.patch_count) return;
+  const SlicePatch P = patches[pi];
+  const uint count = uint(P.planes.y);
+  const uint slot = uint(P.planes.z) + j;
+  if (j == 0u) draws[pi] = uvec4(count * kSliceVerticesPerPlane, 1u, uint(P.planes.z) * kSliceVerticesPerPlane, 0u);
+  if (j >= count) return;
+
+  const int K = P.planes.x + int(count - 1u - j) * P.planes.w;
+  const vec3 f = pc.forward.xyz;
+  const float d = float(K) * pc.forward.w;
+  // Any orthonormal basis of the plane orders the corners.
+  const vec3 helper = abs(f.x) < 0.6 ? vec3(1, 0, 0) : vec3(0, 1, 0);
+  const vec3 e1 = normalize(cross(f, helper));
+  const vec3 e2 = cross(f, e1);
+  vec3 c[8];
+  float dist[8];
+  for (int i = 0; i < 8; ++i) {
+    c[i] = vec3((i & 1) != 0 ? P.geom_hi.x : P.geom_lo.x, (i & 2) != 0 ? P.geom_hi.y : P.geom_lo.y,
+                (i & 4) != 0 ? P.geom_hi.z : P.geom_lo.z);
+    dist[i] = dot(c[i], f) - d;
+  }
+  vec3 pts[11];
+  int n = 0;
+  for (int a = 0; a < 8; ++a) {
+    for (int bit = 1; bit < 8; bit <<= 1) {
+      if ((a & bit) != 0) continue;
+      const int b = a | bit;
+      if ((dist[a] < 0.0) != (dist[b] < 0.0) && n < 6) {
+        const float t = dist[a] / (dist[a] - dist[b]);
+        pts[n++] = mix(c[a], c[b], t);
+      }
+    }
+  }
+  vec3 centre = vec3(0.0);
+  for (int i = 0; i < n; ++i) centre += pts[i];
+  centre /= float(max(n, 1));
+  float ang[6];
+  for (int i = 0; i < n; ++i) {
+    const vec3 q = pts[i] - centre;
+    ang[i] = atan(dot(q, e2), dot(q, e1));
+  }
+  for (int i = 1; i < n; ++i) { // insertion sort by angle
+    for (int m = i; m > 0 && ang[m - 1] > ang[m]; --m) {
+      const float ta = ang[m]; ang[m] = ang[m - 1]; ang[m - 1] = ta;
+      const vec3 tp = pts[m]; pts[m] = pts[m - 1]; pts[m - 1] = tp;
+    }
+  }
+  // Sutherland-Hodgman against the frustum planes.
+  for (uint ci = 0u; ci < pc.clip_count && n >= 3; ++ci) {
+    const vec4 pl = pc.clip[ci];
+    vec3 outp[11];
+    int m = 0;
+    for (int i = 0; i < n; ++i) {
+      const vec3 a = pts[i];
+      const vec3 b = pts[(i + 1) % n];
+      const float da = dot(a, pl.xyz) + pl.w;
+      const float db = dot(b, pl.xyz) + pl.w;
+      if (da >= 0.0 && m < 11) outp[m++] = a;
+      if ((da >= 0.0) != (db >= 0.0) && m < 11) outp[m++] = mix(a, b, da / (da - db));
+    }
+    n = m;
+    for (int i = 0; i < n; ++i) pts[i] = outp[i];
+  }
+  const uint base = slot * kSliceVerticesPerPlane;
+  if (n < 3) {
+    for (uint i = 0u; i < kSliceVerticesPerPlane; ++i) vertices[base + i] = vec4(0.0, 0.0, 0.0, float(K));
+    return;
+  }
+  for (int t = 0; t < 9; ++t) {
+    const int i1 = min(t + 1, n - 1);
+    const int i2 = min(t + 2, n - 1);
+    vertices[base + uint(3 * t)] = vec4(pts[0], float(K));
+    vertices[base + uint(3 * t + 1)] = vec4(pts[i1], float(K));
+    vertices[base + uint(3 * t + 2)] = vec4(pts[i2], float(K));
+  }
+}
