@@ -93,12 +93,7 @@ void add_decompose_command(CLI::App& app) {
       methods = {spatial::parse_decomposition_method(opt->method)};
     const amr::Hierarchy h = io::open_dataset(opt->dataset);
     const spatial::KdTree tree = spatial::KdTree::build(h, opt->max_level);
-    const spatial::Viewpoint view =
-        !opt->eye.empty() ? spatial::Viewpoint::eye(parse_vec3(opt->eye, "--eye"))
-        : !opt->dir.empty() ? spatial::Viewpoint::direction(parse_vec3(opt->dir, "--dir"))
-                            : spatial::Viewpoint::direction({-1.0, -0.8, -0.6});
-    if (view.orthographic && view.v[0] == 0.0 && view.v[1] == 0.0 && view.v[2] == 0.0)
-      throw DataError("--dir: the view direction must not be zero");
+    const spatial::Viewpoint view = parse_viewpoint(opt->eye, opt->dir);
     nlohmann::json results = nlohmann::json::array();
     if (!opt->json) {
       std::printf("%s: %zu patches of %lld grids, kd-tree depth %d; %s (%g,%g,%g)\n",

@@ -35,4 +35,13 @@ amr::Vec3d parse_vec3(const std::string& text, const std::string& option) {
   return {v[0], v[1], v[2]};
 }
 
+spatial::Viewpoint parse_viewpoint(const std::string& eye, const std::string& dir) {
+  if (!eye.empty()) return spatial::Viewpoint::eye(parse_vec3(eye, "--eye"));
+  if (dir.empty()) return spatial::Viewpoint::direction({-1.0, -0.8, -0.6});
+  const amr::Vec3d v = parse_vec3(dir, "--dir");
+  if (v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0)
+    throw DataError("--dir: the view direction must not be zero");
+  return spatial::Viewpoint::direction(v);
+}
+
 } // namespace amrvr::app

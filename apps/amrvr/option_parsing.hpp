@@ -2,6 +2,7 @@
 // Parsing of option values shared by several subcommands. Bad values throw DataError naming the
 // option and the text given.
 #include "amr/hierarchy.hpp"
+#include "spatial/kd_tree.hpp"
 
 #include <string>
 #include <vector>
@@ -13,5 +14,8 @@ namespace amrvr::app {
                                                 const std::string& option);
 // X,Y,Z.
 [[nodiscard]] amr::Vec3d parse_vec3(const std::string& text, const std::string& option);
+// --eye X,Y,Z (perspective) or --dir X,Y,Z (orthographic, non-zero); neither: the default
+// oblique direction -1,-0.8,-0.6.
+[[nodiscard]] spatial::Viewpoint parse_viewpoint(const std::string& eye, const std::string& dir);
 
 } // namespace amrvr::app

@@ -3,6 +3,7 @@
 #include "amr/box_index.hpp"
 #include "core/error.hpp"
 #include "gen/berger_rigoutsos.hpp"
+#include "gen/tagging.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -13,32 +14,6 @@ namespace {
 
 using amr::Box;
 using amr::IntVect;
-
-// One pass of a 1-D running minimum of width 2n+1 along axis d; cells beyond the array count as
-// covered (they lie outside the domain, where nesting asks nothing).
-void erode_axis(Flags& f, const IntVect& size, int d, int n) {
-  const std::int64_t stride = d == 0 ? 1 : d == 1 ? size[0] : std::int64_t{size[0]} * size[1];
-  const int len = size[d];
-  const std::int64_t lines = static_cast<std::int64_t>(f.size()) / len;
-  std::vector<std::uint8_t> line(static_cast<std::size_t>(len));
-  for (std::int64_t l = 0; l < lines; ++l) {
-    std::int64_t start = 0;
-    if (d == 0)
-      start = l * len;
-    else if (d == 1)
-      start = (l / size[0]) * size[0] * len + l % size[0];
-    else
-      start = l;
-    for (int i = 0; i < len; ++i)
-      line[static_cast<std::size_t>(i)] = f[static_cast<std::size_t>(start + i * stride)];
-    for (int i = 0; i < len; ++i) {
-      std::uint8_t m = 1;
-      for (int j = std::max(0, i - n); j <= std::min(len - 1, i + n) && m; ++j)
-        m = line[static_cast<std::size_t>(j)];
-      f[static_cast<std::size_t>(start + i * stride)] = m;
-    }
-  }
-}
 
 bool lex_less(const Box& a, const Box& b) {
   for (int d = 2; d >= 0; --d)
@@ -154,7 +129,7 @@ std::vector<Flags> nesting_masks(const std::vector<Box>& grids, const Box& domai
     }
     if (n_proper > 0)
       for (int d = 0; d < 3; ++d)
-        erode_axis(cover, g.size(), d, n_proper);
+        morph_axis(cover, g.size(), d, n_proper, Morph::Erode);
     Flags m;
     m.reserve(static_cast<std::size_t>(b.num_cells()));
     for (int z = b.lo[2]; z <= b.hi[2]; ++z)

@@ -20,11 +20,13 @@ std::vector<double> sample(const ScalarField& f, const LevelGeometry& g, const B
   return v;
 }
 
-// One pass of a 1-D running maximum of width 2n+1 along axis d.
-void dilate_axis(Flags& f, const amr::IntVect& size, int d, int n) {
+} // namespace
+
+void morph_axis(Flags& f, const amr::IntVect& size, int d, int n, Morph op) {
   const std::int64_t stride = d == 0 ? 1 : d == 1 ? size[0] : std::int64_t{size[0]} * size[1];
   const int len = size[d];
   const std::int64_t lines = static_cast<std::int64_t>(f.size()) / len;
+  const std::uint8_t identity = op == Morph::Dilate ? 0 : 1; // what cells beyond the array count as
   std::vector<std::uint8_t> line(static_cast<std::size_t>(len));
   for (std::int64_t l = 0; l < lines; ++l) {
     // Line l starts at the l-th cell of the plane perpendicular to d.
@@ -36,17 +38,16 @@ void dilate_axis(Flags& f, const amr::IntVect& size, int d, int n) {
     else
       start = l;
     for (int i = 0; i < len; ++i)
-      line[static_cast<std::size_t>(i)] = f[static_cast<std::size_t>(start + i * stride)];
+      line[static_cast<std::size_t>(i)] = f[static_cast<std::size_t>(start + i * stride)] ? 1 : 0;
     for (int i = 0; i < len; ++i) {
-      std::uint8_t m = 0;
-      for (int j = std::max(0, i - n); j <= std::min(len - 1, i + n) && !m; ++j)
+      std::uint8_t m = identity;
+      for (int j = std::max(0, i - n); j <= std::min(len - 1, i + n) && m == identity; ++j)
         m = line[static_cast<std::size_t>(j)];
-      f[static_cast<std::size_t>(start + i * stride)] = m ? 1 : 0;
+      f[static_cast<std::size_t>(start + i * stride)] = m;
     }
   }
 }
 
-} // namespace
 
 Flags tag_by_value(const ScalarField& f, double threshold, const LevelGeometry& g,
                    const Box& region) {
@@ -85,7 +86,7 @@ Flags buffer_flags(const Flags& flags, const Box& region, int n) {
   if (n == 0 || out.empty()) return out;
   // A cube is the product of three intervals, so three 1-D passes give the exact dilation.
   for (int d = 0; d < 3; ++d)
-    dilate_axis(out, region.size(), d, n);
+    morph_axis(out, region.size(), d, n, Morph::Dilate);
   return out;
 }
 

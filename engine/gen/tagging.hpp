@@ -40,6 +40,12 @@ struct LevelGeometry {
 // Dilates the flags by a (2n+1)^3 cube; cells outside `region` count as unflagged.
 [[nodiscard]] Flags buffer_flags(const Flags& flags, const amr::Box& region, int n);
 
+enum class Morph { Dilate, Erode };
+// One pass of a 1-D running maximum (Dilate) or minimum (Erode) of width 2n+1 along axis d of
+// flags over a box of `size`; cells beyond the array count as unflagged for Dilate and flagged
+// for Erode (outside the domain, nesting asks nothing). Results are 0 or 1.
+void morph_axis(Flags& f, const amr::IntVect& size, int d, int n, Morph op);
+
 // The error estimator a generator hands to the regridder: flags for the cells of `region` on
 // `level` (before buffering).
 using Tagger =
