@@ -92,6 +92,7 @@ void add_decompose_command(CLI::App& app) {
     else
       methods = {spatial::parse_decomposition_method(opt->method)};
     const amr::Hierarchy h = io::open_dataset(opt->dataset);
+    check_max_level(h, opt->max_level);
     const spatial::KdTree tree = spatial::KdTree::build(h, opt->max_level);
     const spatial::Viewpoint view = parse_viewpoint(opt->eye, opt->dir);
     nlohmann::json results = nlohmann::json::array();

@@ -38,6 +38,7 @@ void add_patches_command(CLI::App& app) {
                 "cost) back to front");
   cmd->callback([opt] {
     const amr::Hierarchy h = io::open_dataset(opt->dataset);
+    check_max_level(h, opt->max_level);
     const spatial::KdTree tree = spatial::KdTree::build(h, opt->max_level);
     const spatial::Viewpoint view = parse_viewpoint(opt->eye, opt->dir);
     const auto order = tree.back_to_front_view(view);

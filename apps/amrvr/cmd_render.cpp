@@ -119,7 +119,7 @@ void run_render(const RenderOptions& o) {
     const double w = o.width > 0.0 ? o.width : render::length(h.prob_hi - h.prob_lo);
     f.camera = render::Camera::orthographic(center, dir, up, w, o.height);
     f.camera->validate("orthographic camera");
-  } else if (!o.eye.empty() || !o.center.empty() || !o.up.empty()) {
+  } else if (!o.eye.empty() || !o.center.empty() || !o.up.empty() || !o.dir.empty()) {
     if (!o.dir.empty()) throw DataError("--dir needs --ortho (perspective views use --eye)");
     if (o.eye.empty()) throw DataError("a perspective camera needs --eye X,Y,Z");
     f.camera = render::Camera::perspective(parse_vec3(o.eye, "--eye"), center, up, o.fov);

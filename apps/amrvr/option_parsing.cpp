@@ -35,6 +35,12 @@ amr::Vec3d parse_vec3(const std::string& text, const std::string& option) {
   return {v[0], v[1], v[2]};
 }
 
+void check_max_level(const amr::Hierarchy& h, int max_level) {
+  if (max_level < -1 || max_level > h.finest_level())
+    throw DataError("--max-level: " + std::to_string(max_level) + " is not a level of " + h.name +
+                    " (levels 0.." + std::to_string(h.finest_level()) + ", or -1 for all)");
+}
+
 spatial::Viewpoint parse_viewpoint(const std::string& eye, const std::string& dir) {
   if (!eye.empty()) return spatial::Viewpoint::eye(parse_vec3(eye, "--eye"));
   if (dir.empty()) return spatial::Viewpoint::direction({-1.0, -0.8, -0.6});

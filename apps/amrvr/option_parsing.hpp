@@ -16,6 +16,8 @@ namespace amrvr::app {
 [[nodiscard]] amr::Vec3d parse_vec3(const std::string& text, const std::string& option);
 // --eye X,Y,Z (perspective) or --dir X,Y,Z (orthographic, non-zero); neither: the default
 // oblique direction -1,-0.8,-0.6.
+// --max-level L: -1 (all levels) or a level of h; throws DataError otherwise.
+void check_max_level(const amr::Hierarchy& h, int max_level);
 [[nodiscard]] spatial::Viewpoint parse_viewpoint(const std::string& eye, const std::string& dir);
 
 } // namespace amrvr::app

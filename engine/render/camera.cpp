@@ -91,6 +91,11 @@ void Camera::validate(const char* what) const {
       throw DataError(w + ": orthographic height must be positive (or 0 for W/H aspect), got " +
                       std::to_string(height));
   }
+  // Finite coordinates can still have an infinite length (1e200 squared): refuse them here rather
+  // than trip normalize()'s assertion.
+  if (!std::isfinite(length(f)) || !std::isfinite(length(up)))
+    throw DataError(w + ": view direction " + str(f) + " or up " + str(up) +
+                    " is too large to normalize");
   const Vec3 fn = normalize(f);
   const Vec3 un = normalize(up);
   if (length(cross(fn, un)) < 1e-9)

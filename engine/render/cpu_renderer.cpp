@@ -270,7 +270,8 @@ CpuRenderResult render_cpu(const amr::Hierarchy& h, const spatial::KdTree& tree,
     throw DataError("linear steps per cell must be in 1..4096, got " +
                     std::to_string(options.linear_steps_per_cell));
   if (options.tile_size < 1) throw DataError("tile size must be positive");
-  if (options.threads < 0) throw DataError("thread count must be >= 0");
+  if (options.threads < 0 || options.threads > 1024)
+    throw DataError("thread count must be in 0..1024, got " + std::to_string(options.threads));
   if (tree.root() < 0 || tree.nodes().empty())
     throw DataError(h.name + ": the kd-tree is empty (was it built?)");
   for (const auto& p : tree.patches())

@@ -75,6 +75,10 @@ ResolvedFrame resolve(const FrameDescription& frame, const amr::Hierarchy& h) {
   if (d.width <= 0 || d.height <= 0 || d.width > 65536 || d.height > 65536)
     throw DataError("image size must be in 1..65536, got " + std::to_string(d.width) + "x" +
                     std::to_string(d.height));
+  // An image is held as double RGBA: 2^28 pixels is 8 GiB already.
+  if (std::int64_t{d.width} * d.height > (std::int64_t{1} << 28))
+    throw DataError("image size " + std::to_string(d.width) + "x" + std::to_string(d.height) +
+                    " exceeds 2^28 pixels (16384x16384)");
   if (d.field.empty()) d.field = h.fields.front();
   r.component = h.field_index(d.field);
   if (frame.max_level > h.finest_level())

@@ -23,7 +23,11 @@ namespace {
 // split_costly_leaves never makes patches smaller than this many cells of their level.
 constexpr std::int64_t kMinPatchCells = 64;
 
-double volume(const Box& b) { return static_cast<double>(b.num_cells()); }
+// In double: a fine index domain may exceed 2^21 cells a side, where Box::num_cells() overflows.
+double volume(const Box& b) {
+  if (b.empty()) return 0.0;
+  return static_cast<double>(b.length(0)) * b.length(1) * b.length(2);
+}
 
 std::string level_grid(int level, int index) {
   return "level " + std::to_string(level) + " grid " + std::to_string(index);

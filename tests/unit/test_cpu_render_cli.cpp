@@ -2,6 +2,8 @@
 #include "io/image.hpp"
 #include "support/temp_dir.hpp"
 
+#include "gen/presets.hpp"
+
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -31,12 +33,16 @@ TEST_CASE("amrvr render: writes the PNG and the raw .npy with the documented mea
   const auto raw = io::read_npy(npy);
   REQUIRE(raw.shape == std::vector<std::size_t>{16, 24, 4});
   // Pixels whose rays pass through the domain have R = A (value 1) = the domain's x extent.
-  float max_a = 0.0f;
+  const auto h = gen::make_preset("constant");
+  const double extent = h.prob_hi[0] - h.prob_lo[0];
+  int hits = 0;
   for (std::size_t p = 0; p < 16 * 24; ++p) {
     CHECK(raw.data[p * 4] == doctest::Approx(raw.data[p * 4 + 3]).epsilon(1e-6));
-    max_a = std::max(max_a, raw.data[p * 4 + 3]);
+    if (raw.data[p * 4 + 3] == 0.0f) continue;
+    ++hits;
+    CHECK(raw.data[p * 4 + 3] == doctest::Approx(extent).epsilon(1e-6));
   }
-  CHECK(max_a > 0.0f);
+  CHECK(hits > 16 * 24 / 4); // the default width frames the domain: many rays cross it
 
   // dvr with a preset, slice integration and linear sampling runs too.
   REQUIRE(run_amrvr("render preset:small --size 20x20 --tf magma --tf-opacity 0.5 --sampling linear "
@@ -72,6 +78,11 @@ TEST_CASE("amrvr render: bad options are clear errors") {
       {"render preset:small" + png + " --field nope", "nope"},
       {"render preset:small" + png + " --max-level 9", "max level"},
       {"render preset:small" + png + " --cpu-integration fast", "exact or slice"},
+      {"render preset:small" + png + " --eye 1e200,1e200,1e200", "too large to normalize"},
+      {"render preset:small" + png + " --dir 0,0,-1", "--dir needs --ortho"},
+      {"render preset:small" + png + " --threads 5000", "thread count must be in 0..1024"},
+      {"render preset:small" + png + " --size 20000x20000", "exceeds 2^28 pixels"},
+      {"patches preset:small --max-level 9", "--max-level: 9 is not a level"},
       {"render preset:small", "--out"},
   };
   for (const auto& b : bad) {

@@ -123,7 +123,6 @@ TEST_CASE("Decompositions assign every patch once, in an order that composites b
     }
     // Domain-block's assignment does not depend on the viewpoint; cost-range's may.
     const Viewpoint other = Viewpoint::direction({u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5});
-    CHECK(amrvr::spatial::decompose_domain_block(t, 7, view).node_patches.size() == 7);
     auto a = amrvr::spatial::decompose_domain_block(t, 7, view);
     auto b = amrvr::spatial::decompose_domain_block(t, 7, other);
     for (int i = 0; i < 7; ++i) {

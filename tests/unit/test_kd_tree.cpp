@@ -209,3 +209,33 @@ TEST_CASE("KdTree halves costly leaves down to the cost limit or the minimum pat
   amrvr::test::check_tree(h, t, rng);
   amrvr::test::check_tree(h, tiny, rng);
 }
+
+TEST_CASE("KdTree handles a finest domain beyond 2^21 cells a side (no 64-bit cell-count overflow)") {
+  // 22 levels of ratio 2 over a 4^3 base: the finest domain is 2^23 cells a side, 2^69 cells in
+  // all, far past int64. Each level refines one corner 2^3-cell grid of the previous one.
+  Hierarchy h;
+  h.name = "very-deep";
+  h.fields = {"f"};
+  amrvr::amr::Level l;
+  l.domain = Box{{0, 0, 0}, {3, 3, 3}};
+  l.ratio_to_next = 2;
+  l.grids.push_back({l.domain, {}});
+  h.levels.push_back(l);
+  for (int k = 1; k < 22; ++k) {
+    amrvr::amr::Level f;
+    f.domain = h.levels.back().domain.refine(2);
+    f.ratio_to_next = k + 1 < 22 ? 2 : 0;
+    f.grids.push_back({Box{{0, 0, 0}, {3, 3, 3}}, {}});
+    h.levels.push_back(f);
+  }
+  REQUIRE(amrvr::amr::find_violations(h).empty());
+  const KdTree tree = KdTree::build(h);
+  // Finest-level cells tile the domain: patch fine volumes (in double) add up to the domain's.
+  double total = 0.0;
+  for (const auto& p : tree.patches()) {
+    CHECK(p.cost > 0.0);
+    total += static_cast<double>(p.fine_box.length(0)) * p.fine_box.length(1) * p.fine_box.length(2);
+  }
+  CHECK(total == doctest::Approx(std::ldexp(1.0, 69)));
+  CHECK(std::isfinite(tree.nodes()[static_cast<std::size_t>(tree.root())].cost));
+}

@@ -205,8 +205,8 @@ TEST_CASE("bad plotfile: absurd sizes are rejected before anything is allocated"
   CHECK_HAS(load_error(p.path), "level 0 grid count (expected an integer in [1, 50000000], got 1000000000000)");
 
   put(p / "Header", header);
-  edit(p / "Header", "\n2\n-1 0 0.5", "\n63\n-1 0 0.5");
-  CHECK_HAS(load_error(p.path), "Header line");
+  edit(p / "Header", "\n2\n-1 0 0.5", "\n64\n-1 0 0.5");
+  CHECK_HAS(load_error(p.path), "finest level (expected an integer in [0, 63], got 64)");
 
   put(p / "Header", header);
   edit(p / "Header", "((0,0,0) (7,7,7) (0,0,0))", "((0,0,0) (7,7,99999999) (0,0,0))");
