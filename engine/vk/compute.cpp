@@ -14,15 +14,7 @@ ComputePipeline::ComputePipeline(Context& ctx, const ComputePipelineDesc& desc) 
     throw std::runtime_error("compute pipeline '" + desc.name + "': " + std::to_string(desc.push_constant_bytes) +
                              " bytes of push constants exceed maxPushConstantsSize " + std::to_string(max_push));
 
-  sampler_ = ::vk::raii::Sampler(
-      c.device, ::vk::SamplerCreateInfo{{},
-                                        ::vk::Filter::eNearest,
-                                        ::vk::Filter::eNearest,
-                                        ::vk::SamplerMipmapMode::eNearest,
-                                        ::vk::SamplerAddressMode::eClampToEdge,
-                                        ::vk::SamplerAddressMode::eClampToEdge,
-                                        ::vk::SamplerAddressMode::eClampToEdge});
-  c.set_debug_name(*sampler_, desc.name + " sampler");
+  sampler_ = c.make_texel_fetch_sampler(desc.name + " sampler");
 
   std::vector<::vk::DescriptorSetLayoutBinding> bindings;
   std::uint32_t n_buffers = 0;

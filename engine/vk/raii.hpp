@@ -58,6 +58,20 @@ struct ContextImpl {
                                            reinterpret_cast<std::uint64_t>(raw), name.c_str()};
     device.setDebugUtilsObjectNameEXT(info);
   }
+
+  // Every shader here reads images with texelFetch (exact CPU-matching sampling is done by hand),
+  // so one kind of sampler serves all: nearest, clamp to edge.
+  [[nodiscard]] ::vk::raii::Sampler make_texel_fetch_sampler(const std::string& name) const {
+    ::vk::raii::Sampler s(device, ::vk::SamplerCreateInfo{{},
+                                                          ::vk::Filter::eNearest,
+                                                          ::vk::Filter::eNearest,
+                                                          ::vk::SamplerMipmapMode::eNearest,
+                                                          ::vk::SamplerAddressMode::eClampToEdge,
+                                                          ::vk::SamplerAddressMode::eClampToEdge,
+                                                          ::vk::SamplerAddressMode::eClampToEdge});
+    set_debug_name(*s, name);
+    return s;
+  }
 };
 
 // Throws std::runtime_error naming the call and the result (for the C-style results Vulkan-Hpp

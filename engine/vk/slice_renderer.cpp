@@ -142,14 +142,7 @@ struct SliceRenderer::Impl {
     static_assert(sh::kSliceGeomPatchBinding == 0 && sh::kSliceGeomVertexBinding == 1 &&
                   sh::kSliceGeomDrawBinding == 2);
     auto& ci = ctx.impl();
-    sampler = ::vk::raii::Sampler(
-        ci.device, ::vk::SamplerCreateInfo{{},
-                                           ::vk::Filter::eNearest,
-                                           ::vk::Filter::eNearest,
-                                           ::vk::SamplerMipmapMode::eNearest,
-                                           ::vk::SamplerAddressMode::eClampToEdge,
-                                           ::vk::SamplerAddressMode::eClampToEdge,
-                                           ::vk::SamplerAddressMode::eClampToEdge});
+    sampler = ci.make_texel_fetch_sampler("slice sampler");
     using SS = ::vk::ShaderStageFlagBits;
     const std::array<::vk::DescriptorSetLayoutBinding, 5> b{
         ::vk::DescriptorSetLayoutBinding{sh::kSliceFrameBinding, ::vk::DescriptorType::eUniformBuffer, 1,
