@@ -160,6 +160,16 @@ void run_render(const RenderOptions& o) {
   ro.integration = render::parse_cpu_integration(o.cpu_integration);
   ro.linear_steps_per_cell = o.linear_steps;
 
+  // Both renderers' images have one meaning: the same files from either.
+  const auto write_outputs = [&](const render::Image& image) {
+    if (!o.raw.empty())
+      io::write_npy(o.raw, render::to_float32(image),
+                    {static_cast<std::size_t>(image.height), static_cast<std::size_t>(image.width), 4});
+    if (!o.out.empty())
+      io::write_png(o.out, image.width, image.height,
+                    render::to_display_rgba8(image, !rf.desc.tf.has_value(), f.background));
+  };
+
   const auto t2 = std::chrono::steady_clock::now();
   const spatial::KdTree tree = spatial::KdTree::build(h, rf.max_level);
   const auto t3 = std::chrono::steady_clock::now();
@@ -179,12 +189,7 @@ void run_render(const RenderOptions& o) {
                               .gpu_memory_budget = static_cast<std::uint64_t>(o.gpu_memory_budget_mib * 1048576.0)});
     vk::SliceRenderStats st;
     const render::Image image = slicer.render(tree, rf, &st);
-    if (!o.raw.empty())
-      io::write_npy(o.raw, render::to_float32(image),
-                    {static_cast<std::size_t>(image.height), static_cast<std::size_t>(image.width), 4});
-    if (!o.out.empty())
-      io::write_png(o.out, image.width, image.height,
-                    render::to_display_rgba8(image, !rf.desc.tf.has_value(), f.background));
+    write_outputs(image);
     if (!o.quiet) {
       std::printf("%s: %dx%d %s/%s/vulkan %s on %s, field %s, max level %d, %d patches drawn (%d skipped), "
                   "%llu slices\n",
@@ -200,14 +205,8 @@ void run_render(const RenderOptions& o) {
     return;
   }
 #endif
-  const render::CpuRenderResult r = render::render_cpu(h, tree, f, ro);
-
-  if (!o.raw.empty())
-    io::write_npy(o.raw, render::to_float32(r.image),
-                  {static_cast<std::size_t>(r.image.height), static_cast<std::size_t>(r.image.width), 4});
-  if (!o.out.empty())
-    io::write_png(o.out, r.image.width, r.image.height,
-                  render::to_display_rgba8(r.image, !rf.desc.tf.has_value(), f.background));
+  const render::CpuRenderResult r = render::render_cpu(h, tree, rf, ro);
+  write_outputs(r.image);
 
   if (!o.quiet) {
     const auto secs = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };

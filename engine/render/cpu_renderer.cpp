@@ -265,7 +265,11 @@ private:
 
 CpuRenderResult render_cpu(const amr::Hierarchy& h, const spatial::KdTree& tree,
                            const FrameDescription& frame, const CpuRenderOptions& options) {
-  const ResolvedFrame rf = resolve(frame, h);
+  return render_cpu(h, tree, resolve(frame, h), options);
+}
+
+CpuRenderResult render_cpu(const amr::Hierarchy& h, const spatial::KdTree& tree,
+                           const ResolvedFrame& rf, const CpuRenderOptions& options) {
   if (options.linear_steps_per_cell < 1 || options.linear_steps_per_cell > 4096)
     throw DataError("linear steps per cell must be in 1..4096, got " +
                     std::to_string(options.linear_steps_per_cell));

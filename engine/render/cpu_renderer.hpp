@@ -46,5 +46,11 @@ struct CpuRenderResult {
 [[nodiscard]] CpuRenderResult render_cpu(const amr::Hierarchy& h, const spatial::KdTree& tree,
                                          const FrameDescription& frame,
                                          const CpuRenderOptions& options = {});
+// The same for a frame already resolved against `h` (resolving can read every grid to find a
+// field range, so a caller that needs the ResolvedFrame itself passes it on rather than resolve
+// twice).
+[[nodiscard]] CpuRenderResult render_cpu(const amr::Hierarchy& h, const spatial::KdTree& tree,
+                                         const ResolvedFrame& rf,
+                                         const CpuRenderOptions& options = {});
 
 } // namespace amrvr::render
