@@ -38,6 +38,20 @@ void check_same_structure(const amr::Hierarchy& a, const amr::Hierarchy& b) {
   }
 }
 
+// Reads grid g's component c back from r, checks it is bit for bit what h holds as stored in
+// format f, and returns it.
+std::vector<double> check_read_back(const amr::Hierarchy& h, const amr::Hierarchy& r,
+                                    amr::GridRef g, int c, const io::RealFormat& f) {
+  const auto want = h.source()->read(g, c);
+  auto got = r.source()->read(g, c);
+  REQUIRE(want.size() == got.size());
+  std::size_t mismatches = 0;
+  for (std::size_t i = 0; i < want.size(); ++i)
+    mismatches += bits(io::stored_value(want[i], f)) != bits(got[i]);
+  CHECK(mismatches == 0);
+  return got;
+}
+
 std::string slurp(const fs::path& p) {
   std::ifstream f(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(f), {}};
@@ -67,13 +81,7 @@ TEST_CASE("plotfile round trip: same structure and data for every writer option"
           for (int l = 0; l < h.num_levels(); ++l)
             for (int g = 0; g < 2; ++g)
               for (int c = 0; c < 2; ++c) {
-                const auto want = h.source()->read({l, g}, c);
-                const auto got = r.source()->read({l, g}, c);
-                REQUIRE(want.size() == got.size());
-                std::size_t mismatches = 0;
-                for (std::size_t i = 0; i < want.size(); ++i)
-                  mismatches += bits(io::stored_value(want[i], f)) != bits(got[i]);
-                CHECK(mismatches == 0);
+                const auto got = check_read_back(h, r, {l, g}, c, f);
                 // The min/max tables bound exactly what was stored.
                 const auto& range = r.grid({l, g}).ranges.at(static_cast<std::size_t>(c));
                 CHECK(range.min == *std::min_element(got.begin(), got.end()));
@@ -107,14 +115,8 @@ TEST_CASE("plotfile reader extracts the valid region of FABs with ghost cells") 
       check_same_structure(h, r);
       for (int l = 0; l < h.num_levels(); ++l)
         for (int g = 0; g < 2; ++g)
-          for (int c = 0; c < 2; ++c) {
-            const auto want = h.source()->read({l, g}, c);
-            const auto got = r.source()->read({l, g}, c);
-            REQUIRE(want.size() == got.size());
-            std::size_t mismatches = 0;
-            for (std::size_t i = 0; i < want.size(); ++i) mismatches += bits(want[i]) != bits(got[i]);
-            CHECK(mismatches == 0); // no NaN ghost value leaks in
-          }
+          for (int c = 0; c < 2; ++c) // float64: bit for bit, so no NaN ghost value leaks in
+            (void)check_read_back(h, r, {l, g}, c, {io::RealType::Float64, io::ByteOrder::Little});
     }
 }
 
