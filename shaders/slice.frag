@@ -11,6 +11,7 @@ layout(constant_id = kSliceSpecMode) const int kMode = 0;
 layout(constant_id = kSliceSpecSampling) const int kSampling = 0;
 layout(constant_id = kSliceSpecHasTf) const int kHasTf = 1;
 layout(constant_id = kSliceSpecTfLog) const int kTfLog = 0;
+layout(constant_id = kSliceSpecSegments) const int kSegments = 0;
 
 layout(std140, binding = kSliceFrameBinding) uniform Frame { SliceFrame fr; };
 layout(std430, binding = kSlicePatchBinding) readonly buffer Patches { SlicePatch patches[]; };
@@ -23,17 +24,22 @@ layout(location = 0) out vec4 color;
 
 float value_at(ivec3 cell, SlicePatch P) { return texelFetch(volume, cell - P.stored_lo.xyz, 0).r; }
 
-// log1p and expm1 accurate near 0 (Goldberg's trick; GLSL has neither).
+// log1p and expm1 accurate near 0 (GLSL has neither). Not Goldberg's log(u)·x/(u−1): Vulkan
+// only bounds log's ABSOLUTE error (2^-21) on [0.5, 2], so log(u) for u near 1 may be wrong in
+// every digit (an opacity of 1e-6 came out 40% off on lavapipe). Small arguments take a Taylor
+// series (relative error below 1e-8 for |x| < 1/16); larger ones log and exp directly, whose
+// results are then large enough for their error bounds.
 float log1p_(float x) {
-  const float u = 1.0 + x;
-  return u == 1.0 ? x : log(u) * (x / (u - 1.0));
+  if (abs(x) < 0.0625) {
+    return x * (1.0 + x * (-1.0 / 2.0 + x * (1.0 / 3.0 + x * (-1.0 / 4.0 + x * (1.0 / 5.0 + x * (-1.0 / 6.0 + x / 7.0))))));
+  }
+  return log(1.0 + x);
 }
 float expm1_(float x) {
-  const float u = exp(x);
-  if (u == 1.0) return x;
-  const float um1 = u - 1.0;
-  if (um1 == -1.0) return -1.0;
-  return um1 * (x / log(u));
+  if (abs(x) < 0.0625) {
+    return x * (1.0 + x * (1.0 / 2.0 + x * (1.0 / 6.0 + x * (1.0 / 24.0 + x * (1.0 / 120.0 + x / 720.0)))));
+  }
+  return exp(x) - 1.0;
 }
 
 vec4 tf_lookup(float v) {
@@ -62,11 +68,11 @@ float plane_t(int K, float d0, float g) {
   precise float t = (float(K) * fr.forward.w - d0) / g;
   return t;
 }
-bool owns(SlicePatch P, vec3 o, vec3 dir, float t, out vec3 p) {
+bool inside(vec3 lo, vec3 hi, vec3 o, vec3 dir, float t, out vec3 p) {
   precise vec3 q = o + t * dir;
   precise vec3 fi = (q - fr.fine_origin.xyz) * fr.fine_inv_dx.xyz;
   p = q;
-  return all(greaterThanEqual(fi, P.own_lo.xyz)) && all(lessThan(fi, P.own_hi.xyz));
+  return all(greaterThanEqual(fi, lo)) && all(lessThan(fi, hi));
 }
 
 void main() {
@@ -80,9 +86,14 @@ void main() {
   precise float d0 = dot(o, fr.forward.xyz);
   const float tk = plane_t(plane, d0, g);
   vec3 p;
-  if (!owns(P, o, dir, tk, p)) discard;
+  if (!inside(P.own_lo.xyz, P.own_hi.xyz, o, dir, tk, p)) discard;
   if (!ortho && tk < 0.0) discard;
 
+  float s;
+  if (kSegments == 1) {
+    // The classic slicer: every slice stands for its level's plane spacing Δ_L.
+    s = float(P.planes.w) * fr.forward.w;
+  } else {
   // The segment this sample stands for: to the next plane if this patch owns it, else to the
   // patch exit; from the patch entry if this patch does not own the previous plane (the CPU
   // slice integration's rule; deciding "first" and "last" by the same ownership test makes the
@@ -101,18 +112,21 @@ void main() {
   const float tprev = plane_t(plane - step, d0, g);
   const float tnext = plane_t(plane + step, d0, g);
   vec3 unused;
-  const bool prev_owned = owns(P, o, dir, tprev, unused) && (ortho || tprev >= 0.0);
-  const bool next_owned = owns(P, o, dir, tnext, unused);
+  const bool prev_owned = inside(P.seg_lo.xyz, P.seg_hi.xyz, o, dir, tprev, unused) && (ortho || tprev >= 0.0);
+  const bool next_owned = inside(P.seg_lo.xyz, P.seg_hi.xyz, o, dir, tnext, unused);
   const float start = prev_owned ? tk : min(tin, tk);
   const float end = next_owned ? tnext : max(tout, tk);
-  const float s = max(end - start, 0.0) * length(dir);
+  s = max(end - start, 0.0) * length(dir);
+  }
 
   if (kMode == 3) {
     color = vec4(1.0, s, 0.0, 0.0);
     return;
   }
 
-  const vec3 li = (p - fr.fine_origin.xyz) * P.level_inv_dx.xyz;
+  // Level index coordinates relative to the patch corner (exact integers), so their precision
+  // follows the patch's size, not its distance from the domain corner.
+  const vec3 li = P.seg_lo.xyz / float(P.planes.w) + (p - P.world_lo.xyz) * P.level_inv_dx.xyz;
   float v;
   if (kSampling == 0) {
     const ivec3 cell = clamp(ivec3(floor(li)), P.patch_lo.xyz, P.patch_hi.xyz);

@@ -21,6 +21,8 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <span>
+#include <stdexcept>
 #include <vector>
 
 namespace amrvr::vk {
@@ -166,6 +168,11 @@ struct SliceRenderer::Impl {
     const std::array<float, 4> zero{0, 0, 0, 0};
     up.upload(dummy_tf, std::as_bytes(std::span(zero)));
     up.flush();
+    if (opt.count_fragments && ci.physical.getFeatures().pipelineStatisticsQuery) {
+      fragment_query = ::vk::raii::QueryPool(
+          ci.device, ::vk::QueryPoolCreateInfo{{}, ::vk::QueryType::ePipelineStatistics, 1,
+                                               ::vk::QueryPipelineStatisticFlagBits::eFragmentShaderInvocations});
+    }
   }
 
   ::vk::Pipeline pipeline(int mode, render::Sampling sampling, bool has_tf, bool tf_log) {
@@ -174,11 +181,13 @@ struct SliceRenderer::Impl {
     auto it = pipelines.find(key);
     if (it != pipelines.end()) return **it->second;
     auto& ci = ctx.impl();
-    const std::array<std::int32_t, 4> spec_values{mode, sampling == render::Sampling::Linear ? 1 : 0, has_tf ? 1 : 0,
-                                                  tf_log ? 1 : 0};
-    std::array<::vk::SpecializationMapEntry, 4> entries;
-    for (std::uint32_t i = 0; i < 4; ++i) entries[i] = ::vk::SpecializationMapEntry(i, i * 4U, 4);
-    const ::vk::SpecializationInfo spec(4, entries.data(), sizeof spec_values, spec_values.data());
+    static_assert(sh::kSliceSpecMode == 0 && sh::kSliceSpecSampling == 1 && sh::kSliceSpecHasTf == 2 &&
+                  sh::kSliceSpecTfLog == 3 && sh::kSliceSpecSegments == 4);
+    const std::array<std::int32_t, 5> spec_values{mode, sampling == render::Sampling::Linear ? 1 : 0, has_tf ? 1 : 0,
+                                                  tf_log ? 1 : 0, opt.segments == SliceSegments::Classic ? 1 : 0};
+    std::array<::vk::SpecializationMapEntry, 5> entries;
+    for (std::uint32_t i = 0; i < 5; ++i) entries[i] = ::vk::SpecializationMapEntry(i, i * 4U, 4);
+    const ::vk::SpecializationInfo spec(5, entries.data(), sizeof spec_values, spec_values.data());
     const std::array<::vk::PipelineShaderStageCreateInfo, 2> stages{
         ::vk::PipelineShaderStageCreateInfo{{}, ::vk::ShaderStageFlagBits::eVertex, *vert, "main"},
         ::vk::PipelineShaderStageCreateInfo{{}, ::vk::ShaderStageFlagBits::eFragment, *frag, "main", &spec}};
@@ -231,6 +240,24 @@ struct SliceRenderer::Impl {
   Image3D dummy_tf;
   std::unique_ptr<GridResidency> residency;
   int residency_component = -1;
+  // Fragment shader invocations (count_fragments, where the device has pipelineStatisticsQuery,
+  // which the context enables when present).
+  ::vk::raii::QueryPool fragment_query{nullptr};
+  // Kept between frames.
+  Buffer& ensure(Buffer& b, std::uint64_t bytes, ::vk::BufferUsageFlags usage, MemoryUsage memory, const char* name) {
+    if (b.size() < bytes) {
+      const std::uint64_t grown = std::max(bytes, b.size() + b.size() / 2);
+      b = Buffer(); // free first: the old and new buffers never both hold memory
+      b = Buffer(ctx, grown, usage, memory, name);
+    }
+    return b;
+  }
+  Buffer frame_buf, patch_buf, vertex_buf, draw_buf, readback;
+  std::unique_ptr<RenderTarget> target;
+  Image3D tf_image;
+  std::vector<float> tf_texels;
+  ::vk::raii::DescriptorPool pool{nullptr};
+  std::uint32_t pool_sets = 0;
 };
 
 SliceRenderer::SliceRenderer(Context& ctx, const amr::Hierarchy& h, SliceRendererOptions options)
@@ -238,8 +265,21 @@ SliceRenderer::SliceRenderer(Context& ctx, const amr::Hierarchy& h, SliceRendere
 
 SliceRenderer::~SliceRenderer() = default;
 
+bool SliceRenderer::counts_fragments() const { return static_cast<bool>(*impl_->fragment_query); }
+
 render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
                                     SliceRenderStats* stats_out) {
+  // Patches back to front (the CPU renderer's order).
+  const auto& desc = frame.desc;
+  const render::CameraFrame cam(*desc.camera, desc.width, desc.height);
+  const auto order = desc.camera->projection == render::Projection::Perspective
+                         ? tree.back_to_front(desc.camera->eye)
+                         : tree.back_to_front_ortho(cam.forward());
+  return render(tree, frame, std::span<const int>(order), stats_out);
+}
+
+render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
+                                    std::span<const int> order, SliceRenderStats* stats_out) {
   Impl& m = *impl_;
   auto& ci = m.ctx.impl();
   const auto t_start = Clock::now();
@@ -259,14 +299,11 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
     m.residency.reset();
     m.residency = std::make_unique<GridResidency>(
         m.ctx, m.h, frame.component, m.opt.half_volume ? VolumePrecision::Float16 : VolumePrecision::Float32,
-        m.opt.gpu_memory_budget);
+        m.opt.gpu_memory_budget, 1, m.opt.max_image_dim);
     m.residency_component = frame.component;
   }
 
-  // Patches back to front, invisible ones skipped the same way as the CPU renderer does.
-  const auto order = desc.camera->projection == render::Projection::Perspective
-                         ? tree.back_to_front(desc.camera->eye)
-                         : tree.back_to_front_ortho(f);
+  // Patches in the given order, invisible ones skipped the same way as the CPU renderer does.
   const auto& patches = tree.patches();
   const render::Vec3 fine_dx = m.h.cell_size(fine);
   const render::Vec3 fine_origin = m.h.prob_lo - centre;
@@ -279,6 +316,9 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   m.residency->begin_frame();
   const auto t_upload = Clock::now();
   for (const int pi : order) {
+    if (pi < 0 || static_cast<std::size_t>(pi) >= patches.size())
+      throw std::invalid_argument("slice renderer: patch index " + std::to_string(pi) + " out of range (the tree has " +
+                                  std::to_string(patches.size()) + " patches)");
     const spatial::Patch& patch = patches[static_cast<std::size_t>(pi)];
     const amr::Grid& grid = m.h.grid(patch.grid);
     const auto comp = static_cast<std::size_t>(frame.component);
@@ -287,20 +327,53 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
       continue;
     }
     const auto& pieces = m.residency->acquire(patch.grid);
-    if (pieces.size() != 1)
-      throw std::runtime_error("slice renderer: grid " + std::to_string(patch.grid.index) + " of level " +
-                               std::to_string(patch.grid.level) + " is split into " +
-                               std::to_string(pieces.size()) + " images; split grids are not supported yet");
     const int level = patch.grid.level;
     const int step = m.h.ratio_between(level, fine);
     const render::Vec3 dx = m.h.cell_size(level);
+    const auto world_box = [&](const amr::Box& fine_box, render::Vec3& lo, render::Vec3& hi) {
+      for (int a = 0; a < 3; ++a) {
+        const auto ua = static_cast<std::size_t>(a);
+        lo[ua] = fine_origin[ua] + fine_box.lo[ua] * fine_dx[ua];
+        hi[ua] = fine_origin[ua] + (fine_box.hi[ua] + 1) * fine_dx[ua];
+      }
+    };
+    // The whole patch: ray segments are clipped to it and cut at the planes it owns, whichever
+    // piece of a split grid draws the sample, so a split grid draws exactly the unsplit image.
+    render::Vec3 plo{}, phi{};
+    world_box(patch.fine_box, plo, phi);
+    // A split grid's pieces (their owned boxes tile the grid, so patch ∩ owned tile the patch)
+    // back to front: lexicographically by (z, y, x) slab, farthest first, the kd-tree order of
+    // the pieces' regular grid.
+    struct Drawn {
+      amr::Box box; // patch ∩ piece.owned, level index space
+      const ResidentPiece* piece;
+      render::Vec3 key;
+    };
+    std::vector<Drawn> drawn;
+    for (const ResidentPiece& rp : pieces) {
+      const amr::Box b = patch.box.intersect(rp.piece.owned);
+      if (b.empty()) continue;
+      render::Vec3 lo{}, hi{};
+      world_box(b.refine(step), lo, hi);
+      render::Vec3 key{};
+      for (std::size_t a = 0; a < 3; ++a) {
+        if (ortho) key[a] = f[a] * (f[a] >= 0 ? lo[a] : hi[a]);
+        else key[a] = std::max({0.0, lo[a] - eye_rel[a], eye_rel[a] - hi[a]});
+      }
+      drawn.push_back({b, &rp, key});
+    }
+    if (drawn.size() > 1)
+      std::stable_sort(drawn.begin(), drawn.end(), [](const Drawn& a, const Drawn& b) {
+        if (a.key[2] != b.key[2]) return a.key[2] > b.key[2];
+        if (a.key[1] != b.key[1]) return a.key[1] > b.key[1];
+        return a.key[0] > b.key[0];
+      });
+    ++stats.patches_drawn;
+    for (const Drawn& dp : drawn) {
+    const amr::Box dfine = dp.box.refine(step);
     sh::SlicePatch sp{};
     render::Vec3 wlo{}, whi{};
-    for (int a = 0; a < 3; ++a) {
-      const auto ua = static_cast<std::size_t>(a);
-      wlo[ua] = fine_origin[ua] + patch.fine_box.lo[ua] * fine_dx[ua];
-      whi[ua] = fine_origin[ua] + (patch.fine_box.hi[ua] + 1) * fine_dx[ua];
-    }
+    world_box(dfine, wlo, whi);
     // Polygons grow by a margin larger than any rasterization or float error (a tenth of a cell,
     // at least a twentieth of a pixel's footprint at the patch's far side: ~13 units of the usual
     // 8-bit subpixel grid), so every pixel centre the patch owns is covered; slice.frag throws
@@ -339,18 +412,23 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
     const auto count = static_cast<std::uint32_t>(std::max(0.0, k_hi - k_lo + 1.0));
     put(sp.geom_lo, glo, 0.0);
     put(sp.geom_hi, ghi, 0.0);
-    put(sp.world_lo, wlo, 0.0);
-    put(sp.world_hi, whi, 0.0);
+    put(sp.world_lo, plo, 0.0);
+    put(sp.world_hi, phi, 0.0);
+    put(sp.own_lo, render::Vec3{double(dfine.lo[0]), double(dfine.lo[1]), double(dfine.lo[2])}, 0.0);
+    put(sp.own_hi, render::Vec3{double(dfine.hi[0] + 1), double(dfine.hi[1] + 1), double(dfine.hi[2] + 1)}, 0.0);
     const amr::IntVect& flo = patch.fine_box.lo;
     const amr::IntVect& fhi = patch.fine_box.hi;
-    put(sp.own_lo, render::Vec3{double(flo[0]), double(flo[1]), double(flo[2])}, 0.0);
-    put(sp.own_hi, render::Vec3{double(fhi[0] + 1), double(fhi[1] + 1), double(fhi[2] + 1)}, 0.0);
+    put(sp.seg_lo, render::Vec3{double(flo[0]), double(flo[1]), double(flo[2])}, 0.0);
+    put(sp.seg_hi, render::Vec3{double(fhi[0] + 1), double(fhi[1] + 1), double(fhi[2] + 1)}, 0.0);
     put(sp.level_inv_dx, render::Vec3{1.0 / dx[0], 1.0 / dx[1], 1.0 / dx[2]}, 0.0);
-    put_int(sp.patch_lo, patch.box.lo);
-    put_int(sp.patch_hi, patch.box.hi);
+    // Nearest clamps into the patch as unsplit, within the piece's stored cells (its one-cell
+    // overlap holds the neighbour a rounding-off floor can reach); linear clamps to the grid.
+    const amr::Box near_box = patch.box.intersect(dp.piece->piece.stored);
+    put_int(sp.patch_lo, near_box.lo);
+    put_int(sp.patch_hi, near_box.hi);
     put_int(sp.grid_lo, grid.box.lo);
     put_int(sp.grid_hi, grid.box.hi);
-    put_int(sp.stored_lo, pieces.front().piece.stored.lo);
+    put_int(sp.stored_lo, dp.piece->piece.stored.lo);
     sp.planes[0] = static_cast<std::int32_t>(k_lo) * step;
     sp.planes[1] = static_cast<std::int32_t>(count);
     sp.planes[2] = static_cast<std::int32_t>(slots);
@@ -358,11 +436,12 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
     slots += count;
     max_count = std::max(max_count, count);
     gpu_patches.push_back(sp);
-    images.push_back(&pieces.front().image);
+    images.push_back(&dp.piece->image);
+    }
   }
   m.residency->flush();
   stats.seconds_upload = std::chrono::duration<double>(Clock::now() - t_upload).count();
-  stats.patches_drawn = static_cast<int>(gpu_patches.size());
+  stats.pieces_drawn = static_cast<int>(gpu_patches.size());
   stats.slices = slots;
 
   // Frame uniforms.
@@ -417,39 +496,48 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
     fr.tf_range[3] = static_cast<float>(tf->vmax());
   }
 
-  // Buffers of this frame.
+  // Buffers, target, readback and TF table are kept between frames (frames are synchronous) and
+  // only grow or change when the frame needs it.
   using BU = ::vk::BufferUsageFlagBits;
-  Buffer frame_buf(m.ctx, sizeof(sh::SliceFrame), BU::eUniformBuffer, MemoryUsage::Upload, "slice frame");
+  Buffer& frame_buf = m.ensure(m.frame_buf, sizeof(sh::SliceFrame), BU::eUniformBuffer, MemoryUsage::Upload,
+                               "slice frame");
   std::memcpy(frame_buf.mapped(), &fr, sizeof fr);
   const std::size_t n_patches = gpu_patches.size();
-  Buffer patch_buf(m.ctx, std::max<std::size_t>(1, n_patches) * sizeof(sh::SlicePatch), BU::eStorageBuffer,
-                   MemoryUsage::Upload, "slice patches");
+  Buffer& patch_buf = m.ensure(m.patch_buf, std::max<std::size_t>(1, n_patches) * sizeof(sh::SlicePatch),
+                               BU::eStorageBuffer, MemoryUsage::Upload, "slice patches");
   if (n_patches > 0) std::memcpy(patch_buf.mapped(), gpu_patches.data(), n_patches * sizeof(sh::SlicePatch));
-  Buffer vertex_buf(m.ctx, std::max<std::uint64_t>(1, slots) * sh::kSliceVerticesPerPlane * 16, BU::eStorageBuffer,
-                    MemoryUsage::GpuOnly, "slice vertices");
-  Buffer draw_buf(m.ctx, std::max<std::size_t>(1, n_patches) * 16, BU::eStorageBuffer | BU::eIndirectBuffer,
-                  MemoryUsage::GpuOnly, "slice draws");
+  Buffer& vertex_buf = m.ensure(m.vertex_buf, std::max<std::uint64_t>(1, slots) * sh::kSliceVerticesPerPlane * 16,
+                                BU::eStorageBuffer, MemoryUsage::GpuOnly, "slice vertices");
+  Buffer& draw_buf = m.ensure(m.draw_buf, std::max<std::size_t>(1, n_patches) * 16,
+                              BU::eStorageBuffer | BU::eIndirectBuffer, MemoryUsage::GpuOnly, "slice draws");
   const std::uint32_t w = static_cast<std::uint32_t>(desc.width), hgt = static_cast<std::uint32_t>(desc.height);
-  RenderTarget target(m.ctx, m.opt.target, w, hgt);
+  if (!m.target || m.target->width != w || m.target->height != hgt) {
+    m.target.reset();
+    m.target = std::make_unique<RenderTarget>(m.ctx, m.opt.target, w, hgt);
+  }
+  RenderTarget& target = *m.target;
   const std::uint32_t tb = texel_bytes(m.opt.target);
-  Buffer readback(m.ctx, std::uint64_t{w} * hgt * tb, BU::eTransferDst, MemoryUsage::Readback, "slice readback");
+  Buffer& readback = m.ensure(m.readback, std::uint64_t{w} * hgt * tb, BU::eTransferDst, MemoryUsage::Readback,
+                              "slice readback");
 
-  // Transfer function table as an N x 1 x 1 RGBA32F image.
-  Image3D tf_image;
+  // Transfer function table as an N x 1 x 1 RGBA32F image, uploaded when it changes.
   if (has_tf) {
     const auto& table = tf->table();
     std::vector<float> texels;
     texels.reserve(table.size() * 4);
     for (const auto& e : table)
       for (const double c : e) texels.push_back(static_cast<float>(c));
-    tf_image = Image3D(m.ctx, Image3DDesc{.width = static_cast<std::uint32_t>(table.size()),
-                                          .format = ::vk::Format::eR32G32B32A32Sfloat,
-                                          .name = "transfer function"});
-    StagingUploader up(m.ctx, std::max<std::uint64_t>(1U << 16U, texels.size() * 4 + 256));
-    up.upload(tf_image, std::as_bytes(std::span(texels)));
-    up.flush();
+    if (texels != m.tf_texels) {
+      m.tf_image = Image3D(m.ctx, Image3DDesc{.width = static_cast<std::uint32_t>(table.size()),
+                                              .format = ::vk::Format::eR32G32B32A32Sfloat,
+                                              .name = "transfer function"});
+      StagingUploader up(m.ctx, std::max<std::uint64_t>(1U << 16U, texels.size() * 4 + 256));
+      up.upload(m.tf_image, std::as_bytes(std::span(texels)));
+      up.flush();
+      m.tf_texels = std::move(texels);
+    }
   }
-  const Image3D& tf_bound = has_tf ? tf_image : m.dummy_tf;
+  const Image3D& tf_bound = has_tf ? m.tf_image : m.dummy_tf;
 
   // One descriptor set per drawn patch (they differ in the grid image only).
   const auto n_sets = static_cast<std::uint32_t>(std::max<std::size_t>(1, n_patches));
@@ -457,7 +545,19 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
       ::vk::DescriptorPoolSize{::vk::DescriptorType::eUniformBuffer, n_sets},
       ::vk::DescriptorPoolSize{::vk::DescriptorType::eStorageBuffer, 2 * n_sets},
       ::vk::DescriptorPoolSize{::vk::DescriptorType::eCombinedImageSampler, 2 * n_sets}};
-  ::vk::raii::DescriptorPool pool(ci.device, ::vk::DescriptorPoolCreateInfo{{}, n_sets, sizes});
+  if (n_sets > m.pool_sets) {
+    m.pool.clear();
+    m.pool_sets = std::max(n_sets, m.pool_sets + m.pool_sets / 2);
+    const std::array<::vk::DescriptorPoolSize, 3> cap{
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eUniformBuffer, m.pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eStorageBuffer, 2 * m.pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eCombinedImageSampler, 2 * m.pool_sets}};
+    m.pool = ::vk::raii::DescriptorPool(ci.device, ::vk::DescriptorPoolCreateInfo{{}, m.pool_sets, cap});
+  } else {
+    m.pool.reset();
+  }
+  (void)sizes;
+  const ::vk::raii::DescriptorPool& pool = m.pool;
   std::vector<::vk::DescriptorSetLayout> layouts(n_patches, *m.set_layout);
   std::vector<::vk::DescriptorSet> sets;
   if (n_patches > 0) {
@@ -540,6 +640,10 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
                                                   ::vk::AttachmentStoreOp::eStore,
                                                   clear};
         const ::vk::Rect2D area{{0, 0}, {w, hgt}};
+        if (*m.fragment_query) {
+          cmd.resetQueryPool(*m.fragment_query, 0, 1);
+          cmd.beginQuery(*m.fragment_query, 0, {});
+        }
         cmd.beginRendering(::vk::RenderingInfo{{}, area, 1, 0, color});
         if (n_patches > 0) {
           cmd.bindPipeline(::vk::PipelineBindPoint::eGraphics, pipe);
@@ -553,6 +657,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
           }
         }
         cmd.endRendering();
+        if (*m.fragment_query) cmd.endQuery(*m.fragment_query, 0);
         transition(cmd, *target.image, ::vk::ImageLayout::eColorAttachmentOptimal,
                    ::vk::ImageLayout::eTransferSrcOptimal, ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
                    ::vk::AccessFlagBits2::eColorAttachmentWrite, ::vk::PipelineStageFlagBits2::eCopy,
@@ -566,6 +671,11 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
       },
       "slice render");
   stats.seconds_gpu = std::chrono::duration<double>(Clock::now() - t_gpu).count();
+  if (*m.fragment_query) {
+    const auto [res, count] = m.fragment_query.getResult<std::uint64_t>(
+        0, 1, sizeof(std::uint64_t), ::vk::QueryResultFlagBits::e64 | ::vk::QueryResultFlagBits::eWait);
+    if (res == ::vk::Result::eSuccess) stats.fragments = count;
+  }
 
   render::Image out;
   out.width = desc.width;

@@ -16,11 +16,16 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 
 namespace amrvr::vk {
 
 enum class TargetFormat { Rgba16f, Rgba8, Rgba32f };
+// What ray length a slice fragment stands for (issue 7). Exact: the pixel's own segment to the
+// next plane, clipped to the patch (the CPU slice integration). Classic: the level's plane
+// spacing Δ_L, the classic slicer's approximation. A specialization constant: Exact pays nothing.
+enum class SliceSegments { Exact, Classic };
 // "rgba16f", "rgba8", "rgba32f"; DataError otherwise.
 [[nodiscard]] TargetFormat parse_target_format(const std::string& s);
 [[nodiscard]] const char* to_string(TargetFormat f);
@@ -28,21 +33,30 @@ enum class TargetFormat { Rgba16f, Rgba8, Rgba32f };
 struct SliceRendererOptions {
   TargetFormat target = TargetFormat::Rgba16f;
   bool half_volume = false;                     // grid images as R16F instead of R32F
+  SliceSegments segments = SliceSegments::Exact;
   std::uint64_t gpu_memory_budget = 1ULL << 30; // resident grid images
   // Debug: instead of colour, every fragment adds (1, s, 0, 0) with additive blending (use
   // rgba32f): R counts the (pixel, plane) samples, G sums their ray segment lengths.
   bool coverage = false;
+  // Count fragment shader invocations into SliceRenderStats::fragments with a pipeline
+  // statistics query (where the device has the feature; else it stays 0). Off: no query at all.
+  bool count_fragments = false;
+  // Largest grid image edge; 0: the device's maxImageDimension3D. Tests force a small one to
+  // exercise split grids (each piece drawn as patch ∩ piece.owned, see slice_renderer.cpp).
+  std::uint32_t max_image_dim = 0;
 };
 
 struct SliceRenderStats {
   int patches_drawn = 0;
   int patches_skipped = 0;      // invisible under the transfer function
+  int pieces_drawn = 0;         // draws: a patch of a grid split into images draws one per piece
   std::uint64_t slices = 0;     // plane polygons generated
   std::uint64_t bytes_uploaded = 0;
   std::uint64_t bytes_resident = 0;
   double seconds_upload = 0.0;  // grid residency (read + upload)
   double seconds_gpu = 0.0;     // geometry + drawing + readback copy (one submission)
   double seconds_total = 0.0;
+  std::uint64_t fragments = 0;  // fragment shader invocations (count_fragments only)
 };
 
 class SliceRenderer {
@@ -53,9 +67,16 @@ public:
   SliceRenderer& operator=(const SliceRenderer&) = delete;
 
   // `tree` built from the same hierarchy with frame.max_level. Grids that do not fit one 3D
-  // image (split into pieces) are not supported yet: std::runtime_error names the grid.
+  // image are split into pieces (GridResidency); each piece draws its part of the patch.
   [[nodiscard]] render::Image render(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
                                      SliceRenderStats* stats = nullptr);
+  // Draws exactly the patches `order` names (indices into tree.patches()), in that order, which
+  // must be back to front for this frame's view (a cluster node draws its share of the patches).
+  [[nodiscard]] render::Image render(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
+                                     std::span<const int> order, SliceRenderStats* stats = nullptr);
+
+  // count_fragments was asked for and the device can count them.
+  [[nodiscard]] bool counts_fragments() const;
 
 private:
   struct Impl;

@@ -40,6 +40,7 @@ AMRVR_CONST kSliceSpecMode = 0;      // 0 dvr, 1 emission, 2 mip, 3 coverage (co
 AMRVR_CONST kSliceSpecSampling = 1;  // 0 nearest, 1 linear
 AMRVR_CONST kSliceSpecHasTf = 2;     // 0: raw field (emission, mip)
 AMRVR_CONST kSliceSpecTfLog = 3;     // 1: log10 scale
+AMRVR_CONST kSliceSpecSegments = 4;  // 0 exact per-fragment segment, 1 classic (s = plane spacing)
 
 #ifdef __cplusplus
 struct FillRampPush {
@@ -76,17 +77,19 @@ struct SlicePatch {
   float geom_hi[4];
   float world_lo[4];    // the patch box (ray segment clipping)
   float world_hi[4];
-  float own_lo[4];      // patch fine box lo, finest index space
-  float own_hi[4];      // fine box hi + 1
+  float own_lo[4];      // the drawn fine box lo, finest index space: the patch, or its part in
+  float own_hi[4];      //   one piece of a split grid; hi + 1
+  float seg_lo[4];      // the whole patch's fine box (lo, hi + 1): ray segments are the patch's,
+  float seg_hi[4];      //   whichever piece draws the sample
   float level_inv_dx[4];
-  std::int32_t patch_lo[4]; // patch box, its level's index space (nearest clamps into it)
-  std::int32_t patch_hi[4];
+  std::int32_t patch_lo[4]; // patch box ∩ stored box, its level's index space (nearest clamps
+  std::int32_t patch_hi[4]; //   into it)
   std::int32_t grid_lo[4];  // the grid box (linear clamps to it)
   std::int32_t grid_hi[4];
   std::int32_t stored_lo[4]; // the image's first texel
   std::int32_t planes[4];   // first K, plane count, first slot, K step
 };
-static_assert(sizeof(SlicePatch) == 208);
+static_assert(sizeof(SlicePatch) == 240);
 // Polygons are clipped to the view frustum (widened by a few pixels; a near plane for
 // perspective) before rasterization: vertices near the eye plane would otherwise leave the
 // rasterizer's fixed-point range. Plane i keeps points with dot(p, clip[i].xyz) + clip[i].w >= 0.
@@ -133,6 +136,8 @@ struct SlicePatch {
   vec4 world_hi;
   vec4 own_lo;
   vec4 own_hi;
+  vec4 seg_lo;
+  vec4 seg_hi;
   vec4 level_inv_dx;
   ivec4 patch_lo;
   ivec4 patch_hi;

@@ -1,0 +1,383 @@
+// The Vulkan slicer's numerics (issues 4 and 7): split grids draw the unsplit image; the
+// `constant` preset against the analytic opacity 1 - exp(-σL); many patches against one grid of
+// the same constant; a domain far from the origin against the same one at the origin; the
+// classic-segment option; the explicit patch-order overload and the fragment counter.
+#include "gpu_fixture.hpp"
+
+#include "amr/memory_source.hpp"
+#include "gen/presets.hpp"
+#include "render/camera.hpp"
+#include "render/frame.hpp"
+#include "spatial/kd_tree.hpp"
+#include "vk/slice_renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+using amrvr::test::GpuFixture;
+namespace avk = amrvr::vk;
+namespace render = amrvr::render;
+namespace amr = amrvr::amr;
+using amrvr::render::operator-;
+using amrvr::render::operator+;
+using amrvr::render::operator*;
+
+namespace {
+
+double max_abs_diff(const render::Image& a, const render::Image& b) {
+  REQUIRE(a.rgba.size() == b.rgba.size());
+  double m = 0.0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::abs(a.rgba[i] - b.rgba[i]));
+  return m;
+}
+
+// `whole_patches`: one patch per grid (no cost-balancing halving).
+render::Image slice(avk::Context& ctx, const amr::Hierarchy& h, const render::FrameDescription& fd,
+                    avk::SliceRendererOptions o, avk::SliceRenderStats* stats = nullptr, bool whole_patches = false) {
+  const auto rf = render::resolve(fd, h);
+  amrvr::spatial::KdTreeOptions topt;
+  if (whole_patches) topt.max_patch_cost_fraction = 0.0;
+  const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level, topt);
+  avk::SliceRenderer gpu(ctx, h, o);
+  return gpu.render(tree, rf, stats);
+}
+
+amr::Vec3d centre_of(const amr::Hierarchy& h) {
+  return {(h.prob_lo[0] + h.prob_hi[0]) / 2, (h.prob_lo[1] + h.prob_hi[1]) / 2, (h.prob_lo[2] + h.prob_hi[2]) / 2};
+}
+
+// The constant field as ONE level-0 grid over the constant preset's domain.
+amr::Hierarchy one_grid_like(const amr::Hierarchy& like) {
+  amr::Hierarchy h;
+  h.name = "one grid";
+  h.fields = like.fields;
+  h.prob_lo = like.prob_lo;
+  h.prob_hi = like.prob_hi;
+  amr::Level level;
+  level.domain = like.levels[0].domain;
+  level.grids.push_back({level.domain, {}});
+  h.levels.push_back(level);
+  amr::fill_from_function(h, [](int, const amr::Vec3d&) { return amrvr::gen::constant_value; });
+  return h;
+}
+
+// Slab test of a ray against a box: [t0, t1] (t0 > t1: missed).
+std::pair<double, double> clip_ray(const render::Ray& r, const amr::Vec3d& lo, const amr::Vec3d& hi) {
+  double t0 = r.t_min, t1 = std::numeric_limits<double>::infinity();
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (r.dir[a] == 0.0) {
+      if (r.origin[a] < lo[a] || r.origin[a] > hi[a]) return {1.0, 0.0};
+      continue;
+    }
+    const double u = (lo[a] - r.origin[a]) / r.dir[a], v = (hi[a] - r.origin[a]) / r.dir[a];
+    t0 = std::max(t0, std::min(u, v));
+    t1 = std::min(t1, std::max(u, v));
+  }
+  return {t0, t1};
+}
+
+// True when some patch crossing of the pixel's ray (positive length) holds no plane of its level
+// (counted with a margin, so a plane within rounding of a crossing end counts as missing): the
+// slice rule drops such a crossing's segment, as the CPU slice integration does, so those pixels
+// do not see the whole path length. It happens near patch edges and corners.
+bool drops_a_crossing(const amr::Hierarchy& h, const amrvr::spatial::KdTree& tree, const render::SlicePlanes& planes,
+                      const render::Ray& r) {
+  for (const auto& p : tree.patches()) {
+    const auto [lo, hi] = h.world_bounds(p.grid.level, p.box);
+    double t0 = r.t_min, t1 = std::numeric_limits<double>::infinity();
+    bool miss = false;
+    for (std::size_t a = 0; a < 3 && !miss; ++a) {
+      if (r.dir[a] == 0.0) {
+        miss = r.origin[a] < lo[a] || r.origin[a] >= hi[a];
+        continue;
+      }
+      const double u = (lo[a] - r.origin[a]) / r.dir[a], v = (hi[a] - r.origin[a]) / r.dir[a];
+      t0 = std::max(t0, std::min(u, v));
+      t1 = std::min(t1, std::max(u, v));
+    }
+    if (miss || !(t1 > t0)) continue;
+    const double delta = planes.spacing[static_cast<std::size_t>(p.grid.level)];
+    const auto d = [&](double t) { return render::dot(r.origin + t * r.dir - planes.reference_point, planes.normal) / delta; };
+    const double eps = 1e-4;
+    if (std::ceil(d(t0) + eps) > std::floor(d(t1) - eps)) return true;
+  }
+  return false;
+}
+
+struct AnalyticError {
+  double max_err = 0.0;
+  int checked = 0, hits = 0, excluded = 0;
+};
+
+// Per-pixel opacity of the slicer against 1 - exp(-σL), L the ray's path in the domain, on the
+// pixels whose rays drop no crossing.
+AnalyticError constant_vs_analytic(avk::Context& ctx, const amr::Hierarchy& h, const render::FrameDescription& fd,
+                                   avk::TargetFormat target) {
+  const auto rf = render::resolve(fd, h);
+  const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
+  avk::SliceRenderer gpu(ctx, h, {.target = target});
+  const render::Image img = gpu.render(tree, rf);
+  const double alpha = rf.desc.tf->lookup(amrvr::gen::constant_value)[3];
+  REQUIRE(alpha > 0.0);
+  const double sigma = -std::log1p(-alpha) / rf.desc.reference_length;
+  const render::CameraFrame cam(*rf.desc.camera, fd.width, fd.height);
+  const auto planes = render::slice_planes(h, cam, rf.desc.samples_per_cell);
+  AnalyticError e;
+  for (int j = 0; j < fd.height; ++j)
+    for (int i = 0; i < fd.width; ++i) {
+      const render::Ray r = cam.ray(i + 0.5, j + 0.5);
+      if (drops_a_crossing(h, tree, planes, r)) {
+        ++e.excluded;
+        continue;
+      }
+      const auto [t0, t1] = clip_ray(r, h.prob_lo, h.prob_hi);
+      const double len = std::max(0.0, t1 - t0);
+      const double expected = -std::expm1(-sigma * len);
+      e.max_err = std::max(e.max_err, std::abs(img.pixel(i, j)[3] - expected));
+      ++e.checked;
+      if (expected > 0.05) ++e.hits;
+    }
+  return e;
+}
+
+render::FrameDescription frame(int w, int h) {
+  render::FrameDescription fd;
+  fd.width = w;
+  fd.height = h;
+  return fd;
+}
+
+} // namespace
+
+TEST_CASE_FIXTURE(GpuFixture, "slicer: grids split into pieces draw the unsplit image (rgba32f, 1e-6)") {
+  const auto h = amrvr::gen::make_preset("small");
+  const auto c = centre_of(h);
+  const double ext = h.prob_hi[0] - h.prob_lo[0];
+  std::vector<std::pair<std::string, render::FrameDescription>> views;
+  views.emplace_back("default", frame(64, 56));
+  auto inside = frame(64, 64);
+  inside.camera = render::Camera::perspective({c[0] + 0.13 * ext, c[1] - 0.07 * ext, c[2] + 0.05 * ext},
+                                              {c[0] - ext, c[1] + 0.3 * ext, c[2] - 0.2 * ext}, {0, 0, 1}, 70.0);
+  views.emplace_back("eye inside", inside);
+  auto ortho = frame(64, 64);
+  ortho.camera = render::Camera::orthographic(c, {-1, -0.4, -0.7}, {0, 0, 1}, 1.6 * ext);
+  views.emplace_back("ortho", ortho);
+  for (const auto sampling : {render::Sampling::Nearest, render::Sampling::Linear}) {
+    for (auto [name, fd] : views) {
+      fd.sampling = sampling;
+      CAPTURE(name);
+      CAPTURE(render::to_string(sampling));
+      avk::SliceRenderStats whole_stats, split_stats;
+      const auto whole = slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f}, &whole_stats);
+      const auto split =
+          slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = 5}, &split_stats);
+      CHECK(whole_stats.pieces_drawn == whole_stats.patches_drawn);
+      CHECK(split_stats.patches_drawn == whole_stats.patches_drawn);
+      CHECK(split_stats.pieces_drawn > 2 * split_stats.patches_drawn); // really split
+      double peak = 0.0;
+      for (const double v : whole.rgba) peak = std::max(peak, v);
+      CHECK(peak > 0.05);
+      const double d = max_abs_diff(whole, split);
+      MESSAGE(name << " " << std::string(render::to_string(sampling)) << ": " << split_stats.pieces_drawn << " pieces of "
+                   << split_stats.patches_drawn << " patches, max abs diff " << d);
+      CHECK(d <= 1e-6);
+    }
+  }
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opacity (rgba32f 1e-5; rgba16f 1e-2, not 2e-3; rgba8 misses)") {
+  const auto h = amrvr::gen::make_preset("constant");
+  REQUIRE(h.num_levels() == 4);
+  const auto c = centre_of(h);
+  const double ext = h.prob_hi[0] - h.prob_lo[0];
+  std::vector<std::pair<std::string, render::FrameDescription>> views;
+  views.emplace_back("perspective outside", frame(64, 64));
+  auto inside = frame(64, 64);
+  inside.camera = render::Camera::perspective({c[0] + 0.11 * ext, c[1] - 0.06 * ext, c[2] + 0.04 * ext},
+                                              {c[0] - ext, c[1] + 0.3 * ext, c[2] - 0.2 * ext}, {0, 0, 1}, 70.0);
+  views.emplace_back("perspective, eye inside", inside);
+  auto ortho = frame(64, 64);
+  ortho.camera = render::Camera::orthographic(c, {-1, -0.6, -0.3}, {0, 0, 1}, 1.7 * ext);
+  views.emplace_back("orthographic", ortho);
+  auto ortho_in = frame(64, 64);
+  ortho_in.camera = render::Camera::orthographic({c[0] + 0.1 * ext, c[1], c[2]}, {0.3, -1, 0.5}, {0, 0, 1}, 1.7 * ext);
+  views.emplace_back("orthographic, view plane inside", ortho_in);
+  for (auto [name, fd] : views) {
+    // Opacity 0.05 per level-0 cell: a ray through the domain reaches 0.5 to 0.8.
+    fd.tf = render::TransferFunction::preset("viridis", 0.0, 2.0, render::TfScale::Linear, 0.1);
+    CAPTURE(name);
+    const auto e16 = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba16f);
+    const auto e32 = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba32f);
+    const auto e8 = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba8);
+    MESSAGE(name << ": " << e16.checked << " pixels checked (" << e16.hits << " with opacity > 0.05), "
+                 << e16.excluded << " drop a crossing; max |alpha - (1 - exp(-sigma L))|: rgba32f " << e32.max_err
+                 << ", rgba16f " << e16.max_err << ", rgba8 " << e8.max_err);
+    CHECK(e16.hits > 300); // the exclusion leaves a real test
+    // The segments tile the path exactly: float32 blending meets the formula to ~1e-6.
+    CHECK(e32.max_err < 1e-5);
+    // Issue 4 asks 2e-3 of rgba16f; measured on lavapipe 5.5e-3 .. 6.6e-3 on these views: the
+    // float16 target rounds every blend (half an ulp is 2.4e-4 at opacity 0.5, and a level-3
+    // slice adds only ~3 ulps), over up to ~250 slices of the finest level. rgba32f with the
+    // same slices is exact to 1e-6, so the error is the target's, not the segments'. Bounded
+    // here so a regression shows; the gap to 2e-3 stands (reported, not hidden).
+    CHECK(e16.max_err < 1e-2);
+    CHECK(e8.max_err > 2e-3);  // rgba8 measurably misses the bound
+    CHECK(e8.max_err > e16.max_err);
+  }
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one grid of it (rgba32f, 5e-6 where no crossing is dropped)") {
+  const auto many = amrvr::gen::make_preset("constant");
+  const auto one = one_grid_like(many);
+  const auto c = centre_of(many);
+  const double ext = many.prob_hi[0] - many.prob_lo[0];
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<std::pair<std::string, render::Camera>> cams;
+  const amr::Vec3d axes[] = {{1, 0, 0}, {0, -1, 0}, {0, 0, 1}};
+  for (const auto& a : axes) {
+    cams.emplace_back("ortho axis", render::Camera::orthographic(c, a, a[2] != 0 ? amr::Vec3d{0, 1, 0} : amr::Vec3d{0, 0, 1},
+                                                                 1.3 * ext));
+    cams.emplace_back("perspective axis", render::Camera::perspective(c - 2.5 * ext * a, c,
+                                                                      a[2] != 0 ? amr::Vec3d{0, 1, 0} : amr::Vec3d{0, 0, 1}, 40.0));
+  }
+  for (int k = 0; k < 4; ++k) {
+    const amr::Vec3d d = render::normalize({u(rng), u(rng), u(rng)});
+    cams.emplace_back("ortho random", render::Camera::orthographic(c, d, {0, 0, 1}, 1.8 * ext));
+    cams.emplace_back("perspective random", render::Camera::perspective(c - (2.2 + u(rng)) * ext * d, c, {0, 0, 1}, 45.0));
+  }
+  double worst = 0.0;
+  for (const auto& [name, cam] : cams) {
+    auto fd = frame(48, 48);
+    fd.camera = cam;
+    fd.tf = render::TransferFunction::preset("viridis", 0.0, 2.0, render::TfScale::Linear, 0.1);
+    const auto a = slice(ctx(), many, fd, {.target = avk::TargetFormat::Rgba32f});
+    avk::SliceRenderStats one_stats;
+    const auto b = slice(ctx(), one, fd, {.target = avk::TargetFormat::Rgba32f}, &one_stats, true);
+    REQUIRE(one_stats.patches_drawn == 1);
+    double peak = 0.0;
+    for (const double v : b.rgba) peak = std::max(peak, v);
+    CHECK(peak > 0.1);
+    const double all = max_abs_diff(a, b);
+    // Pixels whose rays drop no crossing of the many-patch hierarchy: there the segments tile
+    // the same path as the one grid's, and only float32 blending differs.
+    const auto rf = render::resolve(fd, many);
+    const auto tree = amrvr::spatial::KdTree::build(many, rf.max_level);
+    const render::CameraFrame cf(*rf.desc.camera, fd.width, fd.height);
+    const auto planes = render::slice_planes(many, cf, rf.desc.samples_per_cell);
+    const auto one_tree = amrvr::spatial::KdTree::build(one, 0, {.max_patch_cost_fraction = 0.0});
+    double d = 0.0;
+    int kept = 0;
+    for (int j = 0; j < fd.height; ++j)
+      for (int i = 0; i < fd.width; ++i) {
+        const render::Ray ray = cf.ray(i + 0.5, j + 0.5);
+        if (drops_a_crossing(many, tree, planes, ray) || drops_a_crossing(one, one_tree, planes, ray)) continue;
+        ++kept;
+        for (int k = 0; k < 4; ++k) d = std::max(d, std::abs(a.pixel(i, j)[k] - b.pixel(i, j)[k]));
+      }
+    worst = std::max(worst, d);
+    MESSAGE(name << ": max abs diff many patches vs one grid " << d << " on " << kept
+                 << " pixels that drop no crossing; " << all << " over all pixels");
+    CHECK(kept > 200);
+    if (name == "ortho axis") CHECK(all < 1e-6); // no crossing is dropped on axis-aligned ortho planes
+  }
+  MESSAGE("many vs one: worst " << worst);
+  // 1e-6 holds on axis-aligned orthographic views (checked above, every pixel). Elsewhere the
+  // measured worst is 1.9e-6 (lavapipe): the many-patch ray blends up to 16x more slices (level-3
+  // planes against level-0 ones), each rounding its float32 segment ends (ray-plane divisions)
+  // and its float32 blend (half an ulp is 3e-8 at opacity 0.5), a few hundred times per ray.
+  CHECK(worst < 5e-6);
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "slicer: a domain at 1e6 with cells of 1e-3 renders as at the origin (1e-4)") {
+  const auto base = amrvr::gen::make_preset("small");
+  const auto shifted = [&](double origin) {
+    amr::Hierarchy h = base;
+    const double cell = 1e-3;
+    for (std::size_t a = 0; a < 3; ++a) {
+      h.prob_lo[a] = origin;
+      h.prob_hi[a] = origin + cell * base.levels[0].domain.length(static_cast<int>(a));
+    }
+    return h;
+  };
+  const auto near = shifted(0.0);
+  const auto far = shifted(1e6);
+  for (const auto sampling : {render::Sampling::Nearest, render::Sampling::Linear}) {
+    auto fd = frame(64, 64);
+    fd.sampling = sampling;
+    const auto a = slice(ctx(), near, fd, {.target = avk::TargetFormat::Rgba32f});
+    const auto b = slice(ctx(), far, fd, {.target = avk::TargetFormat::Rgba32f});
+    double peak = 0.0;
+    for (const double v : a.rgba) peak = std::max(peak, v);
+    CHECK(peak > 0.05);
+    const double d = max_abs_diff(a, b);
+    MESSAGE(std::string(render::to_string(sampling)) << ": max abs diff at 1e6 vs at the origin " << d);
+    CHECK(d < 1e-4);
+  }
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "slicer: classic segments stand for the plane spacing") {
+  // Coverage mode adds (1, s) per sample: with Classic every s is Δ_L, with Exact they sum to
+  // the chord, so the two G images differ while the sample counts agree.
+  const auto h = amrvr::gen::make_preset("small");
+  auto fd = frame(48, 48);
+  fd.max_level = 0;
+  const auto rf = render::resolve(fd, h);
+  const double delta0 = render::base_cell_size(h) / rf.desc.samples_per_cell;
+  const auto classic = slice(ctx(), h, fd,
+                             {.target = avk::TargetFormat::Rgba32f, .segments = avk::SliceSegments::Classic,
+                              .coverage = true});
+  const auto exact = slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .coverage = true});
+  double max_err = 0.0, samples = 0.0, differ = 0.0;
+  for (int j = 0; j < fd.height; ++j)
+    for (int i = 0; i < fd.width; ++i) {
+      const double* pc = classic.pixel(i, j);
+      const double* pe = exact.pixel(i, j);
+      CHECK(pc[0] == pe[0]);
+      samples += pc[0];
+      max_err = std::max(max_err, std::abs(pc[1] - pc[0] * delta0) / delta0);
+      differ = std::max(differ, std::abs(pc[1] - pe[1]));
+    }
+  MESSAGE("classic: " << samples << " samples, max |sum s - n delta| / delta " << max_err);
+  CHECK(samples > 1000);
+  CHECK(max_err < 1e-3);
+  CHECK(differ > 0.1 * delta0);
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "slicer: explicit patch order and the fragment counter") {
+  const auto h = amrvr::gen::make_preset("small");
+  auto fd = frame(48, 40);
+  const auto rf = render::resolve(fd, h);
+  const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
+  const auto order = tree.back_to_front(rf.desc.camera->eye);
+  REQUIRE(order.size() > 4);
+  avk::SliceRenderer gpu(ctx(), h, {.target = avk::TargetFormat::Rgba32f, .count_fragments = true});
+  avk::SliceRenderStats all_stats, none_stats, half_stats;
+  const auto all = gpu.render(tree, rf, &all_stats);
+  const auto same = gpu.render(tree, rf, order, nullptr);
+  CHECK(max_abs_diff(all, same) == 0.0);
+  const auto none = gpu.render(tree, rf, std::span<const int>{}, &none_stats);
+  CHECK(none_stats.patches_drawn == 0);
+  CHECK(*std::max_element(none.rgba.begin(), none.rgba.end()) == 0.0);
+  CHECK(none_stats.fragments == 0);
+  const std::vector<int> half(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(order.size() / 2));
+  (void)gpu.render(tree, rf, half, &half_stats);
+  CHECK(half_stats.patches_drawn + half_stats.patches_skipped == static_cast<int>(half.size()));
+  const bool have_query = gpu.counts_fragments();
+  if (have_query) {
+    CHECK(all_stats.fragments > 0);
+    CHECK(half_stats.fragments < all_stats.fragments);
+  }
+  MESSAGE("fragments: all " << all_stats.fragments << ", half the patches " << half_stats.fragments);
+  const std::vector<int> bad{static_cast<int>(tree.patches().size())};
+  CHECK_THROWS_AS((void)gpu.render(tree, rf, bad), std::invalid_argument);
+  avk::SliceRenderer plain(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
+  avk::SliceRenderStats plain_stats;
+  (void)plain.render(tree, rf, &plain_stats);
+  CHECK(plain_stats.fragments == 0); // not asked: no query
+}
