@@ -2,6 +2,7 @@
 
 #include "amr/grid_cache.hpp"
 #include "core/error.hpp"
+#include "render/opacity.hpp"
 #include "render/ray_walker.hpp"
 
 #include <algorithm>
@@ -39,7 +40,7 @@ struct PatchData {
 };
 
 struct ThreadStats {
-  std::int64_t segments = 0, nonfinite = 0, dropped = 0;
+  std::int64_t segments = 0, nonfinite = 0, crossing = 0;
 };
 
 // Accumulates one pixel; the meaning of each mode is documented in frame.hpp.
@@ -67,7 +68,9 @@ public:
     const Rgba t = tf_->lookup(value);
     switch (mode_) {
     case RenderMode::Dvr: {
-      const double w = (1.0 - rgba_[3]) * segment_opacity(t[3], s, ref_);
+      // -expm1((s/ref)·log1p(-α)): relative-accurate for tiny segments and opacities
+      // (opacity.hpp; pow(1 - α, s/ref) would lose all digits for α near 1e-7).
+      const double w = (1.0 - rgba_[3]) * segment_opacity_stable(t[3], s, ref_);
       for (int c = 0; c < 3; ++c) rgba_[c] += w * t[c];
       rgba_[3] += w;
       break;
@@ -233,7 +236,16 @@ private:
     while (t_of(k - 1.0) >= seg.t0) k -= 1.0;
     double tk = t_of(k);
     if (!(tk < seg.t1)) {
-      ++st.dropped;
+      // A crossing with no plane of its level (a clipped corner, a patch thinner than the plane
+      // spacing): one sample at its midpoint stands for all of it, so nothing is lost. The slicer
+      // does the same with one fragment on the patch's exit face (slice.frag).
+      const double tm = 0.5 * (seg.t0 + seg.t1);
+      const Vec3 p = ray.origin + tm * ray.dir;
+      const double v = rf_.desc.sampling == Sampling::Nearest
+                           ? cell_value(pd, walker_.patch_cell_at(pd.index, p))
+                           : linear_value(pd, p);
+      ++st.crossing;
+      px.add(v, seg.t1 - seg.t0, st);
       return;
     }
     bool first = true;
@@ -332,7 +344,7 @@ CpuRenderResult render_cpu(const amr::Hierarchy& h, const spatial::KdTree& tree,
   for (const auto& st : per_thread) {
     result.stats.segments += st.segments;
     result.stats.nonfinite_samples += st.nonfinite;
-    result.stats.dropped_segments += st.dropped;
+    result.stats.crossing_samples += st.crossing;
   }
   result.stats.rays = static_cast<std::int64_t>(w) * ht;
   result.stats.seconds_render = std::chrono::duration<double>(Clock::now() - t_start).count();

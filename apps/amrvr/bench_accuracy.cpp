@@ -1,0 +1,509 @@
+// amrvr bench accuracy: what accuracy costs in time (issue 7). The Vulkan slicer's settings are
+// swept one axis at a time around a default point, plus a grid over the two axes that matter
+// most (samples per cell × max level); every point is timed (median of repeated frames after a
+// warm-up, on the named device) and compared with the exact CPU renderer at the same max level and
+// with the exact full-hierarchy image (RMSE, max abs, PSNR on premultiplied RGBA, peak 1). The
+// exact CPU renderer itself is a point of each max level too. Writes accuracy.csv, accuracy.md
+// and accuracy.png (error against time, log-log, Pareto front in red) into --out-dir.
+//
+// Not the full cross product: on lavapipe that is hours; the one-axis sweeps and the small grid
+// answer "which setting is worth its cost" in minutes.
+#include "bench_accuracy.hpp"
+
+#include "core/error.hpp"
+#include "io/dataset.hpp"
+#include "io/image.hpp"
+#include "render/cpu_renderer.hpp"
+#include "spatial/kd_tree.hpp"
+#ifdef AMRVR_WITH_VULKAN
+#include "vk/context.hpp"
+#include "vk/slice_renderer.hpp"
+#endif
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <tuple>
+#include <vector>
+
+namespace amrvr::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct ErrorStats {
+  double rmse = 0.0, max_abs = 0.0, psnr = 0.0;
+};
+
+ErrorStats compare(const render::Image& a, const render::Image& b) {
+  AMRVR_ASSERT(a.width == b.width && a.height == b.height);
+  ErrorStats e;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) {
+    const double d = std::abs(a.rgba[i] - b.rgba[i]);
+    e.max_abs = std::max(e.max_abs, d);
+    sum += d * d;
+  }
+  const double mse = sum / static_cast<double>(std::max<std::size_t>(1, a.rgba.size()));
+  e.rmse = std::sqrt(mse);
+  e.psnr = mse > 0.0 ? 10.0 * std::log10(1.0 / mse) : std::numeric_limits<double>::infinity();
+  return e;
+}
+
+// One measured setting.
+struct Point {
+  std::string group;            // which sweep it belongs to (default, spc, target, ...)
+  std::string renderer = "vulkan";
+  double spc = 1.0;
+  std::string target = "rgba16f";
+  render::Sampling sampling = render::Sampling::Nearest;
+  int max_level = 0;
+  int size = 512;
+  bool half = false;
+  std::string segments = "-";   // "exact" / "classic" where the slicer has the option
+  // results
+  double ms = 0.0, gpu_ms = 0.0;
+  ErrorStats vs_level, vs_full;
+  std::uint64_t slices = 0;
+  bool pareto = false;
+};
+
+std::string key(const Point& p) {
+  std::ostringstream s;
+  s << p.renderer << '|' << p.spc << '|' << p.target << '|' << static_cast<int>(p.sampling) << '|' << p.max_level
+    << '|' << p.size << '|' << p.half << '|' << p.segments;
+  return s.str();
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+#ifdef AMRVR_WITH_VULKAN
+// SliceRendererOptions::segments (Exact | Classic) exists once the slicer engineer adds it; until
+// then the segments axis is skipped. Detected at compile time so this file builds either way.
+template <class O>
+constexpr bool has_segments_v = requires(O o) { o.segments; };
+template <class O>
+void set_segments(O& o, const std::string& s) {
+  if constexpr (has_segments_v<O>) {
+    using S = decltype(o.segments);
+    if (s == "classic") o.segments = S::Classic;
+    else if (s == "exact") o.segments = S::Exact;
+  }
+}
+#endif
+
+// ---- a small raster plot ---------------------------------------------------------------------
+
+class Canvas {
+public:
+  Canvas(int w, int h) : w_(w), h_(h), px_(static_cast<std::size_t>(w) * h * 4, 255) {}
+  void set(int x, int y, std::array<std::uint8_t, 3> c) {
+    if (x < 0 || y < 0 || x >= w_ || y >= h_) return;
+    auto* p = &px_[(static_cast<std::size_t>(y) * w_ + x) * 4];
+    p[0] = c[0];
+    p[1] = c[1];
+    p[2] = c[2];
+  }
+  void line(int x0, int y0, int x1, int y1, std::array<std::uint8_t, 3> c) {
+    const int n = std::max({std::abs(x1 - x0), std::abs(y1 - y0), 1});
+    for (int i = 0; i <= n; ++i)
+      set(x0 + (x1 - x0) * i / n, y0 + (y1 - y0) * i / n, c);
+  }
+  void disc(int x, int y, int r, std::array<std::uint8_t, 3> c) {
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dx = -r; dx <= r; ++dx)
+        if (dx * dx + dy * dy <= r * r) set(x + dx, y + dy, c);
+  }
+  // 3x5 digits, '.', '-', 'e' and a few letters, scaled by 2.
+  void text(int x, int y, const std::string& s, std::array<std::uint8_t, 3> c) {
+    static const std::map<char, std::array<const char*, 5>> glyphs = {
+        {'0', {"111", "101", "101", "101", "111"}}, {'1', {"010", "110", "010", "010", "111"}},
+        {'2', {"111", "001", "111", "100", "111"}}, {'3', {"111", "001", "111", "001", "111"}},
+        {'4', {"101", "101", "111", "001", "001"}}, {'5', {"111", "100", "111", "001", "111"}},
+        {'6', {"111", "100", "111", "101", "111"}}, {'7', {"111", "001", "001", "010", "010"}},
+        {'8', {"111", "101", "111", "101", "111"}}, {'9', {"111", "101", "111", "001", "111"}},
+        {'.', {"000", "000", "000", "000", "010"}}, {'-', {"000", "000", "111", "000", "000"}},
+        {'e', {"000", "111", "111", "100", "111"}}, {'m', {"000", "110", "111", "101", "101"}},
+        {'s', {"000", "011", "110", "011", "110"}}, {'R', {"110", "101", "110", "101", "101"}},
+        {'M', {"101", "111", "111", "101", "101"}}, {'S', {"011", "100", "010", "001", "110"}},
+        {'E', {"111", "100", "110", "100", "111"}}, {'t', {"010", "111", "010", "010", "011"}},
+        {'i', {"010", "000", "010", "010", "010"}}, {' ', {"000", "000", "000", "000", "000"}},
+        {'v', {"000", "101", "101", "101", "010"}}, {'f', {"011", "010", "111", "010", "010"}},
+        {'u', {"000", "101", "101", "101", "111"}}, {'l', {"010", "010", "010", "010", "011"}},
+        {'(', {"001", "010", "010", "010", "001"}}, {')', {"100", "010", "010", "010", "100"}},
+        {'r', {"000", "011", "100", "100", "100"}}, {'a', {"000", "011", "101", "101", "011"}},
+        {'o', {"000", "111", "101", "101", "111"}}, {'p', {"000", "111", "101", "111", "100"}},
+        {'b', {"100", "100", "111", "101", "111"}}, {'c', {"000", "111", "100", "100", "111"}},
+        {'d', {"001", "001", "111", "101", "111"}}, {'g', {"000", "111", "101", "111", "011"}},
+        {'h', {"100", "100", "111", "101", "101"}}, {'n', {"000", "110", "101", "101", "101"}},
+        {'x', {"000", "101", "010", "010", "101"}}, {'k', {"100", "101", "110", "110", "101"}},
+        {'w', {"000", "101", "101", "111", "111"}}, {'y', {"000", "101", "111", "001", "111"}},
+        {'L', {"100", "100", "100", "100", "111"}}, {':', {"000", "010", "000", "010", "000"}},
+    };
+    for (const char ch : s) {
+      const auto it = glyphs.find(ch);
+      if (it != glyphs.end())
+        for (int r = 0; r < 5; ++r)
+          for (int q = 0; q < 3; ++q)
+            if (it->second[static_cast<std::size_t>(r)][q] == '1')
+              for (int sy = 0; sy < 2; ++sy)
+                for (int sx = 0; sx < 2; ++sx) set(x + 2 * q + sx, y + 2 * r + sy, c);
+      x += 8;
+    }
+  }
+  [[nodiscard]] const std::vector<std::uint8_t>& pixels() const { return px_; }
+
+private:
+  int w_, h_;
+  std::vector<std::uint8_t> px_;
+};
+
+std::string tick_label(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
+// Error (RMSE vs the full-hierarchy exact image) against frame time, both log10.
+void write_plot(const std::filesystem::path& path, const std::vector<Point>& pts) {
+  const int W = 800, H = 560, L = 90, R = 30, T = 30, B = 70;
+  Canvas c(W, H);
+  double tmin = 1e300, tmax = 0, emin = 1e300, emax = 0;
+  for (const auto& p : pts) {
+    if (!(p.ms > 0)) continue;
+    tmin = std::min(tmin, p.ms);
+    tmax = std::max(tmax, p.ms);
+    const double e = std::max(p.vs_full.rmse, 1e-7);
+    emin = std::min(emin, e);
+    emax = std::max(emax, e);
+  }
+  if (tmax <= 0) return;
+  const double lt0 = std::floor(std::log10(tmin)), lt1 = std::ceil(std::log10(tmax) + 1e-9);
+  const double le0 = std::floor(std::log10(emin)), le1 = std::ceil(std::log10(emax) + 1e-9);
+  auto X = [&](double ms) { return L + static_cast<int>((std::log10(ms) - lt0) / std::max(lt1 - lt0, 1.0) * (W - L - R)); };
+  auto Y = [&](double e) {
+    return H - B - static_cast<int>((std::log10(std::max(e, 1e-7)) - le0) / std::max(le1 - le0, 1.0) * (H - T - B));
+  };
+  const std::array<std::uint8_t, 3> black{0, 0, 0}, grey{200, 200, 200}, blue{40, 90, 200}, red{220, 30, 30},
+      green{20, 150, 60};
+  for (double k = lt0; k <= lt1 + 1e-9; k += 1) {
+    const int x = X(std::pow(10.0, k));
+    c.line(x, T, x, H - B, grey);
+    c.line(x, H - B, x, H - B + 6, black);
+    c.text(x - 12, H - B + 12, tick_label(std::pow(10.0, k)), black);
+  }
+  for (double k = le0; k <= le1 + 1e-9; k += 1) {
+    const int y = Y(std::pow(10.0, k));
+    c.line(L, y, W - R, y, grey);
+    c.line(L - 6, y, L, y, black);
+    c.text(8, y - 5, tick_label(std::pow(10.0, k)), black);
+  }
+  c.line(L, H - B, W - R, H - B, black);
+  c.line(L, T, L, H - B, black);
+  c.text(W / 2 - 80, H - 28, "frame time (ms)", black);
+  c.text(8, 8, "RMSE vs full-hierarchy exact image (0 plotted at 1e-7)", black);
+  std::vector<const Point*> front;
+  for (const auto& p : pts) {
+    if (!(p.ms > 0)) continue;
+    if (p.pareto) front.push_back(&p);
+    c.disc(X(p.ms), Y(p.vs_full.rmse), 4, p.renderer == "cpu" ? green : blue);
+  }
+  std::sort(front.begin(), front.end(), [](auto* a, auto* b) { return a->ms < b->ms; });
+  for (std::size_t i = 0; i + 1 < front.size(); ++i)
+    c.line(X(front[i]->ms), Y(front[i]->vs_full.rmse), X(front[i + 1]->ms), Y(front[i + 1]->vs_full.rmse), red);
+  for (const auto* p : front) {
+    c.disc(X(p->ms), Y(p->vs_full.rmse), 6, red);
+    c.disc(X(p->ms), Y(p->vs_full.rmse), 3, p->renderer == "cpu" ? green : blue);
+  }
+  c.text(W - 300, T + 6, "blue vulkan  green cpu", black);
+  c.text(W - 300, T + 22, "red pareto front", red);
+  io::write_png(path, W, H, c.pixels());
+}
+
+void mark_pareto(std::vector<Point>& pts) {
+  // Lower time and lower error (vs the full-hierarchy image) are both better; a point is on the
+  // front if no other point is at least as good in both and better in one.
+  for (auto& p : pts) {
+    p.pareto = true;
+    for (const auto& q : pts) {
+      if (&q == &p) continue;
+      const bool no_worse = q.ms <= p.ms && q.vs_full.rmse <= p.vs_full.rmse;
+      const bool better = q.ms < p.ms || q.vs_full.rmse < p.vs_full.rmse;
+      if (no_worse && better) {
+        p.pareto = false;
+        break;
+      }
+    }
+  }
+}
+
+} // namespace
+
+void bench_accuracy(const BenchAccuracyOptions& o) {
+  const auto t_start = Clock::now();
+  const amr::Hierarchy h = io::open_dataset(o.dataset);
+  const int finest = h.finest_level();
+  std::filesystem::create_directories(o.out_dir);
+  const int repeats = o.quick ? 1 : o.repeats;
+  const int default_size = o.quick ? 128 : 512;
+  const std::vector<int> sizes = o.quick ? std::vector<int>{64, 128, 256} : std::vector<int>{256, 512, 1024};
+  const std::vector<double> spcs = o.quick ? std::vector<double>{0.5, 1, 2} : std::vector<double>{0.25, 0.5, 1, 2, 4, 8};
+
+  // The default point: what `amrvr render --renderer vulkan` does by default.
+  Point def;
+  def.group = "default";
+  def.max_level = finest;
+  def.size = default_size;
+  bool slicer_has_segments = false;
+#ifdef AMRVR_WITH_VULKAN
+  slicer_has_segments = has_segments_v<vk::SliceRendererOptions>;
+  if (slicer_has_segments) def.segments = "exact";
+#endif
+  std::vector<Point> pts;
+  std::map<std::string, std::size_t> seen;
+  auto add = [&](Point p, const std::string& group) {
+    p.group = group;
+    const auto k = key(p);
+    if (seen.count(k) != 0) return;
+    seen[k] = pts.size();
+    pts.push_back(p);
+  };
+  add(def, "default");
+  for (const double s : spcs)
+    for (int l = 0; l <= finest; ++l) {
+      Point p = def;
+      p.spc = s;
+      p.max_level = l;
+      add(p, "spc x level");
+    }
+  for (const std::string t : {"rgba8", "rgba16f", "rgba32f"}) {
+    Point p = def;
+    p.target = t;
+    add(p, "target");
+  }
+  {
+    Point p = def;
+    p.sampling = render::Sampling::Linear;
+    add(p, "sampling");
+    p = def;
+    p.half = true;
+    add(p, "volume precision");
+  }
+  for (const int s : sizes) {
+    Point p = def;
+    p.size = s;
+    add(p, "size");
+  }
+  if (slicer_has_segments) {
+    Point p = def;
+    p.segments = "classic";
+    add(p, "segments");
+  }
+  // The exact CPU renderer at every level (its error against itself is 0 at its own level).
+  for (int l = 0; l <= finest; ++l) {
+    Point p = def;
+    p.renderer = "cpu";
+    p.target = "-";
+    p.segments = "-";
+    p.spc = 0;
+    p.max_level = l;
+    add(p, "cpu exact");
+  }
+
+  // Exact CPU references per (max level, size, sampling), cached; kd-trees per level.
+  std::map<int, std::unique_ptr<spatial::KdTree>> trees;
+  auto tree_for = [&](int l) -> const spatial::KdTree& {
+    auto& t = trees[l];
+    if (!t) t = std::make_unique<spatial::KdTree>(spatial::KdTree::build(h, l));
+    return *t;
+  };
+  std::map<std::tuple<int, int, int>, std::pair<render::Image, double>> refs;
+  auto frame_for = [&](const Point& p) {
+    render::FrameDescription f;
+    f.width = f.height = p.size;
+    f.sampling = p.sampling;
+    f.max_level = p.max_level;
+    f.samples_per_cell = p.spc > 0 ? p.spc : 1.0;
+    return render::resolve(f, h);
+  };
+  // The TF and camera must be the same for every point: resolve picks them from the full
+  // hierarchy's range and the domain, which do not depend on the max level... except the range,
+  // so it is fixed from the finest frame.
+  const render::ResolvedFrame base = [&] {
+    Point p = def;
+    return frame_for(p);
+  }();
+  auto resolved = [&](const Point& p) {
+    render::ResolvedFrame rf = frame_for(p);
+    rf.desc.tf = base.desc.tf;
+    render::FrameDescription d = rf.desc;
+    d.camera = render::Camera::default_view(h.prob_lo, h.prob_hi, p.size, p.size);
+    rf.desc.camera = d.camera;
+    return rf;
+  };
+  auto reference = [&](int level, int size, render::Sampling s) -> const std::pair<render::Image, double>& {
+    const auto k = std::make_tuple(level, size, static_cast<int>(s));
+    auto it = refs.find(k);
+    if (it != refs.end()) return it->second;
+    Point p = def;
+    p.max_level = level;
+    p.size = size;
+    p.sampling = s;
+    const auto rf = resolved(p);
+    std::vector<double> times;
+    render::Image img;
+    for (int r = 0; r < std::max(1, repeats); ++r) {
+      const auto t0 = Clock::now();
+      auto res = render::render_cpu(h, tree_for(level), rf, {.threads = o.threads});
+      times.push_back(std::chrono::duration<double>(Clock::now() - t0).count() * 1e3);
+      img = std::move(res.image);
+    }
+    return refs.emplace(k, std::make_pair(std::move(img), median(times))).first->second;
+  };
+
+  std::string device = "cpu only";
+#ifdef AMRVR_WITH_VULKAN
+  std::unique_ptr<vk::Context> ctx;
+  try {
+    vk::ContextOptions co;
+    co.device = o.device;
+    ctx = std::make_unique<vk::Context>(co);
+    device = ctx->device().name;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "warning: %s; measuring the CPU renderer only\n", e.what());
+  }
+#endif
+  std::printf("bench accuracy: %s, %d levels, device %s, default %dx%d spc 1 rgba16f nearest float32 max level %d%s\n",
+              h.name.c_str(), finest + 1, device.c_str(), default_size, default_size, finest,
+              slicer_has_segments ? " exact segments" : " (the slicer has no segments option yet)");
+  std::fflush(stdout);
+
+  for (auto& p : pts) {
+    const auto& ref_level = reference(p.max_level, p.size, p.sampling);
+    const auto& ref_full = reference(finest, p.size, p.sampling);
+    render::Image img;
+    if (p.renderer == "cpu") {
+      img = ref_level.first;
+      p.ms = ref_level.second;
+    } else {
+#ifdef AMRVR_WITH_VULKAN
+      if (!ctx) continue;
+      vk::SliceRendererOptions so;
+      so.target = vk::parse_target_format(p.target);
+      so.half_volume = p.half;
+      set_segments(so, p.segments);
+      vk::SliceRenderer slicer(*ctx, h, so);
+      const auto rf = resolved(p);
+      const auto& tree = tree_for(p.max_level);
+      (void)slicer.render(tree, rf); // warm-up: uploads, pipelines
+      std::vector<double> wall, gpu;
+      for (int r = 0; r < repeats; ++r) {
+        vk::SliceRenderStats st;
+        const auto t0 = Clock::now();
+        img = slicer.render(tree, rf, &st);
+        wall.push_back(std::chrono::duration<double>(Clock::now() - t0).count() * 1e3);
+        gpu.push_back(st.seconds_gpu * 1e3);
+        p.slices = st.slices;
+      }
+      p.ms = median(wall);
+      p.gpu_ms = median(gpu);
+#else
+      continue;
+#endif
+    }
+    p.vs_level = compare(img, ref_level.first);
+    p.vs_full = compare(img, ref_full.first);
+    std::printf("  %-16s %-6s spc %-4g %-7s %-7s L%d %4d² %-5s %-7s %9.1f ms  rmse %.2e / %.2e  max %.2e / %.2e\n",
+                p.group.c_str(), p.renderer.c_str(), p.spc, p.target.c_str(), render::to_string(p.sampling),
+                p.max_level, p.size, p.half ? "half" : "float", p.segments.c_str(), p.ms, p.vs_level.rmse,
+                p.vs_full.rmse, p.vs_level.max_abs, p.vs_full.max_abs);
+    std::fflush(stdout);
+  }
+  std::erase_if(pts, [](const Point& p) { return !(p.ms > 0); });
+  // The Pareto front is drawn over the points of the default image size only (a smaller image is
+  // faster and "closer" to its own smaller reference, which is not a fair comparison).
+  std::vector<Point> same_size;
+  for (const auto& p : pts)
+    if (p.size == default_size) same_size.push_back(p);
+  mark_pareto(same_size);
+  for (auto& p : pts)
+    for (const auto& q : same_size)
+      if (key(p) == key(q)) p.pareto = q.pareto;
+
+  const auto csv_path = o.out_dir / "accuracy.csv";
+  {
+    std::ofstream csv(csv_path);
+    csv << "group,renderer,device,samples_per_cell,target,sampling,max_level,size,volume_precision,segments,"
+           "frame_ms,gpu_ms,slices,rmse_vs_level,max_abs_vs_level,psnr_vs_level,rmse_vs_full,max_abs_vs_full,"
+           "psnr_vs_full,pareto\n";
+    for (const auto& p : pts)
+      csv << p.group << ',' << p.renderer << ',' << '"' << (p.renderer == "cpu" ? "cpu" : device) << '"' << ','
+          << p.spc << ',' << p.target << ',' << render::to_string(p.sampling) << ',' << p.max_level << ','
+          << p.size << ',' << (p.half ? "float16" : "float32") << ',' << p.segments << ',' << p.ms << ','
+          << p.gpu_ms << ',' << p.slices << ',' << p.vs_level.rmse << ',' << p.vs_level.max_abs << ','
+          << p.vs_level.psnr << ',' << p.vs_full.rmse << ',' << p.vs_full.max_abs << ',' << p.vs_full.psnr << ','
+          << (p.pareto ? 1 : 0) << '\n';
+    if (!csv) throw std::runtime_error(csv_path.string() + ": cannot write");
+  }
+  const auto md_path = o.out_dir / "accuracy.md";
+  {
+    std::ofstream md(md_path);
+    md << "`amrvr bench accuracy --dataset " << o.dataset << (o.quick ? " --quick" : "") << "` on " << device
+       << "; error vs the exact CPU renderer at the same max level / at the full hierarchy "
+          "(premultiplied RGBA); frame = median of "
+       << repeats << " after a warm-up; * = Pareto front (at " << default_size << "²)\n\n";
+    md << "| sweep | renderer | spc | target | sampling | max level | size | volume | segments | frame ms | "
+          "RMSE (level) | max abs (level) | RMSE (full) | max abs (full) | PSNR full dB | |\n";
+    md << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const auto& p : pts) {
+      char b[512];
+      std::snprintf(b, sizeof b,
+                    "| %s | %s | %s | %s | %s | %d | %d² | %s | %s | %.0f | %.2e | %.2e | %.2e | %.2e | %.1f | %s |\n",
+                    p.group.c_str(), p.renderer.c_str(), p.renderer == "cpu" ? "exact" : tick_label(p.spc).c_str(),
+                    p.target.c_str(), render::to_string(p.sampling), p.max_level, p.size,
+                    p.half ? "float16" : "float32", p.segments.c_str(), p.ms, p.vs_level.rmse, p.vs_level.max_abs,
+                    p.vs_full.rmse, p.vs_full.max_abs, std::min(p.vs_full.psnr, 999.0), p.pareto ? "*" : "");
+      md << b;
+    }
+  }
+  write_plot(o.out_dir / "accuracy.png", pts);
+  std::printf("wrote %s, %s, %s in %.0f s\n", csv_path.c_str(), md_path.c_str(),
+              (o.out_dir / "accuracy.png").c_str(),
+              std::chrono::duration<double>(Clock::now() - t_start).count());
+}
+
+} // namespace amrvr::app
+
+namespace amrvr::app {
+
+void add_bench_accuracy_command(CLI::App& bench) {
+  auto o = std::make_shared<BenchAccuracyOptions>();
+  auto* cmd = bench.add_subcommand(
+      "accuracy", "Accuracy against time of the Vulkan slicer's settings, vs the exact CPU renderer "
+                  "(CSV, Markdown table, PNG plot with the Pareto front)");
+  cmd->add_option("--dataset", o->dataset, "plotfile directory or preset:NAME[:SEED]")->capture_default_str();
+  cmd->add_option("--out-dir", o->out_dir, "where accuracy.csv, accuracy.md and accuracy.png go")
+      ->capture_default_str();
+  cmd->add_flag("--quick", o->quick, "small images (64..256), spc 0.5..2, one repeat: a smoke run");
+  cmd->add_option("--repeats", o->repeats, "timed frames per point after a warm-up (median)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--threads", o->threads, "CPU renderer threads (0: all cores)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
+  cmd->add_option("--device", o->device, "Vulkan device: index or name substring");
+  cmd->callback([o] { bench_accuracy(*o); });
+}
+
+} // namespace amrvr::app

@@ -1,0 +1,383 @@
+// Issue 7's hard cases on the Vulkan slicer (lavapipe, validation on), against analytic answers
+// and the CPU renderer. Cases whose fix belongs to the slicer (engine/vk, shaders) and is not in
+// yet are marked doctest::may_fail() with what fails in the message; docs/numerics.md has the fix.
+#include "gpu_fixture.hpp"
+
+#include "amr/memory_source.hpp"
+#include "amr/validate.hpp"
+#include "gen/presets.hpp"
+#include "render/cpu_renderer.hpp"
+#include "render/opacity.hpp"
+#include "render/ray_walker.hpp"
+#include "render/stagnation.hpp"
+#include "spatial/kd_tree.hpp"
+#include "vk/slice_renderer.hpp"
+#include "vk/volume.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+using amrvr::test::GpuFixture;
+namespace avk = amrvr::vk;
+namespace render = amrvr::render;
+namespace amr = amrvr::amr;
+using render::operator+;
+using render::operator-;
+using render::operator*;
+
+namespace {
+
+// Length of the ray's part inside [lo, hi) for t >= t_min (slab test).
+double path_length(const render::Ray& ray, const amr::Vec3d& lo, const amr::Vec3d& hi) {
+  double t0 = ray.t_min, t1 = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    if (ray.dir[a] == 0.0) {
+      if (ray.origin[a] < lo[a] || ray.origin[a] >= hi[a]) return 0.0;
+      continue;
+    }
+    double ta = (lo[a] - ray.origin[a]) / ray.dir[a], tb = (hi[a] - ray.origin[a]) / ray.dir[a];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+  }
+  return std::max(0.0, t1 - t0);
+}
+
+render::TransferFunction flat_tf(double alpha) {
+  return render::TransferFunction({{0.0, {0.2, 0.5, 0.9, alpha}}}, 0.0, 10.0, render::TfScale::Linear);
+}
+
+struct AlphaError {
+  double max_abs = 0.0;     // over pixels, |A - analytic|
+  double center_abs = 0.0;  // the centre pixel
+  bool finite = true;
+};
+
+AlphaError alpha_vs_analytic(const render::Image& img, const render::ResolvedFrame& rf, const amr::Hierarchy& h,
+                             double sigma) {
+  AlphaError e;
+  const render::CameraFrame cf(*rf.desc.camera, img.width, img.height);
+  for (int j = 0; j < img.height; ++j)
+    for (int i = 0; i < img.width; ++i) {
+      const double L = path_length(cf.ray(i + 0.5, j + 0.5), h.prob_lo, h.prob_hi);
+      const double want = -std::expm1(-sigma * L);
+      const double* px = img.pixel(i, j);
+      for (int c = 0; c < 4; ++c) e.finite = e.finite && std::isfinite(px[c]);
+      const double d = std::abs(px[3] - want);
+      e.max_abs = std::max(e.max_abs, d);
+      if (i == img.width / 2 && j == img.height / 2) e.center_abs = d;
+    }
+  return e;
+}
+
+// The slice runs (per patch crossing: its level's slice opacity and number of planes) along a
+// ray, back to front: what predict_float16_stagnation takes.
+std::vector<render::SliceRun> slice_runs(const amr::Hierarchy& h, const amrvr::spatial::KdTree& tree,
+                                         const render::ResolvedFrame& rf, const render::Ray& ray, double alpha) {
+  const render::RayWalker walker(h, tree);
+  const render::CameraFrame cam(*rf.desc.camera, rf.desc.width, rf.desc.height);
+  const auto planes = render::slice_planes(h, cam, rf.desc.samples_per_cell);
+  std::vector<render::PatchSegment> segs;
+  walker.patches_along(ray, segs);
+  std::vector<render::SliceRun> runs;
+  const double g = render::dot(ray.dir, planes.normal);
+  for (auto it = segs.rbegin(); it != segs.rend(); ++it) {
+    const int level = tree.patches()[static_cast<std::size_t>(it->patch)].grid.level;
+    const double delta = planes.spacing[static_cast<std::size_t>(level)];
+    const double step = delta / g; // ray length between planes
+    const auto n = static_cast<std::int64_t>(std::floor((it->t1 - it->t0) / step + 0.5));
+    runs.push_back({render::corrected_opacity(alpha, step / rf.desc.reference_length), n});
+  }
+  return runs;
+}
+
+} // namespace
+
+TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): deep constant medium, rgba32f within 2e-3 of analytic at levels 0..15"
+                  * doctest::may_fail()) {
+  // Fails today (measured max |A - analytic| 1.6e-2 .. 4e-2, the CPU slice integration's figures):
+  // patch crossings with no plane in them contribute nothing (see the CPU test and
+  // docs/numerics.md); the exact CPU renderer meets the bound to 1e-16.
+  amr::Hierarchy h = amrvr::gen::make_preset("deep");
+  amr::fill_from_function(h, [](int, const amr::Vec3d&) { return 1.0; });
+  const double alpha = 0.02;
+  const auto& fine = h.levels.back().grids.front().box;
+  const auto [flo, fhi] = h.world_bounds(h.finest_level(), fine);
+  const render::Vec3 c = 0.5 * (flo + fhi);
+  double worst = 0.0;
+  for (const int level : {0, 3, 7, 11, 15}) {
+    CAPTURE(level);
+    render::FrameDescription fd;
+    fd.width = fd.height = 24;
+    fd.camera = render::Camera::perspective(c + render::Vec3{1.3, 0.9, 0.7}, c, {0, 0, 1}, 20.0);
+    fd.tf = flat_tf(alpha);
+    fd.max_level = level;
+    const auto rf = render::resolve(fd, h);
+    const auto tree = amrvr::spatial::KdTree::build(h, level);
+    avk::SliceRenderer gpu(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
+    const auto img = gpu.render(tree, rf);
+    const auto e = alpha_vs_analytic(img, rf, h, render::extinction(alpha, rf.desc.reference_length));
+    CHECK(e.finite);
+    CHECK(e.max_abs <= 2e-3);
+    worst = std::max(worst, e.max_abs);
+  }
+  std::printf("hard case 1 (GPU): deep constant medium rgba32f worst |A - analytic| %.2e\n", worst);
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): rgba16f stagnates where predicted; rgba32f passes") {
+  // One grid, 16 cells deep, 256 slices per cell: slices of a ~ 1.2e-4 stall an rgba16f target
+  // long before the exact opacity (~0.39) is reached. The predictor, fed the centre ray's slice
+  // runs, must say "stagnates", the rgba16f centre pixel must fall short of the rgba32f one by
+  // the predicted deficit (±25 %), and rgba32f must be within 2e-3 of analytic. At 1 slice per
+  // cell neither is flagged and float16 only rounds (≤ 2e-3 from rgba32f).
+  amr::Hierarchy h;
+  h.name = "test:slab";
+  h.fields = {"v"};
+  h.prob_lo = {0, 0, 0};
+  h.prob_hi = {1, 1, 1};
+  amr::Level l0;
+  l0.domain = {{0, 0, 0}, {15, 15, 15}};
+  l0.grids = {{l0.domain, {}}};
+  h.levels = {l0};
+  amr::fill_from_function(h, [](int, const amr::Vec3d&) { return 1.0; });
+  const auto tree = amrvr::spatial::KdTree::build(h);
+  const double alpha = 0.03;
+  for (const double spc : {1.0, 256.0}) {
+    CAPTURE(spc);
+    render::FrameDescription fd;
+    fd.width = fd.height = 16;
+    fd.camera = render::Camera::orthographic({0.5, 0.5, 0.5}, {0.1, 0.15, 1.0}, {0, 1, 0}, 0.6);
+    fd.tf = flat_tf(alpha);
+    fd.samples_per_cell = spc;
+    const auto rf = render::resolve(fd, h);
+    const double sigma = render::extinction(alpha, rf.desc.reference_length);
+    const render::CameraFrame cf(*rf.desc.camera, fd.width, fd.height);
+    const auto runs = slice_runs(h, tree, rf, cf.ray(fd.width / 2 + 0.5, fd.height / 2 + 0.5), alpha);
+    const auto pred = render::predict_float16_stagnation(runs);
+    // The engine's per-frame check (TF maximum opacity per patch, 17 sample rays) agrees.
+    const auto frame = render::predict_frame_float16_stagnation(h, tree, rf);
+    CHECK(frame.stagnates == pred.stagnates);
+    CHECK(frame.worst_deficit >= pred.accumulation.deficit * (1 - 1e-9));
+    avk::SliceRenderer g16(ctx(), h, {.target = avk::TargetFormat::Rgba16f});
+    avk::SliceRenderer g32(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
+    const auto i16 = g16.render(tree, rf), i32 = g32.render(tree, rf);
+    const double a16 = i16.pixel(fd.width / 2, fd.height / 2)[3], a32 = i32.pixel(fd.width / 2, fd.height / 2)[3];
+    const auto e32 = alpha_vs_analytic(i32, rf, h, sigma);
+    std::printf("hard case 1 (GPU): spc %g: predicted float16 deficit %.3e (stagnates %d, round toward zero; "
+                "%.3e to nearest), rgba32f - rgba16f at the centre %.3e, rgba32f vs analytic %.2e\n",
+                spc, pred.accumulation.deficit, pred.stagnates ? 1 : 0,
+                render::simulate_float16_alpha(runs, render::HalfRounding::NearestEven).deficit, a32 - a16,
+                e32.center_abs);
+    CHECK(pred.stagnates == (spc > 1.0));
+    CHECK((a32 - a16 > 2e-3) == pred.stagnates);
+    if (pred.stagnates) {
+      CHECK(a32 - a16 == doctest::Approx(pred.accumulation.deficit).epsilon(0.25));
+      CHECK(e32.center_abs <= 2e-3);
+    }
+  }
+}
+
+namespace {
+
+// Worst relative alpha error of the slicer (rgba32f) against CPU slice over `constant`.
+void check_opacity_on_device(avk::Context& ctx, std::initializer_list<double> alphas) {
+  // Tests slice.frag's log1p_/expm1_ on the device's own log/exp (Vulkan allows log an absolute
+  // error of 2^-21 on [0.5, 2], which for log(1 - 1e-6) would be a 50 % error without care),
+  // against the CPU slice integration (same samples and segments, double precision).
+  amr::Hierarchy h = amrvr::gen::make_preset("constant");
+  const auto tree = amrvr::spatial::KdTree::build(h);
+  for (const double alpha : alphas) {
+    CAPTURE(alpha);
+    render::FrameDescription fd;
+    fd.width = fd.height = 24;
+    fd.tf = flat_tf(alpha);
+    fd.samples_per_cell = 2.0;
+    const auto rf = render::resolve(fd, h);
+    avk::SliceRenderer gpu(ctx, h, {.target = avk::TargetFormat::Rgba32f});
+    const auto img = gpu.render(tree, rf);
+    const auto cpu = render::render_cpu(h, tree, rf, {.threads = 2, .integration = render::CpuIntegration::Slice});
+    double worst = 0.0;
+    int n = 0;
+    for (int j = 0; j < fd.height; ++j)
+      for (int i = 0; i < fd.width; ++i) {
+        const double want = cpu.image.pixel(i, j)[3];
+        if (!(want > 0.0)) continue;
+        ++n;
+        worst = std::max(worst, std::abs(img.pixel(i, j)[3] - want) / want);
+      }
+    std::printf("hard case 2 (GPU): alpha %.0e per ref, rgba32f vs CPU slice worst relative error %.2e (%d pixels)\n",
+                alpha, worst, n);
+    CHECK(n > 100);
+    CHECK(worst <= 1e-3);
+  }
+}
+
+} // namespace
+
+TEST_CASE_FIXTURE(GpuFixture, "hard case 2 (GPU): opacities 0.5 and 1 - 1e-5 per reference match CPU slice to 1e-3 relative") {
+  check_opacity_on_device(ctx(), {0.5, 1.0 - 1e-5});
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "hard case 2 (GPU): opacities 1e-6 and 1e-4 per reference match CPU slice to 1e-3 relative"
+                  * doctest::may_fail()) {
+  // Fails on lavapipe (measured 0.41 relative at 1e-6, 3.4e-3 at 1e-4) although the same float
+  // expression is within 2.5e-7 in C++ (unit test): slice.frag's log1p_ is Goldberg's
+  // log(u)·x/(u - 1), exact only with a correctly rounded log near 1, and Vulkan allows log an
+  // absolute error of 2^-21 on [0.5, 2]. Fix (slice.frag): for |x| < 2^-7 use the series
+  // x·(1 - x·(1/2 - x·(1/3 - x/4))) for log1p and x·(1 + x·(1/2 + x·(1/6 + x/24))) for expm1.
+  check_opacity_on_device(ctx(), {1e-6, 1e-4});
+}
+
+namespace {
+
+amr::Hierarchy nan_small() {
+  amr::Hierarchy h = amrvr::gen::make_preset("small");
+  // NaN and Inf cells in corner regions: transparent on both renderers.
+  amr::fill_from_function(h, [](int, const amr::Vec3d& p) {
+    if (p[0] > 0.8 && p[1] > 0.8) return std::numeric_limits<double>::quiet_NaN();
+    if (p[0] < 0.1 && p[2] < 0.1) return std::numeric_limits<double>::infinity();
+    return 1.0 + std::sin(6 * p[0]) * std::cos(5 * p[1]) + p[2];
+  });
+  return h;
+}
+
+std::vector<std::pair<std::string, render::Camera>> hard_views(const amr::Hierarchy& h,
+                                                               const amrvr::spatial::KdTree& tree, bool axis_views) {
+  const render::RayWalker walker(h, tree);
+  const render::Vec3 c{0.5, 0.5, 0.5};
+  std::vector<std::pair<std::string, render::Camera>> views;
+  if (axis_views) {
+    views = {{"along +x", render::Camera::orthographic(c, {1, 0, 0}, {0, 0, 1}, 1.2)},
+             {"along -z", render::Camera::orthographic(c, {0, 0, -1}, {0, 1, 0}, 1.2)},
+             {"1e-6 rad off +y", render::Camera::orthographic(c, {1e-6, 1, 0}, {0, 0, 1}, 1.2)}};
+    return views;
+  }
+  views = {
+      {"main diagonal", render::Camera::orthographic(c, {1, 1, 1}, {0, 0, 1}, 1.8)},
+      {"grazing", render::Camera::orthographic(c, {1, 0.3, 1e-4}, {0, 0, 1}, 1.5)},
+  };
+  for (const auto& node : tree.nodes()) {
+    if (node.axis < 0) continue;
+    render::Vec3 eye{0.41, 0.37, 0.53};
+    eye[node.axis] = walker.fine_to_world(node.axis, node.split);
+    views.push_back({"eye on a split plane", render::Camera::perspective(eye, eye + render::Vec3{0.2, 0.5, -0.3}, {0, 0, 1}, 120.0)});
+    break;
+  }
+  return views;
+}
+
+// GPU rgba32f against CPU slice for each view: finite, something visible, max abs <= 1e-4.
+void check_views(avk::Context& ctx, const amr::Hierarchy& h, const amrvr::spatial::KdTree& tree,
+                 const std::vector<std::pair<std::string, render::Camera>>& views) {
+  const auto range = render::field_range(h, 0);
+  for (const auto& [name, cam] : views) {
+    CAPTURE(name);
+    render::FrameDescription fd;
+    fd.width = fd.height = 48;
+    fd.camera = cam;
+    fd.tf = render::TransferFunction::preset("magma", range.min, range.max, render::TfScale::Linear, 0.4);
+    const auto rf = render::resolve(fd, h);
+    avk::SliceRenderer gpu(ctx, h, {.target = avk::TargetFormat::Rgba32f});
+    const auto g = gpu.render(tree, rf);
+    const auto cpu = render::render_cpu(h, tree, rf, {.threads = 2, .integration = render::CpuIntegration::Slice});
+    double max_abs = 0.0, peak = 0.0;
+    bool finite = true;
+    for (std::size_t i = 0; i < g.rgba.size(); ++i) {
+      finite = finite && std::isfinite(g.rgba[i]);
+      max_abs = std::max(max_abs, std::abs(g.rgba[i] - cpu.image.rgba[i]));
+      peak = std::max(peak, cpu.image.rgba[i]);
+    }
+    std::printf("hard cases 3-5 (GPU): %s: max abs vs CPU slice %.2e (peak %.2f, %lld non-finite samples)\n",
+                name.c_str(), max_abs, peak, static_cast<long long>(cpu.stats.nonfinite_samples));
+    CHECK(finite);
+    CHECK(peak > 0.05);
+    CHECK(max_abs <= 1e-4); // the oblique-view bound of test_slicer.cpp for rgba32f
+  }
+
+}
+
+} // namespace
+
+TEST_CASE_FIXTURE(GpuFixture, "hard cases 3-5 (GPU): diagonal and grazing views, an eye on a split plane, NaN/Inf cells") {
+  const auto h = nan_small();
+  const auto tree = amrvr::spatial::KdTree::build(h);
+  check_views(ctx(), h, tree, hard_views(h, tree, false));
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "hard case 3 (GPU): views exactly along and 1e-6 rad off an axis match CPU slice"
+                  * doctest::may_fail()) {
+  // Fails today (measured max abs 0.12 along +x, 0.20 along -z, 0.04 at 1e-6 rad off +y): along
+  // an axis the slice planes lie exactly on cell faces (the domain centre, their reference point,
+  // is a face and the spacing divides the cell edge), so whether a plane samples the cell before or
+  // after a face, and which patch owns it, is decided by rounding, differently in float (GPU) and
+  // double (CPU). Fix in docs/numerics.md: offset the planes by half a finest spacing.
+  const auto h = nan_small();
+  const auto tree = amrvr::spatial::KdTree::build(h);
+  check_views(ctx(), h, tree, hard_views(h, tree, true));
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "hard case 6 (GPU): prob_lo at 1e6 with 1e-3 cells matches the origin within 1e-4") {
+  // Needs slice.frag to compute sample positions relative to the patch: with the world origin at
+  // 1e6 a float32 world position has a resolution of 0.06, 60 cells.
+  auto make = [](const render::Vec3& origin) {
+    amr::Hierarchy h = amrvr::gen::make_preset("small");
+    const render::Vec3 size = 1e-3 * (h.prob_hi - h.prob_lo);
+    h.prob_lo = origin;
+    h.prob_hi = origin + size;
+    amr::fill_from_function(h, [origin](int, const amr::Vec3d& p) {
+      const render::Vec3 q = 1e3 * (p - origin);
+      return std::exp(-4.0 * ((q[0] - 0.5) * (q[0] - 0.5) + (q[1] - 0.4) * (q[1] - 0.4) + (q[2] - 0.6) * (q[2] - 0.6)));
+    });
+    return h;
+  };
+  const render::Vec3 far{1e6, 1e6, -1e6}, zero{0, 0, 0};
+  const amr::Hierarchy a = make(zero), b = make(far);
+  const auto ta = amrvr::spatial::KdTree::build(a), tb = amrvr::spatial::KdTree::build(b);
+  render::FrameDescription fd;
+  fd.width = fd.height = 32;
+  fd.tf = render::TransferFunction::preset("coolwarm", 0.0, 1.0, render::TfScale::Linear, 0.5);
+  const render::Vec3 eye{2.2e-3, 1.9e-3, 1.6e-3}, look{0.5e-3, 0.5e-3, 0.5e-3};
+  fd.camera = render::Camera::perspective(zero + eye, zero + look, {0, 0, 1}, 35.0);
+  const auto rfa = render::resolve(fd, a);
+  fd.camera = render::Camera::perspective(far + eye, far + look, {0, 0, 1}, 35.0);
+  const auto rfb = render::resolve(fd, b);
+  avk::SliceRenderer ga(ctx(), a, {.target = avk::TargetFormat::Rgba32f});
+  avk::SliceRenderer gb(ctx(), b, {.target = avk::TargetFormat::Rgba32f});
+  const auto ia = ga.render(ta, rfa), ib = gb.render(tb, rfb);
+  double max_diff = 0.0, total = 0.0;
+  for (std::size_t i = 0; i < ia.rgba.size(); ++i) {
+    max_diff = std::max(max_diff, std::abs(ia.rgba[i] - ib.rgba[i]));
+    total += ia.rgba[i];
+  }
+  std::printf("hard case 6 (GPU): origin vs 1e6: max abs difference %.2e (image total %.1f)\n", max_diff, total);
+  CHECK(total > 1.0);
+  CHECK(max_diff <= 1e-4);
+}
+
+TEST_CASE("hard case 8 (GPU upload): float64 data beyond float16 range must not become a silent Inf"
+          * doctest::may_fail()) {
+  // volume_texels (engine/vk/volume.cpp) converts with float_to_half, which turns |v| >= 65520
+  // into ±Inf; slice.frag then discards those fragments: the cells vanish without a word. The fix
+  // (slicer's files): count with render::count_precision_clip before the upload, warn with the
+  // clipped fraction ("--volume-precision half: 12.5 % of density's cells exceed float16's 65504
+  // and are clamped"), and clamp to ±65504 instead of Inf.
+  const amr::Box grid{{0, 0, 0}, {3, 1, 0}};
+  const std::vector<double> values = {1.0, 7e4, -1e6, 65504.0, 2.0, 1e300, 0.5, 3.0};
+  const auto clip = render::count_precision_clip(values, true);
+  CHECK(clip.overflow == 3);
+  CHECK(clip.overflow_fraction() == doctest::Approx(3.0 / 8));
+  const auto texels = avk::volume_texels(grid, values, grid, avk::VolumePrecision::Float16);
+  int infs = 0;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    std::uint16_t hbits = 0;
+    std::memcpy(&hbits, texels.data() + 2 * i, 2);
+    infs += std::isinf(amrvr::half_to_float(hbits)) ? 1 : 0;
+  }
+  MESSAGE("volume_texels(half) produced " << infs << " Inf texels from finite data");
+  CHECK(infs == 0);
+}
