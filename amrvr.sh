@@ -54,8 +54,9 @@ demo)
   sample=build/samples/bubble
   [[ -f $sample/Header ]] || ./build/amrvr gen --preset bubble --out "$sample"
   ./build/amrvr info "$sample"
-  # The exact CPU renderer until the Vulkan slicer is the default (issue 4).
-  ./build/amrvr render "$sample" --renderer cpu --size 800x600 --out demo.png
+  # The default renderer: the Vulkan slicer (lavapipe without a GPU; the CPU renderer, with a
+  # warning, where there is no Vulkan device at all).
+  ./build/amrvr render "$sample" --size 800x600 --out demo.png
   echo "amrvr.sh: wrote $(pwd)/demo.png"
   ;;
 test)

@@ -24,7 +24,7 @@ TEST_CASE("amrvr render: writes the PNG and the raw .npy with the documented mea
   const std::string png = (dir / "c.png").string(), npy = (dir / "c.npy").string();
   std::string out;
   // Orthographic along -x through the constant preset: raw emission R = value · path length.
-  REQUIRE(run_amrvr("render preset:constant --size 24x16 --mode emission --ortho --dir -1,0,0 --threads 3 "
+  REQUIRE(run_amrvr("render preset:constant --renderer cpu --size 24x16 --mode emission --ortho --dir -1,0,0 --threads 3 "
                 "--out " + png + " --raw " + npy, &out) == 0);
   CAPTURE(out);
   const auto img = io::read_png(png);
@@ -45,7 +45,7 @@ TEST_CASE("amrvr render: writes the PNG and the raw .npy with the documented mea
   CHECK(hits > 16 * 24 / 4); // the default width frames the domain: many rays cross it
 
   // dvr with a preset, slice integration and linear sampling runs too.
-  REQUIRE(run_amrvr("render preset:small --size 20x20 --tf magma --tf-opacity 0.5 --sampling linear "
+  REQUIRE(run_amrvr("render preset:small --renderer cpu --size 20x20 --tf magma --tf-opacity 0.5 --sampling linear "
                 "--cpu-integration slice --samples-per-cell 2 --eye 2,2,2 --center 0.5,0.5,0.5 --fov 40 "
                 "--quiet --raw " + npy, &out) == 0);
   CHECK(out.empty());

@@ -1,0 +1,220 @@
+// amrvr bench render: the Vulkan slicer's frame times, a Markdown table per preset (issue 4).
+//   initial frame    a cold start of one view: open the plotfile (structure), build the kd-tree,
+//                    create the renderer, render once (reads every grid it needs from disk and
+//                    uploads it); what a user waits for after choosing a data set or a max level.
+//   transient frame  the data resident, the camera orbiting 3° about the domain's z axis per
+//                    frame (so traversal order and slices change as in interaction); the median
+//                    of --repeats frames after one warm-up frame.
+// The issue's targets are printed beside the rows they apply to. Speed targets live here, never
+// in timed tests.
+#include "core/error.hpp"
+#include "gen/presets.hpp"
+#include "io/dataset.hpp"
+#include "io/plotfile.hpp"
+#include "render/frame.hpp"
+#include "spatial/kd_tree.hpp"
+#ifdef AMRVR_WITH_VULKAN
+#include "vk/slice_renderer.hpp"
+#endif
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <numbers>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace amrvr::app {
+
+namespace {
+
+struct BenchRenderOptions {
+  std::string presets = "small,bubble,constant";
+  std::string sizes = "512,1024";
+  std::string data_dir = "build/bench-data";
+  std::string device;
+  int repeats = 5;
+};
+
+#ifdef AMRVR_WITH_VULKAN
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string t;
+  while (std::getline(ss, t, ','))
+    if (!t.empty()) out.push_back(t);
+  return out;
+}
+
+using Clock = std::chrono::steady_clock;
+using render::operator+;
+using render::operator-;
+using render::operator*;
+
+double secs(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
+
+// A plotfile of `preset` under data_dir, generated once: initial frames then read grids from
+// disk as they would for real data.
+std::filesystem::path plotfile_of(const std::filesystem::path& data_dir, const std::string& preset) {
+  const auto dir = data_dir / preset;
+  if (!std::filesystem::exists(dir / "Header")) {
+    std::printf("generating %s into %s (once) ...\n", preset.c_str(), dir.c_str());
+    std::fflush(stdout);
+    const auto tmp = data_dir / (preset + ".partial");
+    std::filesystem::remove_all(tmp);
+    std::filesystem::create_directories(data_dir);
+    io::write_plotfile(gen::make_preset(preset), tmp);
+    std::filesystem::remove_all(dir);
+    std::filesystem::rename(tmp, dir);
+  }
+  return dir;
+}
+
+// 0: the device has no pipeline-statistics queries.
+std::optional<double> fragments_of(const vk::SliceRenderStats& s) {
+  if (s.fragments > 0) return static_cast<double>(s.fragments);
+  return std::nullopt;
+}
+
+// The default view rotated by `degrees` about the z axis through the domain centre.
+render::Camera orbit(const amr::Hierarchy& h, int w, int hgt, double degrees) {
+  render::Camera c = render::Camera::default_view(h.prob_lo, h.prob_hi, w, hgt);
+  const double a = degrees * std::numbers::pi / 180.0;
+  const render::Vec3 d = c.eye - c.center;
+  c.eye = c.center + render::Vec3{d[0] * std::cos(a) - d[1] * std::sin(a), d[0] * std::sin(a) + d[1] * std::cos(a), d[2]};
+  return c;
+}
+
+std::string rate(double per_s) {
+  char buf[32];
+  if (per_s >= 1e9) std::snprintf(buf, sizeof buf, "%.2f G", per_s / 1e9);
+  else if (per_s >= 1e6) std::snprintf(buf, sizeof buf, "%.1f M", per_s / 1e6);
+  else if (per_s >= 1e3) std::snprintf(buf, sizeof buf, "%.1f k", per_s / 1e3);
+  else std::snprintf(buf, sizeof buf, "%.0f", per_s);
+  return buf;
+}
+
+void bench_render(const BenchRenderOptions& o) {
+  if (o.repeats < 1) throw DataError("--repeats: expected at least 1");
+  std::vector<int> sizes;
+  for (const auto& s : split(o.sizes)) {
+    std::size_t used = 0;
+    int v = 0;
+    try {
+      v = std::stoi(s, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != s.size() || v < 1 || v > 8192) throw DataError("--sizes: expected sizes in 1..8192, got '" + s + "'");
+    sizes.push_back(v);
+  }
+  vk::ContextOptions co;
+  co.device = o.device;
+  vk::Context ctx(co);
+  const vk::DeviceInfo& dev = ctx.device();
+  std::printf("device: %s (%s, %s)\n", dev.name.c_str(), vk::to_string(dev.kind), dev.driver_info.c_str());
+  const bool cpu_device = dev.kind == vk::DeviceKind::Cpu;
+
+  for (const auto& preset : split(o.presets)) {
+    const auto dir = plotfile_of(o.data_dir, preset);
+    const amr::Hierarchy probe = io::open_dataset(dir.string());
+    std::printf("\n### `%s` (%d levels, %lld grids, %lld cells), dvr, nearest, rgba16f, default view orbiting, "
+                "on %s\n\n",
+                preset.c_str(), probe.num_levels(), static_cast<long long>(probe.num_grids()),
+                static_cast<long long>(probe.num_cells()), dev.name.c_str());
+    std::printf("| max level | size | patches drawn (skipped) | slices | initial frame (s) | transient "
+                "median of %d (s) | transient frames/s | slices/s | fragments/s | target |\n",
+                o.repeats);
+    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    for (int level = 0; level <= probe.finest_level(); ++level) {
+      for (const int size : sizes) {
+        const auto t0 = Clock::now();
+        const amr::Hierarchy h = io::open_dataset(dir.string());
+        render::FrameDescription f;
+        f.width = f.height = size;
+        f.max_level = level;
+        f.camera = orbit(h, size, size, 0.0);
+        const render::ResolvedFrame rf0 = render::resolve(f, h);
+        const spatial::KdTree tree = spatial::KdTree::build(h, rf0.max_level);
+        vk::SliceRendererOptions so;
+        so.count_fragments = true;
+        vk::SliceRenderer slicer(ctx, h, so);
+        vk::SliceRenderStats st0;
+        (void)slicer.render(tree, rf0, &st0);
+        const double initial = secs(t0);
+
+        std::vector<double> times;
+        vk::SliceRenderStats st;
+        double slices = 0.0, fragments = 0.0;
+        bool counted = true;
+        for (int k = 0; k <= o.repeats; ++k) { // k = 0: warm-up
+          render::ResolvedFrame rf = rf0;
+          rf.desc.camera = orbit(h, size, size, 3.0 * (k + 1));
+          const auto t = Clock::now();
+          (void)slicer.render(tree, rf, &st);
+          const double dt = secs(t);
+          if (k == 0) continue;
+          times.push_back(dt);
+          slices += static_cast<double>(st.slices);
+          const auto fr = fragments_of(st);
+          counted = counted && fr.has_value();
+          if (fr) fragments += *fr;
+        }
+        std::vector<double> sorted = times;
+        std::sort(sorted.begin(), sorted.end());
+        const double median = sorted[sorted.size() / 2];
+        double total = 0.0;
+        for (double t : times) total += t;
+
+        std::string target;
+        const bool full = level == probe.finest_level();
+        if (preset == "bubble" && level == 1 && size == 512)
+          target = std::string(cpu_device ? "lavapipe: " : "") + "≥ 5 frames/s: " + (1.0 / median >= 5.0 ? "**met**" : "**missed**");
+        if (preset == "bubble" && full && cpu_device)
+          target = std::string("full-quality still frame < 2 s: ") + (median < 2.0 ? "**met**" : "**missed**") +
+                   " (initial " + (initial < 2.0 ? "< 2 s" : "≥ 2 s") + ")";
+        if (preset == "bubble" && full && !cpu_device && size == 1024)
+          target = std::string("GPU: ≥ 60 frames/s: ") + (1.0 / median >= 60.0 ? "**met**" : "**missed**");
+        std::printf("| %d | %d² | %d (%d) | %llu | %.3f | %.4f | %.1f | %s | %s | %s |\n", level, size,
+                    st.patches_drawn, st.patches_skipped, static_cast<unsigned long long>(st.slices), initial,
+                    median, 1.0 / median, rate(slices / total).c_str(),
+                    counted ? rate(fragments / total).c_str() : "not counted", target.c_str());
+        std::fflush(stdout);
+      }
+    }
+  }
+}
+
+#endif
+
+} // namespace
+
+void add_bench_render_command(CLI::App& bench) {
+  auto o = std::make_shared<BenchRenderOptions>();
+  auto* cmd = bench.add_subcommand("render", "Vulkan slicer frame times per preset, max level and size");
+  cmd->add_option("--presets", o->presets, "comma-separated presets")->capture_default_str();
+  cmd->add_option("--sizes", o->sizes, "comma-separated square image sizes")->capture_default_str();
+  cmd->add_option("--repeats", o->repeats, "transient frames timed (median reported) after one warm-up")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--device", o->device, "Vulkan device: index or name substring (default: the best one)");
+  cmd->add_option("--data-dir", o->data_dir, "where generated plotfiles are kept")->capture_default_str();
+  cmd->callback([o] {
+#ifdef AMRVR_WITH_VULKAN
+    bench_render(*o);
+#else
+    (void)o;
+    throw DataError("bench render: amrvr was built without Vulkan (configure with -DAMRVR_WITH_VULKAN=ON)");
+#endif
+  });
+}
+
+} // namespace amrvr::app

@@ -1,0 +1,44 @@
+#pragma once
+// The command-line options that describe a frame, shared by every command that makes frames
+// (`render`, `cluster`, `view`), so a cluster frame and a single-process frame differ by one word
+// of the command line. They translate into a render::Scene: `--scene FILE` first, then every
+// option given explicitly on the command line overrides the file. All meaning lives in
+// engine/render (scene.hpp, frame.hpp).
+#include "render/scene.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <memory>
+#include <string>
+
+namespace amrvr::app {
+
+struct FrameOptions; // option storage, defined in frame_options.cpp
+
+// Adds the positional DATASET (optional when --scene names one) and the frame options (camera,
+// size, mode, sampling, TF, field, levels, quality, renderer settings, --scene, --save-scene,
+// --stats, --out, --raw, --quiet) to `cmd`. The returned object outlives parsing.
+[[nodiscard]] std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd);
+
+// After parsing: the scene the command line describes (writes --save-scene if given).
+[[nodiscard]] render::Scene scene_from_command_line(const FrameOptions& o);
+
+// Output options, same meaning for every command.
+struct OutputOptions {
+  std::string out;   // PNG
+  std::string raw;   // .npy float32 H×W×4
+  bool stats = false;
+  bool quiet = false;
+};
+[[nodiscard]] OutputOptions output_options(const FrameOptions& o);
+
+// Opt-in: --grid-overlay, the scene effect "grid_overlay", for a command that applies it to its
+// images (render); scene_from_command_line then honours it like any other frame option.
+void add_grid_overlay_option(CLI::App& cmd, FrameOptions& o);
+
+// Whether --renderer or --device was given on the command line. Without them the renderer is a
+// default (the scene file's, else vulkan where built), and a command may fall back to the CPU
+// renderer with a warning when there is no Vulkan device; with them a missing device is an error.
+[[nodiscard]] bool renderer_given(const FrameOptions& o);
+
+} // namespace amrvr::app
