@@ -5,7 +5,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 
 file(GLOB engine_sources CONFIGURE_DEPENDS
-  core/*.cpp amr/*.cpp io/*.cpp gen/*.cpp spatial/*.cpp render/*.cpp)
+  core/*.cpp amr/*.cpp io/*.cpp gen/*.cpp spatial/*.cpp render/*.cpp view/*.cpp)
 add_library(amrvr_engine STATIC ${engine_sources})
 add_library(amrvr::engine ALIAS amrvr_engine)
 target_include_directories(amrvr_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -24,6 +24,9 @@ if(AMRVR_WITH_VULKAN)
   # error from the GPU ones instead of a dynamic-linker failure at start-up.
   target_link_libraries(amrvr_vk PUBLIC amrvr::engine Vulkan::Headers ${CMAKE_DL_LIBS}
                                  PRIVATE amrvr::shaders amrvr::warnings)
+  # The viewer's window and swapchain (vk/window.cpp) use GLFW (Debian libglfw3-dev).
+  find_package(glfw3 3.3 REQUIRED)
+  target_link_libraries(amrvr_vk PRIVATE glfw)
   # Plain (non-raii) Vulkan-Hpp calls such as ::vk::CommandBuffer::dispatch go through a dynamic
   # dispatcher that Context fills from the dlopen()ed loader; every TU must agree on it.
   target_compile_definitions(amrvr_vk PUBLIC VULKAN_HPP_DISPATCH_LOADER_DYNAMIC=1)

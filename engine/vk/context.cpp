@@ -177,6 +177,11 @@ ContextImpl::ContextImpl(const ContextOptions& options, bool create_device) {
   }
   if (validation && !debug_utils)
     throw std::runtime_error("validation requested but VK_EXT_debug_utils is unavailable");
+  for (const auto& name : options.instance_extensions) {
+    if (!has_extension(extensions_available, name.c_str()))
+      no_device("instance extension " + name + " is not available (needed to open a window)");
+    extensions.push_back(name.c_str());
+  }
 
   const std::uint32_t loader_version = loader->enumerateInstanceVersion();
   const ::vk::ApplicationInfo app{"amrvr", VK_MAKE_API_VERSION(0, 0, 1, 0), "amrvr",
@@ -227,6 +232,7 @@ ContextImpl::ContextImpl(const ContextOptions& options, bool create_device) {
   e10.multiDrawIndirect = h10.multiDrawIndirect;
   e10.drawIndirectFirstInstance = h10.drawIndirectFirstInstance;
   e10.shaderInt16 = h10.shaderInt16;
+  e10.pipelineStatisticsQuery = h10.pipelineStatisticsQuery; // the slicer's fragment count
   e10.samplerAnisotropy = VK_FALSE;
   auto& e11 = enable.get<::vk::PhysicalDeviceVulkan11Features>();
   e11.storageBuffer16BitAccess = h11.storageBuffer16BitAccess;
@@ -239,7 +245,13 @@ ContextImpl::ContextImpl(const ContextOptions& options, bool create_device) {
 
   const float priority = 1.0F;
   const ::vk::DeviceQueueCreateInfo qci{{}, queue_family, 1, &priority};
-  ::vk::DeviceCreateInfo dci{{}, qci, {}, {}, nullptr};
+  std::vector<const char*> device_extensions;
+  if (options.swapchain) {
+    if (!has_extension(physical.enumerateDeviceExtensionProperties(), VK_KHR_SWAPCHAIN_EXTENSION_NAME))
+      no_device("'" + info.name + "' has no " + VK_KHR_SWAPCHAIN_EXTENSION_NAME + " (needed to open a window)");
+    device_extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+  }
+  ::vk::DeviceCreateInfo dci{{}, qci, {}, device_extensions, nullptr};
   dci.pNext = &enable.get<::vk::PhysicalDeviceFeatures2>();
   try {
     device = ::vk::raii::Device(physical, dci);

@@ -25,6 +25,11 @@ struct ContextOptions {
   // Size of each VkDeviceMemory block images and buffers are sub-allocated from; clamped to
   // maxMemoryAllocationSize and a quarter of the smallest suitable heap.
   std::uint64_t memory_block_bytes = 64ULL << 20U;
+  // Windowed use (the viewer, vk/window.hpp): extra instance extensions (what
+  // glfwGetRequiredInstanceExtensions returns) and VK_KHR_swapchain on the device; a missing one is
+  // an error naming it. Headless use leaves both empty. The window checks that the queue presents.
+  std::vector<std::string> instance_extensions;
+  bool swapchain = false;
 };
 
 struct MemoryStats {

@@ -1,0 +1,652 @@
+// amrvr view [DATASET] [frame options]: the interactive viewer (issue 5). A GLFW window shows
+// frames of the same offscreen renderer `render` uses (vk::SliceRenderer, or the CPU renderer);
+// the window only presents (vk::Window). Interactivity comes from the paper's §5 multiresolution:
+// a coarser transient level at a reduced resolution while the camera moves, then the still level
+// at full resolution once it rests (view::Refinement). Scripted runs (--camera-path, --frames,
+// --input-script, --screenshot, --frame-times) end by themselves, for tests and benchmarks; the
+// scripted input goes through the same handlers as real GLFW events.
+#include "commands.hpp"
+
+#ifdef AMRVR_WITH_VULKAN
+#include "frame_options.hpp"
+
+#include "core/error.hpp"
+#include "io/dataset.hpp"
+#include "io/image.hpp"
+#include "render/cpu_renderer.hpp"
+#include "render/grid_overlay.hpp"
+#include "render/scene.hpp"
+#include "spatial/kd_tree_cache.hpp"
+#include "view/camera_controller.hpp"
+#include "view/camera_path.hpp"
+#include "view/input_script.hpp"
+#include "view/refinement.hpp"
+#include "vk/context.hpp"
+#include "vk/slice_renderer.hpp"
+#include "vk/window.hpp"
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <thread>
+#endif
+
+#include <memory>
+#include <string>
+
+namespace amrvr::app {
+
+#ifdef AMRVR_WITH_VULKAN
+namespace {
+
+struct ViewOptions {
+  std::shared_ptr<FrameOptions> frame;
+  std::string camera_path, input_script, screenshot, frame_times;
+  int frames = 0;
+  int transient_level = -1;
+  double moving_scale = 0.5;
+  double rest_ms = 200.0;
+  bool no_vsync = false;
+  bool validation = false;
+  bool grid = false;
+  bool intermediate = false;
+  bool hidden_help = false;
+};
+
+// One row of the key list; `H` prints them, and they are printed at start.
+struct KeyHelp {
+  const char* keys;
+  const char* what;
+};
+constexpr KeyHelp kKeyHelp[] = {
+    {"left drag", "orbit around the look-at point"},
+    {"right drag, shift+left drag", "pan"},
+    {"middle drag, wheel", "zoom"},
+    {"up/down arrows", "fly forward/back"},
+    {"left/right arrows", "fly left/right"},
+    {"page up/page down", "fly up/down"},
+    {"r", "reset the view"},
+    {"x y z", "look along -x, -y, -z (shift: +x, +y, +z)"},
+    {"+ / -", "still (max) level up/down (the transient level follows)"},
+    {"t / shift+t", "next/previous transfer-function preset"},
+    {"] / [", "opacity x1.25 / /1.25 (presets)"},
+    {"m", "mode dvr -> emission -> mip"},
+    {"f", "target format rgba16f -> rgba8 -> rgba32f (Vulkan renderer)"},
+    {"l", "sampling nearest <-> linear"},
+    {"g", "AMR grid overlay on/off"},
+    {"v", "vsync on/off"},
+    {"s", "write a full-quality PNG of the view (view_NNN.png)"},
+    {"c", "print the view as a scene file (`render --scene` reproduces it)"},
+    {"h", "print this list"},
+    {"q, escape", "quit"},
+};
+
+void print_keys() {
+  std::printf("amrvr view keys:\n");
+  for (const auto& k : kKeyHelp) std::printf("  %-28s %s\n", k.keys, k.what);
+  std::fflush(stdout);
+}
+
+// GLFW key code of a script key name (view/input_script.hpp).
+int glfw_key_of(const std::string& name) {
+  if (name.size() == 1) {
+    const char c = name[0];
+    if (c >= 'a' && c <= 'z') return GLFW_KEY_A + (c - 'a');
+    if (c >= '0' && c <= '9') return GLFW_KEY_0 + (c - '0');
+  }
+  if (name == "up") return GLFW_KEY_UP;
+  if (name == "down") return GLFW_KEY_DOWN;
+  if (name == "left") return GLFW_KEY_LEFT;
+  if (name == "right") return GLFW_KEY_RIGHT;
+  if (name == "pageup") return GLFW_KEY_PAGE_UP;
+  if (name == "pagedown") return GLFW_KEY_PAGE_DOWN;
+  if (name == "escape") return GLFW_KEY_ESCAPE;
+  if (name == "plus") return GLFW_KEY_KP_ADD;
+  if (name == "minus") return GLFW_KEY_MINUS;
+  if (name == "leftbracket") return GLFW_KEY_LEFT_BRACKET;
+  if (name == "rightbracket") return GLFW_KEY_RIGHT_BRACKET;
+  if (name == "space") return GLFW_KEY_SPACE;
+  if (name == "tab") return GLFW_KEY_TAB;
+  throw DataError("input script: no key '" + name + "'");
+}
+
+double now_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+const char* kTargets[] = {"rgba16f", "rgba8", "rgba32f"};
+
+class Viewer {
+public:
+  Viewer(const ViewOptions& o, render::Scene scene)
+      : o_(o), scene_(std::move(scene)), h_(io::open_dataset(scene_.dataset)), trees_(h_) {
+    if (h_.num_levels() == 0 || h_.fields.empty()) throw DataError(h_.name + ": no levels or no fields");
+    if (scene_.renderer.name != "vulkan" && scene_.renderer.name != "cpu")
+      throw DataError("--renderer: expected vulkan or cpu, got '" + scene_.renderer.name + "'");
+    if (!o.camera_path.empty()) path_ = view::CameraPath::read(o.camera_path);
+    if (!o.input_script.empty()) script_ = view::read_input_script(o.input_script);
+    if (o.frames < 0) throw DataError("--frames: expected a number >= 0");
+    scripted_ = path_.has_value() || !script_.empty() || o.frames > 0;
+    // Frame numbers to drive: at least the path's and the script's, then refine and end.
+    frames_ = std::max(o.frames, path_ ? path_->last_frame() + 1 : 0);
+    if (!script_.empty()) frames_ = std::max(frames_, script_.back().frame + 1);
+
+    // The frame the options describe, with its TF built once (resolving may scan the data).
+    base_ = render::frame_of(scene_, h_);
+    const render::ResolvedFrame rf = render::resolve(base_, h_);
+    base_.tf = rf.desc.tf;
+    base_.field = rf.desc.field;
+    base_.reference_length = rf.desc.reference_length;
+    component_ = rf.component;
+    home_ = *rf.desc.camera;
+    if (base_.tf) {
+      tf_lo_ = base_.tf->vmin();
+      tf_hi_ = base_.tf->vmax();
+      tf_scale_ = base_.tf->scale();
+      const auto& names = render::TransferFunction::preset_names();
+      const auto it = std::find_if(names.begin(), names.end(),
+                                   [&](const std::string& n) { return "preset " + n == base_.tf->name(); });
+      // A preset, or the default a dvr frame gets (viridis, opacity 0.2): keys can rescale it and
+      // `C` names it with its range, so `render --scene` gets exactly this table.
+      if (it != names.end() && (!scene_.tf || !scene_.tf->preset.empty())) {
+        preset_ = static_cast<int>(it - names.begin());
+        opacity_ = scene_.tf ? scene_.tf->opacity : 0.2;
+      }
+    } else {
+      const auto r = render::field_range(h_, component_, base_.max_level);
+      tf_lo_ = r.min;
+      tf_hi_ = r.max;
+    }
+    mode_ = base_.mode;
+    sampling_ = base_.sampling;
+    tf_ = base_.tf;
+    target_ = 0;
+    for (int i = 0; i < 3; ++i)
+      if (scene_.renderer.target == kTargets[i]) target_ = i;
+    (void)vk::parse_target_format(scene_.renderer.target); // names a bad target before any window opens
+    grid_ = o.grid;
+
+    controller_ = std::make_unique<view::CameraController>(home_, h_.prob_lo, h_.prob_hi);
+    view::RefinementSettings rs;
+    rs.still_level = base_.max_level;
+    rs.transient_level = o.transient_level;
+    rs.moving_scale = o.moving_scale;
+    rs.rest_seconds = o.rest_ms / 1000.0;
+    rs.intermediate_stage = o.intermediate;
+    refinement_ = std::make_unique<view::Refinement>(rs, h_.finest_level());
+
+    vk::ContextOptions co;
+    co.device = scene_.renderer.device;
+    co.validation = o.validation;
+    co.instance_extensions = vk::Window::required_instance_extensions();
+    co.swapchain = true;
+    ctx_ = std::make_unique<vk::Context>(co);
+    log_ = ctx_->validation_log();
+    window_ = std::make_unique<vk::Window>(
+        *ctx_, vk::WindowOptions{base_.width, base_.height, "amrvr view: " + h_.name, !o.no_vsync});
+    make_renderer();
+    GLFWwindow* w = window_->handle();
+    glfwSetWindowUserPointer(w, this);
+    glfwSetKeyCallback(w, [](GLFWwindow* win, int key, int, int action, int mods) {
+      if (action != GLFW_RELEASE) self(win)->on_key(key, mods);
+    });
+    glfwSetMouseButtonCallback(w, [](GLFWwindow* win, int button, int action, int mods) {
+      self(win)->on_mouse_button(button, action == GLFW_PRESS, mods);
+    });
+    glfwSetCursorPosCallback(w, [](GLFWwindow* win, double x, double y) { self(win)->on_cursor(x, y); });
+    glfwSetScrollCallback(w, [](GLFWwindow* win, double, double dy) { self(win)->on_scroll(dy); });
+    glfwSetFramebufferSizeCallback(w, [](GLFWwindow* win, int, int) { self(win)->on_resize(); });
+  }
+
+  ~Viewer() {
+    renderer_.reset();
+    window_.reset();
+  }
+
+  Viewer(const Viewer&) = delete;
+  Viewer& operator=(const Viewer&) = delete;
+
+  // Runs until the window closes (or the script ends); returns the validation message count.
+  void run() {
+    if (!o_.hidden_help) print_keys();
+    std::FILE* times = nullptr;
+    if (!o_.frame_times.empty()) {
+      times = std::fopen(o_.frame_times.c_str(), "w");
+      if (times == nullptr) throw DataError(o_.frame_times + ": cannot write the frame-time file");
+      std::fprintf(times, "frame,t_s,seconds,stage,level,scale,width,height,patches\n");
+    }
+    const double t_start = now_seconds();
+    std::size_t next_event = 0;
+    int presented = 0;
+    int driven = 0;       // script/path frame numbers delivered so far
+    bool settled = true;  // the last delivered frame number has been drawn (or needed nothing)
+    std::vector<std::uint8_t> last_rgba;
+    int last_w = 0, last_h = 0;
+    GLFWwindow* w = window_->handle();
+    while (!glfwWindowShouldClose(w)) {
+      // Scripted runs: frame number k's events and camera are delivered once frame k-1 is drawn.
+      if (scripted_ && settled && driven < frames_) {
+        for (; next_event < script_.size() && script_[next_event].frame <= driven; ++next_event)
+          deliver(script_[next_event]);
+        if (path_ && driven <= path_->last_frame()) {
+          controller_->set_camera(path_->at(driven));
+          refinement_->changed(now_seconds(), true);
+        }
+        ++driven;
+        settled = false;
+      }
+      glfwPollEvents();
+      if (glfwWindowShouldClose(w)) break;
+      int fw = 0, fh = 0;
+      window_->framebuffer_size(fw, fh);
+      const double now = now_seconds();
+      const auto req = fw > 0 && fh > 0 ? refinement_->next(now) : std::nullopt; // minimized: skip
+      if (!req) {
+        settled = true;
+        if (scripted_ && driven >= frames_ && next_event >= script_.size() && refinement_->at_full_quality()) {
+          if (!o_.screenshot.empty()) capture(last_rgba, last_w, last_h);
+          break;
+        }
+        const double wait = refinement_->wait_seconds(now);
+        if (scripted_) std::this_thread::sleep_for(std::chrono::duration<double>(wait > 0 ? std::min(wait, 0.05) : 0.01));
+        else glfwWaitEventsTimeout(wait > 0 ? wait : 0.5);
+        continue;
+      }
+      const double t0 = now_seconds();
+      render::ResolvedFrame rf;
+      const render::Image image = render_frame(*req, fw, fh, &rf);
+      auto rgba = render::to_display_rgba8(image, !rf.desc.tf.has_value(), rf.desc.background);
+      if (!window_->present(rgba.data(), image.width, image.height)) continue;
+      const double dt = now_seconds() - t0;
+      refinement_->rendered(*req);
+      ++presented;
+      settled = true;
+      last_rgba = std::move(rgba);
+      last_w = image.width;
+      last_h = image.height;
+      update_title(dt, *req, fw, fh);
+      if (times != nullptr)
+        std::fprintf(times, "%d,%.4f,%.4f,%s,%d,%.3f,%d,%d,%d\n", presented - 1, t0 - t_start, dt,
+                     req->full_quality ? "full" : (req->scale < 1.0 ? "moving" : "refine"), req->max_level,
+                     req->scale, image.width, image.height, last_patches_);
+    }
+    if (times != nullptr) std::fclose(times);
+    std::printf("view: %d frames presented, %d swapchain builds\n", presented, window_->swapchain_builds());
+  }
+
+  [[nodiscard]] std::shared_ptr<const vk::ValidationLog> validation_log() const { return log_; }
+  void close_gpu() {
+    renderer_.reset();
+    window_.reset();
+    ctx_.reset();
+  }
+
+private:
+  static Viewer* self(GLFWwindow* w) { return static_cast<Viewer*>(glfwGetWindowUserPointer(w)); }
+
+  // Presents the last full-quality frame once more and reads it back from the swapchain image, so
+  // the screenshot is what the window showed, through the whole present path.
+  void capture(const std::vector<std::uint8_t>& rgba, int w, int h) {
+    if (rgba.empty()) throw std::runtime_error("--screenshot: no frame was presented (window minimized?)");
+    bool done = false;
+    for (int attempt = 0; attempt < 10 && !done; ++attempt) {
+      done = window_->present(rgba.data(), w, h, true);
+      if (!done) glfwWaitEventsTimeout(0.05);
+    }
+    if (!done) throw std::runtime_error("--screenshot: the window could not present (minimized?)");
+    io::write_png(o_.screenshot, window_->captured_width(), window_->captured_height(), window_->captured());
+    std::printf("screenshot: %s (%dx%d, as presented)\n", o_.screenshot.c_str(), window_->captured_width(),
+                window_->captured_height());
+  }
+
+  void make_renderer() {
+    if (scene_.renderer.name != "vulkan") return;
+    renderer_.reset();
+    ctx_->wait_idle();
+    renderer_ = std::make_unique<vk::SliceRenderer>(
+        *ctx_, h_,
+        vk::SliceRendererOptions{
+            .target = vk::parse_target_format(kTargets[target_]),
+            .half_volume = scene_.renderer.volume_precision == "half",
+            .gpu_memory_budget = static_cast<std::uint64_t>(scene_.renderer.gpu_memory_budget_mib * 1048576.0)});
+  }
+
+  // The frame as it is now, at `w`×`h` pixels with the levels of `req`.
+  render::FrameDescription current_frame(int max_level, int w, int h) const {
+    render::FrameDescription f = base_;
+    f.camera = controller_->camera();
+    f.width = std::max(1, w);
+    f.height = std::max(1, h);
+    f.max_level = max_level;
+    f.mode = mode_;
+    f.sampling = sampling_;
+    f.tf = tf_;
+    return f;
+  }
+
+  render::Image render_frame(const view::RenderRequest& req, int fw, int fh, render::ResolvedFrame* out_rf) {
+    const int w = std::max(1, static_cast<int>(std::lround(fw * req.scale)));
+    const int h = std::max(1, static_cast<int>(std::lround(fh * req.scale)));
+    render::FrameDescription f = current_frame(req.max_level, w, h);
+    if (f.mode == render::RenderMode::Dvr && !f.tf) f.tf = dvr_tf();
+    const render::ResolvedFrame rf = render::resolve(f, h_);
+    *out_rf = rf;
+    const spatial::KdTree& tree = trees_.tree(rf.max_level);
+    render::Image image;
+    if (renderer_) {
+      vk::SliceRenderStats st;
+      image = renderer_->render(tree, rf, &st);
+      last_patches_ = st.patches_drawn;
+      last_resident_ = st.bytes_resident;
+    } else {
+      render::CpuRenderOptions ro;
+      ro.threads = scene_.renderer.threads;
+      ro.integration = render::parse_cpu_integration(scene_.renderer.cpu_integration);
+      ro.linear_steps_per_cell = scene_.renderer.linear_steps;
+      auto r = render::render_cpu(h_, tree, rf, ro);
+      image = std::move(r.image);
+      last_patches_ = r.stats.patches;
+      last_resident_ = 0;
+    }
+    if (grid_) render::draw_grid_overlay(image, h_, rf);
+    return image;
+  }
+
+  render::TransferFunction dvr_tf() const {
+    const auto& names = render::TransferFunction::preset_names();
+    return render::TransferFunction::preset(names[static_cast<std::size_t>(std::max(preset_, 0)) % names.size()],
+                                            tf_lo_, tf_hi_, tf_scale_, opacity_);
+  }
+
+  void update_title(double dt, const view::RenderRequest& req, int fw, int fh) {
+    char title[512];
+    std::snprintf(title, sizeof title,
+                  "amrvr view: %s | %.0f ms | level %d of %d%s | %d%% of %dx%d | %d patches | %.0f MiB resident | %s %s %s",
+                  h_.name.c_str(), dt * 1000.0, req.max_level, h_.finest_level(), req.full_quality ? " (full)" : "",
+                  static_cast<int>(std::lround(req.scale * 100)), fw, fh, last_patches_,
+                  static_cast<double>(last_resident_) / 1048576.0, render::to_string(mode_),
+                  render::to_string(sampling_), renderer_ ? kTargets[target_] : "cpu");
+    glfwSetWindowTitle(window_->handle(), title);
+  }
+
+  void settings_changed() { refinement_->changed(now_seconds(), false); }
+  void camera_moved() { refinement_->changed(now_seconds(), true); }
+
+  void set_preset(int index) {
+    const auto& names = render::TransferFunction::preset_names();
+    const int n = static_cast<int>(names.size());
+    preset_ = ((index % n) + n) % n;
+    tf_ = dvr_tf();
+    std::printf("transfer function: %s, opacity %.3g\n", names[static_cast<std::size_t>(preset_)].c_str(), opacity_);
+  }
+
+  void on_key(int key, int mods) {
+    const bool shift = (mods & GLFW_MOD_SHIFT) != 0;
+    const double step = 0.02; // fly: 2% of the domain diagonal per key event
+    switch (key) {
+    case GLFW_KEY_UP: controller_->fly(0, 0, step); camera_moved(); return;
+    case GLFW_KEY_DOWN: controller_->fly(0, 0, -step); camera_moved(); return;
+    case GLFW_KEY_LEFT: controller_->fly(-step, 0, 0); camera_moved(); return;
+    case GLFW_KEY_RIGHT: controller_->fly(step, 0, 0); camera_moved(); return;
+    case GLFW_KEY_PAGE_UP: controller_->fly(0, step, 0); camera_moved(); return;
+    case GLFW_KEY_PAGE_DOWN: controller_->fly(0, -step, 0); camera_moved(); return;
+    case GLFW_KEY_R: controller_->reset(); settings_changed(); return;
+    case GLFW_KEY_X: controller_->snap_to_axis(0, shift); settings_changed(); return;
+    case GLFW_KEY_Y: controller_->snap_to_axis(1, shift); settings_changed(); return;
+    case GLFW_KEY_Z: controller_->snap_to_axis(2, shift); settings_changed(); return;
+    case GLFW_KEY_EQUAL:
+      if (!shift) break;
+      [[fallthrough]];
+    case GLFW_KEY_KP_ADD:
+      refinement_->set_still_level(refinement_->still_level() + 1);
+      std::printf("levels: still %d, transient %d\n", refinement_->still_level(), refinement_->transient_level());
+      settings_changed();
+      return;
+    case GLFW_KEY_MINUS:
+    case GLFW_KEY_KP_SUBTRACT:
+      refinement_->set_still_level(refinement_->still_level() - 1);
+      std::printf("levels: still %d, transient %d\n", refinement_->still_level(), refinement_->transient_level());
+      settings_changed();
+      return;
+    case GLFW_KEY_T: set_preset(preset_ + (shift ? -1 : 1)); settings_changed(); return;
+    case GLFW_KEY_RIGHT_BRACKET:
+    case GLFW_KEY_LEFT_BRACKET:
+      if (preset_ < 0 && tf_) {
+        std::printf("opacity scaling works on presets: press t to pick one\n");
+        return;
+      }
+      opacity_ = std::clamp(key == GLFW_KEY_RIGHT_BRACKET ? opacity_ * 1.25 : opacity_ / 1.25, 1e-4, 1.0);
+      if (preset_ < 0) preset_ = 0;
+      set_preset(preset_);
+      settings_changed();
+      return;
+    case GLFW_KEY_M:
+      mode_ = mode_ == render::RenderMode::Dvr      ? render::RenderMode::Emission
+              : mode_ == render::RenderMode::Emission ? render::RenderMode::Mip
+                                                      : render::RenderMode::Dvr;
+      std::printf("mode: %s\n", render::to_string(mode_));
+      settings_changed();
+      return;
+    case GLFW_KEY_F:
+      if (!renderer_) {
+        std::printf("target formats are a Vulkan renderer setting (this view uses the CPU renderer)\n");
+        return;
+      }
+      target_ = (target_ + 1) % 3;
+      make_renderer();
+      std::printf("target: %s\n", kTargets[target_]);
+      settings_changed();
+      return;
+    case GLFW_KEY_L:
+      sampling_ = sampling_ == render::Sampling::Nearest ? render::Sampling::Linear : render::Sampling::Nearest;
+      std::printf("sampling: %s\n", render::to_string(sampling_));
+      settings_changed();
+      return;
+    case GLFW_KEY_G: grid_ = !grid_; settings_changed(); return;
+    case GLFW_KEY_V:
+      window_->set_vsync(!window_->vsync());
+      std::printf("vsync: %s\n", window_->vsync() ? "on" : "off");
+      settings_changed();
+      return;
+    case GLFW_KEY_S: save_png(); return;
+    case GLFW_KEY_C: print_scene(); return;
+    case GLFW_KEY_H: print_keys(); return;
+    case GLFW_KEY_Q:
+    case GLFW_KEY_ESCAPE: glfwSetWindowShouldClose(window_->handle(), GLFW_TRUE); return;
+    default: break;
+    }
+  }
+
+  void on_mouse_button(int button, bool press, int mods) {
+    if (!press) {
+      drag_ = Drag::None;
+      return;
+    }
+    if (button == GLFW_MOUSE_BUTTON_LEFT) drag_ = (mods & GLFW_MOD_SHIFT) ? Drag::Pan : Drag::Orbit;
+    else if (button == GLFW_MOUSE_BUTTON_RIGHT) drag_ = Drag::Pan;
+    else if (button == GLFW_MOUSE_BUTTON_MIDDLE) drag_ = Drag::Zoom;
+  }
+
+  void on_cursor(double x, double y) {
+    const double dx = x - cursor_x_, dy = y - cursor_y_;
+    cursor_x_ = x;
+    cursor_y_ = y;
+    if (drag_ == Drag::None) return;
+    int ww = 0, wh = 0; // screen coordinates, like the cursor (not framebuffer pixels)
+    glfwGetWindowSize(window_->handle(), &ww, &wh);
+    if (drag_ == Drag::Orbit) controller_->orbit(dx, dy, wh);
+    else if (drag_ == Drag::Pan) controller_->pan(dx, dy, ww, wh);
+    else controller_->zoom(-dy / 20.0);
+    camera_moved();
+  }
+
+  void on_scroll(double dy) {
+    controller_->zoom(dy);
+    camera_moved();
+  }
+
+  void on_resize() { settings_changed(); }
+
+  // Scripted events go through the same handlers as GLFW's callbacks.
+  void deliver(const view::InputEvent& e) {
+    switch (e.kind) {
+    case view::InputKind::Key: on_key(glfw_key_of(e.key), e.shift ? GLFW_MOD_SHIFT : 0); break;
+    case view::InputKind::Drag: {
+      const int button = e.button == view::MouseButton::Left    ? GLFW_MOUSE_BUTTON_LEFT
+                         : e.button == view::MouseButton::Right ? GLFW_MOUSE_BUTTON_RIGHT
+                                                                : GLFW_MOUSE_BUTTON_MIDDLE;
+      on_cursor(e.x0, e.y0);
+      on_mouse_button(button, true, 0);
+      for (int s = 1; s <= e.steps; ++s) {
+        const double t = static_cast<double>(s) / e.steps;
+        on_cursor(e.x0 + t * (e.x1 - e.x0), e.y0 + t * (e.y1 - e.y0));
+      }
+      on_mouse_button(button, false, 0);
+      break;
+    }
+    case view::InputKind::Scroll: on_scroll(e.scroll); break;
+    case view::InputKind::Resize: {
+      glfwSetWindowSize(window_->handle(), e.width, e.height);
+      // Wait (bounded) for the window system to apply it, so the next frame has the new size.
+      for (int i = 0; i < 100; ++i) {
+        glfwWaitEventsTimeout(0.02);
+        int ww = 0, wh = 0;
+        glfwGetWindowSize(window_->handle(), &ww, &wh);
+        if (ww == e.width && wh == e.height) break;
+      }
+      settings_changed();
+      break;
+    }
+    case view::InputKind::Quit: glfwSetWindowShouldClose(window_->handle(), GLFW_TRUE); break;
+    }
+  }
+
+  void save_png() {
+    int fw = 0, fh = 0;
+    window_->framebuffer_size(fw, fh);
+    if (fw <= 0 || fh <= 0) return;
+    const view::RenderRequest full{refinement_->still_level(), 1.0, true};
+    render::ResolvedFrame rf;
+    const render::Image image = render_frame(full, fw, fh, &rf);
+    char name[64];
+    std::snprintf(name, sizeof name, "view_%03d.png", ++shots_);
+    io::write_png(name, image.width, image.height,
+                  render::to_display_rgba8(image, !rf.desc.tf.has_value(), rf.desc.background));
+    std::printf("wrote %s (%dx%d, still level %d)\n", name, image.width, image.height, rf.max_level);
+    std::fflush(stdout);
+  }
+
+  void print_scene() {
+    int fw = 0, fh = 0;
+    window_->framebuffer_size(fw, fh);
+    render::Scene s = scene_;
+    s.frame = current_frame(refinement_->still_level(), fw, fh);
+    s.frame.tf.reset(); // the TF is named by the spec below, not stored as a table
+    s.camera_from_data = {};
+    s.renderer.target = kTargets[target_];
+    if (preset_ >= 0) {
+      render::TfSpec spec;
+      spec.preset = render::TransferFunction::preset_names()[static_cast<std::size_t>(preset_)];
+      spec.range = std::array<double, 2>{tf_lo_, tf_hi_};
+      spec.scale = tf_scale_;
+      spec.opacity = opacity_;
+      s.tf = spec;
+    }
+    std::printf("%s\n", render::scene_to_json(s).c_str());
+    std::fflush(stdout);
+  }
+
+  enum class Drag { None, Orbit, Pan, Zoom };
+
+  const ViewOptions& o_;
+  render::Scene scene_;
+  amr::Hierarchy h_;
+  spatial::KdTreeCache trees_;
+  render::FrameDescription base_;
+  int component_ = 0;
+  render::Camera home_;
+  std::optional<view::CameraPath> path_;
+  std::vector<view::InputEvent> script_;
+  bool scripted_ = false;
+  int frames_ = 0;
+
+  std::unique_ptr<view::CameraController> controller_;
+  std::unique_ptr<view::Refinement> refinement_;
+  std::unique_ptr<vk::Context> ctx_;
+  std::shared_ptr<const vk::ValidationLog> log_;
+  std::unique_ptr<vk::Window> window_;
+  std::unique_ptr<vk::SliceRenderer> renderer_;
+
+  render::RenderMode mode_ = render::RenderMode::Dvr;
+  render::Sampling sampling_ = render::Sampling::Nearest;
+  std::optional<render::TransferFunction> tf_;
+  double tf_lo_ = 0, tf_hi_ = 1;
+  render::TfScale tf_scale_ = render::TfScale::Linear;
+  double opacity_ = 0.2;
+  int preset_ = -1; // index into the presets, -1: the scene's own (file) TF
+  int target_ = 0;
+  bool grid_ = false;
+  Drag drag_ = Drag::None;
+  double cursor_x_ = 0, cursor_y_ = 0;
+  int last_patches_ = 0;
+  std::uint64_t last_resident_ = 0;
+  int shots_ = 0;
+};
+
+void run_view(const ViewOptions& o) {
+  const OutputOptions out = output_options(*o.frame);
+  if (!out.out.empty() || !out.raw.empty())
+    throw DataError("view: --out/--raw are for `render`; use --screenshot FILE (with --frames or --camera-path) or the S key");
+  render::Scene scene = scene_from_command_line(*o.frame);
+  if (renderer_given(*o.frame) == false) scene.renderer.name = scene.renderer.name.empty() ? "vulkan" : scene.renderer.name;
+  if (!o.screenshot.empty() && o.frames == 0 && o.camera_path.empty() && o.input_script.empty())
+    throw DataError("--screenshot needs a scripted run that ends by itself: add --frames N or --camera-path FILE");
+  std::shared_ptr<const vk::ValidationLog> log;
+  {
+    Viewer viewer(o, std::move(scene));
+    log = viewer.validation_log();
+    viewer.run();
+    viewer.close_gpu();
+  }
+  // Messages raised while the context was destroyed (leaks) count too.
+  if (log && log->count() > 0)
+    throw std::runtime_error("view: " + std::to_string(log->count()) + " validation message(s), first: " +
+                             (log->kept().empty() ? std::string("?") : log->kept().front()));
+}
+
+} // namespace
+#endif
+
+void add_view_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("view", "Interactive viewer (GLFW window; multiresolution while moving)");
+#ifdef AMRVR_WITH_VULKAN
+  auto o = std::make_shared<ViewOptions>();
+  o->frame = add_frame_options(*cmd);
+  cmd->add_option("--transient-level", o->transient_level,
+                  "max level while the camera moves (default: two below the still level --max-level)");
+  cmd->add_option("--moving-scale", o->moving_scale, "image resolution while moving, fraction of the window")
+      ->capture_default_str();
+  cmd->add_option("--rest-ms", o->rest_ms, "rest time before refining to full quality, ms")->capture_default_str();
+  cmd->add_flag("--intermediate-stage", o->intermediate,
+                "after a move, show the transient level at full resolution before the still level");
+  cmd->add_flag("--no-vsync", o->no_vsync, "present without waiting for vertical sync (mailbox/immediate)");
+  cmd->add_flag("--validation", o->validation, "Vulkan validation layer on; any message makes the exit status 1");
+  cmd->add_flag("--grid-overlay", o->grid, "start with the AMR grid overlay on (key g)");
+  cmd->add_option("--camera-path", o->camera_path, "key-frame JSON file driving the camera, one frame per frame number");
+  cmd->add_option("--frames", o->frames, "scripted run over frame numbers 0..N-1 (at least the path's and script's), then refine to full quality and end");
+  cmd->add_option("--input-script", o->input_script, "scripted key/mouse/resize events (see engine/view/input_script.hpp)");
+  cmd->add_option("--screenshot", o->screenshot, "scripted runs: PNG of the final full-quality frame as presented");
+  cmd->add_option("--frame-times", o->frame_times, "CSV of every presented frame's time, stage, level, scale, size");
+  cmd->add_flag("--no-key-list", o->hidden_help, "do not print the key list at start");
+  cmd->callback([o] { run_view(*o); });
+#else
+  cmd->callback([] { throw std::runtime_error("amrvr view needs the Vulkan build (configure with -DAMRVR_WITH_VULKAN=ON)"); });
+#endif
+}
+
+} // namespace amrvr::app

@@ -1,0 +1,125 @@
+#include "view/camera_path.hpp"
+
+#include "core/error.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace amrvr::view {
+
+namespace {
+
+using render::operator+;
+using render::operator-;
+using render::operator*;
+using render::Vec3;
+
+Vec3 vec3_of(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_array() || j.size() != 3) throw DataError(where + ": expected 3 numbers");
+  Vec3 v{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!j[i].is_number()) throw DataError(where + ": expected 3 numbers");
+    v[i] = j[i].get<double>();
+    if (!std::isfinite(v[i])) throw DataError(where + ": expected finite numbers");
+  }
+  return v;
+}
+
+// Spherical interpolation of unit vectors; nearly opposite vectors fall back to linear+normalize
+// (an orbit key-framed half a turn apart is ambiguous anyway).
+Vec3 slerp(const Vec3& a, const Vec3& b, double t) {
+  const double c = std::clamp(render::dot(a, b), -1.0, 1.0);
+  const double angle = std::acos(c);
+  if (angle < 1e-9) return a;
+  if (std::sin(angle) < 1e-6) return render::normalize((1.0 - t) * a + t * b);
+  const double s = std::sin(angle);
+  return (std::sin((1.0 - t) * angle) / s) * a + (std::sin(t * angle) / s) * b;
+}
+
+} // namespace
+
+CameraPath::CameraPath(std::vector<KeyFrame> keys, const std::string& origin) : keys_(std::move(keys)) {
+  if (keys_.empty()) throw DataError(origin + ": keyframes: expected at least one key frame");
+  for (std::size_t i = 0; i < keys_.size(); ++i) {
+    const auto& k = keys_[i];
+    const std::string where = origin + ": keyframes[" + std::to_string(i) + "]";
+    if (k.frame < 0) throw DataError(where + ".frame: expected a frame number >= 0");
+    if (i > 0 && k.frame <= keys_[i - 1].frame)
+      throw DataError(where + ".frame: frames must increase (" + std::to_string(keys_[i - 1].frame) +
+                      " then " + std::to_string(k.frame) + ")");
+    render::Camera::perspective(k.eye, k.center, k.up, k.fov_deg).validate(where.c_str());
+  }
+}
+
+CameraPath CameraPath::from_json(const std::string& text, const std::string& origin) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw DataError(origin + ": not valid JSON: " + e.what());
+  }
+  if (!j.is_object()) throw DataError(origin + ": expected a JSON object");
+  for (const auto& [key, value] : j.items())
+    if (key != "format_version" && key != "keyframes") throw DataError(origin + ": unknown key '" + key + "'");
+  if (!j.contains("format_version") || j["format_version"] != 1)
+    throw DataError(origin + ": format_version: expected 1");
+  if (!j.contains("keyframes") || !j["keyframes"].is_array())
+    throw DataError(origin + ": keyframes: expected an array of key frames");
+  std::vector<KeyFrame> keys;
+  for (std::size_t i = 0; i < j["keyframes"].size(); ++i) {
+    const auto& kj = j["keyframes"][i];
+    const std::string where = origin + ": keyframes[" + std::to_string(i) + "]";
+    if (!kj.is_object()) throw DataError(where + ": expected an object");
+    for (const auto& [key, value] : kj.items())
+      if (key != "frame" && key != "eye" && key != "center" && key != "up" && key != "fov")
+        throw DataError(where + ": unknown key '" + key + "'");
+    KeyFrame k;
+    if (!kj.contains("frame") || !kj["frame"].is_number_integer())
+      throw DataError(where + ".frame: expected an integer frame number");
+    k.frame = kj["frame"].get<int>();
+    if (!kj.contains("eye")) throw DataError(where + ".eye: missing");
+    if (!kj.contains("center")) throw DataError(where + ".center: missing");
+    k.eye = vec3_of(kj["eye"], where + ".eye");
+    k.center = vec3_of(kj["center"], where + ".center");
+    if (kj.contains("up")) k.up = vec3_of(kj["up"], where + ".up");
+    if (kj.contains("fov")) {
+      if (!kj["fov"].is_number()) throw DataError(where + ".fov: expected a number of degrees");
+      k.fov_deg = kj["fov"].get<double>();
+    }
+    keys.push_back(k);
+  }
+  return CameraPath(std::move(keys), origin);
+}
+
+CameraPath CameraPath::read(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw DataError(path.string() + ": cannot open camera path file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return from_json(ss.str(), path.string());
+}
+
+render::Camera CameraPath::at(double frame) const {
+  const auto cam = [](const KeyFrame& k) { return render::Camera::perspective(k.eye, k.center, k.up, k.fov_deg); };
+  if (frame <= keys_.front().frame) return cam(keys_.front());
+  if (frame >= keys_.back().frame) return cam(keys_.back());
+  std::size_t i = 1;
+  while (keys_[i].frame < frame) ++i;
+  const KeyFrame& a = keys_[i - 1];
+  const KeyFrame& b = keys_[i];
+  const double t = (frame - a.frame) / static_cast<double>(b.frame - a.frame);
+  const Vec3 center = (1.0 - t) * a.center + t * b.center;
+  const Vec3 oa = a.eye - a.center, ob = b.eye - b.center;
+  const double dist = (1.0 - t) * render::length(oa) + t * render::length(ob);
+  const Vec3 dir = render::normalize(slerp(render::normalize(oa), render::normalize(ob), t));
+  Vec3 up = render::normalize(slerp(render::normalize(a.up), render::normalize(b.up), t));
+  // Keep up usable: if it ended up parallel to the view direction, take the key frame's.
+  if (render::length(render::cross(up, dir)) < 1e-6) up = a.up;
+  return render::Camera::perspective(center + dist * dir, center, up, (1.0 - t) * a.fov_deg + t * b.fov_deg);
+}
+
+} // namespace amrvr::view

@@ -1,0 +1,230 @@
+// `amrvr view` end to end under Xvfb (issue 5): the test starts its own X server on a free display
+// (Xvfb -displayfd picks one), runs the viewer with the validation layer on (`--validation`: any
+// validation message makes the viewer exit 1), and kills the server. Without Xvfb it says so and
+// checks nothing.
+//
+// Oracles: the screenshot is read back from the presented swapchain image, so it went through the
+// whole present path (host RGBA8 -> staging -> image -> blit -> swapchain); it must match
+// `amrvr render --renderer vulkan` of the same view. Both use the same renderer and the same
+// 8-bit conversion, and a same-size blit is an exact copy, so the stated tolerance is tight: every
+// channel within 1/255 (in practice the bytes are identical).
+#include "io/image.hpp"
+#include "support/temp_dir.hpp"
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+using namespace amrvr;
+
+namespace {
+
+bool have_xvfb() {
+  const char* path = std::getenv("PATH");
+  std::stringstream ss(path ? path : "/usr/bin:/bin");
+  for (std::string dir; std::getline(ss, dir, ':');)
+    if (!dir.empty() && ::access((dir + "/Xvfb").c_str(), X_OK) == 0) return true;
+  return false;
+}
+
+// An Xvfb on a display it chose itself; killed (SIGTERM, then reaped) at destruction.
+class Xvfb {
+public:
+  Xvfb() {
+    int fds[2];
+    REQUIRE(::pipe(fds) == 0);
+    pid_ = ::fork();
+    REQUIRE(pid_ >= 0);
+    if (pid_ == 0) {
+      ::close(fds[0]);
+      const std::string fd = std::to_string(fds[1]);
+      // Silence the server's own chatter; the test's output stays readable.
+      std::freopen("/dev/null", "w", stderr);
+      ::execlp("Xvfb", "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1024x768x24", "-nolisten", "tcp",
+               static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    ::close(fds[1]);
+    std::string number;
+    char c = 0;
+    while (::read(fds[0], &c, 1) == 1 && c != '\n') number += c;
+    ::close(fds[0]);
+    REQUIRE_MESSAGE(!number.empty(), "Xvfb did not report a display number");
+    display_ = ":" + number;
+  }
+  ~Xvfb() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGTERM);
+      int status = 0;
+      ::waitpid(pid_, &status, 0);
+    }
+  }
+  Xvfb(const Xvfb&) = delete;
+  Xvfb& operator=(const Xvfb&) = delete;
+  [[nodiscard]] const std::string& display() const { return display_; }
+
+private:
+  pid_t pid_ = -1;
+  std::string display_;
+};
+
+void write_file(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream out(p);
+  out << text;
+}
+
+// Max and mean absolute channel difference (RGB), in 8-bit steps.
+std::pair<int, double> difference(const io::Rgba8Image& a, const io::Rgba8Image& b) {
+  int max = 0;
+  double sum = 0;
+  for (std::size_t k = 0; k < a.rgba.size(); ++k) {
+    if (k % 4 == 3) continue;
+    const int d = std::abs(int(a.rgba[k]) - int(b.rgba[k]));
+    max = std::max(max, d);
+    sum += d;
+  }
+  return {max, sum / (a.rgba.size() * 3.0 / 4.0)};
+}
+
+int lit_pixels(const io::Rgba8Image& a) {
+  int n = 0;
+  for (std::size_t k = 0; k < a.rgba.size(); k += 4) n += (a.rgba[k] | a.rgba[k + 1] | a.rgba[k + 2]) != 0;
+  return n;
+}
+
+// The viewer's environment: the test's display, lavapipe with two threads.
+std::string view_command(const Xvfb& x, const std::string& args) {
+  // A bounded run: a viewer that never ends fails the test instead of hanging it.
+  return "DISPLAY=" + x.display() + " LP_NUM_THREADS=2 timeout 120 " + std::string(AMRVR_BINARY) +
+         " view preset:small --validation --no-key-list " + args;
+}
+
+} // namespace
+
+TEST_CASE("viewer: a scripted camera path with a resize, screenshot equals `render` of the same view") {
+  if (!have_xvfb()) {
+    MESSAGE("skipped: Xvfb is not installed (apt-get install xvfb)");
+    return;
+  }
+  Xvfb x;
+  test::TempDir dir("amrvr-viewer");
+  // Four frames of an orbit; the window grows from 128x96 to 160x120 before frame 2.
+  write_file(dir / "path.json", R"({"format_version": 1, "keyframes": [
+      {"frame": 0, "eye": [2.5, -1.5, 1.8], "center": [0.5, 0.5, 0.5]},
+      {"frame": 3, "eye": [2.2, 2.0, 1.5], "center": [0.5, 0.5, 0.5]}]})");
+  write_file(dir / "input.txt", "2 resize 160 120\n");
+  std::string out;
+  const int rc = test::run_command(
+      view_command(x, "--size 128x96 --camera-path " + (dir / "path.json").string() + " --input-script " +
+                          (dir / "input.txt").string() + " --screenshot " + (dir / "shot.png").string() +
+                          " --frame-times " + (dir / "times.csv").string()),
+      &out);
+  INFO(out);
+  REQUIRE(rc == 0);
+  CHECK(out.find("validation") == std::string::npos);
+  CHECK(out.find("swapchain builds") != std::string::npos);
+  CHECK(out.find("1 swapchain builds") == std::string::npos); // rebuilt for the resize
+
+  const io::Rgba8Image shot = io::read_png(dir / "shot.png");
+  CHECK(shot.width == 160);
+  CHECK(shot.height == 120);
+
+  // Frame times: the moving frames are at half resolution with the transient level, the last one
+  // is the full-quality still frame.
+  std::ifstream times(dir / "times.csv");
+  std::string line, last;
+  int moving = 0;
+  std::getline(times, line);
+  while (std::getline(times, line)) {
+    if (line.find(",moving,") != std::string::npos) ++moving;
+    last = line;
+  }
+  CHECK(moving >= 3);
+  CHECK(last.find(",full,2,1.000,160,120,") != std::string::npos);
+
+  REQUIRE(test::run_command(std::string(AMRVR_BINARY) +
+                                " render preset:small --renderer vulkan --size 160x120 --eye 2.2,2.0,1.5 "
+                                "--center 0.5,0.5,0.5 --quiet --out " + (dir / "ref.png").string(),
+                            &out) == 0);
+  const io::Rgba8Image ref = io::read_png(dir / "ref.png");
+  REQUIRE(ref.width == shot.width);
+  REQUIRE(ref.height == shot.height);
+  CHECK(lit_pixels(ref) > 160 * 120 / 10); // the data set is on screen
+  const auto [max, mean] = difference(shot, ref);
+  CHECK(max <= 1);
+  CHECK(mean <= 0.05);
+}
+
+TEST_CASE("viewer: synthetic mouse and key input changes the view; `C` prints a scene `render` reproduces") {
+  if (!have_xvfb()) {
+    MESSAGE("skipped: Xvfb is not installed (apt-get install xvfb)");
+    return;
+  }
+  Xvfb x;
+  test::TempDir dir("amrvr-viewer-input");
+  // Frame 1: orbit by dragging 30 px right (pi/96 per pixel of the 96 px window height: 56.25
+  // degrees about +z) and 20 px down, wheel three steps closer; frame 2: print the scene.
+  write_file(dir / "input.txt",
+             "1 drag left 20 40 50 60\n"
+             "1 scroll 3\n"
+             "2 key c\n");
+  std::string still_out, out;
+  REQUIRE(test::run_command(view_command(x, "--size 128x96 --frames 2 --screenshot " + (dir / "still.png").string()),
+                            &still_out) == 0);
+  const int rc = test::run_command(
+      view_command(x, "--size 128x96 --frames 3 --input-script " + (dir / "input.txt").string() + " --screenshot " +
+                          (dir / "moved.png").string()),
+      &out);
+  INFO(out);
+  REQUIRE(rc == 0);
+  CHECK(out.find("validation") == std::string::npos);
+  const io::Rgba8Image still = io::read_png(dir / "still.png");
+  const io::Rgba8Image moved = io::read_png(dir / "moved.png");
+  REQUIRE(still.width == moved.width);
+  // The view changed: a good share of the pixels differ clearly (the image is mostly dark
+  // background, so a mean would say little).
+  int changed = 0;
+  for (std::size_t k = 0; k < still.rgba.size(); k += 4) {
+    int d = 0;
+    for (std::size_t c = 0; c < 3; ++c) d = std::max(d, std::abs(int(still.rgba[k + c]) - int(moved.rgba[k + c])));
+    changed += d > 4 ? 1 : 0;
+  }
+  MESSAGE("pixels changed by the input: " << changed << " of " << still.width * still.height);
+  CHECK(changed > still.width * still.height / 20);
+
+  // The printed scene: from the first line that is "{" to the matching "}" line.
+  const std::string text = "\n" + out;
+  const auto begin = text.find("\n{\n");
+  REQUIRE(begin != std::string::npos);
+  const auto end = text.find("\n}\n", begin);
+  REQUIRE(end != std::string::npos);
+  const std::string scene = text.substr(begin + 1, end - begin + 2);
+  const auto j = nlohmann::json::parse(scene);
+  const auto eye = j.at("camera").at("eye");
+  const auto center = j.at("camera").at("center");
+  // Home: the default view from direction (1, 0.8, 0.6); dragging right turns the viewer by
+  // -30·pi/96 about +z (clockwise seen from above); the vertical drag leaves the azimuth alone.
+  const double ex = eye[0].get<double>() - center[0].get<double>();
+  const double ey = eye[1].get<double>() - center[1].get<double>();
+  const double a = -30.0 * 3.14159265358979323846 / 96.0;
+  const double hx = std::cos(a) - 0.8 * std::sin(a), hy = std::sin(a) + 0.8 * std::cos(a);
+  CHECK((ex * hx + ey * hy) / std::hypot(ex, ey) / std::hypot(hx, hy) == doctest::Approx(1.0).epsilon(1e-6));
+  write_file(dir / "scene.json", scene);
+  REQUIRE(test::run_command(std::string(AMRVR_BINARY) + " render --scene " + (dir / "scene.json").string() +
+                                " --quiet --out " + (dir / "ref.png").string(),
+                            &out) == 0);
+  const io::Rgba8Image ref = io::read_png(dir / "ref.png");
+  REQUIRE(ref.width == moved.width);
+  REQUIRE(ref.height == moved.height);
+  const auto [max, mean] = difference(moved, ref);
+  CHECK(max <= 1);
+  CHECK(mean <= 0.05);
+}
