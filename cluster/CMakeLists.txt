@@ -10,3 +10,7 @@ add_library(amrvr::cluster ALIAS amrvr_cluster)
 target_include_directories(amrvr_cluster PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_include_directories(amrvr_cluster SYSTEM PUBLIC ${CPPZMQ_INCLUDE_DIR})
 target_link_libraries(amrvr_cluster PUBLIC amrvr::engine PkgConfig::ZMQ PRIVATE amrvr::warnings)
+if(AMRVR_WITH_VULKAN)
+  # The render node's PartialRenderer (scene_renderer.cpp) draws with the Vulkan slicer.
+  target_link_libraries(amrvr_cluster PUBLIC amrvr::vk)
+endif()

@@ -1,8 +1,11 @@
 #include "cluster/transport.hpp"
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <cerrno>
 #include <iostream>
+#include <thread>
 
 namespace amrvr::cluster {
 namespace {
@@ -61,7 +64,77 @@ void configure(zmq::socket_t& s, const TransportOptions& options) {
   s.set(zmq::sockopt::maxmsgsize, options.max_frame_bytes);
 }
 
+void check_key(const std::string& key, const char* what) {
+  if (key.size() != 40)
+    throw std::runtime_error(std::string("CURVE ") + what + ": expected a 40-character Z85 key, got " +
+                             std::to_string(key.size()) + " characters");
+}
+
 } // namespace
+
+bool is_loopback(const std::string& endpoint) {
+  if (endpoint.rfind("ipc://", 0) == 0 || endpoint.rfind("inproc://", 0) == 0) return true;
+  if (endpoint.rfind("tcp://", 0) != 0) return false;
+  const std::string host = endpoint.substr(6);
+  return host.rfind("127.", 0) == 0 || host.rfind("localhost:", 0) == 0 ||
+         host.rfind("[::1]:", 0) == 0;
+}
+
+// ZAP (ZeroMQ RFC 27): libzmq asks inproc://zeromq.zap.01 about every CURVE handshake; the reply
+// "200" admits the client, "400" refuses it before any message of it reaches the ROUTER.
+class ZapHandler {
+public:
+  ZapHandler(zmq::context_t& ctx, std::vector<std::string> allowed,
+             std::function<void(const std::string&)> log)
+      : socket_(ctx, zmq::socket_type::rep), log_(std::move(log)) {
+    for (const auto& k : allowed) {
+      check_key(k, "allowed client key");
+      std::array<std::uint8_t, 32> bin{};
+      if (zmq_z85_decode(bin.data(), k.c_str()) == nullptr)
+        throw std::runtime_error("CURVE allowed client key: not valid Z85: " + k);
+      allowed_.emplace_back(reinterpret_cast<const char*>(bin.data()), bin.size());
+    }
+    socket_.set(zmq::sockopt::linger, 0);
+    socket_.bind("inproc://zeromq.zap.01");
+    thread_ = std::thread([this] { run(); });
+  }
+  ~ZapHandler() {
+    stop_ = true;
+    thread_.join();
+  }
+  ZapHandler(const ZapHandler&) = delete;
+  ZapHandler& operator=(const ZapHandler&) = delete;
+
+private:
+  void run() {
+    std::vector<std::string> req;
+    while (!stop_) {
+      zmq_pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
+      try {
+        if (zmq::poll(items, 1, std::chrono::milliseconds{50}) <= 0) continue;
+      } catch (const zmq::error_t&) {
+        continue;
+      }
+      if (!recv_parts(socket_, req)) continue;
+      // version, request id, domain, address, identity, mechanism, credentials...
+      const bool well_formed = req.size() >= 6 && req[0] == "1.0";
+      bool ok = false;
+      if (well_formed && req[5] == "CURVE" && req.size() >= 7)
+        ok = allowed_.empty() ||
+             std::find(allowed_.begin(), allowed_.end(), req[6]) != allowed_.end();
+      if (!ok && well_formed) log_("CURVE client from " + req[3] + " refused: key not allowed");
+      const Frames reply{"1.0", req.size() > 1 ? req[1] : std::string(), ok ? "200" : "400",
+                         ok ? "OK" : "client key not allowed", "", ""};
+      send_parts(socket_, nullptr, reply);
+    }
+  }
+
+  zmq::socket_t socket_;
+  std::function<void(const std::string&)> log_;
+  std::vector<std::string> allowed_; // 32-byte binary keys
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
 
 std::string printable(const NodeId& id) {
   static constexpr char kHex[] = "0123456789abcdef";
@@ -77,8 +150,22 @@ std::string printable(const NodeId& id) {
 // ---- Coordinator ---------------------------------------------------------------------------
 
 Coordinator::Coordinator(zmq::context_t& ctx, const std::string& endpoint, TransportOptions options)
-    : options_(std::move(options)), socket_(ctx, zmq::socket_type::router) {
+    : options_(std::move(options)) {
+  if (options_.curve) {
+    const CurveSettings& c = *options_.curve;
+    check_key(c.public_key, "server public key");
+    check_key(c.secret_key, "server secret key");
+    zap_ = std::make_unique<ZapHandler>(ctx, c.allowed_clients,
+                                        [this](const std::string& line) { log(line); });
+  }
+  socket_ = zmq::socket_t(ctx, zmq::socket_type::router);
   configure(socket_, options_);
+  if (options_.curve) {
+    socket_.set(zmq::sockopt::curve_server, true);
+    socket_.set(zmq::sockopt::curve_publickey, options_.curve->public_key);
+    socket_.set(zmq::sockopt::curve_secretkey, options_.curve->secret_key);
+    socket_.set(zmq::sockopt::zap_domain, "amrvr");
+  }
   try {
     socket_.bind(endpoint);
   } catch (const zmq::error_t& e) {
@@ -86,6 +173,10 @@ Coordinator::Coordinator(zmq::context_t& ctx, const std::string& endpoint, Trans
   }
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
   next_heartbeat_ = Clock::now() + options_.heartbeat.interval;
+}
+
+Coordinator::~Coordinator() {
+  socket_.close(); // before the ZAP handler goes
 }
 
 void Coordinator::log(const std::string& line) const {
@@ -137,10 +228,23 @@ void Coordinator::handle(std::vector<std::string> parts, std::vector<Coordinator
   switch (command_of(m)) {
   case Command::Hello: {
     const auto& hello = std::get<Hello>(m);
-    if (known)
+    if (known) {
       it->hello = hello;
-    else
+    } else {
+      // A node that reconnects (it found us silent) comes back with a new routing id: its old
+      // entry is a zombie that would take work and never answer. Names are unique per process
+      // (HOST:PID by default), so the old entry goes now instead of at its heartbeat expiry.
+      const auto old = std::find_if(nodes_.begin(), nodes_.end(), [&](const NodeInfo& n) {
+        return !hello.name.empty() && n.hello.name == hello.name;
+      });
+      if (old != nodes_.end()) {
+        log("node " + hello.name + " reconnected as " + printable(id) + " (was " +
+            printable(old->id) + ")");
+        events.push_back({CoordinatorEvent::Kind::Left, old->id, std::nullopt, hello.name});
+        nodes_.erase(old);
+      }
       nodes_.push_back({id, hello, Clock::now()});
+    }
     events.push_back({CoordinatorEvent::Kind::Joined, id, m, hello.name});
     return;
   }
@@ -232,6 +336,15 @@ void NodeConnection::log(const std::string& line) const {
 void NodeConnection::open() {
   socket_ = zmq::socket_t(ctx_, zmq::socket_type::dealer);
   configure(socket_, options_);
+  if (options_.curve) {
+    const CurveSettings& c = *options_.curve;
+    check_key(c.public_key, "node public key");
+    check_key(c.secret_key, "node secret key");
+    check_key(c.server_public_key, "coordinator public key");
+    socket_.set(zmq::sockopt::curve_serverkey, c.server_public_key);
+    socket_.set(zmq::sockopt::curve_publickey, c.public_key);
+    socket_.set(zmq::sockopt::curve_secretkey, c.secret_key);
+  }
   try {
     socket_.connect(endpoint_);
   } catch (const zmq::error_t& e) {

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -26,7 +27,18 @@ struct HeartbeatSettings {
   [[nodiscard]] std::chrono::milliseconds expiry() const { return interval * liveness; }
 };
 
+// ZeroMQ CURVE (encryption and authentication; keys as 40-character Z85 text, see keys.hpp).
+struct CurveSettings {
+  std::string public_key; // this side's key pair
+  std::string secret_key;
+  std::string server_public_key; // node side: the coordinator's public key
+  // Coordinator side: the client public keys let in (a ZAP handler checks every handshake);
+  // empty admits every client that completes the CURVE handshake with the server key.
+  std::vector<std::string> allowed_clients;
+};
+
 struct TransportOptions {
+  std::optional<CurveSettings> curve; // none: plain TCP (loopback only, see is_loopback)
   HeartbeatSettings heartbeat;
   Limits limits;
   std::int64_t max_frame_bytes = std::int64_t{512} << 20; // ZMQ_MAXMSGSIZE: larger peers are cut
@@ -58,11 +70,20 @@ struct CoordinatorEvent {
   std::string detail;
 };
 
+// True for endpoints only this machine can reach: ipc://, inproc://, tcp://127.*, tcp://localhost,
+// tcp://[::1]. Plain (non-CURVE) listening anywhere else is refused by the commands.
+[[nodiscard]] bool is_loopback(const std::string& endpoint);
+
+class ZapHandler; // transport.cpp: the CURVE allow-list, answering ZAP requests on its own thread
+
 class Coordinator {
 public:
   // Binds `endpoint` (loopback with a free port by default) and reads back the bound endpoint.
   Coordinator(zmq::context_t& ctx, const std::string& endpoint = "tcp://127.0.0.1:*",
               TransportOptions options = {});
+  ~Coordinator();
+  Coordinator(const Coordinator&) = delete;
+  Coordinator& operator=(const Coordinator&) = delete;
   [[nodiscard]] const std::string& endpoint() const { return endpoint_; }
 
   // Waits at most `timeout` for traffic; meanwhile answers heartbeats and bad messages, sends
@@ -82,6 +103,7 @@ private:
   void log(const std::string& line) const;
 
   TransportOptions options_;
+  std::unique_ptr<ZapHandler> zap_; // before socket_: outlives it
   zmq::socket_t socket_;
   std::string endpoint_;
   std::vector<NodeInfo> nodes_;

@@ -57,11 +57,12 @@ void WorkLoop::idle(std::chrono::milliseconds duration) {
 
 FrameOutcome WorkLoop::render_frame(const FrameRequest& request,
                                     std::chrono::milliseconds deadline) {
-  const auto end = Clock::now() + deadline;
+  const auto start = Clock::now();
+  const auto end = start + deadline;
   FrameOutcome out;
   const std::vector<NodeId> nodes = coordinator_.live_nodes();
   out.nodes_used = nodes.size();
-  if (request.patches.empty()) {
+  if (request.patches.empty() && request.parts.empty()) {
     out.complete = true;
     return out;
   }
@@ -80,11 +81,27 @@ FrameOutcome WorkLoop::render_frame(const FrameRequest& request,
     std::string last_error;
     bool done = false;
   };
-  const std::size_t n_parts = std::min(nodes.size(), request.patches.size());
+  // Explicit parts are laid end to end in one list so that a part is always a range of it.
+  std::vector<std::uint32_t> flat;
+  std::vector<std::pair<std::size_t, std::size_t>> ranges;
+  if (!request.parts.empty()) {
+    AMRVR_ASSERT_MSG(request.parts.size() <= nodes.size(), "more parts than live nodes");
+    for (const auto& part : request.parts) {
+      AMRVR_ASSERT_MSG(!part.empty(), "an explicit part without patches");
+      ranges.emplace_back(flat.size(), flat.size() + part.size());
+      flat.insert(flat.end(), part.begin(), part.end());
+    }
+  } else {
+    flat = request.patches;
+    ranges = split_evenly(flat.size(), std::min(nodes.size(), flat.size()));
+  }
+  const std::size_t n_parts = ranges.size();
   out.parts = n_parts;
   out.partials.resize(n_parts);
+  out.part_seconds.assign(n_parts, 0.0);
+  out.part_bytes.assign(n_parts, 0);
   std::vector<Part> parts;
-  for (const auto& [b, e] : split_evenly(request.patches.size(), n_parts)) {
+  for (const auto& [b, e] : ranges) {
     Part p;
     p.begin = b;
     p.end = e;
@@ -96,17 +113,19 @@ FrameOutcome WorkLoop::render_frame(const FrameRequest& request,
     Work w;
     w.frame_id = request.frame_id;
     w.part = static_cast<std::uint32_t>(i);
-    w.patches.assign(request.patches.begin() + static_cast<std::ptrdiff_t>(parts[i].begin),
-                     request.patches.begin() + static_cast<std::ptrdiff_t>(parts[i].end));
+    w.patches.assign(flat.begin() + static_cast<std::ptrdiff_t>(parts[i].begin),
+                     flat.begin() + static_cast<std::ptrdiff_t>(parts[i].end));
     w.settings = request.settings;
     coordinator_.send(node, w);
   };
-  // The least loaded of this frame's nodes that is still alive and has not failed part i.
+  // The least loaded live node that has not failed part i; nodes that joined during the frame
+  // count too (a part orphaned by a death is better done by a newcomer than not at all).
   const auto pick = [&](std::size_t i) -> std::optional<NodeId> {
     std::optional<NodeId> best;
     std::size_t best_load = 0;
-    for (const auto& id : nodes) {
-      if (coordinator_.find(id) == nullptr || parts[i].failed_on.count(id) != 0) continue;
+    for (const auto& id : coordinator_.live_nodes()) {
+      if (parts[i].failed_on.count(id) != 0) continue;
+      if (names.count(id) == 0) names[id] = coordinator_.find(id)->hello.name;
       const auto load = static_cast<std::size_t>(std::count_if(
           parts.begin(), parts.end(), [&](const Part& p) { return !p.done && p.owner == id; }));
       if (!best || load < best_load) {
@@ -135,8 +154,11 @@ FrameOutcome WorkLoop::render_frame(const FrameRequest& request,
     assign(i, nodes[i]);
   std::size_t remaining = n_parts;
   for (auto now = Clock::now(); remaining > 0 && now < end; now = Clock::now()) {
-    for (auto& e :
-         coordinator_.poll(std::chrono::duration_cast<std::chrono::milliseconds>(end - now))) {
+    if (cancel_ != nullptr && *cancel_) break;
+    // Bounded waits so that `cancel` is seen even while nothing arrives.
+    const auto wait = std::min(std::chrono::duration_cast<std::chrono::milliseconds>(end - now),
+                               std::chrono::milliseconds{100});
+    for (auto& e : coordinator_.poll(wait)) {
       switch (e.kind) {
       case CoordinatorEvent::Kind::Died:
       case CoordinatorEvent::Kind::Left:
@@ -155,6 +177,8 @@ FrameOutcome WorkLoop::render_frame(const FrameRequest& request,
             take_from(e.node, true, err.what());
             break;
           }
+          out.part_seconds[r->part] = std::chrono::duration<double>(Clock::now() - start).count();
+          out.part_bytes[r->part] = r->pixels.size();
           parts[r->part].done = true;
           --remaining;
         } else if (const auto* err = std::get_if<Error>(&*e.message);
@@ -162,7 +186,13 @@ FrameOutcome WorkLoop::render_frame(const FrameRequest& request,
           take_from(e.node, true, err->message);
         }
         break;
-      case CoordinatorEvent::Kind::Joined:   // takes work from the next frame
+      case CoordinatorEvent::Kind::Joined: // takes work from the next frame, or orphaned parts
+        for (std::size_t i = 0; i < parts.size(); ++i)
+          if (!parts[i].done && !parts[i].owner && parts[i].failed_on.count(e.node) == 0) {
+            assign(i, e.node);
+            ++out.reassigned;
+          }
+        break;
       case CoordinatorEvent::Kind::Rejected: // answered by the transport already
         break;
       }

@@ -36,11 +36,16 @@ struct FrameRequest {
   std::uint64_t frame_id = 0;         // must grow from frame to frame: results of others are stale
   std::vector<std::uint32_t> patches; // back to front
   std::string settings;
+  // When non-empty: the frame's parts as given (a decomposition's per-node patch lists, each back
+  // to front, none empty, at most one per live node) instead of `patches` split evenly.
+  std::vector<std::vector<std::uint32_t>> parts;
 };
 
 struct FrameOutcome {
   bool complete = false;
   std::vector<PartialImage> partials; // one per part, back to front (empty where missing)
+  std::vector<double> part_seconds;   // per part: frame start until its result was in
+  std::vector<std::size_t> part_bytes; // per part: pixel bytes of its result
   std::vector<std::string> missing;   // at the deadline: "node NAME (part i)" or "part i (no node)"
   std::size_t parts = 0;
   std::size_t nodes_used = 0;    // live nodes when the frame started
@@ -50,16 +55,21 @@ struct FrameOutcome {
 
 class WorkLoop {
 public:
-  explicit WorkLoop(Coordinator& coordinator) : coordinator_(coordinator) {}
+  // `cancel` (optional): when it turns true, render_frame returns at its next wake-up (within
+  // a heartbeat interval) with the frame incomplete — Ctrl-C must not wait for a deadline.
+  explicit WorkLoop(Coordinator& coordinator, const std::atomic<bool>* cancel = nullptr)
+      : coordinator_(coordinator), cancel_(cancel) {}
   // Processes coordinator events (joins, deaths) for `duration`, between frames.
   void idle(std::chrono::milliseconds duration);
   // Renders one frame on the nodes live now; a node joining meanwhile takes work from the next
-  // frame. Returns at completion or at `deadline` after the start.
+  // frame (only parts orphaned by a death or failure go to it at once). Returns at completion or
+  // at `deadline` after the start.
   [[nodiscard]] FrameOutcome render_frame(const FrameRequest& request,
                                           std::chrono::milliseconds deadline);
 
 private:
   Coordinator& coordinator_;
+  const std::atomic<bool>* cancel_ = nullptr;
 };
 
 // Contiguous, nearly equal parts of `count` items for `parts` workers: [begin, end) per part.

@@ -1,7 +1,7 @@
 find_package(CLI11 REQUIRED)
 file(GLOB amrvr_app_sources CONFIGURE_DEPENDS *.cpp)
 add_executable(amrvr ${amrvr_app_sources})
-target_link_libraries(amrvr PRIVATE amrvr::engine CLI11::CLI11 amrvr::warnings)
+target_link_libraries(amrvr PRIVATE amrvr::engine amrvr::cluster CLI11::CLI11 amrvr::warnings)
 if(AMRVR_WITH_VULKAN)
   target_link_libraries(amrvr PRIVATE amrvr::vk)
 endif()

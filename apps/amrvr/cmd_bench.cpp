@@ -88,6 +88,9 @@ void add_bench_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
   io_cmd->callback([io_opt] { bench_io(io_opt->data_dir, io_opt->repeats); });
+  add_bench_render_command(*bench);
+  add_bench_accuracy_command(*bench);
+  add_bench_cluster_command(*bench);
 }
 
 } // namespace amrvr::app

@@ -13,5 +13,15 @@ void add_gen_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 void add_patches_command(CLI::App& app);
 void add_decompose_command(CLI::App& app);
+void add_node_command(CLI::App& app);
+void add_coordinator_command(CLI::App& app);
+void add_cluster_command(CLI::App& app);
+void add_keygen_command(CLI::App& app);
+void add_view_command(CLI::App& app);
+
+// `bench` subcommands, one file each: bench_render.cpp, bench_accuracy.cpp, bench_cluster.cpp.
+void add_bench_render_command(CLI::App& bench);
+void add_bench_accuracy_command(CLI::App& bench);
+void add_bench_cluster_command(CLI::App& bench);
 
 } // namespace amrvr::app

@@ -19,6 +19,11 @@ int main(int argc, char** argv) {
   amrvr::app::add_patches_command(app);
   amrvr::app::add_decompose_command(app);
   amrvr::app::add_bench_command(app);
+  amrvr::app::add_node_command(app);
+  amrvr::app::add_coordinator_command(app);
+  amrvr::app::add_cluster_command(app);
+  amrvr::app::add_keygen_command(app);
+  amrvr::app::add_view_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

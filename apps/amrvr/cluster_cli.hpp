@@ -1,0 +1,42 @@
+#pragma once
+// What `amrvr coordinator`, `amrvr cluster` and `amrvr bench cluster` share: the session and
+// CURVE options and one function that renders the command line's frame on the cluster and writes
+// the outputs exactly as `amrvr render` does, so the two commands' files compare directly.
+#include "cluster/session.hpp"
+#include "cluster/transport.hpp"
+#include "frame_options.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <string>
+
+namespace amrvr::app {
+
+struct SessionCli {
+  std::string decomposition = "cost-range";
+  std::string compositing = "gather";
+  double frame_timeout_s = 120.0;
+};
+void add_session_options(CLI::App& cmd, SessionCli& o);
+[[nodiscard]] cluster::SessionOptions session_options(const SessionCli& o);
+
+// CURVE key files (cluster/keys.hpp). Coordinator: --curve-key (its .key) and optionally
+// --allow (a file of client public keys). Node: --curve-key (its own .key) and --server-key
+// (the coordinator's .pub).
+struct CurveCli {
+  std::string key, server_key, allow;
+};
+void add_coordinator_curve_options(CLI::App& cmd, CurveCli& o);
+void add_node_curve_options(CLI::App& cmd, CurveCli& o);
+// Throws DataError for incomplete key options and for a plain non-loopback --listen.
+void apply_coordinator_curve(const CurveCli& o, const std::string& listen,
+                             cluster::TransportOptions& t);
+void apply_node_curve(const CurveCli& o, cluster::TransportOptions& t);
+
+// Renders the frame on the session's nodes, writes --out/--raw, prints a summary unless --quiet
+// (with --stats the per-part split). Returns the scene rendered.
+void render_and_write(cluster::Session& session, const FrameOptions& frame,
+                      const cluster::SessionOptions& options);
+
+} // namespace amrvr::app

@@ -1,0 +1,155 @@
+// amrvr coordinator --listen ENDPOINT [--nodes N] DATASET [frame options]: waits for N render
+// nodes (`amrvr node --connect ...`), renders the frame on them and writes --out/--raw like
+// `amrvr render`. Also the home of what `cluster` and `bench cluster` share (cluster_cli.hpp).
+#include "cluster_cli.hpp"
+#include "commands.hpp"
+
+#include "cluster/keys.hpp"
+#include "cluster/local_nodes.hpp"
+#include "core/error.hpp"
+#include "io/image.hpp"
+
+#include <cstdio>
+#include <stdexcept>
+
+namespace amrvr::app {
+
+void add_session_options(CLI::App& cmd, SessionCli& o) {
+  cmd.add_option("--decomposition", o.decomposition, "cost-range or domain-block")
+      ->capture_default_str();
+  cmd.add_option("--compositing", o.compositing,
+                 "gather, tree, swap (binary swap) or radix-k (tree/swap/radix-k run their "
+                 "schedules at the coordinator)")
+      ->capture_default_str();
+  cmd.add_option("--frame-timeout", o.frame_timeout_s, "seconds a frame may take before the "
+                                                       "missing nodes are reported")
+      ->capture_default_str();
+}
+
+cluster::SessionOptions session_options(const SessionCli& o) {
+  cluster::SessionOptions s;
+  s.decomposition = spatial::parse_decomposition_method(o.decomposition);
+  s.compositing = cluster::parse_strategy(o.compositing);
+  if (!(o.frame_timeout_s > 0.0)) throw DataError("--frame-timeout: expected a positive number of seconds");
+  s.frame_deadline = std::chrono::milliseconds(static_cast<long long>(o.frame_timeout_s * 1000.0));
+  return s;
+}
+
+void add_coordinator_curve_options(CLI::App& cmd, CurveCli& o) {
+  cmd.add_option("--curve-key", o.key, "CURVE: the coordinator's key file (PREFIX.key from amrvr keygen)");
+  cmd.add_option("--allow", o.allow, "CURVE: file of node public keys let in (one per line; default: any node that knows the server key)");
+}
+
+void add_node_curve_options(CLI::App& cmd, CurveCli& o) {
+  cmd.add_option("--curve-key", o.key, "CURVE: this node's key file (PREFIX.key from amrvr keygen)");
+  cmd.add_option("--server-key", o.server_key, "CURVE: the coordinator's public key file (PREFIX.pub)");
+}
+
+void apply_coordinator_curve(const CurveCli& o, const std::string& listen,
+                             cluster::TransportOptions& t) {
+  if (o.key.empty()) {
+    if (!o.allow.empty()) throw DataError("--allow needs --curve-key (CURVE)");
+    if (!cluster::is_loopback(listen))
+      throw DataError("--listen " + listen +
+                      ": not a loopback endpoint; other interfaces need CURVE (--curve-key FILE.key, "
+                      "from amrvr keygen)");
+    return;
+  }
+  const cluster::KeyPair kp = cluster::read_secret_key_file(o.key);
+  cluster::CurveSettings c;
+  c.public_key = kp.public_key;
+  c.secret_key = kp.secret_key;
+  if (!o.allow.empty()) c.allowed_clients = cluster::read_allowed_keys(o.allow);
+  t.curve = c;
+}
+
+void apply_node_curve(const CurveCli& o, cluster::TransportOptions& t) {
+  if (o.key.empty() && o.server_key.empty()) return;
+  if (o.key.empty() || o.server_key.empty())
+    throw DataError("CURVE needs both --curve-key (this node's .key) and --server-key (the coordinator's .pub)");
+  const cluster::KeyPair kp = cluster::read_secret_key_file(o.key);
+  cluster::CurveSettings c;
+  c.public_key = kp.public_key;
+  c.secret_key = kp.secret_key;
+  c.server_public_key = cluster::read_public_key_file(o.server_key);
+  t.curve = c;
+}
+
+void render_and_write(cluster::Session& session, const FrameOptions& frame,
+                      const cluster::SessionOptions& options) {
+  const OutputOptions out = output_options(frame);
+  if (out.out.empty() && out.raw.empty())
+    throw DataError("give --out IMG.png and/or --raw IMG.npy");
+  render::Scene scene = scene_from_command_line(frame);
+  if (scene.renderer.name != "vulkan")
+    throw DataError("--renderer " + scene.renderer.name + ": render nodes draw with the Vulkan slicer (--renderer vulkan)");
+  session.set_options(options);
+  cluster::FrameReport rep;
+  const render::Image image = session.render(scene, &rep);
+  if (!out.raw.empty())
+    io::write_npy(out.raw, render::to_float32(image),
+                  {static_cast<std::size_t>(image.height), static_cast<std::size_t>(image.width), 4});
+  if (!out.out.empty())
+    io::write_png(out.out, image.width, image.height,
+                  render::to_display_rgba8(image, !rep.has_tf, scene.frame.background));
+  if (out.quiet) return;
+  std::printf("%s: %dx%d on %d nodes (%d with work), %s, %s compositing; imbalance %.2f, "
+              "%d grid loads for %d grids\n",
+              scene.dataset.c_str(), image.width, image.height, rep.nodes, rep.parts,
+              spatial::to_string(options.decomposition).c_str(),
+              cluster::to_string(options.compositing).c_str(), rep.decomposition.imbalance,
+              rep.decomposition.grid_loads, rep.decomposition.distinct_grids);
+  std::printf("time: prepare %.3f s, nodes (render + transfer) %.3f s, composite %.3f s, frame %.3f s; "
+              "%zu pixel bytes gathered%s\n",
+              rep.seconds_prepare, rep.seconds_nodes, rep.seconds_composite, rep.seconds_total,
+              rep.bytes_gathered, rep.reassigned > 0 ? " (parts reassigned)" : "");
+  if (out.stats)
+    for (std::size_t i = 0; i < rep.part_seconds.size(); ++i)
+      std::printf("  part %zu: %.3f s, %zu bytes\n", i, rep.part_seconds[i], rep.part_bytes[i]);
+}
+
+namespace {
+
+struct CoordinatorCli {
+  std::string listen = "tcp://127.0.0.1:5555";
+  int nodes = 1;
+  double wait_s = 120.0;
+  SessionCli session;
+  CurveCli curve;
+};
+
+void run_coordinator(const CoordinatorCli& o, const FrameOptions& frame) {
+  if (o.nodes < 1) throw DataError("--nodes: expected at least 1");
+  const cluster::SessionOptions so = session_options(o.session);
+  cluster::TransportOptions t;
+  apply_coordinator_curve(o.curve, o.listen, t);
+  const std::atomic<bool>& stop = cluster::install_stop_signals();
+  zmq::context_t ctx;
+  cluster::Coordinator coordinator(ctx, o.listen, t);
+  std::fprintf(stderr, "amrvr coordinator: listening on %s%s; waiting for %d node(s)\n",
+               coordinator.endpoint().c_str(), t.curve ? " (CURVE)" : "", o.nodes);
+  cluster::Session session(coordinator, so, &stop);
+  if (!session.wait_for_nodes(static_cast<std::size_t>(o.nodes),
+                              std::chrono::milliseconds(static_cast<long long>(o.wait_s * 1000.0))))
+    throw std::runtime_error(stop ? "interrupted" : "only " + std::to_string(session.live_nodes()) + " of " +
+                                                      std::to_string(o.nodes) + " nodes joined within " +
+                                                      std::to_string(o.wait_s) + " s");
+  render_and_write(session, frame, so);
+}
+
+} // namespace
+
+void add_coordinator_command(CLI::App& app) {
+  auto o = std::make_shared<CoordinatorCli>();
+  auto* cmd = app.add_subcommand("coordinator", "Render one frame on render nodes that connect to ENDPOINT");
+  cmd->add_option("--listen", o->listen, "ZeroMQ endpoint to bind (tcp://HOST:PORT; non-loopback needs --curve-key)")
+      ->capture_default_str();
+  cmd->add_option("--nodes", o->nodes, "render nodes to wait for")->capture_default_str();
+  cmd->add_option("--wait", o->wait_s, "seconds to wait for the nodes")->capture_default_str();
+  add_session_options(*cmd, o->session);
+  add_coordinator_curve_options(*cmd, o->curve);
+  auto frame = add_frame_options(*cmd);
+  cmd->callback([o, frame] { run_coordinator(*o, *frame); });
+}
+
+} // namespace amrvr::app

@@ -1,0 +1,69 @@
+// amrvr node --connect ENDPOINT [--device N] [--name NAME]: a render node (one per GPU; several per
+// machine are fine). It serves WORK from the coordinator until SIGINT/SIGTERM: opens the data set
+// the scene names (a shared file system), draws its patches with the Vulkan slicer, keeping the
+// data set, kd-tree and resident grids across frames, and returns cropped float16 partial images.
+#include "cluster_cli.hpp"
+#include "commands.hpp"
+
+#include "cluster/local_nodes.hpp"
+#include "cluster/scene_renderer.hpp"
+#include "core/error.hpp"
+
+#include <csignal>
+#include <cstdio>
+#include <sys/prctl.h>
+#include <unistd.h>
+
+namespace amrvr::app {
+namespace {
+
+struct NodeCli {
+  std::string connect;
+  std::string device;
+  std::string name;
+  bool exit_with_parent = false;
+  CurveCli curve;
+};
+
+void run_node(const NodeCli& o) {
+  if (o.exit_with_parent) {
+    // Started by `amrvr cluster --local`: go when it goes, even if it is SIGKILLed.
+    const pid_t parent = getppid();
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) return;
+  }
+  cluster::TransportOptions t;
+  apply_node_curve(o.curve, t);
+  const std::atomic<bool>& stop = cluster::install_stop_signals();
+  cluster::SceneRenderer renderer(o.device); // the Vulkan device first: its errors come before any traffic
+  char host[256] = {};
+  (void)gethostname(host, sizeof host - 1);
+  cluster::Hello hello;
+  hello.name = o.name.empty() ? std::string(host) + ":" + std::to_string(getpid()) : o.name;
+  try {
+    hello.device = o.device.empty() ? 0u : static_cast<std::uint32_t>(std::stoul(o.device));
+  } catch (const std::exception&) {
+    hello.device = 0; // a device name substring: the index is only for logs
+  }
+  zmq::context_t ctx;
+  cluster::NodeConnection connection(ctx, o.connect, hello, t);
+  std::fprintf(stderr, "amrvr node %s: %s, serving %s\n", hello.name.c_str(),
+               renderer.device_name().c_str(), o.connect.c_str());
+  cluster::serve(connection, renderer, stop);
+  connection.close();
+}
+
+} // namespace
+
+void add_node_command(CLI::App& app) {
+  auto o = std::make_shared<NodeCli>();
+  auto* cmd = app.add_subcommand("node", "Serve as a render node of a coordinator (until Ctrl-C / SIGTERM)");
+  cmd->add_option("--connect", o->connect, "the coordinator's endpoint, e.g. tcp://HOST:5555")->required();
+  cmd->add_option("--device", o->device, "Vulkan device: index or name substring (default: the best one)");
+  cmd->add_option("--name", o->name, "name in the coordinator's logs (default HOST:PID)");
+  cmd->add_flag("--exit-with-parent", o->exit_with_parent, "exit when the parent process exits (local clusters)");
+  add_node_curve_options(*cmd, o->curve);
+  cmd->callback([o] { run_node(*o); });
+}
+
+} // namespace amrvr::app

@@ -1,0 +1,226 @@
+// Cluster sessions end to end: a coordinator Session in this process and real `amrvr node`
+// processes (LP_NUM_THREADS=1 each) on lavapipe. Oracle: the single-process Vulkan slicer drawing
+// every patch of the same frame; the cluster image must match it within 5e-3 max abs (float16
+// partial images and float16 compositing) for both decompositions and every compositing strategy.
+// Also: a node SIGKILLed mid-session, a node joining later, a malformed message. Without Vulkan
+// these cases are not built (the ASan build runs the transport, codec and CURVE tests instead).
+#include "cluster/local_nodes.hpp"
+#include "cluster/scene_renderer.hpp"
+#include "cluster/session.hpp"
+#include "io/dataset.hpp"
+#include "render/scene.hpp"
+#include "spatial/kd_tree.hpp"
+
+#include <doctest/doctest.h>
+
+#ifdef AMRVR_WITH_VULKAN
+#include "vk/context.hpp"
+#include "vk/slice_renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <memory>
+
+using namespace amrvr;
+using namespace std::chrono_literals;
+
+namespace {
+
+cluster::TransportOptions quiet_transport() {
+  cluster::TransportOptions t;
+  t.log = [](std::string_view) {};
+  return t;
+}
+
+cluster::LocalNodeOptions node_options() {
+  cluster::LocalNodeOptions o;
+  o.executable = AMRVR_BINARY;
+  return o;
+}
+
+// A coordinator, its session and `n` node processes; everything stops with the object.
+struct LocalCluster {
+  zmq::context_t ctx;
+  cluster::Coordinator coordinator;
+  cluster::LocalNodes nodes;
+  cluster::Session session;
+  explicit LocalCluster(int n)
+      : coordinator(ctx, "tcp://127.0.0.1:*", quiet_transport()),
+        session(coordinator, cluster::SessionOptions{}) {
+    for (int i = 0; i < n; ++i)
+      nodes.start(coordinator.endpoint(), "test-" + std::to_string(i), node_options());
+    REQUIRE(session.wait_for_nodes(static_cast<std::size_t>(n), 60s));
+  }
+};
+
+LocalCluster& shared_cluster() {
+  static LocalCluster c(3);
+  return c;
+}
+
+// The single-process oracle: one slicer drawing all patches, kept per data set.
+struct Reference {
+  std::unique_ptr<vk::Context> ctx;
+  std::map<std::string, amr::Hierarchy> datasets;
+  render::Image render(const render::Scene& scene) {
+    if (!ctx) {
+      setenv("LP_NUM_THREADS", "1", 1);
+      ctx = std::make_unique<vk::Context>();
+    }
+    auto it = datasets.find(scene.dataset);
+    if (it == datasets.end()) it = datasets.emplace(scene.dataset, io::open_dataset(scene.dataset)).first;
+    const amr::Hierarchy& h = it->second;
+    const render::ResolvedFrame rf = render::resolve(render::frame_of(scene, h), h);
+    const spatial::KdTree tree = spatial::KdTree::build(h, rf.max_level);
+    vk::SliceRendererOptions so;
+    so.target = vk::parse_target_format(scene.renderer.target);
+    vk::SliceRenderer slicer(*ctx, h, so);
+    return slicer.render(tree, rf);
+  }
+};
+
+Reference& reference() {
+  static Reference r;
+  return r;
+}
+
+render::Scene scene_of(const std::string& dataset, render::RenderMode mode, int max_level = -1) {
+  render::Scene s;
+  s.dataset = dataset;
+  s.frame.width = 96;
+  s.frame.height = 96;
+  s.frame.mode = mode;
+  s.frame.max_level = max_level;
+  s.renderer.name = "vulkan";
+  // A float32 target on both sides: then the difference is the cluster's own doing (float16
+  // partial images on the wire and float16 compositing). With the default float16 target each
+  // side also rounds every one of its hundreds of slice blends to float16, along different paths
+  // (a node starts its partial image from transparent): on bubble that alone reaches 7e-3.
+  s.renderer.target = "rgba32f";
+  if (mode != render::RenderMode::Dvr) {
+    render::TfSpec tf;
+    tf.preset = "viridis";
+    s.tf = tf;
+  }
+  return s;
+}
+
+double max_abs_diff(const render::Image& a, const render::Image& b) {
+  REQUIRE(a.width == b.width);
+  REQUIRE(a.height == b.height);
+  double d = 0.0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i)
+    d = std::max(d, std::abs(a.rgba[i] - b.rgba[i]));
+  return d;
+}
+
+double max_alpha(const render::Image& a) {
+  double m = 0.0;
+  for (std::size_t i = 3; i < a.rgba.size(); i += 4)
+    m = std::max(m, a.rgba[i]);
+  return m;
+}
+
+void check_equal_to_reference(LocalCluster& c, const render::Scene& scene) {
+  const render::Scene wire = c.session.wire_scene(scene);
+  const render::Image ref = reference().render(wire);
+  REQUIRE(max_alpha(ref) > 0.05); // the frame shows something, so a blank image cannot pass
+  for (const auto method : {spatial::DecompositionMethod::CostRange, spatial::DecompositionMethod::DomainBlock})
+    for (const auto strategy : {cluster::Strategy::Gather, cluster::Strategy::Tree,
+                                cluster::Strategy::BinarySwap, cluster::Strategy::RadixK}) {
+      c.session.set_options({method, strategy, 60s});
+      cluster::FrameReport rep;
+      const render::Image img = c.session.render(scene, &rep);
+      INFO(scene.dataset, " ", render::to_string(scene.frame.mode), " ", spatial::to_string(method), " ",
+           cluster::to_string(strategy));
+      CHECK(rep.nodes == 3);
+      CHECK(rep.parts >= 2);
+      CHECK(max_abs_diff(img, ref) < 5e-3);
+    }
+}
+
+} // namespace
+
+TEST_CASE("cluster: small on 3 nodes equals the single-process slicer in dvr and emission and mip") {
+  LocalCluster& c = shared_cluster();
+  check_equal_to_reference(c, scene_of("preset:small", render::RenderMode::Dvr));
+  check_equal_to_reference(c, scene_of("preset:small", render::RenderMode::Emission));
+  check_equal_to_reference(c, scene_of("preset:small", render::RenderMode::Mip));
+}
+
+TEST_CASE("cluster: small with float16 targets on the nodes and the oracle is within 5e-3 too") {
+  LocalCluster& c = shared_cluster();
+  render::Scene s = scene_of("preset:small", render::RenderMode::Dvr);
+  s.renderer.target = "rgba16f";
+  const render::Image ref = reference().render(c.session.wire_scene(s));
+  c.session.set_options({});
+  CHECK(max_abs_diff(c.session.render(s, nullptr), ref) < 5e-3);
+}
+
+TEST_CASE("cluster: bubble on 3 nodes equals the single-process slicer") {
+  LocalCluster& c = shared_cluster();
+  render::Scene s = scene_of("preset:bubble", render::RenderMode::Dvr, 1);
+  s.frame.camera = render::Camera::perspective({1.6, -1.2, 1.1}, {0.5, 0.5, 0.5}, {0, 0, 1}, 35.0);
+  check_equal_to_reference(c, s);
+}
+
+TEST_CASE("cluster: a malformed message gets ERROR and the frame still renders") {
+  LocalCluster& c = shared_cluster();
+  zmq::socket_t rogue(c.ctx, zmq::socket_type::dealer);
+  rogue.set(zmq::sockopt::linger, 0);
+  rogue.connect(c.coordinator.endpoint());
+  // A WORK from protocol version 99: well framed, wrong version.
+  const std::string bad_id("AMRVR\x63\x00", 7);
+  rogue.send(zmq::buffer(bad_id), zmq::send_flags::sndmore);
+  rogue.send(zmq::str_buffer("\x03"), zmq::send_flags::sndmore);
+  rogue.send(zmq::str_buffer(""), zmq::send_flags::sndmore);
+  rogue.send(zmq::str_buffer(""), zmq::send_flags::none);
+  const render::Scene scene = scene_of("preset:small", render::RenderMode::Dvr);
+  c.session.set_options({});
+  const render::Image img = c.session.render(scene, nullptr);
+  // The rogue's reply arrived during the frame: an ERROR, nothing else.
+  zmq_pollitem_t items[] = {{rogue.handle(), 0, ZMQ_POLLIN, 0}};
+  REQUIRE(zmq::poll(items, 1, std::chrono::milliseconds{2000}) == 1);
+  cluster::Frames reply;
+  zmq::message_t part;
+  do {
+    REQUIRE(rogue.recv(part, zmq::recv_flags::none));
+    reply.push_back(part.to_string());
+  } while (part.more());
+  const cluster::Message m = cluster::decode(reply);
+  REQUIRE(std::holds_alternative<cluster::Error>(m));
+  CHECK(std::get<cluster::Error>(m).code == cluster::ErrorCode::VersionMismatch);
+  CHECK(c.session.live_nodes() == 3);
+  CHECK(max_abs_diff(img, reference().render(c.session.wire_scene(scene))) < 5e-3);
+}
+
+TEST_CASE("cluster: a node SIGKILLed mid-session and a node joining later") {
+  LocalCluster c(3);
+  const render::Scene scene = scene_of("preset:small", render::RenderMode::Dvr);
+  const render::Image ref = reference().render(c.session.wire_scene(scene));
+  cluster::FrameReport rep;
+  (void)c.session.render(scene, &rep);
+  CHECK(rep.parts == 3);
+
+  // Killed between frames, the node is still live for the coordinator: the next frame hands it
+  // work, which never comes back, until the heartbeat expiry (3 s) moves its part elsewhere.
+  c.nodes.kill_hard(c.nodes.pids().front());
+  const render::Image after_kill = c.session.render(scene, &rep);
+  CHECK(rep.nodes == 3);
+  CHECK(rep.reassigned >= 1);
+  CHECK(rep.seconds_nodes < 3.0 + 2.0); // noticed within 3 s, plus rendering the moved part
+  CHECK(max_abs_diff(after_kill, ref) < 5e-3);
+  CHECK(c.session.live_nodes() == 2);
+
+  c.nodes.start(c.coordinator.endpoint(), "late", node_options());
+  REQUIRE(c.session.wait_for_nodes(3, 60s));
+  const render::Image after_join = c.session.render(scene, &rep);
+  CHECK(rep.nodes == 3);
+  CHECK(rep.parts == 3);
+  CHECK(rep.reassigned == 0);
+  CHECK(max_abs_diff(after_join, ref) < 5e-3);
+}
+
+#endif // AMRVR_WITH_VULKAN

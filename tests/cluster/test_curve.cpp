@@ -1,0 +1,97 @@
+// CURVE on the cluster transport: a coordinator with a key pair and an allow-list admits a node
+// holding an allowed key and refuses one with another key or with no CURVE at all; key files
+// round-trip and malformed ones are named errors. No GPU needed.
+#include "cluster/keys.hpp"
+#include "cluster/transport.hpp"
+#include "support/temp_dir.hpp"
+
+#include "core/error.hpp"
+
+#include <doctest/doctest.h>
+
+#include <fstream>
+
+using namespace amrvr;
+using namespace amrvr::cluster;
+using namespace std::chrono_literals;
+
+namespace {
+
+TransportOptions quiet(std::optional<CurveSettings> curve = std::nullopt) {
+  TransportOptions t;
+  t.curve = std::move(curve);
+  t.heartbeat.interval = 100ms;
+  t.log = [](std::string_view) {};
+  return t;
+}
+
+// Polls the coordinator (and the node, whose poll drives its sends) until a node joins or time's up.
+bool joins(Coordinator& c, NodeConnection& n, std::chrono::milliseconds within) {
+  const auto end = Clock::now() + within;
+  while (Clock::now() < end) {
+    (void)n.poll(10ms);
+    for (const auto& e : c.poll(10ms))
+      if (e.kind == CoordinatorEvent::Kind::Joined) return true;
+  }
+  return false;
+}
+
+} // namespace
+
+TEST_CASE("curve: only a node holding an allowed key gets in") {
+  const KeyPair server = generate_keypair();
+  const KeyPair allowed = generate_keypair();
+  const KeyPair stranger = generate_keypair();
+  zmq::context_t server_ctx, node_ctx;
+  Coordinator c(server_ctx, "tcp://127.0.0.1:*",
+                quiet(CurveSettings{server.public_key, server.secret_key, {}, {allowed.public_key}}));
+
+  SUBCASE("a stranger's key is refused") {
+    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "stranger"},
+                     quiet(CurveSettings{stranger.public_key, stranger.secret_key, server.public_key, {}}));
+    CHECK_FALSE(joins(c, n, 700ms));
+    CHECK(c.live_nodes().empty());
+  }
+  SUBCASE("a plain client is refused") {
+    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "plain"}, quiet());
+    CHECK_FALSE(joins(c, n, 700ms));
+  }
+  SUBCASE("a client with the wrong server key is refused") {
+    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "wrong-server"},
+                     quiet(CurveSettings{allowed.public_key, allowed.secret_key, stranger.public_key, {}}));
+    CHECK_FALSE(joins(c, n, 700ms));
+  }
+  SUBCASE("the allowed key gets in") {
+    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "friend"},
+                     quiet(CurveSettings{allowed.public_key, allowed.secret_key, server.public_key, {}}));
+    CHECK(joins(c, n, 3000ms));
+    CHECK(c.live_nodes().size() == 1);
+  }
+}
+
+TEST_CASE("curve: key files round-trip and malformed ones are named errors") {
+  test::TempDir dir("amrvr-keys");
+  const KeyPair kp = generate_keypair();
+  write_keypair(dir / "node", kp);
+  const KeyPair back = read_secret_key_file(dir / "node.key");
+  CHECK(back.public_key == kp.public_key);
+  CHECK(back.secret_key == kp.secret_key);
+  CHECK(read_public_key_file(dir / "node.pub") == kp.public_key);
+  CHECK(read_public_key_file(dir / "node.key") == kp.public_key);
+  CHECK_THROWS_AS(write_keypair(dir / "node", kp), DataError); // never overwritten
+  {
+    std::ofstream(dir / "allow.txt") << "# nodes\n" << kp.public_key << "\n\nnot-a-key\n";
+  }
+  CHECK_THROWS_WITH_AS(read_allowed_keys(dir / "allow.txt"), doctest::Contains("line 4"), DataError);
+  CHECK_THROWS_AS(read_secret_key_file(dir / "node.pub"), DataError);
+}
+
+TEST_CASE("curve: loopback endpoints") {
+  CHECK(is_loopback("tcp://127.0.0.1:5555"));
+  CHECK(is_loopback("tcp://localhost:5555"));
+  CHECK(is_loopback("tcp://[::1]:5555"));
+  CHECK(is_loopback("ipc:///tmp/amrvr.sock"));
+  CHECK_FALSE(is_loopback("tcp://0.0.0.0:5555"));
+  CHECK_FALSE(is_loopback("tcp://*:5555"));
+  CHECK_FALSE(is_loopback("tcp://10.0.0.5:5555"));
+}
