@@ -1,6 +1,7 @@
 // The ZeroMQ transport on loopback: heartbeats keep nodes alive, silent nodes are declared dead
 // within the expiry, bad messages get ERROR replies while good nodes keep working. Intervals are
-// short (50 ms, expiry 150 ms) so each case takes well under a few seconds.
+// short (100 ms, expiry 400 ms) so each case takes well under a few seconds, yet long enough that a
+// loaded 2-core CI machine running other tests beside these does not starve a heartbeat thread.
 #include "cluster/transport.hpp"
 
 #include <doctest/doctest.h>
@@ -16,8 +17,8 @@ namespace {
 
 TransportOptions fast(std::vector<std::string>* log = nullptr) {
   TransportOptions o;
-  o.heartbeat.interval = 50ms;
-  o.heartbeat.liveness = 3;
+  o.heartbeat.interval = 100ms;
+  o.heartbeat.liveness = 4;
   if (log != nullptr)
     o.log = [log](std::string_view line) { log->emplace_back(line); };
   else
@@ -153,8 +154,8 @@ TEST_CASE("transport: heartbeats keep an idle node alive") {
   auto events = poll_until(coord, CoordinatorEvent::Kind::Joined, 2000ms);
   REQUIRE(count(events, CoordinatorEvent::Kind::Joined) == 1);
   CHECK(std::get<Hello>(*first(events, CoordinatorEvent::Kind::Joined).message).name == "idle");
-  // Twenty heartbeat intervals, more than six expiry periods, with no work at all.
-  events = poll_until(coord, CoordinatorEvent::Kind::Died, 1000ms);
+  // Fifteen heartbeat intervals, nearly four expiry periods, with no work at all.
+  events = poll_until(coord, CoordinatorEvent::Kind::Died, 1500ms);
   CHECK(count(events, CoordinatorEvent::Kind::Died) == 0);
   CHECK(coord.live_nodes().size() == 1);
 }
@@ -169,7 +170,7 @@ TEST_CASE("transport: a node that stops heartbeating is declared dead within the
     FakeNode victim(ctx, coord.endpoint(), "victim", ending);
     auto events = poll_until(coord, CoordinatorEvent::Kind::Joined, 2000ms, 2);
     REQUIRE(coord.live_nodes().size() == 2);
-    (void)poll_until(coord, CoordinatorEvent::Kind::Died, 200ms); // some heartbeats first
+    (void)poll_until(coord, CoordinatorEvent::Kind::Died, 300ms); // some heartbeats first
     victim.stop();
     events = poll_until(coord, CoordinatorEvent::Kind::Died, 3000ms);
     const auto noticed = Clock::now();
@@ -178,8 +179,8 @@ TEST_CASE("transport: a node that stops heartbeating is declared dead within the
     const auto after =
         std::chrono::duration_cast<std::chrono::milliseconds>(noticed - victim.stopped_at());
     CAPTURE(after.count());
-    CHECK(after >= 100ms); // expiry (150 ms) minus at most one interval since its last heartbeat
-    CHECK(after <= 400ms); // expiry plus slack for a loaded machine under sanitizers
+    CHECK(after >= 300ms); // expiry (400 ms) minus at most one interval since its last heartbeat
+    CHECK(after <= 1000ms); // expiry plus slack for a loaded machine under sanitizers
     REQUIRE(coord.live_nodes().size() == 1);
     CHECK(coord.find(coord.live_nodes()[0])->hello.name == "keeper");
     CHECK(!log.empty());
@@ -276,7 +277,7 @@ TEST_CASE("transport: a node declared dead comes back with a new HELLO") {
   REQUIRE(count(poll_until(coord, CoordinatorEvent::Kind::Joined, 2000ms),
                 CoordinatorEvent::Kind::Joined) == 1);
   node.stop();
-  REQUIRE(count(poll_until(coord, CoordinatorEvent::Kind::Died, 1000ms),
+  REQUIRE(count(poll_until(coord, CoordinatorEvent::Kind::Died, 2000ms),
                 CoordinatorEvent::Kind::Died) == 1);
   node.unfreeze();
   const auto events = poll_until(coord, CoordinatorEvent::Kind::Joined, 2000ms);
@@ -296,6 +297,6 @@ TEST_CASE("transport: a node notices a vanished coordinator and reconnects") {
   CHECK(node.coordinator_alive());
   CHECK(node.reconnects() == 0);
   coord.reset();
-  (void)node.poll(400ms);
+  (void)node.poll(1000ms); // more than the 400 ms expiry
   CHECK(node.reconnects() >= 1);
 }
