@@ -84,12 +84,47 @@ void main() {
   precise vec3 dir = ortho ? fr.forward.xyz : fr.forward.xyz + offs;
   precise float g = dot(fr.forward.xyz, dir);
   precise float d0 = dot(o, fr.forward.xyz);
-  const float tk = plane_t(plane, d0, g);
   vec3 p;
+  float s;
+  if (plane == kSliceCoverPlane) {
+    // A fragment of the patch's cover quad (drawn after its planes, in the same draw; one per
+    // pixel). Kept only where the ray's crossing of the patch [tin, tout) has no plane the patch
+    // owns: then one sample at the crossing's midpoint stands for all of it, as in the CPU slice
+    // integration. Crossings with a plane are covered exactly by the plane fragments, so every
+    // crossing is counted once.
+    if (kSegments == 1) discard; // the classic slicer has no such correction
+    float tin = ortho ? -3.0e38 : 0.0;
+    float tout = 3.0e38;
+    for (int a = 0; a < 3; ++a) {
+      if (dir[a] != 0.0) {
+        const float t0 = (P.world_lo[a] - o[a]) / dir[a];
+        const float t1 = (P.world_hi[a] - o[a]) / dir[a];
+        tin = max(tin, min(t0, t1));
+        tout = max(min(tout, max(t0, t1)), tin);
+      }
+    }
+    if (!(tout > tin)) discard;
+    // Candidate planes of the level around [tin, tout]: a crossing longer than a few spacings
+    // along forward always holds one.
+    const int step = P.planes.w;
+    const float dl = fr.forward.w * float(step);
+    const float kin = floor((d0 + tin * g) / dl);
+    const float kout = ceil((d0 + tout * g) / dl);
+    if (kout - kin > 4.0) discard;
+    vec3 unused;
+    for (int k = int(kin) - 1; k <= int(kout) + 1; ++k) {
+      const float tc = plane_t(k * step, d0, g);
+      if (inside(P.seg_lo.xyz, P.seg_hi.xyz, o, dir, tc, unused) && (ortho || tc >= 0.0)) discard;
+    }
+    // Split grids: the piece whose part holds the midpoint draws it (half-open: exactly one).
+    const float tm = 0.5 * (tin + tout);
+    if (!inside(P.own_lo.xyz, P.own_hi.xyz, o, dir, tm, p)) discard;
+    s = (tout - tin) * length(dir);
+  } else {
+  const float tk = plane_t(plane, d0, g);
   if (!inside(P.own_lo.xyz, P.own_hi.xyz, o, dir, tk, p)) discard;
   if (!ortho && tk < 0.0) discard;
 
-  float s;
   if (kSegments == 1) {
     // The classic slicer: every slice stands for its level's plane spacing Δ_L.
     s = float(P.planes.w) * fr.forward.w;
@@ -117,6 +152,7 @@ void main() {
   const float start = prev_owned ? tk : min(tin, tk);
   const float end = next_owned ? tnext : max(tout, tk);
   s = max(end - start, 0.0) * length(dir);
+  }
   }
 
   if (kMode == 3) {

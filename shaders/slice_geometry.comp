@@ -3,7 +3,8 @@
 // its j-th plane counted from the back, so each patch's planes come out back to front. The
 // polygon (3 to 6 corners, sorted by angle around their centroid), clipped to the widened view
 // frustum (up to 11 corners), is written as a fan of nine triangles; unused triangles repeat one
-// corner (zero area, no fragments). Exact shared edges do
+// corner (zero area, no fragments). Invocation (count, patch) writes the patch's cover quad (see
+// kSliceCoverSlots in shared.h) in the same format. Exact shared edges do
 // not depend on this geometry: it only has to cover the patch, slice.frag decides ownership.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
@@ -22,10 +23,57 @@ void main() {
   const SlicePatch P = patches[pi];
   const uint count = uint(P.planes.y);
   const uint slot = uint(P.planes.z) + j;
-  if (j == 0u) draws[pi] = uvec4(count * kSliceVerticesPerPlane, 1u, uint(P.planes.z) * kSliceVerticesPerPlane, 0u);
-  if (j >= count) return;
+  const uint total = count + kSliceCoverSlots;
+  if (j == 0u) draws[pi] = uvec4(total * kSliceVerticesPerPlane, 1u, uint(P.planes.z) * kSliceVerticesPerPlane, 0u);
+  if (j >= total) return;
 
-  const int K = P.planes.x + int(count - 1u - j) * P.planes.w;
+  vec3 pts[11];
+  int n = 0;
+  int K;
+  if (j >= count) {
+    // The cover quad: the bounding rectangle, in a plane orthogonal to forward at the box's far
+    // depth, of the box corners projected onto it from the eye (along forward for ortho). With
+    // a corner near or behind the eye the projection is unbounded: then a rectangle far larger
+    // than the frustum, which the clipping below cuts to it.
+    K = kSliceCoverPlane;
+    const vec3 f = pc.forward.xyz;
+    const vec3 helper = abs(f.x) < 0.6 ? vec3(1, 0, 0) : vec3(0, 1, 0);
+    const vec3 e1 = normalize(cross(f, helper));
+    const vec3 e2 = cross(f, e1);
+    const bool ortho = pc.eye.w != 0.0;
+    const vec3 eye = pc.eye.xyz;
+    float dmin = 3.0e38, dmax = -3.0e38;
+    vec3 c[8];
+    for (int i = 0; i < 8; ++i) {
+      c[i] = vec3((i & 1) != 0 ? P.geom_hi.x : P.geom_lo.x, (i & 2) != 0 ? P.geom_hi.y : P.geom_lo.y,
+                  (i & 4) != 0 ? P.geom_hi.z : P.geom_lo.z);
+      const float dc = dot(c[i] - eye, f);
+      dmin = min(dmin, dc);
+      dmax = max(dmax, dc);
+    }
+    if (ortho || dmax > 0.0) {
+      vec2 lo = vec2(3.0e38), hi = vec2(-3.0e38);
+      const float D = dmax;
+      if (ortho || dmin > 0.05 * dmax) {
+        for (int i = 0; i < 8; ++i) {
+          const vec3 q = ortho ? c[i] - eye : (c[i] - eye) * (D / dot(c[i] - eye, f));
+          const vec2 xy = vec2(dot(q, e1), dot(q, e2));
+          lo = min(lo, xy);
+          hi = max(hi, xy);
+        }
+      } else {
+        lo = vec2(-1.0e4 * D);
+        hi = vec2(1.0e4 * D);
+      }
+      const vec3 base = eye + D * f;
+      pts[0] = base + lo.x * e1 + lo.y * e2;
+      pts[1] = base + hi.x * e1 + lo.y * e2;
+      pts[2] = base + hi.x * e1 + hi.y * e2;
+      pts[3] = base + lo.x * e1 + hi.y * e2;
+      n = 4;
+    }
+  } else {
+  K = P.planes.x + int(count - 1u - j) * P.planes.w;
   const vec3 f = pc.forward.xyz;
   const float d = float(K) * pc.forward.w;
   // Any orthonormal basis of the plane orders the corners.
@@ -39,8 +87,6 @@ void main() {
                 (i & 4) != 0 ? P.geom_hi.z : P.geom_lo.z);
     dist[i] = dot(c[i], f) - d;
   }
-  vec3 pts[11];
-  int n = 0;
   for (int a = 0; a < 8; ++a) {
     for (int bit = 1; bit < 8; bit <<= 1) {
       if ((a & bit) != 0) continue;
@@ -64,6 +110,7 @@ void main() {
       const float ta = ang[m]; ang[m] = ang[m - 1]; ang[m - 1] = ta;
       const vec3 tp = pts[m]; pts[m] = pts[m - 1]; pts[m - 1] = tp;
     }
+  }
   }
   // Sutherland-Hodgman against the frustum planes.
   for (uint ci = 0u; ci < pc.clip_count && n >= 3; ++ci) {

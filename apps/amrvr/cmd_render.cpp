@@ -10,6 +10,7 @@
 #include "io/image.hpp"
 #include "render/cpu_renderer.hpp"
 #include "render/frame.hpp"
+#include "render/budget.hpp"
 #include "render/grid_overlay.hpp"
 #include "render/scene.hpp"
 #include "spatial/kd_tree.hpp"
@@ -84,6 +85,29 @@ void run_render(const FrameOptions& fo) {
   }
 #endif
 
+  if (out.budget_ms > 0.0) {
+    std::string device = "cpu";
+#ifdef AMRVR_WITH_VULKAN
+    if (ctx) device = ctx->device().name;
+#endif
+    const auto choice = render::choose_for_budget(render::read_accuracy_front(out.accuracy_front), device,
+                                                  scene.frame.width, scene.frame.height, out.budget_ms);
+    if (!choice)
+      throw DataError(out.accuracy_front + ": no measured point for device '" + device +
+                      "' (run `amrvr bench accuracy` on it)");
+    render::apply(choice->point, scene);
+#ifdef AMRVR_WITH_VULKAN
+    if (scene.renderer.name == "cpu") ctx.reset();
+#endif
+    if (!out.quiet)
+      std::printf("budget %.0f ms: %s, %s, max level %d, %g samples per cell, %s volume; predicted %.0f ms, "
+                  "RMSE %.2g against the full-hierarchy image%s\n",
+                  out.budget_ms, choice->point.renderer.c_str(), choice->point.target.c_str(),
+                  choice->point.max_level, choice->point.samples_per_cell, choice->point.volume_precision.c_str(),
+                  choice->predicted_ms, choice->point.rmse_vs_full,
+                  choice->fits ? "" : " (nothing fits the budget: the fastest measured setting)");
+  }
+
   const auto t0 = Clock::now();
   const amr::Hierarchy h = io::open_dataset(scene.dataset);
   const auto t1 = Clock::now();
@@ -142,9 +166,9 @@ void run_render(const FrameOptions& fo) {
               render::to_string(rf.desc.sampling), rs.cpu_integration.c_str(), rf.desc.field.c_str(),
               rf.max_level, r.stats.patches, r.stats.patches_skipped,
               static_cast<long long>(r.stats.segments), static_cast<long long>(r.stats.nonfinite_samples));
-  if (r.stats.dropped_segments > 0)
-    std::printf("slice mode: %lld patch crossings had no plane\n",
-                static_cast<long long>(r.stats.dropped_segments));
+  if (out.stats && r.stats.crossing_samples > 0)
+    std::printf("stats: slice mode: %lld plane-less patch crossings, one midpoint sample each\n",
+                static_cast<long long>(r.stats.crossing_samples));
   if (!out.stats) return;
   std::printf("stats: patches %d drawn, %d skipped (invisible under the transfer function)\n",
               r.stats.patches, r.stats.patches_skipped);
@@ -163,6 +187,7 @@ void add_render_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("render", "Render one frame to PNG and/or a float32 .npy");
   auto o = add_frame_options(*cmd);
   add_grid_overlay_option(*cmd, *o);
+  add_budget_options(*cmd, *o);
   cmd->callback([o] { run_render(*o); });
 }
 

@@ -341,6 +341,16 @@ void add_grid_overlay_option(CLI::App& cmd, FrameOptions& o) {
                                   "draw the AMR grid boxes over the image, coloured by level (scene effect \"grid_overlay\")");
 }
 
+void add_budget_options(CLI::App& cmd, FrameOptions& o) {
+  cmd.add_option("--budget-ms", o.output.budget_ms,
+                 "frame-time budget: use the most accurate setting of the measured front that fits it "
+                 "(renderer, samples per cell, target, sampling, max level, volume precision)")
+      ->check(CLI::NonNegativeNumber);
+  cmd.add_option("--accuracy-front", o.output.accuracy_front,
+                 "the front for --budget-ms: accuracy.csv of `amrvr bench accuracy`")
+      ->capture_default_str();
+}
+
 bool renderer_given(const FrameOptions& o) { return given(o.o_renderer) || given(o.o_device); }
 
 } // namespace amrvr::app

@@ -29,12 +29,18 @@ struct OutputOptions {
   std::string raw;   // .npy float32 H×W×4
   bool stats = false;
   bool quiet = false;
+  // --budget-ms: pick the most accurate setting of the measured front (render/budget.hpp) whose
+  // frame time fits; 0: off. The front is `amrvr bench accuracy`'s CSV.
+  double budget_ms = 0.0;
+  std::string accuracy_front = "build/bench-accuracy/accuracy.csv";
 };
 [[nodiscard]] OutputOptions output_options(const FrameOptions& o);
 
 // Opt-in: --grid-overlay, the scene effect "grid_overlay", for a command that applies it to its
 // images (render); scene_from_command_line then honours it like any other frame option.
 void add_grid_overlay_option(CLI::App& cmd, FrameOptions& o);
+// --budget-ms and --accuracy-front (OutputOptions::budget_ms): opt-in, only `render` applies them.
+void add_budget_options(CLI::App& cmd, FrameOptions& o);
 
 // Whether --renderer or --device was given on the command line. Without them the renderer is a
 // default (the scene file's, else vulkan where built), and a command may fall back to the CPU

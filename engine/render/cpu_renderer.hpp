@@ -18,7 +18,8 @@
 //          belongs to the patch the ray enters there). The sample takes the value at the plane
 //          point and stands for [t_k, t_{k+1}) clipped to [t_in, t_out), except that the first
 //          sample in the patch starts at t_in, so the samples tile the ray exactly. A patch
-//          crossing with no plane in it contributes nothing (counted in dropped_segments). Opacity
+//          crossing with no plane in it gets one sample at its midpoint that stands for the whole
+//          crossing (counted in crossing_samples; the slicer draws it on the exit face). Opacity
 //          α' = -expm1(s·log1p(-α)/ref) for the sample's segment length s.
 #include "amr/hierarchy.hpp"
 #include "render/frame.hpp"

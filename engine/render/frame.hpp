@@ -89,7 +89,7 @@ struct RenderStats {
   std::int64_t rays = 0;
   std::int64_t segments = 0;          // cell segments (exact) or samples (linear, slice)
   std::int64_t nonfinite_samples = 0; // NaN/Inf values met (treated as transparent)
-  std::int64_t dropped_segments = 0;  // slice mode: patch crossings with no plane in them
+  std::int64_t crossing_samples = 0;  // slice mode: plane-less patch crossings, one midpoint sample each
   int patches = 0;
   int patches_skipped = 0;            // invisible under the transfer function
   double seconds_load = 0.0;

@@ -312,6 +312,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   std::vector<sh::SlicePatch> gpu_patches;
   std::vector<const Image3D*> images;
   std::uint32_t slots = 0;
+  std::uint64_t plane_slots = 0;
   std::uint32_t max_count = 0;
   m.residency->begin_frame();
   const auto t_upload = Clock::now();
@@ -433,8 +434,10 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
     sp.planes[1] = static_cast<std::int32_t>(count);
     sp.planes[2] = static_cast<std::int32_t>(slots);
     sp.planes[3] = step;
-    slots += count;
-    max_count = std::max(max_count, count);
+    // The planes, then the cover quad (slice.frag draws plane-less crossings on it).
+    slots += count + sh::kSliceCoverSlots;
+    plane_slots += count;
+    max_count = std::max(max_count, count + sh::kSliceCoverSlots);
     gpu_patches.push_back(sp);
     images.push_back(&dp.piece->image);
     }
@@ -442,7 +445,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   m.residency->flush();
   stats.seconds_upload = std::chrono::duration<double>(Clock::now() - t_upload).count();
   stats.pieces_drawn = static_cast<int>(gpu_patches.size());
-  stats.slices = slots;
+  stats.slices = plane_slots;
 
   // Frame uniforms.
   sh::SliceFrame fr{};
@@ -595,6 +598,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
           sh::SliceGeometryPush gp{};
           put(gp.forward, f, fine_delta);
           gp.patch_count = static_cast<std::uint32_t>(n_patches);
+          put(gp.eye, eye_rel, ortho ? 1.0 : 0.0);
           // Frustum widened by 4 pixels on every side.
           const double mw = 1.0 + 8.0 / desc.width, mh = 1.0 + 8.0 / desc.height;
           const render::Vec3 r = cam.right(), u = cam.true_up();

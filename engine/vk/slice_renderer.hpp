@@ -5,7 +5,9 @@
 // point from gl_FragCoord with one shared formula and keeps it only where the patch owns it
 // (half-open in finest index space), so no pixel of a plane is drawn twice or missed at any patch
 // boundary. Each fragment stands for the pixel's own ray segment to the next plane, clipped to the
-// patch exactly like the CPU renderer's Slice integration, whose images this one reproduces.
+// patch exactly like the CPU renderer's Slice integration, whose images this one reproduces. A
+// crossing with no plane in it is drawn on a cover quad behind the patch as one midpoint sample
+// (slice.frag), so the samples tile every ray.
 //
 // Output: render::Image with the CPU renderer's meaning and orientation (premultiplied RGBA,
 // row 0 at the top). Cheap to include: no Vulkan headers.

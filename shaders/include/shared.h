@@ -41,6 +41,18 @@ AMRVR_CONST kSliceSpecSampling = 1;  // 0 nearest, 1 linear
 AMRVR_CONST kSliceSpecHasTf = 2;     // 0: raw field (emission, mip)
 AMRVR_CONST kSliceSpecTfLog = 3;     // 1: log10 scale
 AMRVR_CONST kSliceSpecSegments = 4;  // 0 exact per-fragment segment, 1 classic (s = plane spacing)
+// After its planes, each drawn patch has kSliceCoverSlots = 1 more polygon slot: one view-
+// orthogonal quad behind the patch covering its enlarged box's silhouette (one convex polygon,
+// so each pixel gets one fragment), whose vertices carry plane index kSliceCoverPlane (far below
+// any real plane index, exact in float). slice.frag keeps it only where the ray's crossing of the
+// patch has no plane of its level in it, and then stands one midpoint sample for the whole
+// crossing (the CPU slice integration's rule).
+AMRVR_CONST kSliceCoverSlots = 1;
+#ifdef __cplusplus
+inline constexpr int kSliceCoverPlane = -16777216;
+#else
+const int kSliceCoverPlane = -16777216;
+#endif
 
 #ifdef __cplusplus
 struct FillRampPush {
@@ -99,8 +111,9 @@ struct SliceGeometryPush {
   uint patch_count;
   uint clip_count;
   uint pad_[2];
+  float eye[4];         // xyz: eye (world minus centre; perspective); w: 1 ortho (cover quads)
 };
-static_assert(sizeof(SliceGeometryPush) == 112);
+static_assert(sizeof(SliceGeometryPush) == 128);
 struct SliceDrawPush {
   uint patch_index;
 };
@@ -153,6 +166,7 @@ struct SliceGeometryPush {
   uint clip_count;
   uint pad0_;
   uint pad1_;
+  vec4 eye;
 };
 struct SliceDrawPush {
   uint patch_index;

@@ -98,11 +98,10 @@ std::vector<render::SliceRun> slice_runs(const amr::Hierarchy& h, const amrvr::s
 
 } // namespace
 
-TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): deep constant medium, rgba32f within 2e-3 of analytic at levels 0..15"
-                  * doctest::may_fail()) {
-  // Fails today (measured max |A - analytic| 1.6e-2 .. 4e-2, the CPU slice integration's figures):
-  // patch crossings with no plane in them contribute nothing (see the CPU test and
-  // docs/numerics.md); the exact CPU renderer meets the bound to 1e-16.
+TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): deep constant medium, rgba32f within 2e-3 of analytic at levels 0..15") {
+  // Failed at 1.6e-2 .. 4e-2 while patch crossings with no plane in them contributed nothing;
+  // slice.frag now draws such a crossing as one midpoint sample on the patch's exit face (as the
+  // CPU slice integration does), so the segments tile every ray.
   amr::Hierarchy h = amrvr::gen::make_preset("deep");
   amr::fill_from_function(h, [](int, const amr::Vec3d&) { return 1.0; });
   const double alpha = 0.02;

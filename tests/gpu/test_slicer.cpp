@@ -178,52 +178,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: raw-field emission matches CPU slice") {
 
 namespace {
 
-// Coverage images of one hierarchy and of the same domain as one patch must agree sample for
-// sample: R counts the (pixel, plane) samples drawn. G sums their segment lengths: for one patch
-// the chord of the ray in the domain (the segments tile it); with many patches a crossing that
-// holds no plane adds nothing (the CPU slice rule), so never more than the chord.
-void check_same_coverage(avk::Context& ctx, const render::FrameDescription& fd) {
-  const auto h_one = block(false);
-  const auto one = coverage(ctx, h_one, fd, true);
-  const auto h_many = block(true);
-  const auto many = coverage(ctx, h_many, fd);
-  const auto many_tree = amrvr::spatial::KdTree::build(h_many, 0);
-  CHECK(many_tree.patches().size() >= 18);
-  REQUIRE(many.rgba.size() == one.rgba.size());
-  const auto rf = render::resolve(fd, h_one);
-  const auto tree = amrvr::spatial::KdTree::build(h_one, rf.max_level, {.max_patch_cost_fraction = 0.0});
-  const render::CameraFrame cam(*rf.desc.camera, fd.width, fd.height);
-  const render::RayWalker walker(h_one, tree);
-  const auto planes = render::slice_planes(h_one, cam, rf.desc.samples_per_cell);
-  std::int64_t samples = 0, differing = 0;
-  double max_chord_err = 0.0, max_excess = 0.0;
-  for (int j = 0; j < fd.height; ++j)
-    for (int i = 0; i < fd.width; ++i) {
-      const double* a = one.pixel(i, j);
-      const double* b = many.pixel(i, j);
-      samples += static_cast<std::int64_t>(a[0]);
-      if (a[0] != b[0]) ++differing;
-      double t0 = 0, t1 = 0;
-      const auto ray = cam.ray(i + 0.5, j + 0.5);
-      const double chord = walker.clip_to_domain(ray, t0, t1) ? t1 - t0 : 0.0;
-      if (a[0] > 0) {
-        max_chord_err = std::max(max_chord_err, std::abs(a[1] - chord));
-      } else { // no plane on the ray in the domain: only a chord shorter than the plane spacing
-        const double spacing = planes.spacing[0] / render::dot(ray.dir, planes.normal);
-        CHECK(chord < spacing + 1e-9);
-      }
-      max_excess = std::max(max_excess, b[1] - chord);
-    }
-  std::printf("coverage: %lld samples in one patch, %lld pixels differ in many patches, one-patch |sum s - chord| "
-              "%.3g, many-patch excess %.3g\n",
-              static_cast<long long>(samples), static_cast<long long>(differing), max_chord_err, max_excess);
-  CHECK(samples > 1000);
-  CHECK(differing == 0);
-  CHECK(max_chord_err < 1e-5);
-  CHECK(max_excess < 1e-5);
-}
-
-// Planes of each patch crossing on the ray, counted in double like the CPU slice integration.
+// Samples of each patch crossing on the ray, counted in double like the CPU slice integration:
+// its planes, or one midpoint sample for a crossing with no plane in it.
 std::int64_t expected_samples(const render::RayWalker& walker, const render::SlicePlanes& planes,
                               const render::Ray& ray) {
   std::vector<render::PatchSegment> segs;
@@ -238,9 +194,58 @@ std::int64_t expected_samples(const render::RayWalker& walker, const render::Sli
     double k = std::ceil((d0 + seg.t0 * g) / delta);
     while (t_of(k) < seg.t0) k += 1.0;
     while (t_of(k - 1.0) >= seg.t0) k -= 1.0;
+    if (!(t_of(k) < seg.t1)) {
+      if (seg.t1 > seg.t0) ++n;
+      continue;
+    }
     for (; t_of(k) < seg.t1; k += 1.0) ++n;
   }
   return n;
+}
+
+// Coverage images of one hierarchy and of the same domain as one patch: R counts the samples
+// drawn, and must equal the CPU slice rule's count for each tree (planes per crossing, or one
+// midpoint sample for a plane-less crossing). G sums their segment lengths: the chord of the ray
+// in the domain for both, since every crossing is covered exactly once.
+// `planes_on_faces` (axis views): which patch owns a plane lying exactly on a face is decided by
+// rounding, differently in float and double (docs/numerics.md case 3), so there the counts are
+// not compared with the CPU's; the sums of s still must tile each ray.
+void check_same_coverage(avk::Context& ctx, const render::FrameDescription& fd, bool planes_on_faces = false) {
+  const auto h_one = block(false);
+  const auto one = coverage(ctx, h_one, fd, true);
+  const auto h_many = block(true);
+  const auto many = coverage(ctx, h_many, fd);
+  const auto many_tree = amrvr::spatial::KdTree::build(h_many, 0);
+  CHECK(many_tree.patches().size() >= 18);
+  REQUIRE(many.rgba.size() == one.rgba.size());
+  const auto rf = render::resolve(fd, h_one);
+  const auto tree = amrvr::spatial::KdTree::build(h_one, rf.max_level, {.max_patch_cost_fraction = 0.0});
+  const render::CameraFrame cam(*rf.desc.camera, fd.width, fd.height);
+  const render::RayWalker walker(h_one, tree);
+  const render::RayWalker many_walker(h_many, many_tree);
+  const auto planes = render::slice_planes(h_one, cam, rf.desc.samples_per_cell);
+  std::int64_t samples = 0, differing = 0;
+  double max_chord_err = 0.0, max_many_err = 0.0;
+  for (int j = 0; j < fd.height; ++j)
+    for (int i = 0; i < fd.width; ++i) {
+      const double* a = one.pixel(i, j);
+      const double* b = many.pixel(i, j);
+      samples += static_cast<std::int64_t>(a[0]);
+      double t0 = 0, t1 = 0;
+      const auto ray = cam.ray(i + 0.5, j + 0.5);
+      if (static_cast<double>(expected_samples(walker, planes, ray)) != a[0]) ++differing;
+      if (static_cast<double>(expected_samples(many_walker, planes, ray)) != b[0]) ++differing;
+      const double chord = walker.clip_to_domain(ray, t0, t1) ? t1 - t0 : 0.0;
+      max_chord_err = std::max(max_chord_err, std::abs(a[1] - chord));
+      max_many_err = std::max(max_many_err, std::abs(b[1] - chord));
+    }
+  std::printf("coverage: %lld samples in one patch, %lld pixel counts differ from the CPU's, |sum s - chord| "
+              "%.3g one patch, %.3g many\n",
+              static_cast<long long>(samples), static_cast<long long>(differing), max_chord_err, max_many_err);
+  CHECK(samples > 1000);
+  if (!planes_on_faces) CHECK(differing == 0);
+  CHECK(max_chord_err < 1e-5);
+  CHECK(max_many_err < 1e-5);
 }
 
 } // namespace
@@ -250,11 +255,11 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer coverage: 18 patches draw every pixel-plan
   SUBCASE("oblique perspective (default view)") { check_same_coverage(ctx(), fd); }
   SUBCASE("orthographic exactly along z: planes on cell and patch faces") {
     fd.camera = render::Camera::orthographic({0.6, 0.5, 0.4}, {0, 0, -1}, {0, 1, 0}, 1.5);
-    check_same_coverage(ctx(), fd);
+    check_same_coverage(ctx(), fd, true);
   }
   SUBCASE("perspective exactly along x") {
     fd.camera = render::Camera::perspective({3.0, 0.5, 0.4}, {0.6, 0.5, 0.4}, {0, 0, 1}, 30.0);
-    check_same_coverage(ctx(), fd);
+    check_same_coverage(ctx(), fd, true);
   }
   SUBCASE("eye inside a patch") {
     fd.camera = render::Camera::perspective({0.45, 0.52, 0.33}, {1.2, 0.9, 0.1}, {0, 0, 1}, 80.0);

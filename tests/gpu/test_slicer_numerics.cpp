@@ -82,10 +82,11 @@ std::pair<double, double> clip_ray(const render::Ray& r, const amr::Vec3d& lo, c
 }
 
 // True when some patch crossing of the pixel's ray (positive length) holds no plane of its level
-// (counted with a margin, so a plane within rounding of a crossing end counts as missing): the
-// slice rule drops such a crossing's segment, as the CPU slice integration does, so those pixels
-// do not see the whole path length. It happens near patch edges and corners.
-bool drops_a_crossing(const amr::Hierarchy& h, const amrvr::spatial::KdTree& tree, const render::SlicePlanes& planes,
+// (counted with a margin, so a plane within rounding of a crossing end counts as missing). Such
+// a crossing is drawn as one midpoint sample on the patch's exit face (slice.frag); before that
+// it was dropped and these pixels lost its length. It happens near patch edges and corners. The
+// tests below check every pixel and count these to show that the case is exercised.
+bool has_planeless_crossing(const amr::Hierarchy& h, const amrvr::spatial::KdTree& tree, const render::SlicePlanes& planes,
                       const render::Ray& r) {
   for (const auto& p : tree.patches()) {
     const auto [lo, hi] = h.world_bounds(p.grid.level, p.box);
@@ -111,11 +112,11 @@ bool drops_a_crossing(const amr::Hierarchy& h, const amrvr::spatial::KdTree& tre
 
 struct AnalyticError {
   double max_err = 0.0;
-  int checked = 0, hits = 0, excluded = 0;
+  int checked = 0, hits = 0, planeless = 0;
 };
 
 // Per-pixel opacity of the slicer against 1 - exp(-σL), L the ray's path in the domain, on the
-// pixels whose rays drop no crossing.
+// every pixel (`planeless` counts those with a plane-less crossing).
 AnalyticError constant_vs_analytic(avk::Context& ctx, const amr::Hierarchy& h, const render::FrameDescription& fd,
                                    avk::TargetFormat target) {
   const auto rf = render::resolve(fd, h);
@@ -131,10 +132,7 @@ AnalyticError constant_vs_analytic(avk::Context& ctx, const amr::Hierarchy& h, c
   for (int j = 0; j < fd.height; ++j)
     for (int i = 0; i < fd.width; ++i) {
       const render::Ray r = cam.ray(i + 0.5, j + 0.5);
-      if (drops_a_crossing(h, tree, planes, r)) {
-        ++e.excluded;
-        continue;
-      }
+      if (has_planeless_crossing(h, tree, planes, r)) ++e.planeless;
       const auto [t0, t1] = clip_ray(r, h.prob_lo, h.prob_hi);
       const double len = std::max(0.0, t1 - t0);
       const double expected = -std::expm1(-sigma * len);
@@ -215,10 +213,12 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opac
     const auto e32 = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba32f);
     const auto e8 = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba8);
     MESSAGE(name << ": " << e16.checked << " pixels checked (" << e16.hits << " with opacity > 0.05), "
-                 << e16.excluded << " drop a crossing; max |alpha - (1 - exp(-sigma L))|: rgba32f " << e32.max_err
+                 << e16.planeless << " with a plane-less crossing; max |alpha - (1 - exp(-sigma L))|: rgba32f " << e32.max_err
                  << ", rgba16f " << e16.max_err << ", rgba8 " << e8.max_err);
-    CHECK(e16.hits > 300); // the exclusion leaves a real test
-    // The segments tile the path exactly: float32 blending meets the formula to ~1e-6.
+    CHECK(e16.hits > 300);
+    CHECK(e16.planeless > 0); // the midpoint samples are exercised
+    // The segments tile the path exactly (plane-less crossings by their midpoint sample): float32
+    // blending meets the formula to ~1e-6 on every pixel.
     CHECK(e32.max_err < 1e-5);
     // Issue 4 asks 2e-3 of rgba16f; measured on lavapipe 5.5e-3 .. 6.6e-3 on these views: the
     // float16 target rounds every blend (half an ulp is 2.4e-4 at opacity 0.5, and a level-3
@@ -231,7 +231,7 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opac
   }
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one grid of it (rgba32f, 5e-6 where no crossing is dropped)") {
+TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one grid of it (rgba32f, 5e-6 on every pixel)") {
   const auto many = amrvr::gen::make_preset("constant");
   const auto one = one_grid_like(many);
   const auto c = centre_of(many);
@@ -252,6 +252,7 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one gr
     cams.emplace_back("perspective random", render::Camera::perspective(c - (2.2 + u(rng)) * ext * d, c, {0, 0, 1}, 45.0));
   }
   double worst = 0.0;
+  int total_planeless = 0;
   for (const auto& [name, cam] : cams) {
     auto fd = frame(48, 48);
     fd.camera = cam;
@@ -264,28 +265,45 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one gr
     for (const double v : b.rgba) peak = std::max(peak, v);
     CHECK(peak > 0.1);
     const double all = max_abs_diff(a, b);
-    // Pixels whose rays drop no crossing of the many-patch hierarchy: there the segments tile
-    // the same path as the one grid's, and only float32 blending differs.
+    // The segments of both tile the same path (a plane-less crossing by its midpoint sample), so
+    // only float32 blending differs, on every pixel; count the pixels with a plane-less crossing.
     const auto rf = render::resolve(fd, many);
     const auto tree = amrvr::spatial::KdTree::build(many, rf.max_level);
     const render::CameraFrame cf(*rf.desc.camera, fd.width, fd.height);
     const auto planes = render::slice_planes(many, cf, rf.desc.samples_per_cell);
     const auto one_tree = amrvr::spatial::KdTree::build(one, 0, {.max_patch_cost_fraction = 0.0});
-    double d = 0.0;
-    int kept = 0;
+    int planeless = 0;
     for (int j = 0; j < fd.height; ++j)
       for (int i = 0; i < fd.width; ++i) {
         const render::Ray ray = cf.ray(i + 0.5, j + 0.5);
-        if (drops_a_crossing(many, tree, planes, ray) || drops_a_crossing(one, one_tree, planes, ray)) continue;
-        ++kept;
-        for (int k = 0; k < 4; ++k) d = std::max(d, std::abs(a.pixel(i, j)[k] - b.pixel(i, j)[k]));
+        if (has_planeless_crossing(many, tree, planes, ray) || has_planeless_crossing(one, one_tree, planes, ray))
+          ++planeless;
       }
-    worst = std::max(worst, d);
-    MESSAGE(name << ": max abs diff many patches vs one grid " << d << " on " << kept
-                 << " pixels that drop no crossing; " << all << " over all pixels");
-    CHECK(kept > 200);
-    if (name == "ortho axis") CHECK(all < 1e-6); // no crossing is dropped on axis-aligned ortho planes
+    worst = std::max(worst, all);
+    total_planeless += planeless;
+    if (all > 1e-4) { // where it fails: the worst pixel's samples (coverage: count, sum of s)
+      int wi = 0, wj = 0;
+      double wd = -1.0;
+      for (int j = 0; j < fd.height; ++j)
+        for (int i = 0; i < fd.width; ++i)
+          for (int k = 0; k < 4; ++k)
+            if (std::abs(a.pixel(i, j)[k] - b.pixel(i, j)[k]) > wd) {
+              wd = std::abs(a.pixel(i, j)[k] - b.pixel(i, j)[k]);
+              wi = i;
+              wj = j;
+            }
+      const auto ca = slice(ctx(), many, fd, {.target = avk::TargetFormat::Rgba32f, .coverage = true});
+      const auto cb = slice(ctx(), one, fd, {.target = avk::TargetFormat::Rgba32f, .coverage = true}, nullptr, true);
+      const auto [t0, t1] = clip_ray(cf.ray(wi + 0.5, wj + 0.5), many.prob_lo, many.prob_hi);
+      MESSAGE("worst pixel " << wi << "," << wj << ": alpha " << a.pixel(wi, wj)[3] << " vs " << b.pixel(wi, wj)[3]
+                             << "; samples " << ca.pixel(wi, wj)[0] << " vs " << cb.pixel(wi, wj)[0] << ", sum s "
+                             << ca.pixel(wi, wj)[1] << " vs " << cb.pixel(wi, wj)[1] << ", chord " << t1 - t0);
+    }
+    MESSAGE(name << ": max abs diff many patches vs one grid " << all << " over all pixels (" << planeless
+                 << " with a plane-less crossing)");
+    if (name == "ortho axis") CHECK(all < 1e-6); // axis-aligned ortho planes: every crossing has planes
   }
+  CHECK(total_planeless > 0); // the midpoint samples are exercised
   MESSAGE("many vs one: worst " << worst);
   // 1e-6 holds on axis-aligned orthographic views (checked above, every pixel). Elsewhere the
   // measured worst is 1.9e-6 (lavapipe): the many-patch ray blends up to 16x more slices (level-3
@@ -323,7 +341,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: a domain at 1e6 with cells of 1e-3 render
 
 TEST_CASE_FIXTURE(GpuFixture, "slicer: classic segments stand for the plane spacing") {
   // Coverage mode adds (1, s) per sample: with Classic every s is Δ_L, with Exact they sum to
-  // the chord, so the two G images differ while the sample counts agree.
+  // the chord, so the two G images differ; the sample counts agree but for exact's midpoint
+  // samples of plane-less crossings (classic has none).
   const auto h = amrvr::gen::make_preset("small");
   auto fd = frame(48, 48);
   fd.max_level = 0;
@@ -338,7 +357,7 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: classic segments stand for the plane spac
     for (int i = 0; i < fd.width; ++i) {
       const double* pc = classic.pixel(i, j);
       const double* pe = exact.pixel(i, j);
-      CHECK(pc[0] == pe[0]);
+      CHECK(pc[0] <= pe[0]); // exact adds a midpoint sample per plane-less crossing
       samples += pc[0];
       max_err = std::max(max_err, std::abs(pc[1] - pc[0] * delta0) / delta0);
       differ = std::max(differ, std::abs(pc[1] - pe[1]));

@@ -132,9 +132,8 @@ TEST_CASE("CPU render: slice-equivalent integration of a constant medium tiles e
     f.tf.reset();
     const auto em = render::render_cpu(h, tree, f, opt);
     const CameraFrame cam(view.camera, f.width, f.height);
-    // Without dropped crossings the slice samples tile every ray exactly; a crossing with no
-    // plane in it (a patch cut short of one plane spacing) loses its own length, so then the
-    // path length is never more than analytic and the total deficit is small.
+    // The slice samples tile every ray exactly: a crossing with no plane in it (a patch cut
+    // short of one plane spacing) gets one midpoint sample standing for its whole length.
     double deficit = 0.0, total = 0.0;
     for (int j = 0; j < f.height; ++j)
       for (int i = 0; i < f.width; ++i) {
@@ -143,14 +142,11 @@ TEST_CASE("CPU render: slice-equivalent integration of a constant medium tiles e
         total += L;
         deficit += L - got;
         CHECK(got <= L * (1 + 1e-12) + 1e-14);
-        if (r.stats.dropped_segments == 0) {
-          check_close(r.image.pixel(i, j)[3], -std::expm1(-sigma * L), 1e-9, "slice dvr A");
-          check_close(got, L, 1e-9, "slice emission A");
-        }
+        check_close(r.image.pixel(i, j)[3], -std::expm1(-sigma * L), 1e-9, "slice dvr A");
+        check_close(got, L, 1e-9, "slice emission A");
       }
-    // Measured here: deficits 0.55%–1.3% for the oblique views, 0 for the axis-aligned ones.
-    CHECK(deficit <= 0.02 * total);
-    CHECK((r.stats.dropped_segments == 0) == (deficit <= 1e-12 * total));
+    // Before plane-less crossings got their midpoint sample: deficits 0.55%–1.3% oblique.
+    CHECK(std::abs(deficit) <= 1e-12 * total);
   }
 }
 

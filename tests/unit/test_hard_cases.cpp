@@ -287,12 +287,13 @@ TEST_CASE("hard case 1: the deep preset filled with a constant medium is within 
   CHECK(worst <= 1e-9);
 }
 
-TEST_CASE("hard case 1: deep constant medium in slice integration within 2e-3 at every level" * doctest::may_fail()) {
-  // Fails (measured 3e-2 .. 4e-2): a patch crossing with no slice plane in it contributes nothing
-  // (RenderStats::dropped_segments), and at level 0 a dropped corner crossing can be most of a
-  // 1/8-unit cell. The GPU slicer has the same rule. Fix in docs/numerics.md (case 1 and 3).
+TEST_CASE("hard case 1: deep constant medium in slice integration within 2e-3 at every level") {
+  // Failed at 3e-2 .. 4e-2 while a patch crossing with no slice plane in it contributed nothing
+  // (at level 0 such a corner crossing can be most of a 1/8-unit cell). Now it gets one sample at
+  // its midpoint standing for the whole crossing (RenderStats::crossing_samples), as on the GPU.
   const double worst = deep_constant_worst(CpuIntegration::Slice, 0.02);
   std::printf("hard case 1: deep constant medium, levels 0..15, slice: max |A - analytic| %.2e\n", worst);
+  CHECK(worst <= 2e-3);
 }
 
 // ---- hard case 3: axis-aligned, nearly axis-aligned, diagonal and grazing views ---------------
@@ -326,7 +327,7 @@ TEST_CASE("hard case 3: views along axes, 1e-6 rad off, the diagonal and grazing
   views.push_back({"grazing the z faces", Camera::orthographic(c, {1, 0.2, 1e-4}, {0, 0, 1}, 3.0)});
   views.push_back({"grazing the y faces", Camera::orthographic(c, {0.3, 2e-5, 1}, {0, 1, 0}, 3.0)});
   // The oblique reference: the existing constant-medium tests hold 1e-9 relative (exact) and a
-  // path-length deficit <= 2 % (slice, from crossings with no plane in them).
+  // path-length deficit <= 2 % (slice; with midpoint samples for plane-less crossings it is ~0).
   std::vector<double> slice_deficits;
   for (const auto& v : views) {
     CAPTURE(v.name);
@@ -361,21 +362,20 @@ TEST_CASE("hard case 3: views along axes, 1e-6 rad off, the diagonal and grazing
         total += L;
       }
     CHECK(hits > 0);
-    std::printf("hard case 3: %s: slice path-length deficit %.2f %% (%lld dropped crossings)\n", v.name.c_str(),
-                100.0 * deficit / total, static_cast<long long>(em.stats.dropped_segments));
+    std::printf("hard case 3: %s: slice path-length deficit %.2g %% (%lld plane-less crossings)\n", v.name.c_str(),
+                100.0 * deficit / total, static_cast<long long>(em.stats.crossing_samples));
     if (v.name.rfind("along", 0) == 0 || v.name.rfind("perspective along", 0) == 0 ||
         v.name.rfind("1e-6", 0) == 0)
       CHECK(deficit <= 0.02 * total);
     else
       slice_deficits.push_back(deficit / total);
   }
-  // Diagonal and grazing views lose more to crossings with no plane than the 2 % of the oblique
-  // views (measured 2.2 % .. 3.6 %): checked in the may_fail case below.
+  // Diagonal and grazing views: checked in the case below (they lost 2.2 % .. 3.6 % while
+  // plane-less crossings contributed nothing).
   CHECK(slice_deficits.size() == 4);
 }
 
-TEST_CASE("hard case 3: slice integration along the diagonal and grazing within the oblique 2 % deficit"
-          * doctest::may_fail()) {
+TEST_CASE("hard case 3: slice integration along the diagonal and grazing within the oblique 2 % deficit") {
   amr::Hierarchy h = test::multi_level_hierarchy();
   amr::fill_from_function(h, [](int, const amr::Vec3d&) { return 1.7; });
   const spatial::KdTree tree = spatial::KdTree::build(h);
@@ -680,13 +680,12 @@ TEST_CASE("hard case 7: single-cell grids, a 1x1xN grid and a ray through 10,000
   }
 }
 
-TEST_CASE("hard case 7: slice integration along a 10,000-patch column drops no crossing" * doctest::may_fail()) {
-  // Fails today (measured: 1,334 of 10,000 crossings dropped along +z, 858 along -z; 11-13 % of
-  // the integral lost): the planes of an axis view lie mathematically ON the cell faces (spacing =
-  // cell edge, reference point = domain centre = a face), and rounding puts some planes a few ulps
-  // before their face, leaving the next patch without a plane. Fix (frame.cpp slice_planes, shared
-  // with the slicer): offset the reference point by half a finest-level plane spacing along the
-  // view direction, so that along an axis planes sit at cell centres, never on faces.
+TEST_CASE("hard case 7: slice integration along a 10,000-patch column drops no crossing") {
+  // Failed while plane-less crossings contributed nothing (1,334 of 10,000 crossings dropped along
+  // +z, 858 along -z; 11-13 % of the integral lost): the planes of an axis view lie mathematically
+  // ON the cell faces (spacing = cell edge, reference point = domain centre = a face), and rounding
+  // puts some planes a few ulps before their face, leaving the next patch without a plane. Such a
+  // crossing now gets one midpoint sample standing for all of it (crossing_samples).
   const int n = 10000;
   amr::Hierarchy h;
   h.name = "test:column";
@@ -705,8 +704,10 @@ TEST_CASE("hard case 7: slice integration along a 10,000-patch column drops no c
     f.width = f.height = 1;
     f.mode = RenderMode::Emission;
     const auto r = render::render_cpu(h, tree, f, {.threads = 1, .integration = CpuIntegration::Slice});
-    CHECK(r.stats.dropped_segments == 0);
+    std::printf("hard case 7: column along %+.0f z: %lld plane-less crossings, alpha - 1 = %.2g\n", dz,
+                static_cast<long long>(r.stats.crossing_samples), r.image.rgba[3] - 1.0);
     CHECK(r.image.rgba[3] == doctest::Approx(1.0).epsilon(1e-12));
+    CHECK(r.image.rgba[0] == doctest::Approx(0.5 * n * (n + 1.0) * 1e-4).epsilon(1e-10));
   }
 }
 
