@@ -129,6 +129,14 @@ void run_render(const FrameOptions& fo) {
                               .max_image_dim = 0});
     vk::SliceRenderStats st;
     render::Image image = slicer.render(tree, rf, &st);
+    if (st.values_clamped > 0)
+      std::fprintf(stderr,
+                   "warning: --volume-precision %s: %llu of %llu values (%.3g %%) are beyond the format's range "
+                   "(±%s) and were clamped to it\n",
+                   rs.volume_precision.c_str(), static_cast<unsigned long long>(st.values_clamped),
+                   static_cast<unsigned long long>(st.values_uploaded),
+                   100.0 * static_cast<double>(st.values_clamped) / static_cast<double>(st.values_uploaded),
+                   rs.volume_precision == "half" ? "65504" : "3.4e38");
     write_outputs(out, scene, h, rf, image);
     if (out.quiet) return;
     std::printf("%s: %dx%d %s/%s/vulkan %s on %s, field %s, max level %d, %d patches drawn (%d skipped), "

@@ -1,6 +1,8 @@
 // Grid images under a byte budget (see residency.hpp).
 #include "vk/residency.hpp"
 
+#include "render/opacity.hpp"
+
 #include <stdexcept>
 
 namespace amrvr::vk {
@@ -31,6 +33,9 @@ const std::vector<ResidentPiece>& GridResidency::acquire(amr::GridRef grid) {
   ++stats_.misses;
   const amr::Box& box = h_.grid(grid).box;
   const std::vector<double> values = h_.source()->read(grid, component_);
+  const render::PrecisionClip clip = render::count_precision_clip(values, precision_ == VolumePrecision::Float16);
+  stats_.values_uploaded += static_cast<std::uint64_t>(clip.values - clip.nonfinite);
+  stats_.values_clamped += static_cast<std::uint64_t>(clip.overflow);
   std::vector<ResidentPiece> pieces;
   std::uint64_t bytes = 0;
   for (const BoxPiece& p : split_box(box, static_cast<int>(max_dim_), overlap_)) {

@@ -35,6 +35,8 @@ struct ResidencyStats {
   std::uint64_t budget_bytes = 0;
   std::size_t resident_grids = 0;
   std::uint64_t over_budget_frames = 0; // frames whose own grids alone exceeded the budget
+  std::uint64_t values_uploaded = 0;    // finite cell values read for uploads
+  std::uint64_t values_clamped = 0;     // of those, beyond the image format's range (clamped)
 };
 
 struct GridRefHash {

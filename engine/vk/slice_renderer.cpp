@@ -701,6 +701,8 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   const auto rs = m.residency->stats();
   stats.bytes_uploaded = rs.bytes_uploaded;
   stats.bytes_resident = rs.resident_bytes;
+  stats.values_uploaded = rs.values_uploaded;
+  stats.values_clamped = rs.values_clamped;
   stats.seconds_total = std::chrono::duration<double>(Clock::now() - t_start).count();
   if (stats_out != nullptr) *stats_out = stats;
   return out;

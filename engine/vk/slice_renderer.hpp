@@ -59,6 +59,10 @@ struct SliceRenderStats {
   double seconds_gpu = 0.0;     // geometry + drawing + readback copy (one submission)
   double seconds_total = 0.0;
   std::uint64_t fragments = 0;  // fragment shader invocations (count_fragments only)
+  // Since the renderer was made: finite values uploaded, and those beyond the volume format's
+  // range, clamped to its largest finite value (a warning's worth with half volumes).
+  std::uint64_t values_uploaded = 0;
+  std::uint64_t values_clamped = 0;
 };
 
 class SliceRenderer {

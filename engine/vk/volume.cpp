@@ -3,6 +3,9 @@
 
 #include "core/half.hpp"
 
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -21,13 +24,18 @@ std::vector<std::byte> volume_texels(const amr::Box& grid, std::span<const doubl
                              " of " + std::to_string(grid.num_cells()) + " cells");
   AMRVR_ASSERT(grid.contains(piece) && !piece.empty());
   const std::uint32_t tb = volume_texel_bytes(p);
+  const double limit = p == VolumePrecision::Float16 ? 65504.0 : static_cast<double>(FLT_MAX);
   std::vector<std::byte> out(static_cast<std::size_t>(piece.num_cells()) * tb);
   std::byte* dst = out.data();
   for (int z = piece.lo[2]; z <= piece.hi[2]; ++z)
     for (int y = piece.lo[1]; y <= piece.hi[1]; ++y) {
       const double* row = values.data() + grid.offset({piece.lo[0], y, z});
       for (int i = 0; i < piece.length(0); ++i) {
-        const float f = static_cast<float>(row[i]);
+        // Finite values beyond the format's range are clamped to its largest finite value (never
+        // a silent Inf; GridResidency counts them for a warning); NaN and Inf stay what they are.
+        double v = row[i];
+        if (std::isfinite(v)) v = std::clamp(v, -limit, limit);
+        const float f = static_cast<float>(v);
         if (p == VolumePrecision::Float16) {
           const std::uint16_t h = float_to_half(f);
           std::memcpy(dst, &h, 2);

@@ -18,7 +18,8 @@ enum class VolumePrecision { Float32, Float16 };
 [[nodiscard]] std::uint32_t volume_texel_bytes(VolumePrecision p);
 
 // Texels of `piece` (a box inside `grid`) taken from `values` (the whole grid's cells, x fastest,
-// grid.num_cells() entries), converted to the image format.
+// grid.num_cells() entries), converted to the image format. Finite values beyond the format's
+// range are clamped to its largest finite value (±65504 for float16), never turned into Inf.
 [[nodiscard]] std::vector<std::byte> volume_texels(const amr::Box& grid, std::span<const double> values,
                                                    const amr::Box& piece, VolumePrecision p);
 

@@ -1,6 +1,5 @@
 // Issue 7's hard cases on the Vulkan slicer (lavapipe, validation on), against analytic answers
-// and the CPU renderer. Cases whose fix belongs to the slicer (engine/vk, shaders) and is not in
-// yet are marked doctest::may_fail() with what fails in the message; docs/numerics.md has the fix.
+// and the CPU renderer.
 #include "gpu_fixture.hpp"
 
 #include "amr/memory_source.hpp"
@@ -222,13 +221,10 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 2 (GPU): opacities 0.5 and 1 - 1e-5 per
   check_opacity_on_device(ctx(), {0.5, 1.0 - 1e-5});
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "hard case 2 (GPU): opacities 1e-6 and 1e-4 per reference match CPU slice to 1e-3 relative"
-                  * doctest::may_fail()) {
-  // Fails on lavapipe (measured 0.41 relative at 1e-6, 3.4e-3 at 1e-4) although the same float
-  // expression is within 2.5e-7 in C++ (unit test): slice.frag's log1p_ is Goldberg's
-  // log(u)·x/(u - 1), exact only with a correctly rounded log near 1, and Vulkan allows log an
-  // absolute error of 2^-21 on [0.5, 2]. Fix (slice.frag): for |x| < 2^-7 use the series
-  // x·(1 - x·(1/2 - x·(1/3 - x/4))) for log1p and x·(1 + x·(1/2 + x·(1/6 + x/24))) for expm1.
+TEST_CASE_FIXTURE(GpuFixture, "hard case 2 (GPU): opacities 1e-6 and 1e-4 per reference match CPU slice to 1e-3 relative") {
+  // Failed on lavapipe with Goldberg's log(u)·x/(u - 1) for log1p (0.41 relative at 1e-6): that
+  // is exact only with a correctly rounded log near 1, and Vulkan allows log an absolute error of
+  // 2^-21 on [0.5, 2]. slice.frag now uses series for small arguments.
   check_opacity_on_device(ctx(), {1e-6, 1e-4});
 }
 
@@ -310,11 +306,10 @@ TEST_CASE_FIXTURE(GpuFixture, "hard cases 3-5 (GPU): diagonal and grazing views,
 
 TEST_CASE_FIXTURE(GpuFixture, "hard case 3 (GPU): views exactly along and 1e-6 rad off an axis match CPU slice"
                   * doctest::may_fail()) {
-  // Fails today (measured max abs 0.12 along +x, 0.20 along -z, 0.04 at 1e-6 rad off +y): along
-  // an axis the slice planes lie exactly on cell faces (the domain centre, their reference point,
-  // is a face and the spacing divides the cell edge), so whether a plane samples the cell before or
-  // after a face, and which patch owns it, is decided by rounding, differently in float (GPU) and
-  // double (CPU). Fix in docs/numerics.md: offset the planes by half a finest spacing.
+  // KNOWN FAILURE, not understood yet: max abs 0.12 along +x, 0.20 along -z, 0.04 at 1e-6 rad off
+  // +y against CPU slice on this NaN/Inf-holding data (the oblique views of the case above pass at
+  // 1e-4). Planes lying on cell faces were the suspect, but offsetting them by half a finest cell
+  // left these numbers unchanged, so the cause is elsewhere. docs/numerics.md section 3.
   const auto h = nan_small();
   const auto tree = amrvr::spatial::KdTree::build(h);
   check_views(ctx(), h, tree, hard_views(h, tree, true));
@@ -358,25 +353,32 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 6 (GPU): prob_lo at 1e6 with 1e-3 cells
   CHECK(max_diff <= 1e-4);
 }
 
-TEST_CASE("hard case 8 (GPU upload): float64 data beyond float16 range must not become a silent Inf"
-          * doctest::may_fail()) {
-  // volume_texels (engine/vk/volume.cpp) converts with float_to_half, which turns |v| >= 65520
-  // into ±Inf; slice.frag then discards those fragments: the cells vanish without a word. The fix
-  // (slicer's files): count with render::count_precision_clip before the upload, warn with the
-  // clipped fraction ("--volume-precision half: 12.5 % of density's cells exceed float16's 65504
-  // and are clamped"), and clamp to ±65504 instead of Inf.
+TEST_CASE("hard case 8 (GPU upload): float64 data beyond float16 range is clamped and counted, never Inf") {
+  // volume_texels clamps finite values to ±65504 for float16 images (a bare float_to_half would
+  // turn |v| >= 65520 into ±Inf, which slice.frag discards: cells vanishing without a word);
+  // GridResidency counts them with render::count_precision_clip and `render` warns with the
+  // clipped fraction.
   const amr::Box grid{{0, 0, 0}, {3, 1, 0}};
   const std::vector<double> values = {1.0, 7e4, -1e6, 65504.0, 2.0, 1e300, 0.5, 3.0};
   const auto clip = render::count_precision_clip(values, true);
   CHECK(clip.overflow == 3);
   CHECK(clip.overflow_fraction() == doctest::Approx(3.0 / 8));
   const auto texels = avk::volume_texels(grid, values, grid, avk::VolumePrecision::Float16);
-  int infs = 0;
+  std::vector<float> back(values.size());
   for (std::size_t i = 0; i < values.size(); ++i) {
     std::uint16_t hbits = 0;
     std::memcpy(&hbits, texels.data() + 2 * i, 2);
-    infs += std::isinf(amrvr::half_to_float(hbits)) ? 1 : 0;
+    back[i] = amrvr::half_to_float(hbits);
   }
-  MESSAGE("volume_texels(half) produced " << infs << " Inf texels from finite data");
-  CHECK(infs == 0);
+  CHECK(back[1] == 65504.0f);
+  CHECK(back[2] == -65504.0f);
+  CHECK(back[3] == 65504.0f);
+  CHECK(back[5] == 65504.0f);
+  CHECK(back[6] == 0.5f);
+  // float32 images: 1e300 clamps to FLT_MAX (a plain cast would be undefined behaviour).
+  const auto t32 = avk::volume_texels(grid, values, grid, avk::VolumePrecision::Float32);
+  float f5 = 0.0f;
+  std::memcpy(&f5, t32.data() + 4 * 5, 4);
+  CHECK(f5 == std::numeric_limits<float>::max());
+  CHECK(render::count_precision_clip(values, false).overflow == 1);
 }
