@@ -1,6 +1,7 @@
 // Issue 7's hard cases on the Vulkan slicer (lavapipe, validation on), against analytic answers
 // and the CPU renderer.
 #include "gpu_fixture.hpp"
+#include "support/render_oracles.hpp"
 
 #include "amr/memory_source.hpp"
 #include "amr/validate.hpp"
@@ -22,6 +23,8 @@
 #include <vector>
 
 using amrvr::test::GpuFixture;
+using amrvr::test::flat_tf;
+using amrvr::test::path_length;
 namespace avk = amrvr::vk;
 namespace render = amrvr::render;
 namespace amr = amrvr::amr;
@@ -30,26 +33,6 @@ using render::operator-;
 using render::operator*;
 
 namespace {
-
-// Length of the ray's part inside [lo, hi) for t >= t_min (slab test).
-double path_length(const render::Ray& ray, const amr::Vec3d& lo, const amr::Vec3d& hi) {
-  double t0 = ray.t_min, t1 = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    if (ray.dir[a] == 0.0) {
-      if (ray.origin[a] < lo[a] || ray.origin[a] >= hi[a]) return 0.0;
-      continue;
-    }
-    double ta = (lo[a] - ray.origin[a]) / ray.dir[a], tb = (hi[a] - ray.origin[a]) / ray.dir[a];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  return std::max(0.0, t1 - t0);
-}
-
-render::TransferFunction flat_tf(double alpha) {
-  return render::TransferFunction({{0.0, {0.2, 0.5, 0.9, alpha}}}, 0.0, 10.0, render::TfScale::Linear);
-}
 
 struct AlphaError {
   double max_abs = 0.0;     // over pixels, |A - analytic|

@@ -1,6 +1,6 @@
 // The CPU reference renderer against analytic answers: a constant medium over a multi-level
 // hierarchy, a two-cell hand computation, brute-force column sums, and thread-count invariance.
-#include "test_cpu_render_support.hpp"
+#include "support/render_oracles.hpp"
 
 #include "core/error.hpp"
 #include "gen/presets.hpp"
@@ -14,6 +14,7 @@
 #include <string>
 
 using namespace amrvr;
+using amrvr::test::flat_tf;
 using render::Camera;
 using render::CameraFrame;
 using render::CpuIntegration;
@@ -29,10 +30,6 @@ using render::operator*;
 namespace {
 
 constexpr double constant_value = 1.7;
-
-TransferFunction flat_tf(double alpha) {
-  return TransferFunction({{0.0, {0.2, 0.5, 0.9, alpha}}}, 0.0, 10.0, render::TfScale::Linear);
-}
 
 struct View {
   std::string name;

@@ -1,7 +1,7 @@
 // The renderer's ray walk through kd-tree leaves and patch cells, against brute force: segments
 // tile the ray, every segment lies in the finest grid there, and the order agrees with the
 // kd-tree's own back-to-front traversal.
-#include "test_cpu_render_support.hpp"
+#include "support/render_oracles.hpp"
 
 #include "gen/presets.hpp"
 #include "render/ray_walker.hpp"

@@ -1,7 +1,7 @@
 // Issue 7's numerically hard cases on the CPU renderer and the opacity arithmetic, each against an
 // independent oracle (long double, an analytic path length, a hand-composited ray) with its bound
 // stated next to the check. docs/numerics.md says what each case breaks in a naive renderer.
-#include "test_cpu_render_support.hpp"
+#include "support/render_oracles.hpp"
 
 #include "gen/presets.hpp"
 #include "render/cpu_renderer.hpp"
@@ -20,6 +20,7 @@
 #include <vector>
 
 using namespace amrvr;
+using amrvr::test::flat_tf;
 using render::Camera;
 using render::CameraFrame;
 using render::CpuIntegration;
@@ -33,10 +34,6 @@ using render::operator-;
 using render::operator*;
 
 namespace {
-
-TransferFunction flat_tf(double alpha, double vmin = 0.0, double vmax = 10.0) {
-  return TransferFunction({{0.0, {0.2, 0.5, 0.9, alpha}}}, vmin, vmax, render::TfScale::Linear);
-}
 
 long double ref_opacity(long double a, long double e) { return -std::expm1l(e * std::log1pl(-a)); }
 

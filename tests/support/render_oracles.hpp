@@ -1,9 +1,11 @@
 #pragma once
-// Small hand-built hierarchies with analytic renderings, for the CPU renderer tests.
+// Oracles shared by the CPU and GPU renderer tests: a small hand-built hierarchy, a slab-test path
+// length and brute-force cell lookup independent of the renderers' code, a flat transfer function.
 #include "amr/hierarchy.hpp"
 #include "amr/memory_source.hpp"
 #include "amr/validate.hpp"
 #include "render/camera.hpp"
+#include "render/transfer_function.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -34,6 +36,11 @@ inline amr::Hierarchy multi_level_hierarchy() {
   h.levels = {l0, l1, l2};
   amr::validate(h);
   return h;
+}
+
+// One colour (0.2, 0.5, 0.9) and opacity alpha per reference length over [vmin, vmax].
+inline render::TransferFunction flat_tf(double alpha, double vmin = 0.0, double vmax = 10.0) {
+  return render::TransferFunction({{0.0, {0.2, 0.5, 0.9, alpha}}}, vmin, vmax, render::TfScale::Linear);
 }
 
 // Length of the ray's part inside the box [lo, hi] for t >= ray.t_min (slab test, independent of
