@@ -402,6 +402,7 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
       vk::SliceRendererOptions so;
       so.target = vk::parse_target_format(p.target);
       so.half_volume = p.half;
+      so.float16_remedy = false; // each point measures the target it names
       set_segments(so, p.segments);
       vk::SliceRenderer slicer(*ctx, h, so);
       const auto rf = resolved(p);

@@ -126,7 +126,8 @@ void run_render(const FrameOptions& fo) {
                               .gpu_memory_budget = static_cast<std::uint64_t>(rs.gpu_memory_budget_mib * 1048576.0),
                               .coverage = false,
                               .count_fragments = out.stats,
-                              .max_image_dim = 0});
+                              .max_image_dim = 0,
+                              .float16_remedy = rs.float16_remedy == "auto"});
     vk::SliceRenderStats st;
     render::Image image = slicer.render(tree, rf, &st);
     if (st.values_clamped > 0)
@@ -142,10 +143,16 @@ void run_render(const FrameOptions& fo) {
     std::printf("%s: %dx%d %s/%s/vulkan %s on %s, field %s, max level %d, %d patches drawn (%d skipped), "
                 "%llu slices\n",
                 h.name.c_str(), image.width, image.height, render::to_string(rf.desc.mode),
-                render::to_string(rf.desc.sampling), vk::to_string(target), ctx->device().name.c_str(),
+                render::to_string(rf.desc.sampling), vk::to_string(st.target), ctx->device().name.c_str(),
                 rf.desc.field.c_str(), rf.max_level, st.patches_drawn, st.patches_skipped,
                 static_cast<unsigned long long>(st.slices));
     if (!out.stats) return;
+    if (st.float16_checked)
+      std::printf("stats: float16 check: predicted rgba16f opacity deficit %.2e (%s 2e-3)%s, %.3f s\n",
+                  st.float16_deficit, st.float16_stagnates ? "above" : "within",
+                  st.float16_stagnates ? ": this frame was drawn into rgba32f instead (--float16-remedy off keeps rgba16f)"
+                                       : "",
+                  st.seconds_float16_check);
     std::printf("stats: patches %d drawn, %d skipped (invisible under the transfer function)\n",
                 st.patches_drawn, st.patches_skipped);
     // 0: the device has no pipeline-statistics queries.

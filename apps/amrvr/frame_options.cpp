@@ -43,7 +43,7 @@ struct FrameOptions {
               *o_spc = nullptr, *o_ref = nullptr, *o_background = nullptr, *o_renderer = nullptr,
               *o_target = nullptr, *o_device = nullptr, *o_volume_precision = nullptr,
               *o_budget = nullptr, *o_threads = nullptr, *o_cpu_integration = nullptr,
-              *o_linear_steps = nullptr;
+              *o_linear_steps = nullptr, *o_float16_remedy = nullptr;
 };
 
 namespace {
@@ -233,6 +233,10 @@ void apply_renderer(const FrameOptions& o, render::RendererSettings& r) {
       throw DataError("--linear-steps: expected 1..1024, got " + std::to_string(o.renderer.linear_steps));
     r.linear_steps = o.renderer.linear_steps;
   }
+  if (given(o.o_float16_remedy)) {
+    check_one_of("--float16-remedy", o.renderer.float16_remedy, {"auto", "off"});
+    r.float16_remedy = o.renderer.float16_remedy;
+  }
 }
 
 } // namespace
@@ -295,6 +299,10 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
                              ->capture_default_str();
   o->o_linear_steps = cmd.add_option("--linear-steps", o->renderer.linear_steps, "exact + linear: sub-steps per cell")
                           ->capture_default_str();
+  o->o_float16_remedy = cmd.add_option("--float16-remedy", o->renderer.float16_remedy,
+                                       "auto: an rgba16f dvr frame predicted to stagnate (float16 accumulation off by "
+                                       "more than 2e-3) is drawn into rgba32f, said by --stats; off: never")
+                            ->capture_default_str();
   return o;
 }
 

@@ -198,7 +198,7 @@ TfSpec read_tf(const Reader& t, const std::filesystem::path& base_dir) {
 
 void read_renderer(const Reader& r, RendererSettings& s) {
   r.only({"name", "target", "volume_precision", "gpu_memory_budget_mib", "cpu_integration",
-          "linear_steps", "threads", "device"});
+          "linear_steps", "threads", "device", "float16_remedy"});
   auto one_of = [&](const char* key, std::string& out, std::initializer_list<const char*> values) {
     if (!r.has(key)) return;
     out = r.string(key);
@@ -213,6 +213,7 @@ void read_renderer(const Reader& r, RendererSettings& s) {
   one_of("target", s.target, {"rgba16f", "rgba8", "rgba32f"});
   one_of("volume_precision", s.volume_precision, {"float", "half"});
   one_of("cpu_integration", s.cpu_integration, {"exact", "slice"});
+  one_of("float16_remedy", s.float16_remedy, {"auto", "off"});
   if (r.has("gpu_memory_budget_mib")) {
     s.gpu_memory_budget_mib = r.number("gpu_memory_budget_mib");
     if (!(s.gpu_memory_budget_mib > 0.0))
@@ -409,7 +410,8 @@ std::string scene_to_json(const Scene& s) {
                    {"cpu_integration", r.cpu_integration},
                    {"linear_steps", r.linear_steps},
                    {"threads", r.threads},
-                   {"device", r.device}};
+                   {"device", r.device},
+                   {"float16_remedy", r.float16_remedy}};
   j["effects"] = s.grid_overlay ? Json::array({"grid_overlay"}) : Json::array();
   std::string text;
   pretty(j, 0, text);

@@ -25,7 +25,9 @@
 //     "renderer": {"name": "vulkan"|"cpu", "target": "rgba16f"|"rgba8"|"rgba32f",
 //                  "volume_precision": "float"|"half", "gpu_memory_budget_mib": m,
 //                  "cpu_integration": "exact"|"slice", "linear_steps": n, "threads": t,
-//                  "device": "" | "N" | "name substring"},
+//                  "device": "" | "N" | "name substring",
+//                  "float16_remedy": "auto"|"off"},  auto: an rgba16f dvr frame predicted to
+//                                   stagnate is drawn into rgba32f (docs/numerics.md)
 //     "effects": ["grid_overlay"]   the AMR grid boxes drawn over the image (render/grid_overlay.hpp);
 //                                   any other entry is an error naming it
 //   }
@@ -58,6 +60,7 @@ struct RendererSettings {
   int linear_steps = 8;
   int threads = 0;
   std::string device;                   // Vulkan device: "" the best one, an index or a name part
+  std::string float16_remedy = "auto";  // "auto" or "off" (vk::SliceRendererOptions::float16_remedy)
 };
 
 // Camera parts that follow the data set, filled in by frame_of(): the look-at point (perspective)

@@ -2,6 +2,7 @@
 
 #include "core/error.hpp"
 #include "render/camera.hpp"
+#include "render/stagnation.hpp"
 #include "vk/compute.hpp"
 #include "core/half.hpp"
 #include "vk/raii.hpp"
@@ -89,11 +90,11 @@ void put_int(std::int32_t (&dst)[4], const amr::IntVect& v) {
 
 // A 2D colour attachment that can be copied out.
 struct RenderTarget {
-  RenderTarget(Context& ctx, TargetFormat format, std::uint32_t w, std::uint32_t h)
-      : ctx_(&ctx.impl()), width(w), height(h) {
+  RenderTarget(Context& ctx, TargetFormat fmt, std::uint32_t w, std::uint32_t h)
+      : ctx_(&ctx.impl()), format(fmt), width(w), height(h) {
     const ::vk::ImageCreateInfo ci{{},
                                    ::vk::ImageType::e2D,
-                                   vk_format(format),
+                                   vk_format(fmt),
                                    ::vk::Extent3D{w, h, 1},
                                    1,
                                    1,
@@ -111,7 +112,7 @@ struct RenderTarget {
                                  ::vk::ImageViewCreateInfo{{},
                                                            *image,
                                                            ::vk::ImageViewType::e2D,
-                                                           vk_format(format),
+                                                           vk_format(fmt),
                                                            {},
                                                            {::vk::ImageAspectFlagBits::eColor, 0, 1, 0, 1}});
     ctx_->set_debug_name(*image, "slice render target");
@@ -125,6 +126,7 @@ struct RenderTarget {
   RenderTarget& operator=(const RenderTarget&) = delete;
 
   ContextImpl* ctx_;
+  TargetFormat format;
   std::uint32_t width, height;
   ::vk::raii::Image image{nullptr};
   Allocation allocation;
@@ -175,9 +177,9 @@ struct SliceRenderer::Impl {
     }
   }
 
-  ::vk::Pipeline pipeline(int mode, render::Sampling sampling, bool has_tf, bool tf_log) {
-    const int key = mode * 1000 + (sampling == render::Sampling::Linear ? 100 : 0) + (has_tf ? 10 : 0) +
-                    (tf_log ? 1 : 0);
+  ::vk::Pipeline pipeline(int mode, render::Sampling sampling, bool has_tf, bool tf_log, TargetFormat target_format) {
+    const int key = static_cast<int>(target_format) * 10000 + mode * 1000 + (sampling == render::Sampling::Linear ? 100 : 0) +
+                    (has_tf ? 10 : 0) + (tf_log ? 1 : 0);
     auto it = pipelines.find(key);
     if (it != pipelines.end()) return **it->second;
     auto& ci = ctx.impl();
@@ -216,7 +218,7 @@ struct SliceRenderer::Impl {
     const ::vk::PipelineColorBlendStateCreateInfo blending{{}, VK_FALSE, ::vk::LogicOp::eCopy, blend};
     const std::array<::vk::DynamicState, 2> dyn{::vk::DynamicState::eViewport, ::vk::DynamicState::eScissor};
     const ::vk::PipelineDynamicStateCreateInfo dynamic{{}, dyn};
-    const ::vk::Format color_format = vk_format(opt.target);
+    const ::vk::Format color_format = vk_format(target_format);
     const ::vk::PipelineRenderingCreateInfo rendering{0, color_format};
     ::vk::GraphicsPipelineCreateInfo gp{{}, stages, &vertex_input, &assembly, nullptr, &viewport, &raster,
                                         &multisample, nullptr, &blending, &dynamic, *layout};
@@ -513,13 +515,26 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
                                 BU::eStorageBuffer, MemoryUsage::GpuOnly, "slice vertices");
   Buffer& draw_buf = m.ensure(m.draw_buf, std::max<std::size_t>(1, n_patches) * 16,
                               BU::eStorageBuffer | BU::eIndirectBuffer, MemoryUsage::GpuOnly, "slice draws");
+  // The frame's target: as asked, or rgba32f where rgba16f is predicted to stagnate.
+  TargetFormat target_format = m.opt.target;
+  if (target_format == TargetFormat::Rgba16f && m.opt.float16_remedy && !m.opt.coverage &&
+      desc.mode == render::RenderMode::Dvr && has_tf) {
+    const auto t_check = Clock::now();
+    const auto st = render::predict_frame_float16_stagnation(m.h, tree, frame);
+    stats.float16_checked = true;
+    stats.float16_stagnates = st.stagnates;
+    stats.float16_deficit = st.worst_deficit;
+    stats.seconds_float16_check = std::chrono::duration<double>(Clock::now() - t_check).count();
+    if (st.stagnates) target_format = TargetFormat::Rgba32f;
+  }
+  stats.target = target_format;
   const std::uint32_t w = static_cast<std::uint32_t>(desc.width), hgt = static_cast<std::uint32_t>(desc.height);
-  if (!m.target || m.target->width != w || m.target->height != hgt) {
+  if (!m.target || m.target->width != w || m.target->height != hgt || m.target->format != target_format) {
     m.target.reset();
-    m.target = std::make_unique<RenderTarget>(m.ctx, m.opt.target, w, hgt);
+    m.target = std::make_unique<RenderTarget>(m.ctx, target_format, w, hgt);
   }
   RenderTarget& target = *m.target;
-  const std::uint32_t tb = texel_bytes(m.opt.target);
+  const std::uint32_t tb = texel_bytes(target_format);
   Buffer& readback = m.ensure(m.readback, std::uint64_t{w} * hgt * tb, BU::eTransferDst, MemoryUsage::Readback,
                               "slice readback");
 
@@ -588,7 +603,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
                    : desc.mode == render::RenderMode::Dvr      ? 0
                    : desc.mode == render::RenderMode::Emission ? 1
                                                                : 2;
-  const ::vk::Pipeline pipe = m.pipeline(mode, desc.sampling, has_tf, tf_log);
+  const ::vk::Pipeline pipe = m.pipeline(mode, desc.sampling, has_tf, tf_log, target_format);
 
   const auto t_gpu = Clock::now();
   submit_one_shot(
@@ -687,11 +702,11 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   const std::size_t n = std::size_t{w} * hgt * 4;
   out.rgba.resize(n);
   const std::byte* src = readback.mapped();
-  if (m.opt.target == TargetFormat::Rgba32f) {
+  if (target_format == TargetFormat::Rgba32f) {
     std::vector<float> v(n);
     std::memcpy(v.data(), src, n * 4);
     for (std::size_t i = 0; i < n; ++i) out.rgba[i] = v[i];
-  } else if (m.opt.target == TargetFormat::Rgba16f) {
+  } else if (target_format == TargetFormat::Rgba16f) {
     std::vector<std::uint16_t> v(n);
     std::memcpy(v.data(), src, n * 2);
     for (std::size_t i = 0; i < n; ++i) out.rgba[i] = half_to_float(v[i]);

@@ -46,6 +46,12 @@ struct SliceRendererOptions {
   // Largest grid image edge; 0: the device's maxImageDimension3D. Tests force a small one to
   // exercise split grids (each piece drawn as patch ∩ piece.owned, see slice_renderer.cpp).
   std::uint32_t max_image_dim = 0;
+  // Issue 7, hard case 1: before an rgba16f dvr frame, render::predict_frame_float16_stagnation
+  // (a few sample rays, the TF's largest opacity per patch, float16 rounding toward zero) says
+  // whether the frame's float16 accumulation would miss the exact opacity by more than 2e-3;
+  // such a frame is drawn into rgba32f instead, and SliceRenderStats says so. Off: the target
+  // as asked, always (tests and the Figure 9 demonstration use that).
+  bool float16_remedy = true;
 };
 
 struct SliceRenderStats {
@@ -63,6 +69,13 @@ struct SliceRenderStats {
   // range, clamped to its largest finite value (a warning's worth with half volumes).
   std::uint64_t values_uploaded = 0;
   std::uint64_t values_clamped = 0;
+  // The target this frame was drawn into: options.target, or rgba32f where float16_remedy
+  // predicted that rgba16f would stagnate (float16_checked: the prediction ran).
+  TargetFormat target = TargetFormat::Rgba16f;
+  bool float16_checked = false;
+  bool float16_stagnates = false;
+  double float16_deficit = 0.0; // predicted worst opacity deficit of rgba16f on the sampled rays
+  double seconds_float16_check = 0.0;
 };
 
 class SliceRenderer {

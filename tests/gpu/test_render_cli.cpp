@@ -52,7 +52,9 @@ TEST_CASE("amrvr render: every docs/scenes example with the Vulkan default match
     std::string out;
     REQUIRE(run_amrvr("render --scene " + scene.string() + " --size 64x64 --stats --raw " + vk_npy, &out) == 0);
     CAPTURE(out);
-    CHECK(out.find("/vulkan rgba16f on ") != std::string::npos); // the default renderer
+    // The default renderer and target; rgba32f only where the float16 check said so.
+    const bool remedied = out.find("this frame was drawn into rgba32f instead") != std::string::npos;
+    CHECK(out.find(remedied ? "/vulkan rgba32f on " : "/vulkan rgba16f on ") != std::string::npos);
     CHECK(out.find("stats: slices ") != std::string::npos);
     check_no_validation(out);
     REQUIRE(run_amrvr("render --scene " + scene.string() +

@@ -46,7 +46,7 @@ Diff gpu_vs_cpu(avk::Context& ctx, const amrvr::amr::Hierarchy& h, render::Frame
                 avk::TargetFormat target) {
   const auto rf = render::resolve(fd, h);
   const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
-  avk::SliceRenderer gpu(ctx, h, {.target = target});
+  avk::SliceRenderer gpu(ctx, h, {.target = target, .float16_remedy = false}); // the target as asked
   const render::Image g = gpu.render(tree, rf);
   const auto cpu = render::render_cpu(h, tree, rf.desc, {.threads = 2, .integration = render::CpuIntegration::Slice});
   double peak = 0.0;

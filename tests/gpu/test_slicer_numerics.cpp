@@ -117,12 +117,14 @@ struct AnalyticError {
 
 // Per-pixel opacity of the slicer against 1 - exp(-σL), L the ray's path in the domain, on the
 // every pixel (`planeless` counts those with a plane-less crossing).
+// `remedy`: SliceRendererOptions::float16_remedy (off: the target exactly as asked).
 AnalyticError constant_vs_analytic(avk::Context& ctx, const amr::Hierarchy& h, const render::FrameDescription& fd,
-                                   avk::TargetFormat target) {
+                                   avk::TargetFormat target, bool remedy = false,
+                                   avk::SliceRenderStats* stats = nullptr) {
   const auto rf = render::resolve(fd, h);
   const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
-  avk::SliceRenderer gpu(ctx, h, {.target = target});
-  const render::Image img = gpu.render(tree, rf);
+  avk::SliceRenderer gpu(ctx, h, {.target = target, .float16_remedy = remedy});
+  const render::Image img = gpu.render(tree, rf, stats);
   const double alpha = rf.desc.tf->lookup(amrvr::gen::constant_value)[3];
   REQUIRE(alpha > 0.0);
   const double sigma = -std::log1p(-alpha) / rf.desc.reference_length;
@@ -188,7 +190,7 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: grids split into pieces draw the unsplit 
   }
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opacity (rgba32f 1e-5; rgba16f 1e-2, not 2e-3; rgba8 misses)") {
+TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opacity (rgba32f 1e-5; rgba16f with the float16 remedy 2e-3, raw 1e-2; rgba8 misses)") {
   const auto h = amrvr::gen::make_preset("constant");
   REQUIRE(h.num_levels() == 4);
   const auto c = centre_of(h);
@@ -210,11 +212,14 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opac
     fd.tf = render::TransferFunction::preset("viridis", 0.0, 2.0, render::TfScale::Linear, 0.1);
     CAPTURE(name);
     const auto e16 = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba16f);
+    avk::SliceRenderStats st;
+    const auto e16_auto = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba16f, true, &st);
     const auto e32 = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba32f);
     const auto e8 = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba8);
     MESSAGE(name << ": " << e16.checked << " pixels checked (" << e16.hits << " with opacity > 0.05), "
                  << e16.planeless << " with a plane-less crossing; max |alpha - (1 - exp(-sigma L))|: rgba32f " << e32.max_err
-                 << ", rgba16f " << e16.max_err << ", rgba8 " << e8.max_err);
+                 << ", rgba16f " << e16.max_err << " (with the remedy " << e16_auto.max_err << ", predicted deficit "
+                 << st.float16_deficit << ", drawn into " << std::string(avk::to_string(st.target)) << "), rgba8 " << e8.max_err);
     CHECK(e16.hits > 300);
     CHECK(e16.planeless > 0); // the midpoint samples are exercised
     // The segments tile the path exactly (plane-less crossings by their midpoint sample): float32
@@ -226,6 +231,13 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opac
     // same slices is exact to 1e-6, so the error is the target's, not the segments'. Bounded
     // here so a regression shows; the gap to 2e-3 stands (reported, not hidden).
     CHECK(e16.max_err < 1e-2);
+    // The default (float16_remedy): the engine predicts that rgba16f would miss 2e-3 on this frame
+    // and draws it into rgba32f; then the bound holds. (Round-to-nearest float16 blending, which
+    // Vulkan also allows, would need no remedy here: lavapipe rounds toward zero, see
+    // docs/numerics.md.)
+    CHECK(st.float16_checked);
+    CHECK(st.float16_stagnates == (e16.max_err > 2e-3));
+    CHECK(e16_auto.max_err < 2e-3);
     CHECK(e8.max_err > 2e-3);  // rgba8 measurably misses the bound
     CHECK(e8.max_err > e16.max_err);
   }

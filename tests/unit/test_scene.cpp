@@ -47,7 +47,7 @@ Scene full_scene() {
   s.frame.background = {0.1, 0.2, 0.3};
   s.renderer = {.name = "cpu", .target = "rgba32f", .volume_precision = "half",
                 .gpu_memory_budget_mib = 333.5, .cpu_integration = "slice", .linear_steps = 5,
-                .threads = 3, .device = "llvm"};
+                .threads = 3, .device = "llvm", .float16_remedy = "off"};
   return s;
 }
 
@@ -95,6 +95,7 @@ void check_same(const Scene& a, const Scene& b) {
   CHECK(a.renderer.linear_steps == b.renderer.linear_steps);
   CHECK(a.renderer.threads == b.renderer.threads);
   CHECK(a.renderer.device == b.renderer.device);
+  CHECK(a.renderer.float16_remedy == b.renderer.float16_remedy);
   CHECK(a.grid_overlay == b.grid_overlay);
 }
 
@@ -207,6 +208,7 @@ TEST_CASE("scene: every bad key is an error naming the file and the key path") {
       {"{" + d + R"(, "renderer": {"volume_precision": "double"}})", "renderer.volume_precision"},
       {"{" + d + R"(, "renderer": {"gpu_memory_budget_mib": 0}})", "renderer.gpu_memory_budget_mib: expected a positive"},
       {"{" + d + R"(, "renderer": {"cpu_integration": "fast"}})", "renderer.cpu_integration: expected exact or slice"},
+      {"{" + d + R"(, "renderer": {"float16_remedy": "sometimes"}})", "renderer.float16_remedy: expected auto or off"},
       {"{" + d + R"(, "renderer": {"linear_steps": 0}})", "renderer.linear_steps: expected an integer in 1..1024"},
       {"{" + d + R"(, "renderer": {"threads": 5000}})", "renderer.threads: expected an integer in 0..1024"},
       {"{" + d + R"(, "renderer": {"device": 1}})", "renderer.device: expected a string"},
