@@ -93,6 +93,18 @@ void main() {
     // integration. Crossings with a plane are covered exactly by the plane fragments, so every
     // crossing is counted once.
     if (kSegments == 1) discard; // the classic slicer has no such correction
+    // Most cover fragments lie where the crossing is long: the patch's plane nearest its centre's
+    // depth is then in it and owned, which the full test below would also find (a plane point
+    // inside the patch lies within the crossing; the candidates there extend one plane beyond
+    // it). One plane test instead of the box clip and the candidate loop.
+    {
+      const int step0 = P.planes.w;
+      const float dl0 = fr.forward.w * float(step0);
+      const vec3 mid = 0.5 * (P.world_lo.xyz + P.world_hi.xyz);
+      const float tc0 = plane_t(int(round(dot(mid, fr.forward.xyz) / dl0)) * step0, d0, g);
+      vec3 unused0;
+      if (inside(P.seg_lo.xyz, P.seg_hi.xyz, o, dir, tc0, unused0) && (ortho || tc0 >= 0.0)) discard;
+    }
     float tin = ortho ? -3.0e38 : 0.0;
     float tout = 3.0e38;
     for (int a = 0; a < 3; ++a) {
@@ -132,25 +144,29 @@ void main() {
   // The segment this sample stands for: to the next plane if this patch owns it, else to the
   // patch exit; from the patch entry if this patch does not own the previous plane (the CPU
   // slice integration's rule; deciding "first" and "last" by the same ownership test makes the
-  // segments of all patches tile the ray also where planes lie exactly on patch faces).
-  float tin = ortho ? -3.0e38 : 0.0;
-  float tout = 3.0e38;
-  for (int a = 0; a < 3; ++a) {
-    if (dir[a] != 0.0) {
-      const float t0 = (P.world_lo[a] - o[a]) / dir[a];
-      const float t1 = (P.world_hi[a] - o[a]) / dir[a];
-      tin = max(tin, min(t0, t1));
-      tout = max(min(tout, max(t0, t1)), tin);
-    }
-  }
+  // segments of all patches tile the ray also where planes lie exactly on patch faces). The
+  // patch's entry and exit are only needed at its first and last plane on the ray.
   const int step = P.planes.w;
   const float tprev = plane_t(plane - step, d0, g);
   const float tnext = plane_t(plane + step, d0, g);
   vec3 unused;
   const bool prev_owned = inside(P.seg_lo.xyz, P.seg_hi.xyz, o, dir, tprev, unused) && (ortho || tprev >= 0.0);
   const bool next_owned = inside(P.seg_lo.xyz, P.seg_hi.xyz, o, dir, tnext, unused);
-  const float start = prev_owned ? tk : min(tin, tk);
-  const float end = next_owned ? tnext : max(tout, tk);
+  float start = tk, end = tnext;
+  if (!(prev_owned && next_owned)) {
+    float tin = ortho ? -3.0e38 : 0.0;
+    float tout = 3.0e38;
+    for (int a = 0; a < 3; ++a) {
+      if (dir[a] != 0.0) {
+        const float t0 = (P.world_lo[a] - o[a]) / dir[a];
+        const float t1 = (P.world_hi[a] - o[a]) / dir[a];
+        tin = max(tin, min(t0, t1));
+        tout = max(min(tout, max(t0, t1)), tin);
+      }
+    }
+    start = prev_owned ? tk : min(tin, tk);
+    end = next_owned ? tnext : max(tout, tk);
+  }
   s = max(end - start, 0.0) * length(dir);
   }
   }
