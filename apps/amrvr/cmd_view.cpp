@@ -2,9 +2,12 @@
 // frames of the same offscreen renderer `render` uses (vk::SliceRenderer, or the CPU renderer);
 // the window only presents (vk::Window). Interactivity comes from the paper's §5 multiresolution:
 // a coarser transient level at a reduced resolution while the camera moves, then the still level
-// at full resolution once it rests (view::Refinement). Scripted runs (--camera-path, --frames,
-// --input-script, --screenshot, --frame-times) end by themselves, for tests and benchmarks; the
-// scripted input goes through the same handlers as real GLFW events.
+// at full resolution once it rests (view::Refinement). Data streams in: the window opens on the
+// structure and the finest fully loaded level is drawn while a background thread reads finer ones
+// (view::ProgressiveLoader). `--budget-ms` picks the moving setting from the measured accuracy
+// front (view/transient_budget.hpp). Every frame is made by Viewer::render_frame. Scripted runs
+// (--camera-path, --frames, --input-script, --screenshot, --frame-times) end by themselves, for
+// tests and benchmarks; the scripted input goes through the same handlers as real GLFW events.
 #include "commands.hpp"
 
 #ifdef AMRVR_WITH_VULKAN
@@ -13,6 +16,7 @@
 #include "core/error.hpp"
 #include "io/dataset.hpp"
 #include "io/image.hpp"
+#include "render/budget.hpp"
 #include "render/cpu_renderer.hpp"
 #include "render/grid_overlay.hpp"
 #include "render/scene.hpp"
@@ -20,7 +24,9 @@
 #include "view/camera_controller.hpp"
 #include "view/camera_path.hpp"
 #include "view/input_script.hpp"
+#include "view/progressive_loader.hpp"
 #include "view/refinement.hpp"
+#include "view/transient_budget.hpp"
 #include "vk/context.hpp"
 #include "vk/slice_renderer.hpp"
 #include "vk/window.hpp"
@@ -49,6 +55,7 @@ struct ViewOptions {
   std::string camera_path, input_script, screenshot, frame_times;
   int frames = 0;
   int transient_level = -1;
+  int load_delay_ms = 0; // hidden: a slow disk made deterministic, for tests of streamed loading
   double moving_scale = 0.5;
   double rest_ms = 200.0;
   bool no_vsync = false;
@@ -131,6 +138,14 @@ public:
     if (!o.camera_path.empty()) path_ = view::CameraPath::read(o.camera_path);
     if (!o.input_script.empty()) script_ = view::read_input_script(o.input_script);
     if (o.frames < 0) throw DataError("--frames: expected a number >= 0");
+    if (o.load_delay_ms < 0) throw DataError("--load-delay-ms: expected a number >= 0");
+    const OutputOptions out = output_options(*o.frame);
+    budget_ms_ = out.budget_ms;
+    if (budget_ms_ < 0.0) throw DataError("--budget-ms: expected a positive number of milliseconds");
+    if (budget_ms_ > 0.0) {
+      front_file_ = out.accuracy_front;
+      front_ = render::read_accuracy_front(front_file_); // a missing file is named before any window opens
+    }
     scripted_ = path_.has_value() || !script_.empty() || o.frames > 0;
     // Frame numbers to drive: at least the path's and the script's, then refine and end.
     frames_ = std::max(o.frames, path_ ? path_->last_frame() + 1 : 0);
@@ -180,6 +195,14 @@ public:
     rs.intermediate_stage = o.intermediate;
     refinement_ = std::make_unique<view::Refinement>(rs, h_.finest_level());
 
+    // Streamed loading: from here on every reader of cell data (both renderers) goes through the
+    // loader's store; it starts now, so the data arrives while the window and device come up.
+    loader_ = std::make_unique<view::ProgressiveLoader>(
+        h_, view::LoaderOptions{component_, std::chrono::milliseconds(o.load_delay_ms)});
+    h_.set_source(loader_->source());
+    loader_->start();
+    refinement_->set_available_level(-1);
+
     vk::ContextOptions co;
     co.device = scene_.renderer.device;
     co.validation = o.validation;
@@ -201,9 +224,11 @@ public:
     glfwSetCursorPosCallback(w, [](GLFWwindow* win, double x, double y) { self(win)->on_cursor(x, y); });
     glfwSetScrollCallback(w, [](GLFWwindow* win, double, double dy) { self(win)->on_scroll(dy); });
     glfwSetFramebufferSizeCallback(w, [](GLFWwindow* win, int, int) { self(win)->on_resize(); });
+    apply_budget();
   }
 
   ~Viewer() {
+    if (loader_) loader_->stop();
     renderer_.reset();
     window_.reset();
   }
@@ -218,7 +243,7 @@ public:
     if (!o_.frame_times.empty()) {
       times = std::fopen(o_.frame_times.c_str(), "w");
       if (times == nullptr) throw DataError(o_.frame_times + ": cannot write the frame-time file");
-      std::fprintf(times, "frame,t_s,seconds,stage,level,scale,width,height,patches\n");
+      std::fprintf(times, "frame,t_s,seconds,stage,level,scale,width,height,patches,loaded_level\n");
     }
     const double t_start = now_seconds();
     std::size_t next_event = 0;
@@ -229,6 +254,7 @@ public:
     int last_w = 0, last_h = 0;
     GLFWwindow* w = window_->handle();
     while (!glfwWindowShouldClose(w)) {
+      const bool loading = poll_loader();
       // Scripted runs: frame number k's events and camera are delivered once frame k-1 is drawn.
       if (scripted_ && settled && driven < frames_) {
         for (; next_event < script_.size() && script_[next_event].frame <= driven; ++next_event)
@@ -247,12 +273,15 @@ public:
       const double now = now_seconds();
       const auto req = fw > 0 && fh > 0 ? refinement_->next(now) : std::nullopt; // minimized: skip
       if (!req) {
-        settled = true;
+        // Nothing due: the frame number is done, unless nothing could be drawn yet (level 0 still
+        // loading), so a script's frames are frames that were seen.
+        settled = refinement_->available_level() >= 0;
         if (scripted_ && driven >= frames_ && next_event >= script_.size() && refinement_->at_full_quality()) {
           if (!o_.screenshot.empty()) capture(last_rgba, last_w, last_h);
           break;
         }
-        const double wait = refinement_->wait_seconds(now);
+        double wait = refinement_->wait_seconds(now);
+        if (loading) wait = wait >= 0 ? std::min(wait, 0.05) : 0.05; // look for new levels, update the progress
         if (scripted_) std::this_thread::sleep_for(std::chrono::duration<double>(wait > 0 ? std::min(wait, 0.05) : 0.01));
         else glfwWaitEventsTimeout(wait > 0 ? wait : 0.5);
         continue;
@@ -271,11 +300,18 @@ public:
       last_h = image.height;
       update_title(dt, *req, fw, fh);
       if (times != nullptr)
-        std::fprintf(times, "%d,%.4f,%.4f,%s,%d,%.3f,%d,%d,%d\n", presented - 1, t0 - t_start, dt,
+        std::fprintf(times, "%d,%.4f,%.4f,%s,%d,%.3f,%d,%d,%d,%d\n", presented - 1, t0 - t_start, dt,
                      req->full_quality ? "full" : (req->scale < 1.0 ? "moving" : "refine"), req->max_level,
-                     req->scale, image.width, image.height, last_patches_);
+                     req->scale, image.width, image.height, last_patches_, refinement_->available_level());
     }
     if (times != nullptr) std::fclose(times);
+    // Closing mid-load: the loader stops between grids and is joined before the window goes.
+    const view::LoadProgress p = loader_->progress();
+    loader_->stop();
+    if (!p.done && p.error.empty())
+      std::printf("loading: stopped at %s (%s of 0..%d complete, %lld of %lld grids)\n", p.describe().c_str(),
+                  p.usable_level() < 0 ? "no level" : ("levels 0.." + std::to_string(p.usable_level())).c_str(),
+                  h_.finest_level(), static_cast<long long>(p.grids_loaded), static_cast<long long>(p.grids_total));
     std::printf("view: %d frames presented, %d swapchain builds\n", presented, window_->swapchain_builds());
   }
 
@@ -329,10 +365,17 @@ private:
     return f;
   }
 
+  // The one place a frame is made (the window loop and `S` both come here): the view as it is now
+  // at the request's level and a `req.scale` fraction of `fw`×`fh`. A remote frame source would
+  // replace the body. Levels are at most the loaded ones (the refinement caps its requests).
   render::Image render_frame(const view::RenderRequest& req, int fw, int fh, render::ResolvedFrame* out_rf) {
     const int w = std::max(1, static_cast<int>(std::lround(fw * req.scale)));
     const int h = std::max(1, static_cast<int>(std::lround(fh * req.scale)));
     render::FrameDescription f = current_frame(req.max_level, w, h);
+    if (budget_ && !req.full_quality) { // moving frames: the budget's setting
+      if (budget_->point.renderer == "vulkan") f.samples_per_cell = budget_->point.samples_per_cell; // CPU rows: n/a
+      f.sampling = render::parse_sampling(budget_->point.sampling);
+    }
     if (f.mode == render::RenderMode::Dvr && !f.tf) f.tf = dvr_tf();
     const render::ResolvedFrame rf = render::resolve(f, h_);
     *out_rf = rf;
@@ -363,6 +406,68 @@ private:
                                             tf_lo_, tf_hi_, tf_scale_, opacity_);
   }
 
+  // New levels from the loader: the refinement may draw them; progress goes to stdout per level and
+  // to the title while nothing is drawn. Returns whether loading goes on. A read error ends the
+  // viewer with that message.
+  bool poll_loader() {
+    const view::LoadProgress p = loader_->progress();
+    if (!p.error.empty()) throw DataError(h_.name + ": " + p.error);
+    const int usable = p.usable_level();
+    if (usable != refinement_->available_level()) {
+      refinement_->set_available_level(usable);
+      if (p.done)
+        std::printf("loading: all %d levels loaded (%lld grids, %.1f MiB) in %.2f s\n", p.num_levels,
+                    static_cast<long long>(p.grids_total), static_cast<double>(p.bytes_loaded) / 1048576.0, p.seconds);
+      else
+        std::printf("loading: level %d of 0..%d ready (%lld of %lld grids, %.0f %% of the cells, %.2f s)\n", usable,
+                    h_.finest_level(), static_cast<long long>(p.grids_loaded), static_cast<long long>(p.grids_total),
+                    p.fraction() * 100.0, p.seconds);
+      std::fflush(stdout);
+    }
+    const std::string text = p.done ? std::string() : p.describe();
+    if (text != loading_text_ && (text.empty() || now_seconds() - last_title_ > 0.1)) {
+      loading_text_ = text;
+      set_title();
+      last_title_ = now_seconds();
+    }
+    return !p.done;
+  }
+
+  // The last frame's line (or "structure only" before the first), then the loading progress.
+  void set_title() {
+    std::string title = frame_title_.empty() ? "amrvr view: " + h_.name + " | structure only" : frame_title_;
+    if (!loading_text_.empty()) title += " | " + loading_text_;
+    glfwSetWindowTitle(window_->handle(), title.c_str());
+  }
+
+  // --budget-ms: the moving setting for the current window size and still level.
+  void apply_budget() {
+    if (budget_ms_ <= 0.0) return;
+    int fw = 0, fh = 0;
+    window_->framebuffer_size(fw, fh);
+    if (fw <= 0 || fh <= 0) return; // minimized: keep the last choice
+    view::TransientRequest r;
+    r.renderer = renderer_ ? "vulkan" : "cpu";
+    r.device = renderer_ ? ctx_->device().name : "cpu";
+    r.width = fw;
+    r.height = fh;
+    r.still_level = refinement_->still_level();
+    r.budget_ms = budget_ms_;
+    r.preferred_scale = o_.moving_scale;
+    const auto c = view::choose_transient(front_, r);
+    if (!c)
+      throw DataError(front_file_ + ": no measured point for the " + r.renderer + " renderer on '" + r.device +
+                      "' at or below level " + std::to_string(r.still_level) + " (run `amrvr bench accuracy` on it)");
+    refinement_->set_transient(c->point.max_level, c->scale);
+    const std::string text = view::describe(*c, budget_ms_);
+    if (text != budget_text_) {
+      std::printf("%s\n", text.c_str());
+      std::fflush(stdout);
+      budget_text_ = text;
+    }
+    budget_ = *c;
+  }
+
   void update_title(double dt, const view::RenderRequest& req, int fw, int fh) {
     char title[512];
     std::snprintf(title, sizeof title,
@@ -371,7 +476,8 @@ private:
                   static_cast<int>(std::lround(req.scale * 100)), fw, fh, last_patches_,
                   static_cast<double>(last_resident_) / 1048576.0, render::to_string(mode_),
                   render::to_string(sampling_), renderer_ ? kTargets[target_] : "cpu");
-    glfwSetWindowTitle(window_->handle(), title);
+    frame_title_ = title;
+    set_title();
   }
 
   void settings_changed() { refinement_->changed(now_seconds(), false); }
@@ -404,12 +510,14 @@ private:
       [[fallthrough]];
     case GLFW_KEY_KP_ADD:
       refinement_->set_still_level(refinement_->still_level() + 1);
+      apply_budget();
       std::printf("levels: still %d, transient %d\n", refinement_->still_level(), refinement_->transient_level());
       settings_changed();
       return;
     case GLFW_KEY_MINUS:
     case GLFW_KEY_KP_SUBTRACT:
       refinement_->set_still_level(refinement_->still_level() - 1);
+      apply_budget();
       std::printf("levels: still %d, transient %d\n", refinement_->still_level(), refinement_->transient_level());
       settings_changed();
       return;
@@ -490,7 +598,10 @@ private:
     camera_moved();
   }
 
-  void on_resize() { settings_changed(); }
+  void on_resize() {
+    apply_budget();
+    settings_changed();
+  }
 
   // Scripted events go through the same handlers as GLFW's callbacks.
   void deliver(const view::InputEvent& e) {
@@ -530,7 +641,12 @@ private:
     int fw = 0, fh = 0;
     window_->framebuffer_size(fw, fh);
     if (fw <= 0 || fh <= 0) return;
-    const view::RenderRequest full{refinement_->still_level(), 1.0, true};
+    const int level = std::min(refinement_->still_level(), refinement_->available_level());
+    if (level < 0) {
+      std::printf("nothing to save yet: level 0 is still loading\n");
+      return;
+    }
+    const view::RenderRequest full{level, 1.0, level == refinement_->still_level()};
     render::ResolvedFrame rf;
     const render::Image image = render_frame(full, fw, fh, &rf);
     char name[64];
@@ -577,6 +693,15 @@ private:
 
   std::unique_ptr<view::CameraController> controller_;
   std::unique_ptr<view::Refinement> refinement_;
+  std::unique_ptr<view::ProgressiveLoader> loader_;
+  std::string loading_text_; // "loading level 2/3, 45 %" while loading, for the title
+  double last_title_ = 0.0;
+  std::string frame_title_;  // the last frame's part of the title
+  double budget_ms_ = 0.0;
+  std::string front_file_;
+  std::vector<render::FrontPoint> front_;
+  std::optional<view::TransientChoice> budget_;
+  std::string budget_text_;
   std::unique_ptr<vk::Context> ctx_;
   std::shared_ptr<const vk::ValidationLog> log_;
   std::unique_ptr<vk::Window> window_;
@@ -627,6 +752,11 @@ void add_view_command(CLI::App& app) {
 #ifdef AMRVR_WITH_VULKAN
   auto o = std::make_shared<ViewOptions>();
   o->frame = add_frame_options(*cmd);
+  add_budget_options(*cmd, *o->frame);
+  cmd->get_option("--budget-ms")
+      ->description("frame-time budget while the camera moves: picks the transient level, moving resolution, "
+                    "samples per cell and sampling from the measured front (--accuracy-front); still frames stay "
+                    "full quality");
   cmd->add_option("--transient-level", o->transient_level,
                   "max level while the camera moves (default: two below the still level --max-level)");
   cmd->add_option("--moving-scale", o->moving_scale, "image resolution while moving, fraction of the window")
@@ -643,6 +773,8 @@ void add_view_command(CLI::App& app) {
   cmd->add_option("--screenshot", o->screenshot, "scripted runs: PNG of the final full-quality frame as presented");
   cmd->add_option("--frame-times", o->frame_times, "CSV of every presented frame's time, stage, level, scale, size");
   cmd->add_flag("--no-key-list", o->hidden_help, "do not print the key list at start");
+  // Hidden (no group): a deterministic slow disk for the tests of streamed loading.
+  cmd->add_option("--load-delay-ms", o->load_delay_ms, "wait this long before reading each grid")->group("");
   cmd->callback([o] { run_view(*o); });
 #else
   cmd->callback([] { throw std::runtime_error("amrvr view needs the Vulkan build (configure with -DAMRVR_WITH_VULKAN=ON)"); });

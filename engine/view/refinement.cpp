@@ -20,6 +20,7 @@ Refinement::Refinement(const RefinementSettings& s, int finest_level) : finest_(
   if (s.transient_level > finest_level)
     throw DataError("--transient-level " + std::to_string(s.transient_level) +
                     ": the data set's finest level is " + std::to_string(finest_level));
+  available_ = finest_level;
   moving_scale_ = s.moving_scale;
   rest_seconds_ = s.rest_seconds;
   intermediate_ = s.intermediate_stage;
@@ -40,6 +41,18 @@ void Refinement::set_still_level(int level) {
   stage_ = 0;
 }
 
+void Refinement::set_transient(int level, double moving_scale) {
+  if (!(moving_scale > 0.0 && moving_scale <= 1.0))
+    throw DataError("moving scale: expected a number in (0, 1], got " + std::to_string(moving_scale));
+  transient_auto_ = false;
+  transient_ = std::clamp(level, 0, still_);
+  moving_scale_ = moving_scale;
+  shown_.reset();
+  stage_ = 0;
+}
+
+void Refinement::set_available_level(int level) { available_ = std::clamp(level, -1, finest_); }
+
 void Refinement::changed(double now, bool moving) {
   last_change_ = now;
   dirty_moving_ = moving;
@@ -48,10 +61,11 @@ void Refinement::changed(double now, bool moving) {
 }
 
 RenderRequest Refinement::moving_request() const {
-  return {transient_, moving_scale_, transient_ == still_ && moving_scale_ == 1.0};
+  return {capped(transient_), moving_scale_, transient_ == still_ && moving_scale_ == 1.0 && still_ <= available_};
 }
 
 std::optional<RenderRequest> Refinement::next(double now) const {
+  if (available_ < 0) return std::nullopt; // nothing loaded yet
   const bool resting = !dirty_moving_ || now - last_change_ >= rest_seconds_;
   if (!resting) {
     const RenderRequest r = moving_request();
@@ -59,7 +73,9 @@ std::optional<RenderRequest> Refinement::next(double now) const {
     return r;
   }
   // Refinement stages after the rest: transient level at full resolution, then the still level.
-  const RenderRequest stages[2] = {{transient_, 1.0, transient_ == still_}, {still_, 1.0, true}};
+  const bool still_available = still_ <= available_;
+  const RenderRequest stages[2] = {{capped(transient_), 1.0, transient_ == still_ && still_available},
+                                   {capped(still_), 1.0, still_available}};
   for (int i = stage_; i < 2; ++i) {
     if (shown_ == stages[i]) continue;
     // The transient stage is worth it only when it differs from the final one and from what the

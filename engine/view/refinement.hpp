@@ -4,6 +4,12 @@
 // rested for `rest_seconds` it renders (optionally) the transient level at full resolution, then
 // the "still" level at full resolution, and then nothing until the next change. Stages that would repeat
 // what is already on screen are skipped. Time is passed in, so tests drive it with numbers.
+//
+// While a data set streams in (view/progressive_loader.hpp) only levels up to the "available"
+// level can be drawn: every request is capped there (and is full quality only once the still level
+// is available), so each level that arrives makes the capped request differ from what is on
+// screen and next() asks for it again, until the still level is there.
+#include <algorithm>
 #include <optional>
 
 namespace amrvr::view {
@@ -48,10 +54,19 @@ public:
   [[nodiscard]] double moving_scale() const { return moving_scale_; }
   // Change the levels (keys): clamped to [0, finest]; the transient level never exceeds the still.
   void set_still_level(int level);
+  // The budget (view/transient_budget.hpp) sets the moving setting: the transient level (clamped to
+  // [0, still], and it no longer follows the still level) and the moving scale (0, 1].
+  void set_transient(int level, double moving_scale);
+  // The finest level that can be drawn now (-1: none yet, next() asks for nothing); default and
+  // at most the finest level of the data set.
+  void set_available_level(int level);
+  [[nodiscard]] int available_level() const { return available_; }
 
 private:
   [[nodiscard]] RenderRequest moving_request() const;
+  [[nodiscard]] int capped(int level) const { return std::min(level, available_); }
   int finest_;
+  int available_ = 0;
   int still_ = 0;
   int transient_ = 0;
   bool transient_auto_ = false;

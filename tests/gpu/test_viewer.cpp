@@ -8,12 +8,17 @@
 // `amrvr render --renderer vulkan` of the same view. Both use the same renderer and the same
 // 8-bit conversion, and a same-size blit is an exact copy, so the stated tolerance is tight: every
 // channel within 1/255 (in practice the bytes are identical).
+//
+// Streamed loading is made deterministic with the hidden `--load-delay-ms` (a slow disk): the
+// oracle for "closing mid-load exits cleanly" is the loader's own report (it stopped, levels left
+// unloaded) and the frame-time CSV (no frame used a level that was not loaded yet).
 #include "io/image.hpp"
 #include "support/temp_dir.hpp"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
@@ -149,6 +154,7 @@ TEST_CASE("viewer: a scripted camera path with a resize, screenshot equals `rend
   }
   CHECK(moving >= 3);
   CHECK(last.find(",full,2,1.000,160,120,") != std::string::npos);
+  CHECK(out.find("loading: all 3 levels loaded (51 grids") != std::string::npos); // streamed in full
 
   REQUIRE(test::run_command(std::string(AMRVR_BINARY) +
                                 " render preset:small --renderer vulkan --size 160x120 --eye 2.2,2.0,1.5 "
@@ -163,7 +169,7 @@ TEST_CASE("viewer: a scripted camera path with a resize, screenshot equals `rend
   CHECK(mean <= 0.05);
 }
 
-TEST_CASE("viewer: synthetic mouse and key input changes the view; `C` prints a scene `render` reproduces") {
+TEST_CASE("viewer: synthetic mouse and key input changes the view, `C` prints a scene `render` reproduces") {
   if (!have_xvfb()) {
     MESSAGE("skipped: Xvfb is not installed (apt-get install xvfb)");
     return;
@@ -227,4 +233,119 @@ TEST_CASE("viewer: synthetic mouse and key input changes the view; `C` prints a 
   const auto [max, mean] = difference(moved, ref);
   CHECK(max <= 1);
   CHECK(mean <= 0.05);
+}
+
+namespace {
+
+struct TimeRow {
+  std::string stage;
+  int level = 0, loaded = 0, width = 0, height = 0;
+  double scale = 0;
+};
+
+// frame,t_s,seconds,stage,level,scale,width,height,patches,loaded_level
+std::vector<TimeRow> read_times(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  REQUIRE(line == "frame,t_s,seconds,stage,level,scale,width,height,patches,loaded_level");
+  std::vector<TimeRow> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::vector<std::string> f;
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    REQUIRE(f.size() == 10);
+    rows.push_back({f[3], std::stoi(f[4]), std::stoi(f[9]), std::stoi(f[6]), std::stoi(f[7]), std::stod(f[5])});
+  }
+  return rows;
+}
+
+} // namespace
+
+TEST_CASE("viewer: streamed loading shows coarse levels first, escape mid-load stops the loader and exits 0") {
+  if (!have_xvfb()) {
+    MESSAGE("skipped: Xvfb is not installed (apt-get install xvfb)");
+    return;
+  }
+  Xvfb x;
+  test::TempDir dir("amrvr-viewer-load");
+  // 300 ms before each of preset:small's 51 grids (8 + 8 + 35): level 0 after 2.4 s, everything
+  // after 15.3 s. Escape comes at frame 3, once frames are drawn from level 0.
+  write_file(dir / "input.txt", "1 drag left 20 40 50 60\n3 key escape\n");
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string out;
+  const int rc = test::run_command(view_command(x, "--size 96x64 --load-delay-ms 300 --frames 6 --input-script " +
+                                                       (dir / "input.txt").string() + " --frame-times " +
+                                                       (dir / "times.csv").string()),
+                                   &out);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  INFO(out);
+  REQUIRE(rc == 0);
+  CHECK(out.find("validation") == std::string::npos);
+  CHECK(out.find("loading: level 0 of 0..2 ready (8 of 51 grids") != std::string::npos);
+  CHECK(out.find("loading: stopped at loading level 2/3") != std::string::npos);
+  CHECK(out.find("all 3 levels loaded") == std::string::npos);
+  // Promptly: well before the load would have ended (the loader's delay is interrupted, not
+  // waited out).
+  MESSAGE("the viewer ran " << seconds << " s; the whole load takes 15.3 s");
+  CHECK(seconds < 15.3);
+  const auto rows = read_times(dir / "times.csv");
+  REQUIRE(!rows.empty());
+  for (const TimeRow& r : rows) {
+    CHECK(r.level <= r.loaded); // never a level that is still streaming
+    CHECK(r.loaded < 2);
+    CHECK(r.stage != "full");
+  }
+}
+
+TEST_CASE("viewer: --budget-ms picks the moving setting from the front, a missing front is named") {
+  if (!have_xvfb()) {
+    MESSAGE("skipped: Xvfb is not installed (apt-get install xvfb)");
+    return;
+  }
+  test::TempDir dir("amrvr-viewer-budget");
+  std::string out;
+  const std::string missing = (dir / "no-such-front.csv").string();
+  {
+    Xvfb x;
+    CHECK(test::run_command(view_command(x, "--frames 1 --budget-ms 50 --accuracy-front " + missing), &out) != 0);
+    CHECK(out.find(missing) != std::string::npos);
+  }
+  // CPU-renderer rows measured at 64x64 (4096 px). The 128x96 window at the default moving scale
+  // 0.5 is 64x48 = 3072 px: level 1 takes 40 * 3072/4096 = 30 ms and fits 50 ms, level 2 (750 ms)
+  // does not; at the next scale up (91x68 px) level 1 would take 60 ms. So moving frames are level
+  // 1 at 50 % (without the budget they would be level 0, two below the still level); the still
+  // frame stays level 2 at full size.
+  write_file(dir / "front.csv",
+             "group,renderer,device,samples_per_cell,target,sampling,max_level,size,volume_precision,segments,frame_ms,"
+             "gpu_ms,slices,rmse_vs_level,max_abs_vs_level,psnr_vs_level,rmse_vs_full,max_abs_vs_full,psnr_vs_full,pareto\n"
+             "x,cpu,cpu,0,-,nearest,0,64,float32,-,1,0,0,0,0,0,0.1,0,0,1\n"
+             "x,cpu,cpu,0,-,nearest,1,64,float32,-,40,0,0,0,0,0,0.01,0,0,1\n"
+             "x,cpu,cpu,0,-,nearest,2,64,float32,-,1000,0,0,0,0,0,0,0,0,1\n");
+  write_file(dir / "path.json", R"({"format_version": 1, "keyframes": [
+      {"frame": 0, "eye": [2.5, -1.5, 1.8], "center": [0.5, 0.5, 0.5]},
+      {"frame": 2, "eye": [2.2, 2.0, 1.5], "center": [0.5, 0.5, 0.5]}]})");
+  Xvfb x;
+  const int rc = test::run_command(
+      view_command(x, "--renderer cpu --size 128x96 --budget-ms 50 --accuracy-front " + (dir / "front.csv").string() +
+                          " --camera-path " + (dir / "path.json").string() + " --frame-times " +
+                          (dir / "times.csv").string()),
+      &out);
+  INFO(out);
+  REQUIRE(rc == 0);
+  CHECK(out.find("budget 50 ms while moving: level 1, 50 % resolution") != std::string::npos);
+  const auto rows = read_times(dir / "times.csv");
+  int moving = 0;
+  for (const TimeRow& r : rows)
+    if (r.stage == "moving") {
+      ++moving;
+      CHECK(r.level == 1);
+      CHECK(r.width == 64);
+      CHECK(r.height == 48);
+    }
+  CHECK(moving >= 2);
+  REQUIRE(!rows.empty());
+  CHECK(rows.back().stage == "full");
+  CHECK(rows.back().level == 2);
+  CHECK(rows.back().width == 128);
 }

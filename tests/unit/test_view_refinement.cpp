@@ -43,7 +43,7 @@ TEST_CASE("refinement: moving -> transient level at reduced resolution, rest -> 
   CHECK_FALSE(r.next(11.0).has_value());
 }
 
-TEST_CASE("refinement: a key press (not moving) refines at once; equal stages are skipped") {
+TEST_CASE("refinement: a key press (not moving) refines at once, equal stages are skipped") {
   view::RefinementSettings s;
   s.still_level = 1;
   s.transient_level = 1;
@@ -88,4 +88,50 @@ TEST_CASE("refinement: without the intermediate stage a rest goes straight to fu
   CHECK(*r.next(1.0) == RenderRequest{0, 0.5, false});
   r.rendered(*r.next(1.0));
   CHECK(*r.next(1.5) == RenderRequest{2, 1.0, true});
+}
+
+TEST_CASE("refinement: while levels stream in, requests are capped at the loaded level, full quality at the still") {
+  view::RefinementSettings s;
+  s.still_level = 2;
+  s.transient_level = 0;
+  view::Refinement r(s, 2);
+  r.set_available_level(-1); // structure only
+  CHECK_FALSE(r.next(0.0).has_value());
+  r.set_available_level(0);
+  CHECK(*r.next(0.0) == RenderRequest{0, 1.0, false});
+  r.rendered(*r.next(0.0));
+  CHECK_FALSE(r.at_full_quality());
+  CHECK_FALSE(r.next(0.1).has_value()); // nothing new until a level arrives
+  r.set_available_level(1);
+  CHECK(*r.next(0.2) == RenderRequest{1, 1.0, false});
+  r.rendered(*r.next(0.2));
+  // Moving meanwhile: the transient level (0) is loaded, the moving frame is not capped.
+  r.changed(0.3);
+  CHECK(*r.next(0.3) == RenderRequest{0, 0.5, false});
+  r.rendered(*r.next(0.3));
+  CHECK(*r.next(0.6) == RenderRequest{1, 1.0, false}); // rest: the finest loaded level
+  r.rendered(*r.next(0.6));
+  r.set_available_level(2);
+  CHECK(*r.next(0.7) == RenderRequest{2, 1.0, true});
+  r.rendered(*r.next(0.7));
+  CHECK(r.at_full_quality());
+  CHECK_FALSE(r.next(0.8).has_value());
+  r.set_available_level(9);
+  CHECK(r.available_level() == 2);
+}
+
+TEST_CASE("refinement: the budget's transient setting") {
+  view::Refinement r({}, 3);
+  r.set_transient(2, 0.7);
+  CHECK(r.transient_level() == 2);
+  CHECK(r.moving_scale() == 0.7);
+  r.rendered(*r.next(0.0));
+  r.changed(1.0);
+  CHECK(*r.next(1.0) == RenderRequest{2, 0.7, false});
+  r.set_transient(9, 1.0);
+  CHECK(r.transient_level() == 3); // never finer than the still level
+  r.set_still_level(1);
+  CHECK(r.transient_level() == 1); // no longer follows the still level automatically: just clamped
+  CHECK_THROWS_AS(r.set_transient(0, 0.0), DataError);
+  CHECK_THROWS_AS(r.set_transient(0, 1.5), DataError);
 }
