@@ -5,6 +5,14 @@ include(doctest)
 # entry per test case, labelled so `ctest -L unit` runs what needs no GPU.
 function(amrvr_add_test name)
   cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  # doctest_discover_tests splits test names at ';' (CMake's list separator): such a case turns
+  # into CTest entries that run nothing and pass. Refuse it here.
+  foreach(src IN LISTS T_SOURCES)
+    file(STRINGS ${src} bad REGEX "TEST_CASE[A-Z_]*\\([^\"]*\"[^\"]*;")
+    if(bad)
+      message(FATAL_ERROR "${src}: a TEST_CASE name contains ';', which CTest cannot run: ${bad}")
+    endif()
+  endforeach()
   add_executable(${name} main.cpp ${T_SOURCES})
   target_link_libraries(${name} PRIVATE amrvr::engine doctest::doctest amrvr::warnings ${T_LIBS})
   target_compile_definitions(${name} PRIVATE

@@ -136,7 +136,7 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): deep constant medium within 2e
   CHECK(raw_worst > 2e-3); // rgba16f alone fails the case somewhere: the remedy is needed
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): rgba16f stagnates where predicted; the remedy (rgba32f) passes") {
+TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): rgba16f stagnates where predicted, the remedy (rgba32f) passes") {
   // One grid, 16 cells deep, 256 slices per cell: slices of a ~ 1.2e-4 stall an rgba16f target
   // long before the exact opacity (~0.39) is reached. The predictor, fed the centre ray's slice
   // runs, must say "stagnates", the rgba16f centre pixel must fall short of the rgba32f one by

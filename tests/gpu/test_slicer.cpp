@@ -113,7 +113,7 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: small dvr nearest matches CPU slice (rgba
   CHECK(d8.max_abs < 0.1);
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: bubble (max level 1) dvr nearest matches CPU slice (rgba32f 1e-4; rgba16f bounded 2e-2)") {
+TEST_CASE_FIXTURE(GpuFixture, "slicer: bubble (max level 1) dvr nearest matches CPU slice (rgba32f 1e-4, rgba16f bounded 2e-2)") {
   const auto h = amrvr::gen::make_preset("bubble");
   auto fd = small_frame(96, 96);
   fd.max_level = 1;

@@ -190,7 +190,7 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: grids split into pieces draw the unsplit 
   }
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opacity (rgba32f 1e-5; rgba16f with the float16 remedy 2e-3, raw 1e-2; rgba8 misses)") {
+TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opacity (rgba32f 1e-5, rgba16f with the float16 remedy 2e-3, raw 1e-2, rgba8 misses)") {
   const auto h = amrvr::gen::make_preset("constant");
   REQUIRE(h.num_levels() == 4);
   const auto c = centre_of(h);

@@ -307,7 +307,7 @@ TEST_CASE("CPU render: linear sampling reproduces a linear field inside a single
   CHECK(r.image.rgba[0] == doctest::Approx(want).epsilon(1e-12));
 }
 
-TEST_CASE("CPU render: NaN cells are transparent and counted; bad settings throw DataError") {
+TEST_CASE("CPU render: NaN cells are transparent and counted, bad settings throw DataError") {
   amr::Hierarchy h = test::multi_level_hierarchy();
   amr::fill_from_function(h, [](int, const amr::Vec3d& p) {
     return p[0] > 0.5 ? std::numeric_limits<double>::quiet_NaN() : 1.0;
@@ -391,7 +391,7 @@ TEST_CASE("CPU render: the constant preset (4 levels, many grids) is analytic fr
   }
 }
 
-TEST_CASE("CPU render: display conversion composites over the background; raw fields are normalized") {
+TEST_CASE("CPU render: display conversion composites over the background, raw fields are normalized") {
   render::Image img;
   img.width = 3;
   img.height = 1;
