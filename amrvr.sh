@@ -10,7 +10,7 @@ cd "$(dirname "$0")"
 
 PACKAGES=(cmake g++ pkg-config libvulkan-dev mesa-vulkan-drivers glslang-tools libglm-dev
   libglfw3-dev libzmq3-dev cppzmq-dev doctest-dev vulkan-validationlayers libpng-dev
-  nlohmann-json3-dev libcli11-dev python3-yt xvfb)
+  nlohmann-json3-dev libcli11-dev python3-yt xvfb libjpeg62-turbo-dev)
 FUZZ_PACKAGES=(clang libclang-rt-14-dev)
 JOBS=${AMRVR_JOBS:-$(nproc)}
 
@@ -64,7 +64,10 @@ test)
   configure_and_build build
   (cd build && ctest --output-on-failure -j "$JOBS")
   # Memory errors fail CI, not users: every non-GPU test (unit, cluster) again under ASan and UBSan.
-  configure_and_build build-asan -DAMRVR_SANITIZE=ON -DAMRVR_WITH_VULKAN=OFF
+  # -O1 -g1: GCC compiles instrumented code at -O3 three to five times slower (scene.cpp 62 s
+  # against 19 s), and ASan's reports need only line tables.
+  configure_and_build build-asan -DAMRVR_SANITIZE=ON -DAMRVR_WITH_VULKAN=OFF \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1"
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --output-on-failure -j "$JOBS")
   ;;
@@ -74,7 +77,7 @@ fuzz)
     cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release -DAMRVR_FUZZ=ON -DAMRVR_WITH_VULKAN=OFF \
       -DAMRVR_BUILD_TESTS=OFF -DCMAKE_CXX_COMPILER=clang++ >/dev/null
   fi
-  cmake --build build-fuzz -j "$JOBS" --target fuzz_header fuzz_cell_h fuzz_fab fuzz_protocol
+  cmake --build build-fuzz -j "$JOBS" --target fuzz_header fuzz_cell_h fuzz_fab fuzz_protocol fuzz_remote_protocol
   seconds=${2:-60}
   for f in build-fuzz/fuzz/fuzz_*; do
     name=$(basename "$f")

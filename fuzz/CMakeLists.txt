@@ -13,7 +13,7 @@ set(amrvr_fuzz_parser_sources
   ${PROJECT_SOURCE_DIR}/engine/io/plotfile_header.cpp
   ${PROJECT_SOURCE_DIR}/engine/io/plotfile_cell_h.cpp)
 
-foreach(name fuzz_header fuzz_cell_h fuzz_fab fuzz_protocol)
+foreach(name fuzz_header fuzz_cell_h fuzz_fab fuzz_protocol fuzz_remote_protocol)
   add_executable(${name} ${name}.cpp ${amrvr_fuzz_parser_sources})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/engine)
   target_compile_options(${name} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
@@ -25,3 +25,7 @@ endforeach()
 target_sources(fuzz_protocol PRIVATE ${PROJECT_SOURCE_DIR}/cluster/protocol.cpp
                ${PROJECT_SOURCE_DIR}/cluster/partial_image.cpp)
 target_include_directories(fuzz_protocol PRIVATE ${PROJECT_SOURCE_DIR})
+# fuzz_remote_protocol: the remote viewer codec (issue 6, remote frames).
+target_sources(fuzz_remote_protocol PRIVATE ${PROJECT_SOURCE_DIR}/cluster/remote_protocol.cpp
+               ${PROJECT_SOURCE_DIR}/cluster/protocol.cpp)
+target_include_directories(fuzz_remote_protocol PRIVATE ${PROJECT_SOURCE_DIR})

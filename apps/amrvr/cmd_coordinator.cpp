@@ -1,11 +1,14 @@
 // amrvr coordinator --listen ENDPOINT [--nodes N] DATASET [frame options]: waits for N render
 // nodes (`amrvr node --connect ...`), renders the frame on them and writes --out/--raw like
-// `amrvr render`. Also the home of what `cluster` and `bench cluster` share (cluster_cli.hpp).
+// `amrvr render`. With --serve ENDPOINT it then serves frames of DATASET to remote viewers
+// (cluster/remote_server.hpp) until SIGINT/SIGTERM. Also the home of what `cluster` and
+// `bench cluster` share (cluster_cli.hpp).
 #include "cluster_cli.hpp"
 #include "commands.hpp"
 
 #include "cluster/keys.hpp"
 #include "cluster/local_nodes.hpp"
+#include "cluster/remote_server.hpp"
 #include "core/error.hpp"
 #include "io/image.hpp"
 
@@ -18,8 +21,8 @@ void add_session_options(CLI::App& cmd, SessionCli& o) {
   cmd.add_option("--decomposition", o.decomposition, "cost-range or domain-block")
       ->capture_default_str();
   cmd.add_option("--compositing", o.compositing,
-                 "gather, tree, swap (binary swap) or radix-k (tree/swap/radix-k run their "
-                 "schedules at the coordinator)")
+                 "gather, tree, swap (binary swap) or radix-k (tree/swap/radix-k composite "
+                 "between the nodes over their peer sockets)")
       ->capture_default_str();
   cmd.add_option("--frame-timeout", o.frame_timeout_s, "seconds a frame may take before the "
                                                        "missing nodes are reported")
@@ -103,6 +106,11 @@ void render_and_write(cluster::Session& session, const FrameOptions& frame,
               "%zu pixel bytes gathered%s\n",
               rep.seconds_prepare, rep.seconds_nodes, rep.seconds_composite, rep.seconds_total,
               rep.bytes_gathered, rep.reassigned > 0 ? " (parts reassigned)" : "");
+  if (rep.compositing != "gather")
+    std::printf("between nodes (%s): %zu pixel bytes, exchange %.3f s on the slowest node, %d final pieces\n",
+                rep.compositing.c_str(), rep.bytes_exchange, rep.seconds_exchange, rep.final_pieces);
+  for (const auto& r : rep.retries)
+    std::printf("rerun: %s\n", r.c_str());
   if (out.stats)
     for (std::size_t i = 0; i < rep.part_seconds.size(); ++i)
       std::printf("  part %zu: %.3f s, %zu bytes\n", i, rep.part_seconds[i], rep.part_bytes[i]);
@@ -116,13 +124,48 @@ struct CoordinatorCli {
   double wait_s = 120.0;
   SessionCli session;
   CurveCli curve;
+  std::string serve;     // remote viewers' endpoint; empty: render one frame and exit
+  int jpeg_quality = 80; // moving frames' JPEG quality when the viewer leaves it to the server
 };
+
+// Serves remote viewers until a stop signal: between frames the node socket is tended (heartbeats,
+// joins, deaths), so nodes stay alive while no viewer asks for anything.
+void serve_viewers(const CoordinatorCli& o, const FrameOptions& frame, zmq::context_t& ctx,
+                   cluster::Coordinator& coordinator, cluster::Session& session,
+                   const cluster::TransportOptions& t, const std::atomic<bool>& stop) {
+  cluster::RemoteServerOptions ro;
+  ro.curve = t.curve; // the Coordinator's ZAP handler (same context) applies the --allow list
+  ro.dataset = scene_from_command_line(frame).dataset;
+  ro.default_jpeg_quality = o.jpeg_quality;
+  const bool stats = output_options(frame).stats;
+  cluster::RemoteServer server(ctx, o.serve, cluster::session_renderer(session), ro);
+  std::fprintf(stderr, "amrvr coordinator: serving %s to viewers on %s%s\n", ro.dataset.c_str(),
+               server.endpoint().c_str(), t.curve ? " (CURVE)" : "");
+  std::uint64_t frames = 0;
+  while (!stop) {
+    (void)coordinator.poll(std::chrono::milliseconds{0});
+    if (server.poll(std::chrono::milliseconds{50}) && stats && server.stats().frames != frames) {
+      frames = server.stats().frames;
+      std::fprintf(stderr, "amrvr coordinator: %llu frames served, %llu requests superseded\n",
+                   static_cast<unsigned long long>(frames),
+                   static_cast<unsigned long long>(server.stats().superseded));
+    }
+  }
+}
 
 void run_coordinator(const CoordinatorCli& o, const FrameOptions& frame) {
   if (o.nodes < 1) throw DataError("--nodes: expected at least 1");
   const cluster::SessionOptions so = session_options(o.session);
   cluster::TransportOptions t;
   apply_coordinator_curve(o.curve, o.listen, t);
+  if (!o.serve.empty()) {
+    if (!t.curve && !cluster::is_loopback(o.serve))
+      throw DataError("--serve " + o.serve +
+                      ": not a loopback endpoint; other interfaces need CURVE (--curve-key "
+                      "FILE.key, from amrvr keygen; viewers' public keys go in the --allow file)");
+    if (!(o.jpeg_quality >= 1 && o.jpeg_quality <= 100))
+      throw DataError("--jpeg-quality " + std::to_string(o.jpeg_quality) + ": expected 1..100");
+  }
   const std::atomic<bool>& stop = cluster::install_stop_signals();
   zmq::context_t ctx;
   cluster::Coordinator coordinator(ctx, o.listen, t);
@@ -134,18 +177,31 @@ void run_coordinator(const CoordinatorCli& o, const FrameOptions& frame) {
     throw std::runtime_error(stop ? "interrupted" : "only " + std::to_string(session.live_nodes()) + " of " +
                                                       std::to_string(o.nodes) + " nodes joined within " +
                                                       std::to_string(o.wait_s) + " s");
-  render_and_write(session, frame, so);
+  if (o.serve.empty()) {
+    render_and_write(session, frame, so);
+    return;
+  }
+  const OutputOptions out = output_options(frame);
+  if (!out.out.empty() || !out.raw.empty()) render_and_write(session, frame, so);
+  serve_viewers(o, frame, ctx, coordinator, session, t, stop);
 }
 
 } // namespace
 
 void add_coordinator_command(CLI::App& app) {
   auto o = std::make_shared<CoordinatorCli>();
-  auto* cmd = app.add_subcommand("coordinator", "Render one frame on render nodes that connect to ENDPOINT");
+  auto* cmd = app.add_subcommand("coordinator", "Render one frame on render nodes that connect to "
+                                                "ENDPOINT, or serve frames to remote viewers (--serve)");
   cmd->add_option("--listen", o->listen, "ZeroMQ endpoint to bind (tcp://HOST:PORT; non-loopback needs --curve-key)")
       ->capture_default_str();
   cmd->add_option("--nodes", o->nodes, "render nodes to wait for")->capture_default_str();
   cmd->add_option("--wait", o->wait_s, "seconds to wait for the nodes")->capture_default_str();
+  cmd->add_option("--serve", o->serve,
+                  "serve frames of DATASET to `amrvr view --remote` on this ZeroMQ endpoint until "
+                  "Ctrl-C (JPEG while the camera moves, PNG at rest; non-loopback needs --curve-key)");
+  cmd->add_option("--jpeg-quality", o->jpeg_quality,
+                  "--serve: JPEG quality (1..100) of moving frames, unless the viewer asks for one")
+      ->capture_default_str();
   add_session_options(*cmd, o->session);
   add_coordinator_curve_options(*cmd, o->curve);
   auto frame = add_frame_options(*cmd);

@@ -11,7 +11,10 @@
 #include "commands.hpp"
 
 #ifdef AMRVR_WITH_VULKAN
+#include "cluster_cli.hpp"
 #include "frame_options.hpp"
+
+#include "cluster/remote_client.hpp"
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
@@ -38,6 +41,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <thread>
 #endif
@@ -56,6 +60,10 @@ struct ViewOptions {
   int frames = 0;
   int transient_level = -1;
   int load_delay_ms = 0; // hidden: a slow disk made deterministic, for tests of streamed loading
+  std::string remote;    // --remote ENDPOINT: frames from `amrvr coordinator --serve`
+  int jpeg_quality = 0;  // moving remote frames; 0: the server's default
+  double remote_timeout_s = 30.0;
+  CurveCli curve;
   double moving_scale = 0.5;
   double rest_ms = 200.0;
   bool no_vsync = false;
@@ -197,11 +205,31 @@ public:
 
     // Streamed loading: from here on every reader of cell data (both renderers) goes through the
     // loader's store; it starts now, so the data arrives while the window and device come up.
-    loader_ = std::make_unique<view::ProgressiveLoader>(
-        h_, view::LoaderOptions{component_, std::chrono::milliseconds(o.load_delay_ms)});
-    h_.set_source(loader_->source());
-    loader_->start();
-    refinement_->set_available_level(-1);
+    if (o.remote.empty()) {
+      loader_ = std::make_unique<view::ProgressiveLoader>(
+          h_, view::LoaderOptions{component_, std::chrono::milliseconds(o.load_delay_ms)});
+      h_.set_source(loader_->source());
+      loader_->start();
+      refinement_->set_available_level(-1);
+    } else {
+      // Remote: the cluster holds the cell data; here only the structure (domain, levels) is used.
+      if (scene_.renderer.name != "vulkan")
+        throw DataError("view --remote: the coordinator renders with its Vulkan nodes; --renderer cpu is local only");
+      if (scene_.tf && !scene_.tf->file.empty())
+        throw DataError("view --remote: transfer-function files stay local; use a TF preset (--tf NAME) or a scene "
+                        "with inline \"points\"");
+      cluster::RemoteClientOptions ro;
+      ro.jpeg_quality = o.jpeg_quality;
+      ro.timeout = std::chrono::milliseconds(static_cast<long long>(o.remote_timeout_s * 1000.0));
+      cluster::TransportOptions t;
+      apply_node_curve(o.curve, t);
+      if (!t.curve && !cluster::is_loopback(o.remote))
+        throw DataError("--remote " + o.remote +
+                        ": not a loopback endpoint; other interfaces need CURVE (--curve-key and --server-key)");
+      ro.curve = t.curve;
+      remote_ = std::make_unique<cluster::RemoteClient>(o.remote, ro);
+      refinement_->set_available_level(h_.finest_level());
+    }
 
     vk::ContextOptions co;
     co.device = scene_.renderer.device;
@@ -229,6 +257,7 @@ public:
 
   ~Viewer() {
     if (loader_) loader_->stop();
+    remote_.reset();
     renderer_.reset();
     window_.reset();
   }
@@ -289,7 +318,7 @@ public:
       const double t0 = now_seconds();
       render::ResolvedFrame rf;
       const render::Image image = render_frame(*req, fw, fh, &rf);
-      auto rgba = render::to_display_rgba8(image, !rf.desc.tf.has_value(), rf.desc.background);
+      auto rgba = display_of(image, rf);
       if (!window_->present(rgba.data(), image.width, image.height)) continue;
       const double dt = now_seconds() - t0;
       refinement_->rendered(*req);
@@ -305,10 +334,14 @@ public:
                      req->scale, image.width, image.height, last_patches_, refinement_->available_level());
     }
     if (times != nullptr) std::fclose(times);
+    if (remote_)
+      std::printf("remote: %llu requests sent to %s, %llu superseded before sending\n",
+                  static_cast<unsigned long long>(remote_->requests_sent()), remote_->endpoint().c_str(),
+                  static_cast<unsigned long long>(remote_->requests_superseded()));
     // Closing mid-load: the loader stops between grids and is joined before the window goes.
-    const view::LoadProgress p = loader_->progress();
-    loader_->stop();
-    if (!p.done && p.error.empty())
+    const view::LoadProgress p = loader_ ? loader_->progress() : view::LoadProgress{};
+    if (loader_) loader_->stop();
+    if (loader_ && !p.done && p.error.empty())
       std::printf("loading: stopped at %s (%s of 0..%d complete, %lld of %lld grids)\n", p.describe().c_str(),
                   p.usable_level() < 0 ? "no level" : ("levels 0.." + std::to_string(p.usable_level())).c_str(),
                   h_.finest_level(), static_cast<long long>(p.grids_loaded), static_cast<long long>(p.grids_total));
@@ -341,7 +374,7 @@ private:
   }
 
   void make_renderer() {
-    if (scene_.renderer.name != "vulkan") return;
+    if (scene_.renderer.name != "vulkan" || remote_) return;
     renderer_.reset();
     ctx_->wait_idle();
     renderer_ = std::make_unique<vk::SliceRenderer>(
@@ -379,6 +412,7 @@ private:
     if (f.mode == render::RenderMode::Dvr && !f.tf) f.tf = dvr_tf();
     const render::ResolvedFrame rf = render::resolve(f, h_);
     *out_rf = rf;
+    if (remote_) return remote_frame(f, !req.full_quality);
     const spatial::KdTree& tree = trees_.tree(rf.max_level);
     render::Image image;
     if (renderer_) {
@@ -400,6 +434,63 @@ private:
     return image;
   }
 
+  // The view as a scene the coordinator can render: this frame, the TF as its preset spec (or
+  // the scene's inline one), no local-only settings.
+  render::Scene scene_of(const render::FrameDescription& f) const {
+    render::Scene s = scene_;
+    s.frame = f;
+    s.frame.tf.reset();
+    s.camera_from_data = {};
+    s.renderer.target = kTargets[target_];
+    s.grid_overlay = false;
+    if (preset_ >= 0) {
+      render::TfSpec spec;
+      spec.preset = render::TransferFunction::preset_names()[static_cast<std::size_t>(preset_)];
+      spec.range = std::array<double, 2>{tf_lo_, tf_hi_};
+      spec.scale = tf_scale_;
+      spec.opacity = opacity_;
+      s.tf = spec;
+    }
+    return s;
+  }
+
+  // --remote: asks the coordinator for this view (JPEG while moving, PNG at rest) and waits for
+  // that frame; cameras that changed meanwhile were never sent (one request in flight). The
+  // frame arrives for display (RGBA8 over the background): kept in remote_display_ for
+  // display_of, and returned as an opaque image of the same pixels.
+  render::Image remote_frame(const render::FrameDescription& f, bool moving) {
+    const std::uint64_t id = remote_->request(scene_of(f), moving);
+    for (;;) {
+      auto fr = remote_->poll(std::chrono::milliseconds(50));
+      if (!fr || fr->request_id < id) {
+        glfwPollEvents(); // the window stays responsive while the cluster renders
+        if (glfwWindowShouldClose(window_->handle())) throw std::runtime_error("view: closed while waiting for a remote frame");
+        continue;
+      }
+      if (fr->width != f.width || fr->height != f.height)
+        throw std::runtime_error("--remote " + remote_->endpoint() + ": frame of " + std::to_string(fr->width) + "x" +
+                                 std::to_string(fr->height) + " for a request of " + std::to_string(f.width) + "x" +
+                                 std::to_string(f.height));
+      render::Image image;
+      image.width = fr->width;
+      image.height = fr->height;
+      image.rgba.resize(fr->rgba.size());
+      for (std::size_t i = 0; i < fr->rgba.size(); ++i) image.rgba[i] = fr->rgba[i] / 255.0;
+      remote_display_ = std::move(fr->rgba);
+      last_patches_ = 0;
+      last_resident_ = 0;
+      last_remote_ = *fr;
+      last_remote_.rgba.clear();
+      return image;
+    }
+  }
+
+  // What the window shows for a frame of render_frame.
+  std::vector<std::uint8_t> display_of(const render::Image& image, const render::ResolvedFrame& rf) {
+    if (remote_) return std::move(remote_display_);
+    return render::to_display_rgba8(image, !rf.desc.tf.has_value(), rf.desc.background);
+  }
+
   render::TransferFunction dvr_tf() const {
     const auto& names = render::TransferFunction::preset_names();
     return render::TransferFunction::preset(names[static_cast<std::size_t>(std::max(preset_, 0)) % names.size()],
@@ -410,6 +501,7 @@ private:
   // to the title while nothing is drawn. Returns whether loading goes on. A read error ends the
   // viewer with that message.
   bool poll_loader() {
+    if (!loader_) return false; // --remote: the data stays on the cluster
     const view::LoadProgress p = loader_->progress();
     if (!p.error.empty()) throw DataError(h_.name + ": " + p.error);
     const int usable = p.usable_level();
@@ -475,7 +567,15 @@ private:
                   h_.name.c_str(), dt * 1000.0, req.max_level, h_.finest_level(), req.full_quality ? " (full)" : "",
                   static_cast<int>(std::lround(req.scale * 100)), fw, fh, last_patches_,
                   static_cast<double>(last_resident_) / 1048576.0, render::to_string(mode_),
-                  render::to_string(sampling_), renderer_ ? kTargets[target_] : "cpu");
+                  render::to_string(sampling_), renderer_ ? kTargets[target_] : (remote_ ? "remote" : "cpu"));
+    if (remote_) {
+      char more[160];
+      std::snprintf(more, sizeof more, " | %s %zu KiB, render %.0f ms, round trip %.0f ms",
+                    last_remote_.encoding == cluster::remote::Encoding::Jpeg ? "JPEG" : "PNG",
+                    last_remote_.encoded_bytes / 1024, last_remote_.render_seconds * 1000.0,
+                    last_remote_.round_trip_seconds * 1000.0);
+      std::strncat(title, more, sizeof title - std::strlen(title) - 1);
+    }
     frame_title_ = title;
     set_title();
   }
@@ -651,8 +751,7 @@ private:
     const render::Image image = render_frame(full, fw, fh, &rf);
     char name[64];
     std::snprintf(name, sizeof name, "view_%03d.png", ++shots_);
-    io::write_png(name, image.width, image.height,
-                  render::to_display_rgba8(image, !rf.desc.tf.has_value(), rf.desc.background));
+    io::write_png(name, image.width, image.height, display_of(image, rf));
     std::printf("wrote %s (%dx%d, still level %d)\n", name, image.width, image.height, rf.max_level);
     std::fflush(stdout);
   }
@@ -706,6 +805,9 @@ private:
   std::shared_ptr<const vk::ValidationLog> log_;
   std::unique_ptr<vk::Window> window_;
   std::unique_ptr<vk::SliceRenderer> renderer_;
+  std::unique_ptr<cluster::RemoteClient> remote_;
+  std::vector<std::uint8_t> remote_display_;
+  cluster::RemoteFrame last_remote_;
 
   render::RenderMode mode_ = render::RenderMode::Dvr;
   render::Sampling sampling_ = render::Sampling::Nearest;
@@ -773,6 +875,14 @@ void add_view_command(CLI::App& app) {
   cmd->add_option("--screenshot", o->screenshot, "scripted runs: PNG of the final full-quality frame as presented");
   cmd->add_option("--frame-times", o->frame_times, "CSV of every presented frame's time, stage, level, scale, size");
   cmd->add_flag("--no-key-list", o->hidden_help, "do not print the key list at start");
+  cmd->add_option("--remote", o->remote,
+                  "thin client: frames from `amrvr coordinator --serve ENDPOINT` (JPEG while moving, PNG at rest); "
+                  "the data set argument only gives the structure the camera works in");
+  cmd->add_option("--jpeg-quality", o->jpeg_quality, "--remote: JPEG quality 1..100 of moving frames (0: the server's)")
+      ->check(CLI::Range(0, 100));
+  cmd->add_option("--remote-timeout", o->remote_timeout_s, "--remote: seconds without an answer before the server counts as gone")
+      ->capture_default_str();
+  add_node_curve_options(*cmd, o->curve);
   // Hidden (no group): a deterministic slow disk for the tests of streamed loading.
   cmd->add_option("--load-delay-ms", o->load_delay_ms, "wait this long before reading each grid")->group("");
   cmd->callback([o] { run_view(*o); });

@@ -1,0 +1,276 @@
+#include "cluster/remote_server.hpp"
+
+#include "cluster/session.hpp"
+#include "io/jpeg.hpp"
+#include "io/png_memory.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <iostream>
+
+namespace amrvr::cluster {
+namespace {
+
+// Parts beyond this are drained and dropped (decode then reports the wrong frame count), so a
+// flood of parts cannot exhaust memory: routing id + 4 frames + slack.
+constexpr std::size_t kMaxParts = 8;
+
+bool recv_parts(zmq::socket_t& s, std::vector<std::string>& parts) {
+  zmq::message_t msg;
+  if (!s.recv(msg, zmq::recv_flags::dontwait)) return false;
+  parts.clear();
+  for (;;) {
+    if (parts.size() < kMaxParts) parts.emplace_back(msg.to_string());
+    if (!msg.more()) return true;
+    if (!s.recv(msg, zmq::recv_flags::none)) return true;
+  }
+}
+
+std::uint64_t micros(Clock::duration d) {
+  return static_cast<std::uint64_t>(
+      std::max<std::int64_t>(0, std::chrono::duration_cast<std::chrono::microseconds>(d).count()));
+}
+
+std::string printable_id(const std::string& id) {
+  return printable(id);
+}
+
+} // namespace
+
+RemoteRenderFn session_renderer(Session& session) {
+  return [&session](const render::Scene& scene) {
+    if (scene.renderer.name != "vulkan")
+      throw DataError("renderer.name: the cluster's nodes draw with \"vulkan\", got \"" +
+                      scene.renderer.name + "\"");
+    FrameReport rep;
+    RenderedImage out;
+    out.image = session.render(scene, &rep);
+    out.has_tf = rep.has_tf;
+    return out;
+  };
+}
+
+RemoteRenderFn image_renderer(std::function<render::Image(const render::Scene&)> f) {
+  return [f = std::move(f)](const render::Scene& scene) {
+    RenderedImage out;
+    out.image = f(scene);
+    out.has_tf = scene.tf.has_value() || scene.frame.tf.has_value() ||
+                 scene.frame.mode == render::RenderMode::Dvr;
+    return out;
+  };
+}
+
+render::Scene scene_of_request(const remote::Request& r, const std::string& dataset) {
+  const std::string origin = "viewer request " + std::to_string(r.request_id);
+  // No base folder: relative paths stay relative to the server's working directory, and the data
+  // set is replaced below anyway when the server pins one.
+  render::Scene s = render::scene_from_json(r.scene, origin);
+  if (s.tf && !s.tf->file.empty())
+    throw DataError(origin + ": transfer_function.file: a viewer cannot name files on the server; "
+                             "send the transfer function inline (\"points\")");
+  if (!dataset.empty()) s.dataset = dataset;
+  s.frame.width = static_cast<int>(r.width);
+  s.frame.height = static_cast<int>(r.height);
+  return s;
+}
+
+RemoteServer::RemoteServer(zmq::context_t& ctx, const std::string& endpoint, RemoteRenderFn render,
+                           RemoteServerOptions options)
+    : render_(std::move(render)), options_(std::move(options)) {
+  AMRVR_ASSERT(render_ != nullptr);
+  AMRVR_ASSERT(options_.default_jpeg_quality >= 1 && options_.default_jpeg_quality <= 100);
+  socket_ = zmq::socket_t(ctx, zmq::socket_type::router);
+  socket_.set(zmq::sockopt::linger, 0);
+  // A request is a header and a scene: bound every inbound part by the scene limit plus slack.
+  socket_.set(zmq::sockopt::maxmsgsize,
+              static_cast<std::int64_t>(options_.limits.max_scene_bytes) + 4096);
+  socket_.set(zmq::sockopt::sndhwm, std::max(1, options_.send_hwm));
+  if (options_.curve) {
+    const CurveSettings& c = *options_.curve;
+    if (c.public_key.size() != 40 || c.secret_key.size() != 40)
+      throw std::runtime_error("remote server CURVE: expected 40-character Z85 keys");
+    socket_.set(zmq::sockopt::curve_server, true);
+    socket_.set(zmq::sockopt::curve_publickey, c.public_key);
+    socket_.set(zmq::sockopt::curve_secretkey, c.secret_key);
+    socket_.set(zmq::sockopt::zap_domain, "amrvr");
+  }
+  try {
+    socket_.bind(endpoint);
+  } catch (const zmq::error_t& e) {
+    throw std::runtime_error("remote server: cannot bind " + endpoint + ": " + e.what());
+  }
+  endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
+}
+
+RemoteServer::~RemoteServer() = default;
+
+void RemoteServer::log(const std::string& line) const {
+  if (options_.log)
+    options_.log(line);
+  else
+    std::cerr << "amrvr coordinator (viewers): " << line << '\n';
+}
+
+void RemoteServer::send(const std::string& client, const remote::Message& m) {
+  const Frames frames = remote::encode(m, options_.limits);
+  // dontwait everywhere: a full pipe (a viewer not reading) or a vanished viewer drops the
+  // message; nothing waits for a viewer.
+  if (!socket_.send(zmq::buffer(client), zmq::send_flags::sndmore | zmq::send_flags::dontwait))
+    return;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const auto more = i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none;
+    (void)socket_.send(zmq::buffer(frames[i]), more | zmq::send_flags::dontwait);
+  }
+}
+
+void RemoteServer::handle(std::vector<std::string> parts) {
+  if (parts.empty()) return;
+  const std::string id = std::move(parts.front());
+  const Frames frames(std::make_move_iterator(parts.begin() + 1),
+                      std::make_move_iterator(parts.end()));
+  const auto now = Clock::now();
+  remote::Message m;
+  try {
+    m = remote::decode(frames, options_.limits);
+  } catch (const ProtocolError& e) {
+    ++stats_.rejected;
+    log("rejected a message from viewer " + printable_id(id) + ": " + e.what());
+    // Never answer what looks like an ERROR: two peers of different versions would bounce
+    // ERRORs forever.
+    const bool looks_like_error =
+        frames.size() >= 2 && frames[1].size() == 1 &&
+        static_cast<std::uint8_t>(frames[1][0]) == static_cast<std::uint8_t>(remote::Command::Error);
+    if (!looks_like_error) send(id, remote::error_reply(e));
+    return;
+  }
+  switch (remote::command_of(m)) {
+  case remote::Command::Request: {
+    Client& c = clients_[id];
+    c.last_seen = now;
+    auto& r = std::get<remote::Request>(m);
+    if (c.pending) {
+      ++c.superseded;
+      ++stats_.superseded;
+    }
+    c.pending = std::move(r);
+    c.arrived = now;
+    return;
+  }
+  case remote::Command::Heartbeat:
+    clients_[id].last_seen = now;
+    send(id, remote::Heartbeat{});
+    return;
+  case remote::Command::Bye:
+    clients_.erase(id);
+    return;
+  case remote::Command::Error:
+    log("viewer " + printable_id(id) + " reported: " + std::get<remote::Error>(m).message);
+    return;
+  case remote::Command::Frame:
+    ++stats_.rejected;
+    send(id, remote::Error{remote::ErrorCode::Unexpected, 0, "FRAME sent to the server"});
+    return;
+  }
+}
+
+void RemoteServer::drain() {
+  std::vector<std::string> parts;
+  // Bounded: a flooding viewer cannot keep the server from rendering.
+  for (int i = 0; i < 10000 && recv_parts(socket_, parts); ++i)
+    handle(std::move(parts));
+  const auto now = Clock::now();
+  for (auto it = clients_.begin(); it != clients_.end();) {
+    if (!it->second.pending && now - it->second.last_seen >= options_.client_expiry)
+      it = clients_.erase(it);
+    else
+      ++it;
+  }
+}
+
+bool RemoteServer::render_one() {
+  auto next = clients_.end();
+  for (auto it = clients_.begin(); it != clients_.end(); ++it)
+    if (it->second.pending && (next == clients_.end() || it->second.arrived < next->second.arrived))
+      next = it;
+  if (next == clients_.end()) return false;
+  const std::string id = next->first;
+  Client& c = next->second;
+  const remote::Request req = std::move(*c.pending);
+  c.pending.reset();
+  const auto start = Clock::now();
+  const std::uint64_t queued_us = micros(start - c.arrived);
+  const std::uint32_t superseded = c.superseded;
+  c.superseded = 0;
+
+  remote::Frame frame;
+  try {
+    const render::Scene scene = scene_of_request(req, options_.dataset);
+    const RenderedImage r = render_(scene);
+    AMRVR_ASSERT(r.image.width == scene.frame.width && r.image.height == scene.frame.height);
+    const auto rendered = Clock::now();
+    const std::vector<std::uint8_t> rgba =
+        render::to_display_rgba8(r.image, !r.has_tf, scene.frame.background);
+    // Display pixels are opaque (composited over the background): send RGB.
+    std::vector<std::uint8_t> rgb(rgba.size() / 4 * 3);
+    for (std::size_t p = 0, q = 0; p < rgba.size(); p += 4, q += 3) {
+      rgb[q] = rgba[p];
+      rgb[q + 1] = rgba[p + 1];
+      rgb[q + 2] = rgba[p + 2];
+    }
+    frame.request_id = req.request_id;
+    frame.width = req.width;
+    frame.height = req.height;
+    frame.superseded = superseded;
+    if (req.moving) {
+      frame.encoding = remote::Encoding::Jpeg;
+      const int q = req.jpeg_quality != 0 ? req.jpeg_quality : options_.default_jpeg_quality;
+      frame.image = io::encode_jpeg(r.image.width, r.image.height, 3, rgb, q);
+    } else {
+      frame.encoding = remote::Encoding::Png;
+      frame.image = io::encode_png(r.image.width, r.image.height, 3, rgb,
+                                   options_.png_compression_level);
+    }
+    frame.render_us = micros(rendered - start);
+    frame.encode_us = micros(Clock::now() - rendered);
+    frame.queued_us = queued_us;
+  } catch (const DataError& e) {
+    ++stats_.failed;
+    log("viewer " + printable_id(id) + " request " + std::to_string(req.request_id) + ": " + e.what());
+    send(id, remote::Error{remote::ErrorCode::BadRequest, req.request_id, e.what()});
+    return true;
+  } catch (const std::exception& e) {
+    ++stats_.failed;
+    log("viewer " + printable_id(id) + " request " + std::to_string(req.request_id) +
+        ": render failed: " + e.what());
+    send(id, remote::Error{remote::ErrorCode::RenderFailed, req.request_id, e.what()});
+    return true;
+  }
+  if (frame.image.size() > options_.limits.max_image_bytes) {
+    ++stats_.failed;
+    send(id, remote::Error{remote::ErrorCode::RenderFailed, req.request_id,
+                           "encoded frame of " + std::to_string(frame.image.size()) +
+                               " bytes exceeds the limit"});
+    return true;
+  }
+  ++stats_.frames;
+  send(id, frame);
+  return true;
+}
+
+bool RemoteServer::poll(std::chrono::milliseconds timeout) {
+  drain();
+  const bool any_pending = std::any_of(clients_.begin(), clients_.end(),
+                                       [](const auto& kv) { return kv.second.pending.has_value(); });
+  if (!any_pending && timeout.count() > 0) {
+    zmq_pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
+    try {
+      (void)zmq::poll(items, 1, timeout);
+    } catch (const zmq::error_t& e) {
+      if (e.num() != EINTR) throw;
+    }
+    drain();
+  }
+  return render_one();
+}
+
+} // namespace amrvr::cluster
