@@ -42,11 +42,13 @@ Diff compare(const render::Image& a, const render::Image& b) {
   return d;
 }
 
+// `remedy` off: the target exactly as asked; on: the default renderer (rgba16f frames predicted
+// to stagnate go to rgba32f).
 Diff gpu_vs_cpu(avk::Context& ctx, const amrvr::amr::Hierarchy& h, render::FrameDescription fd,
-                avk::TargetFormat target) {
+                avk::TargetFormat target, bool remedy = false) {
   const auto rf = render::resolve(fd, h);
   const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
-  avk::SliceRenderer gpu(ctx, h, {.target = target, .float16_remedy = false}); // the target as asked
+  avk::SliceRenderer gpu(ctx, h, {.target = target, .float16_remedy = remedy});
   const render::Image g = gpu.render(tree, rf);
   const auto cpu = render::render_cpu(h, tree, rf.desc, {.threads = 2, .integration = render::CpuIntegration::Slice});
   double peak = 0.0;
@@ -113,7 +115,7 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: small dvr nearest matches CPU slice (rgba
   CHECK(d8.max_abs < 0.1);
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: bubble (max level 1) dvr nearest matches CPU slice (rgba32f 1e-4, rgba16f bounded 2e-2)") {
+TEST_CASE_FIXTURE(GpuFixture, "slicer: bubble (max level 1) dvr nearest matches CPU slice (rgba32f 1e-4, default rgba16f 5e-3, raw rgba16f bounded 2e-2)") {
   const auto h = amrvr::gen::make_preset("bubble");
   auto fd = small_frame(96, 96);
   fd.max_level = 1;
@@ -122,6 +124,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: bubble (max level 1) dvr nearest matches 
   // opaque bubble round away more than issue 4's 5e-3 (which `small` meets); bounded here so a
   // regression shows, the gap is reported.
   CHECK(gpu_vs_cpu(ctx(), h, fd, avk::TargetFormat::Rgba16f).max_abs < 2e-2);
+  // The default renderer predicts that and draws the frame into rgba32f: issue 4's 5e-3 holds.
+  CHECK(gpu_vs_cpu(ctx(), h, fd, avk::TargetFormat::Rgba16f, true).max_abs < 5e-3);
 }
 
 TEST_CASE_FIXTURE(GpuFixture, "slicer: small in every mode and sampling matches CPU slice in rgba32f") {
