@@ -54,6 +54,7 @@ void radix_k(Schedule& s, const std::vector<int>& active, std::span<const int> f
     for (std::size_t a = 1; a < m; ++a)
       gather.transfers.push_back({active[a], active[0], owned[a]});
     s.rounds.push_back(std::move(gather));
+    s.ends_with_gather = true;
   }
 }
 
@@ -191,7 +192,12 @@ PartialImage piece_to_send(const PartialImage& mine, const Transfer& t) {
 
 PartialImage step(int rank, const Round& round, const PartialImage& mine,
                   std::vector<std::pair<int, PartialImage>> received, BlendOp op) {
-  received.emplace_back(rank, crop(mine, round.keep[static_cast<std::size_t>(rank)]));
+  return combine(rank, round.keep[static_cast<std::size_t>(rank)], mine, std::move(received), op);
+}
+
+PartialImage combine(int rank, const Rect& keep, const PartialImage& mine,
+                     std::vector<std::pair<int, PartialImage>> received, BlendOp op) {
+  received.emplace_back(rank, crop(mine, keep));
   std::stable_sort(received.begin(), received.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<PartialImage> ordered;
@@ -199,6 +205,42 @@ PartialImage step(int rank, const Round& round, const PartialImage& mine,
   for (auto& r : received)
     ordered.push_back(std::move(r.second));
   return composite(ordered, op);
+}
+
+Schedule exchange_schedule(Strategy strategy, int ranks, const Rect& region) {
+  Schedule s = make_schedule(strategy, ranks, region);
+  if (s.ends_with_gather) {
+    s.rounds.pop_back();
+    s.ends_with_gather = false;
+  }
+  return s;
+}
+
+Rect final_region(const Schedule& s, int rank) {
+  if (s.rounds.empty()) return rank == 0 ? s.region : Rect{};
+  return s.rounds.back().keep[static_cast<std::size_t>(rank)];
+}
+
+ExchangePlan plan_for(const Schedule& s, int rank, BlendOp op, PixelFormat format,
+                      std::vector<PeerAddress> peers, std::uint32_t deadline_ms) {
+  AMRVR_ASSERT(rank >= 0 && rank < s.ranks && peers.size() == static_cast<std::size_t>(s.ranks));
+  ExchangePlan p;
+  p.rank = static_cast<std::uint32_t>(rank);
+  p.ranks = static_cast<std::uint32_t>(s.ranks);
+  p.op = op;
+  p.format = format;
+  p.deadline_ms = deadline_ms;
+  p.peers = std::move(peers);
+  for (const auto& round : s.rounds) {
+    PlanRound r;
+    r.keep = round.keep[static_cast<std::size_t>(rank)];
+    for (const auto& t : round.transfers) {
+      if (t.from == rank) r.sends.push_back({static_cast<std::uint32_t>(t.to), t.region});
+      if (t.to == rank) r.receives.push_back(static_cast<std::uint32_t>(t.from));
+    }
+    p.rounds.push_back(std::move(r));
+  }
+  return p;
 }
 
 std::size_t Simulation::total_bytes() const {

@@ -12,11 +12,7 @@
 
 namespace amrvr::cluster {
 
-enum class BlendOp {
-  Over, // premultiplied front-over-back; order matters
-  Add,  // emission: a sum, any order
-  Max,  // maximum intensity projection, any order
-};
+// BlendOp (Over, Add, Max) is in protocol.hpp: exchange plans carry it.
 [[nodiscard]] constexpr bool order_matters(BlendOp op) {
   return op == BlendOp::Over;
 }
@@ -49,6 +45,7 @@ struct Schedule {
   int ranks = 1;
   Rect region;               // the screen region being composited
   std::vector<Round> rounds; // after the last, rank 0 holds the whole image
+  bool ends_with_gather = false; // the last round gathers owned regions at rank 0 (swap, radix-k)
 };
 
 // Factors of n, each <= max_k where possible (a prime above max_k stays one factor: direct send).
@@ -63,6 +60,19 @@ struct Schedule {
 [[nodiscard]] PartialImage piece_to_send(const PartialImage& mine, const Transfer& t);
 [[nodiscard]] PartialImage step(int rank, const Round& round, const PartialImage& mine,
                                 std::vector<std::pair<int, PartialImage>> received, BlendOp op);
+// The same with the rank's kept region given directly (a node knows only its own plan).
+[[nodiscard]] PartialImage combine(int rank, const Rect& keep, const PartialImage& mine,
+                                   std::vector<std::pair<int, PartialImage>> received, BlendOp op);
+
+// Between nodes (session.cpp, serve()): the schedule without the final gather of swap and
+// radix-k, because each node then returns the region it owns straight to the coordinator, which
+// assembles the disjoint pieces; the tree ends with the whole image at rank 0 anyway.
+[[nodiscard]] Schedule exchange_schedule(Strategy s, int ranks, const Rect& region);
+// What `rank` holds after the schedule's last round (the region of its final piece).
+[[nodiscard]] Rect final_region(const Schedule& s, int rank);
+// Rank `rank`'s rounds of the schedule as its WORK carries them.
+[[nodiscard]] ExchangePlan plan_for(const Schedule& s, int rank, BlendOp op, PixelFormat format,
+                                    std::vector<PeerAddress> peers, std::uint32_t deadline_ms);
 
 struct RoundStats {
   std::size_t messages = 0;

@@ -13,13 +13,16 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <optional>
 #include <variant>
 #include <vector>
 
 namespace amrvr::cluster {
 
 inline constexpr std::string_view kProtocolId = "AMRVR";
-inline constexpr std::uint16_t kProtocolVersion = 1;
+// 2: HELLO names the node's peer endpoint and key, WORK may carry an exchange plan, RESULT
+// carries the node's timings and peer traffic, PIECE (node to node) is new.
+inline constexpr std::uint16_t kProtocolVersion = 2;
 
 // One ZeroMQ message part per element; bytes, not text.
 using Frames = std::vector<std::string>;
@@ -31,6 +34,7 @@ enum class Command : std::uint8_t {
   Result = 4,    // node -> coordinator: the partial image of a frame
   Error = 5,     // either way: your message was rejected, and why
   Bye = 6,       // either way: orderly goodbye
+  Piece = 7,     // node -> node: an image piece of one exchange round (compositing)
 };
 [[nodiscard]] std::string_view to_string(Command c);
 
@@ -39,7 +43,9 @@ struct Limits {
   std::uint32_t max_patches = 1u << 20;
   std::uint32_t max_image_dim = 16384;      // per axis of a partial image
   std::uint32_t max_blob_bytes = 16u << 20; // camera/settings blob of a WORK message
-  std::uint32_t max_text_bytes = 4096;      // node name, error message
+  std::uint32_t max_text_bytes = 4096;      // node name, error message, endpoint, key
+  std::uint32_t max_ranks = 4096;           // ranks of an exchange plan
+  std::uint32_t max_rounds = 64;            // rounds of an exchange plan
 };
 
 // A screen rectangle in pixels; w or h == 0 is an empty image.
@@ -69,19 +75,60 @@ enum class ErrorCode : std::uint8_t {
   Internal = 5,        // the receiver failed while handling a valid message
 };
 
+// How two images combine (compositor.hpp): on the wire in exchange plans.
+enum class BlendOp : std::uint8_t {
+  Over = 1, // premultiplied front-over-back; order matters
+  Add = 2,  // emission: a sum, any order
+  Max = 3,  // maximum intensity projection, any order
+};
+
 struct Hello {
-  std::uint32_t device = 0; // GPU index on the node's machine
-  std::string name;         // for logs and reports: host:pid or similar
+  std::uint32_t device = 0;    // GPU index on the node's machine
+  std::string name;            // for logs and reports: host:pid or similar
+  std::string peer_endpoint;   // where other nodes send this node image pieces ("" = none)
+  std::string peer_public_key; // CURVE: the Z85 public key of the peer socket ("" = plain)
   friend bool operator==(const Hello&, const Hello&) = default;
 };
 struct Heartbeat {
   friend bool operator==(const Heartbeat&, const Heartbeat&) = default;
+};
+
+// One rank's part of a compositing schedule (compositor.hpp), sent with its WORK: after
+// rendering, per round, the node sends crop(its image, region) to each `sends` rank, waits for
+// one PIECE from each `receives` rank, and composites them with crop(its image, keep) in rank
+// order. After the last round it returns its image as the RESULT (empty where it keeps nothing).
+struct PeerAddress {
+  std::string endpoint;
+  std::string public_key; // "" = plain TCP (loopback)
+  friend bool operator==(const PeerAddress&, const PeerAddress&) = default;
+};
+struct PlanSend {
+  std::uint32_t to = 0;
+  Rect region;
+  friend bool operator==(const PlanSend&, const PlanSend&) = default;
+};
+struct PlanRound {
+  Rect keep;
+  std::vector<PlanSend> sends;
+  std::vector<std::uint32_t> receives; // source ranks
+  friend bool operator==(const PlanRound&, const PlanRound&) = default;
+};
+struct ExchangePlan {
+  std::uint32_t rank = 0;
+  std::uint32_t ranks = 1;
+  BlendOp op = BlendOp::Over;
+  PixelFormat format = PixelFormat::Rgba16F; // of the pieces
+  std::uint32_t deadline_ms = 60000;         // for the whole exchange, from the WORK's arrival
+  std::vector<PeerAddress> peers;            // per rank (this rank's own entry too)
+  std::vector<PlanRound> rounds;
+  friend bool operator==(const ExchangePlan&, const ExchangePlan&) = default;
 };
 struct Work {
   std::uint64_t frame_id = 0;
   std::uint32_t part = 0;             // which piece of the frame's work, in back-to-front order
   std::vector<std::uint32_t> patches; // patch indices, in the node's back-to-front order
   std::string settings;               // camera and render settings, opaque to the codec
+  std::optional<ExchangePlan> exchange; // none: return the partial image itself (gather)
   friend bool operator==(const Work&, const Work&) = default;
 };
 struct Result {
@@ -90,7 +137,20 @@ struct Result {
   Rect rect;                                 // screen rectangle the pixels cover
   PixelFormat format = PixelFormat::Rgba16F; //
   std::string pixels;                        // rect.area() * bytes_per_pixel(format) bytes
+  // What the node measured (zero without an exchange but the render time):
+  std::uint64_t peer_bytes_sent = 0; // pixel bytes of the PIECEs it sent to other nodes
+  std::uint32_t render_us = 0;       // rendering its patches
+  std::uint32_t exchange_us = 0;     // the exchange rounds (waiting for peers included)
   friend bool operator==(const Result&, const Result&) = default;
+};
+struct Piece {
+  std::uint64_t frame_id = 0;
+  std::uint32_t round = 0;
+  std::uint32_t from = 0; // sender's rank
+  Rect rect;
+  PixelFormat format = PixelFormat::Rgba16F;
+  std::string pixels; // rect.area() * bytes_per_pixel(format) bytes
+  friend bool operator==(const Piece&, const Piece&) = default;
 };
 struct Error {
   ErrorCode code = ErrorCode::Malformed;
@@ -102,7 +162,7 @@ struct Bye {
   friend bool operator==(const Bye&, const Bye&) = default;
 };
 
-using Message = std::variant<Hello, Heartbeat, Work, Result, Error, Bye>;
+using Message = std::variant<Hello, Heartbeat, Work, Result, Error, Bye, Piece>;
 [[nodiscard]] Command command_of(const Message& m);
 
 // A well-formed id frame with another version. Distinct from other ProtocolErrors so the receiver

@@ -99,7 +99,9 @@ PartialImage SceneRenderer::render(std::span<const std::uint32_t> patches,
   so.half_volume = scene.renderer.volume_precision == "half";
   so.gpu_memory_budget =
       static_cast<std::uint64_t>(scene.renderer.gpu_memory_budget_mib * 1048576.0);
+  so.float16_remedy = scene.renderer.float16_remedy != "off";
   if (!m.slicer || so.target != m.slicer_options.target ||
+      so.float16_remedy != m.slicer_options.float16_remedy ||
       so.half_volume != m.slicer_options.half_volume ||
       so.gpu_memory_budget != m.slicer_options.gpu_memory_budget) {
     m.slicer = std::make_unique<vk::SliceRenderer>(m.ctx, h, so);

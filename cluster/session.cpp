@@ -5,6 +5,7 @@
 #include "io/dataset.hpp"
 #include "spatial/kd_tree.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
@@ -133,80 +134,137 @@ render::Image Session::render(const render::Scene& scene, FrameReport* report) {
           ? spatial::Viewpoint::eye(cam.eye)
           : spatial::Viewpoint::direction(
                 render::CameraFrame(cam, rf.desc.width, rf.desc.height).forward());
-
-  // Joins, reconnections and deaths queued since the last frame first: decompose over the nodes
-  // that are really there.
-  (void)coordinator_.poll(std::chrono::milliseconds{0});
-  const std::size_t live = coordinator_.live_nodes().size();
-  if (live == 0) throw std::runtime_error("cluster frame: no live render nodes");
-  rep.nodes = static_cast<int>(live);
-  rep.decomposition = spatial::decompose(tree, options_.decomposition, rep.nodes, view);
-  const spatial::Decomposition& d = rep.decomposition;
-
-  FrameRequest request;
-  request.frame_id = ++impl_->frame_id;
-  request.settings = render::scene_to_json(wire);
-  std::vector<int> part_of_node(d.node_patches.size(), -1);
-  for (std::size_t i = 0; i < d.node_patches.size(); ++i) {
-    if (d.node_patches[i].empty()) continue; // domain-block may leave nodes idle
-    part_of_node[i] = static_cast<int>(request.parts.size());
-    request.parts.emplace_back(d.node_patches[i].begin(), d.node_patches[i].end());
-  }
-  rep.frame_id = request.frame_id;
-  rep.has_tf = rf.desc.tf.has_value();
-  rep.parts = static_cast<int>(request.parts.size());
-  rep.seconds_prepare = seconds_since(t0);
-
-  const auto t1 = SteadyClock::now();
-  WorkLoop loop(coordinator_, cancel_);
-  FrameOutcome outcome = loop.render_frame(request, options_.frame_deadline);
-  rep.seconds_nodes = seconds_since(t1);
-  rep.reassigned = outcome.reassigned;
-  rep.stale_dropped = outcome.stale_dropped;
-  rep.part_seconds = outcome.part_seconds;
-  rep.part_bytes = outcome.part_bytes;
-  if (!outcome.complete && cancel_ != nullptr && *cancel_)
-    throw std::runtime_error("interrupted during cluster frame " + std::to_string(request.frame_id));
-  if (!outcome.complete) {
-    std::string what;
-    for (const auto& m : outcome.missing)
-      what += (what.empty() ? "" : "; ") + m;
-    throw std::runtime_error("cluster frame " + std::to_string(request.frame_id) +
-                             " incomplete: missing " + what);
-  }
-  for (const auto b : outcome.part_bytes)
-    rep.bytes_gathered += b;
-
-  const auto t2 = SteadyClock::now();
   const BlendOp op = blend_op_of(rf.desc.mode);
-  // Rank order for the compositor: back to front for `over`; any order (the parts') otherwise.
-  std::vector<PartialImage> ranked;
-  if (order_matters(op)) {
-    for (const int node : d.compositing_order) {
-      const int part = part_of_node[static_cast<std::size_t>(node)];
-      if (part >= 0) ranked.push_back(std::move(outcome.partials[static_cast<std::size_t>(part)]));
-    }
-  } else {
-    ranked = std::move(outcome.partials);
-  }
-  AMRVR_ASSERT(ranked.size() == request.parts.size());
-  PartialImage result;
-  if (options_.compositing == Strategy::Gather || ranked.size() <= 1) {
-    result = composite(ranked, op);
-  } else {
+  const std::string settings = render::scene_to_json(wire);
+  rep.has_tf = rf.desc.tf.has_value();
+  Strategy strategy = options_.compositing;
+  int exchange_failures = 0;
+
+  // One attempt per pass: a frame composited between nodes that loses a node (or an ERROR, or
+  // the deadline) is rendered again from scratch on the nodes live then; after two failed
+  // exchanges the frame falls back to gather, which reassigns the parts of dead nodes itself.
+  for (;;) {
+    const auto ta = SteadyClock::now();
+    // Joins, reconnections and deaths queued since the last frame first: decompose over the
+    // nodes that are really there.
+    (void)coordinator_.poll(std::chrono::milliseconds{0});
+    const std::vector<NodeId> live = coordinator_.live_nodes();
+    if (live.empty()) throw std::runtime_error("cluster frame: no live render nodes");
+    rep.nodes = static_cast<int>(live.size());
+    rep.decomposition = spatial::decompose(tree, options_.decomposition, rep.nodes, view);
+    const spatial::Decomposition& d = rep.decomposition;
+    // Parts in rank order: back to front for `over`; any order (the nodes') otherwise.
+    std::vector<std::vector<std::uint32_t>> ranked;
+    const auto add_part = [&](int node) {
+      const auto& np = d.node_patches[static_cast<std::size_t>(node)];
+      if (!np.empty()) ranked.emplace_back(np.begin(), np.end()); // domain-block may idle nodes
+    };
+    if (order_matters(op))
+      for (const int node : d.compositing_order)
+        add_part(node);
+    else
+      for (std::size_t i = 0; i < d.node_patches.size(); ++i)
+        add_part(static_cast<int>(i));
+    const std::uint64_t frame_id = ++impl_->frame_id;
+    rep.frame_id = frame_id;
+    rep.parts = static_cast<int>(ranked.size());
+    rep.seconds_prepare += seconds_since(rep.attempts == 0 ? t0 : ta);
+    ++rep.attempts;
     const Rect screen{0, 0, rf.desc.width, rf.desc.height};
-    const Schedule s = make_schedule(options_.compositing, static_cast<int>(ranked.size()), screen);
-    SimulationOptions so;
-    so.quantize = true;
-    Simulation sim = simulate(s, std::move(ranked), op, so);
-    rep.bytes_exchange = sim.total_bytes();
-    result = std::move(sim.image);
+
+    bool peers_known = true;
+    for (std::size_t r = 0; r < ranked.size() && r < live.size(); ++r) {
+      const NodeInfo* info = coordinator_.find(live[r]);
+      peers_known = peers_known && info != nullptr && !info->hello.peer_endpoint.empty();
+    }
+    const bool exchange = strategy != Strategy::Gather && ranked.size() >= 2 && peers_known;
+    WorkLoop loop(coordinator_, cancel_);
+    const auto t1 = SteadyClock::now();
+
+    if (!exchange) {
+      // Gather: every part's partial image to the coordinator, composited here in rank order.
+      rep.compositing = to_string(Strategy::Gather);
+      FrameRequest request;
+      request.frame_id = frame_id;
+      request.settings = settings;
+      request.parts = std::move(ranked);
+      FrameOutcome outcome = loop.render_frame(request, options_.frame_deadline);
+      rep.seconds_nodes += seconds_since(t1);
+      rep.reassigned += outcome.reassigned;
+      rep.stale_dropped += outcome.stale_dropped;
+      rep.part_seconds = outcome.part_seconds;
+      rep.part_bytes = outcome.part_bytes;
+      if (!outcome.complete && cancel_ != nullptr && *cancel_)
+        throw std::runtime_error("interrupted during cluster frame " + std::to_string(frame_id));
+      if (!outcome.complete) {
+        std::string what;
+        for (const auto& m : outcome.missing)
+          what += (what.empty() ? "" : "; ") + m;
+        throw std::runtime_error("cluster frame " + std::to_string(frame_id) +
+                                 " incomplete: missing " + what);
+      }
+      for (const auto b : outcome.part_bytes)
+        rep.bytes_gathered += b;
+      for (const double t : outcome.render_seconds)
+        rep.seconds_render_max = std::max(rep.seconds_render_max, t);
+      const auto t2 = SteadyClock::now();
+      const PartialImage result = composite(outcome.partials, op);
+      render::Image image = image_from_partial(result, rf.desc.width, rf.desc.height);
+      rep.final_pieces = static_cast<int>(outcome.partials.size());
+      rep.seconds_composite += seconds_since(t2);
+      rep.seconds_total = seconds_since(t0);
+      if (report != nullptr) *report = std::move(rep);
+      return image;
+    }
+
+    // Between the nodes: each rank gets its rounds of the schedule with its WORK.
+    const int ranks = static_cast<int>(ranked.size());
+    const Schedule schedule = exchange_schedule(strategy, ranks, screen);
+    ExchangeRequest request;
+    request.frame_id = frame_id;
+    request.settings = settings;
+    std::vector<PeerAddress> peers;
+    for (int r = 0; r < ranks; ++r) {
+      const NodeInfo* info = coordinator_.find(live[static_cast<std::size_t>(r)]);
+      peers.push_back({info->hello.peer_endpoint, info->hello.peer_public_key});
+      request.nodes.push_back(live[static_cast<std::size_t>(r)]);
+    }
+    const auto deadline_ms = static_cast<std::uint32_t>(
+        std::clamp<std::int64_t>(options_.frame_deadline.count(), 1, 0xffffffffLL));
+    for (int r = 0; r < ranks; ++r)
+      request.plans.push_back(plan_for(schedule, r, op, PixelFormat::Rgba16F, peers, deadline_ms));
+    request.parts = std::move(ranked);
+    ExchangeOutcome outcome = loop.exchange_frame(request, options_.frame_deadline);
+    rep.seconds_nodes += seconds_since(t1);
+    rep.stale_dropped += outcome.stale_dropped;
+    if (!outcome.complete) {
+      if (cancel_ != nullptr && *cancel_)
+        throw std::runtime_error("interrupted during cluster frame " + std::to_string(frame_id));
+      rep.retries.push_back("frame " + std::to_string(frame_id) + " (" + to_string(strategy) +
+                            " on " + std::to_string(ranks) + " nodes): " + outcome.failure);
+      if (++exchange_failures >= 2) strategy = Strategy::Gather;
+      continue;
+    }
+    rep.compositing = to_string(strategy);
+    rep.part_seconds = outcome.rank_seconds;
+    rep.part_bytes = outcome.rank_bytes;
+    rep.bytes_exchange = outcome.peer_bytes;
+    rep.final_pieces = 0;
+    for (std::size_t r = 0; r < outcome.pieces.size(); ++r) {
+      rep.bytes_gathered += outcome.rank_bytes[r];
+      if (!outcome.pieces[r].rect.empty()) ++rep.final_pieces;
+      rep.seconds_render_max = std::max(rep.seconds_render_max, outcome.render_seconds[r]);
+      rep.seconds_exchange = std::max(rep.seconds_exchange, outcome.exchange_seconds[r]);
+    }
+    const auto t2 = SteadyClock::now();
+    // The final pieces are disjoint (swap, radix-k) or one (tree): this only places them.
+    const PartialImage result = composite(outcome.pieces, op);
+    render::Image image = image_from_partial(result, rf.desc.width, rf.desc.height);
+    rep.seconds_composite += seconds_since(t2);
+    rep.seconds_total = seconds_since(t0);
+    if (report != nullptr) *report = std::move(rep);
+    return image;
   }
-  render::Image image = image_from_partial(result, rf.desc.width, rf.desc.height);
-  rep.seconds_composite = seconds_since(t2);
-  rep.seconds_total = seconds_since(t0);
-  if (report != nullptr) *report = std::move(rep);
-  return image;
 }
 
 } // namespace amrvr::cluster

@@ -8,11 +8,19 @@
 // of dead nodes to the living), and composite: `over` in the decomposition's compositing order
 // for dvr, sum for emission and max for mip (no ordering work for those two).
 //
-// Compositing strategies. Gather composites at the coordinator in order. Tree, BinarySwap and
-// RadixK run the compositor's schedules (compositor.hpp) — but here, at the coordinator, on the
-// gathered images with every exchanged piece quantized to the float16 wire format as sockets
-// would. So they give the image and the bytes each schedule would move between nodes; the nodes
-// do not yet exchange pieces among themselves, so they do not make the frame faster.
+// Compositing strategies. Gather: every node returns its partial image and the coordinator
+// composites them in order. Tree, BinarySwap and RadixK run between the nodes: each node's WORK
+// carries its rounds of the compositor's schedule (exchange_schedule, compositor.hpp) and the
+// peer endpoints of the other ranks (from their HELLOs); the nodes send each other float16
+// pieces over their peer sockets (PeerLink, transport.hpp) and return only their final pieces —
+// the whole image from the tree's root, one owned region per node for swap and radix-k, empty
+// RESULTs from nodes that keep nothing — which the coordinator places into the image.
+//
+// Failure. A node that dies or leaves before its final piece, an ERROR for the frame (a node's
+// exchange deadline passed) or the frame deadline ends the attempt: the frame is decomposed
+// again over the nodes live then and rendered again under a new frame id (whose WORK cancels the
+// old exchange on the survivors; their pieces of the old frame are stale and dropped). After two
+// failed exchanges the frame falls back to gather. FrameReport::retries says what happened.
 #include "cluster/compositor.hpp"
 #include "cluster/work_loop.hpp"
 #include "render/frame.hpp"
@@ -46,13 +54,22 @@ struct FrameReport {
   std::size_t reassigned = 0;
   std::size_t stale_dropped = 0;
   double seconds_prepare = 0.0;   // data set, kd-tree, resolve, decomposition
-  double seconds_nodes = 0.0;     // WORK out until the last partial image in: render + transfer
+  double seconds_nodes = 0.0;     // WORK out until the last RESULT in: render + transfer (gather)
+                                  // or render + exchange + final pieces (tree/swap/radix-k)
   double seconds_composite = 0.0; //
   double seconds_total = 0.0;
   std::vector<double> part_seconds;    // per part: WORK out until its RESULT was in
   std::vector<std::size_t> part_bytes; // per part: pixel bytes of its RESULT
-  std::size_t bytes_gathered = 0;      // pixel bytes of all RESULTs
-  std::size_t bytes_exchange = 0;      // Tree/Swap/RadixK: pixel bytes the schedule moves
+  std::size_t bytes_gathered = 0;      // pixel bytes of all RESULTs (gather: all partial images;
+                                       // tree/swap/radix-k: the final pieces only)
+  std::size_t bytes_exchange = 0;      // tree/swap/radix-k: pixel bytes the nodes sent each other
+  double seconds_exchange = 0.0;       // tree/swap/radix-k: the longest exchange (rounds, waits
+                                       // for peers included) as the nodes measured it
+  double seconds_render_max = 0.0;     // the longest render on a node, as the nodes measured it
+  int final_pieces = 0;                // RESULTs with pixels (tree: 1; swap/radix-k: <= nodes)
+  std::string compositing;             // what composited the frame ("gather" after a fallback)
+  int attempts = 0;                    // 1, or more when an exchange failed and was rerun
+  std::vector<std::string> retries;    // why each earlier attempt failed
   spatial::Decomposition decomposition;
 };
 

@@ -5,6 +5,8 @@
 #include <atomic>
 #include <cerrno>
 #include <iostream>
+#include <mutex>
+#include <unistd.h>
 #include <thread>
 
 namespace amrvr::cluster {
@@ -82,18 +84,15 @@ bool is_loopback(const std::string& endpoint) {
 
 // ZAP (ZeroMQ RFC 27): libzmq asks inproc://zeromq.zap.01 about every CURVE handshake; the reply
 // "200" admits the client, "400" refuses it before any message of it reaches the ROUTER.
+// `empty_admits_all`: the coordinator's rule (no allow-list: any client holding the server key);
+// a peer socket admits nobody until allow() names the keys.
 class ZapHandler {
 public:
-  ZapHandler(zmq::context_t& ctx, std::vector<std::string> allowed,
-             std::function<void(const std::string&)> log)
-      : socket_(ctx, zmq::socket_type::rep), log_(std::move(log)) {
-    for (const auto& k : allowed) {
-      check_key(k, "allowed client key");
-      std::array<std::uint8_t, 32> bin{};
-      if (zmq_z85_decode(bin.data(), k.c_str()) == nullptr)
-        throw std::runtime_error("CURVE allowed client key: not valid Z85: " + k);
-      allowed_.emplace_back(reinterpret_cast<const char*>(bin.data()), bin.size());
-    }
+  ZapHandler(zmq::context_t& ctx, const std::vector<std::string>& allowed,
+             std::function<void(const std::string&)> log, bool empty_admits_all = true)
+      : socket_(ctx, zmq::socket_type::rep), log_(std::move(log)),
+        empty_admits_all_(empty_admits_all) {
+    allow(allowed);
     socket_.set(zmq::sockopt::linger, 0);
     socket_.bind("inproc://zeromq.zap.01");
     thread_ = std::thread([this] { run(); });
@@ -105,7 +104,28 @@ public:
   ZapHandler(const ZapHandler&) = delete;
   ZapHandler& operator=(const ZapHandler&) = delete;
 
+  void allow(const std::vector<std::string>& keys) {
+    std::vector<std::string> bins;
+    for (const auto& k : keys) {
+      check_key(k, "allowed client key");
+      std::array<std::uint8_t, 32> bin{};
+      if (zmq_z85_decode(bin.data(), k.c_str()) == nullptr)
+        throw std::runtime_error("CURVE allowed client key: not valid Z85: " + k);
+      bins.emplace_back(reinterpret_cast<const char*>(bin.data()), bin.size());
+    }
+    const std::lock_guard lock(mutex_);
+    for (auto& b : bins)
+      if (std::find(allowed_.begin(), allowed_.end(), b) == allowed_.end())
+        allowed_.push_back(std::move(b));
+  }
+
 private:
+  bool admits(const std::string& key) {
+    const std::lock_guard lock(mutex_);
+    if (allowed_.empty()) return empty_admits_all_;
+    return std::find(allowed_.begin(), allowed_.end(), key) != allowed_.end();
+  }
+
   void run() {
     std::vector<std::string> req;
     while (!stop_) {
@@ -119,9 +139,7 @@ private:
       // version, request id, domain, address, identity, mechanism, credentials...
       const bool well_formed = req.size() >= 6 && req[0] == "1.0";
       bool ok = false;
-      if (well_formed && req[5] == "CURVE" && req.size() >= 7)
-        ok = allowed_.empty() ||
-             std::find(allowed_.begin(), allowed_.end(), req[6]) != allowed_.end();
+      if (well_formed && req[5] == "CURVE" && req.size() >= 7) ok = admits(req[6]);
       if (!ok && well_formed) log_("CURVE client from " + req[3] + " refused: key not allowed");
       const Frames reply{"1.0", req.size() > 1 ? req[1] : std::string(), ok ? "200" : "400",
                          ok ? "OK" : "client key not allowed", "", ""};
@@ -131,6 +149,8 @@ private:
 
   zmq::socket_t socket_;
   std::function<void(const std::string&)> log_;
+  bool empty_admits_all_ = true;
+  std::mutex mutex_;
   std::vector<std::string> allowed_; // 32-byte binary keys
   std::atomic<bool> stop_{false};
   std::thread thread_;
@@ -315,6 +335,103 @@ const NodeInfo* Coordinator::find(const NodeId& node) const {
   const auto it =
       std::find_if(nodes_.begin(), nodes_.end(), [&](const NodeInfo& n) { return n.id == node; });
   return it == nodes_.end() ? nullptr : &*it;
+}
+
+// ---- PeerLink ------------------------------------------------------------------------------
+
+PeerLink::PeerLink(zmq::context_t& ctx, const std::string& bind_endpoint, TransportOptions options)
+    : options_(std::move(options)), ctx_(ctx) {
+  if (options_.curve) {
+    check_key(options_.curve->public_key, "node public key");
+    check_key(options_.curve->secret_key, "node secret key");
+    zap_ = std::make_unique<ZapHandler>(
+        ctx, std::vector<std::string>{}, [this](const std::string& line) { log(line); }, false);
+  }
+  pull_ = zmq::socket_t(ctx, zmq::socket_type::pull);
+  configure(pull_, options_);
+  if (options_.curve) {
+    pull_.set(zmq::sockopt::curve_server, true);
+    pull_.set(zmq::sockopt::curve_publickey, options_.curve->public_key);
+    pull_.set(zmq::sockopt::curve_secretkey, options_.curve->secret_key);
+    pull_.set(zmq::sockopt::zap_domain, "amrvr-peer");
+  }
+  try {
+    pull_.bind(bind_endpoint);
+  } catch (const zmq::error_t& e) {
+    throw std::runtime_error("node: cannot bind the peer socket " + bind_endpoint + ": " + e.what());
+  }
+  endpoint_ = pull_.get(zmq::sockopt::last_endpoint);
+  const std::string wildcard = "tcp://0.0.0.0:";
+  if (endpoint_.rfind(wildcard, 0) == 0) {
+    char host[256] = {};
+    (void)gethostname(host, sizeof host - 1);
+    endpoint_ = "tcp://" + std::string(host) + ":" + endpoint_.substr(wildcard.size());
+  }
+}
+
+PeerLink::~PeerLink() {
+  push_.clear();
+  pull_.close(); // before the ZAP handler goes
+}
+
+void PeerLink::log(const std::string& line) const {
+  if (options_.log)
+    options_.log(line);
+  else
+    std::cerr << "amrvr node: " << line << '\n';
+}
+
+std::string PeerLink::public_key() const {
+  return options_.curve ? options_.curve->public_key : std::string();
+}
+
+void PeerLink::allow(const std::vector<std::string>& keys) {
+  if (zap_) zap_->allow(keys);
+}
+
+bool PeerLink::send(const PeerAddress& to, const Message& m) {
+  auto it = push_.find(to.endpoint);
+  if (it == push_.end()) {
+    zmq::socket_t s(ctx_, zmq::socket_type::push);
+    configure(s, options_);
+    s.set(zmq::sockopt::sndtimeo, 1000);
+    if (options_.curve) {
+      if (to.public_key.empty())
+        throw std::runtime_error("peer " + to.endpoint + ": no CURVE key, and this node uses CURVE");
+      check_key(to.public_key, "peer public key");
+      s.set(zmq::sockopt::curve_serverkey, to.public_key);
+      s.set(zmq::sockopt::curve_publickey, options_.curve->public_key);
+      s.set(zmq::sockopt::curve_secretkey, options_.curve->secret_key);
+    }
+    try {
+      s.connect(to.endpoint);
+    } catch (const zmq::error_t& e) {
+      throw std::runtime_error("node: cannot connect to peer " + to.endpoint + ": " + e.what());
+    }
+    it = push_.emplace(to.endpoint, std::move(s)).first;
+  }
+  const Frames f = encode(m, options_.limits);
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const auto more = i + 1 < f.size() ? zmq::send_flags::sndmore : zmq::send_flags::none;
+    if (!it->second.send(zmq::buffer(f[i]), more)) return false;
+  }
+  return true;
+}
+
+std::optional<Message> PeerLink::receive(Clock::time_point until) {
+  std::vector<std::string> parts;
+  for (;;) {
+    while (recv_parts(pull_, parts)) {
+      try {
+        return decode(parts, options_.limits);
+      } catch (const ProtocolError& e) {
+        ++rejected_;
+        log(std::string("dropped a malformed message on the peer socket: ") + e.what());
+      }
+    }
+    if (Clock::now() >= until) return std::nullopt;
+    wait_for_input(pull_, until);
+  }
 }
 
 // ---- NodeConnection ------------------------------------------------------------------------

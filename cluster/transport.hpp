@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -108,6 +109,43 @@ private:
   std::string endpoint_;
   std::vector<NodeInfo> nodes_;
   Clock::time_point next_heartbeat_;
+};
+
+// A node's peer socket for compositing between nodes: a PULL socket this node binds (its
+// endpoint goes to the coordinator in HELLO and to the other nodes in each WORK's plan), and one
+// PUSH socket per peer it sends to, kept across frames. Security as for the coordinator socket:
+// plain TCP only on loopback (the commands refuse anything else); with options.curve the PULL
+// socket is a CURVE server with this node's own key pair, and the same ZAP handler as the
+// coordinator's admits only the public keys handed to allow() (the coordinator's plans name the
+// nodes it let in), and each PUSH authenticates with this node's key pair against the peer's
+// public key. Pieces are never answered (PUSH/PULL is one-way): a malformed one is logged and
+// dropped, and the exchange deadline deals with a piece that never comes.
+class PeerLink {
+public:
+  PeerLink(zmq::context_t& ctx, const std::string& bind_endpoint, TransportOptions options = {});
+  ~PeerLink();
+  PeerLink(const PeerLink&) = delete;
+  PeerLink& operator=(const PeerLink&) = delete;
+  // The bound endpoint, a wildcard address (tcp://0.0.0.0:PORT) replaced by this host's name.
+  [[nodiscard]] const std::string& endpoint() const { return endpoint_; }
+  [[nodiscard]] std::string public_key() const; // "" without CURVE
+  // CURVE: admits these Z85 public keys from now on (keys accumulate; no-op without CURVE).
+  void allow(const std::vector<std::string>& keys);
+  // Queues `m` for `to`; false when it could not be queued within a second.
+  bool send(const PeerAddress& to, const Message& m);
+  // The next decodable message until `until`, or nothing.
+  std::optional<Message> receive(Clock::time_point until);
+  [[nodiscard]] std::size_t rejected() const { return rejected_; }
+
+private:
+  void log(const std::string& line) const;
+  TransportOptions options_;
+  std::unique_ptr<ZapHandler> zap_; // before the sockets: outlives them
+  zmq::context_t& ctx_;
+  zmq::socket_t pull_;
+  std::map<std::string, zmq::socket_t> push_;
+  std::string endpoint_;
+  std::size_t rejected_ = 0;
 };
 
 class NodeConnection {

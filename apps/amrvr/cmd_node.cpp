@@ -2,6 +2,8 @@
 // machine are fine). It serves WORK from the coordinator until SIGINT/SIGTERM: opens the data set
 // the scene names (a shared file system), draws its patches with the Vulkan slicer, keeping the
 // data set, kd-tree and resident grids across frames, and returns cropped float16 partial images.
+// For tree, swap and radix-k compositing it also binds a peer socket (--peer-listen; its endpoint
+// goes to the coordinator in HELLO) and exchanges image pieces with the other nodes directly.
 #include "cluster_cli.hpp"
 #include "commands.hpp"
 
@@ -21,6 +23,7 @@ struct NodeCli {
   std::string connect;
   std::string device;
   std::string name;
+  std::string peer_listen;
   bool exit_with_parent = false;
   CurveCli curve;
 };
@@ -45,11 +48,23 @@ void run_node(const NodeCli& o) {
   } catch (const std::exception&) {
     hello.device = 0; // a device name substring: the index is only for logs
   }
+  // The peer socket: loopback when the coordinator is (a one-machine cluster); otherwise every
+  // interface, which like the coordinator's socket needs CURVE.
+  const std::string peer_listen =
+      !o.peer_listen.empty() ? o.peer_listen
+                             : (cluster::is_loopback(o.connect) ? "tcp://127.0.0.1:*" : "tcp://*:*");
+  if (!t.curve && !cluster::is_loopback(peer_listen))
+    throw DataError("--peer-listen " + peer_listen +
+                    ": not a loopback endpoint; other interfaces need CURVE (--curve-key and --server-key)");
   zmq::context_t ctx;
+  cluster::PeerLink peers(ctx, peer_listen, t);
+  hello.peer_endpoint = peers.endpoint();
+  hello.peer_public_key = peers.public_key();
   cluster::NodeConnection connection(ctx, o.connect, hello, t);
-  std::fprintf(stderr, "amrvr node %s: %s, serving %s\n", hello.name.c_str(),
-               renderer.device_name().c_str(), o.connect.c_str());
-  cluster::serve(connection, renderer, stop);
+  std::fprintf(stderr, "amrvr node %s: %s, serving %s, peers at %s\n", hello.name.c_str(),
+               renderer.device_name().c_str(), o.connect.c_str(), peers.endpoint().c_str());
+  cluster::serve(connection, renderer, stop, cluster::PixelFormat::Rgba16F,
+                 std::chrono::milliseconds{20}, &peers);
   connection.close();
 }
 
@@ -61,6 +76,7 @@ void add_node_command(CLI::App& app) {
   cmd->add_option("--connect", o->connect, "the coordinator's endpoint, e.g. tcp://HOST:5555")->required();
   cmd->add_option("--device", o->device, "Vulkan device: index or name substring (default: the best one)");
   cmd->add_option("--name", o->name, "name in the coordinator's logs (default HOST:PID)");
+  cmd->add_option("--peer-listen", o->peer_listen, "endpoint other nodes send image pieces to (default: tcp://127.0.0.1:* when the coordinator is on loopback, else tcp://*:*, which needs CURVE)");
   cmd->add_flag("--exit-with-parent", o->exit_with_parent, "exit when the parent process exits (local clusters)");
   add_node_curve_options(*cmd, o->curve);
   cmd->callback([o] { run_node(*o); });

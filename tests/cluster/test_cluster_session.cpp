@@ -2,7 +2,9 @@
 // processes (LP_NUM_THREADS=1 each) on lavapipe. Oracle: the single-process Vulkan slicer drawing
 // every patch of the same frame; the cluster image must match it within 5e-3 max abs (float16
 // partial images and float16 compositing) for both decompositions and every compositing strategy.
-// Also: a node SIGKILLed mid-session, a node joining later, a malformed message. Without Vulkan
+// Tree, swap and radix-k run between the nodes (peer sockets): the report must show pieces sent
+// node to node and only final pieces at the coordinator. Also: a node SIGKILLed mid-session
+// (gather) and mid-frame (tree, swap), a node joining later, a malformed message. Without Vulkan
 // these cases are not built (the ASan build runs the transport, codec and CURVE tests instead).
 #include "cluster/local_nodes.hpp"
 #include "cluster/scene_renderer.hpp"
@@ -22,6 +24,7 @@
 #include <cstdlib>
 #include <map>
 #include <memory>
+#include <thread>
 
 using namespace amrvr;
 using namespace std::chrono_literals;
@@ -57,6 +60,11 @@ struct LocalCluster {
 
 LocalCluster& shared_cluster() {
   static LocalCluster c(3);
+  return c;
+}
+
+LocalCluster& two_node_cluster() {
+  static LocalCluster c(2);
   return c;
 }
 
@@ -123,7 +131,27 @@ double max_alpha(const render::Image& a) {
   return m;
 }
 
-void check_equal_to_reference(LocalCluster& c, const render::Scene& scene) {
+// What a frame's report must say about how it was composited.
+void check_compositing(const cluster::FrameReport& rep, cluster::Strategy strategy) {
+  CHECK(rep.attempts == 1);
+  CHECK(rep.compositing == cluster::to_string(strategy));
+  if (strategy == cluster::Strategy::Gather) {
+    CHECK(rep.bytes_exchange == 0);
+    CHECK(rep.final_pieces == rep.parts);
+    return;
+  }
+  // The pieces went node to node; the coordinator got only the final ones: the tree's root
+  // image, or one owned region per node for swap and radix-k (disjoint, so together no more
+  // than the screen's pixels).
+  CHECK(rep.bytes_exchange > 0);
+  if (strategy == cluster::Strategy::Tree)
+    CHECK(rep.final_pieces == 1);
+  else
+    CHECK(rep.final_pieces >= 2);
+  CHECK(rep.part_bytes.size() == static_cast<std::size_t>(rep.parts));
+}
+
+void check_equal_to_reference(LocalCluster& c, const render::Scene& scene, int nodes = 3) {
   const render::Scene wire = c.session.wire_scene(scene);
   const render::Image ref = reference().render(wire);
   REQUIRE(max_alpha(ref) > 0.05); // the frame shows something, so a blank image cannot pass
@@ -134,10 +162,15 @@ void check_equal_to_reference(LocalCluster& c, const render::Scene& scene) {
       cluster::FrameReport rep;
       const render::Image img = c.session.render(scene, &rep);
       INFO(scene.dataset, " ", render::to_string(scene.frame.mode), " ", spatial::to_string(method), " ",
-           cluster::to_string(strategy));
-      CHECK(rep.nodes == 3);
+           cluster::to_string(strategy), " on ", nodes);
+      CHECK(rep.nodes == nodes);
       CHECK(rep.parts >= 2);
+      check_compositing(rep, strategy);
       CHECK(max_abs_diff(img, ref) < 5e-3);
+      // Gathered pixels: every partial image for gather, at most a screen's worth for the
+      // tree's one image or the disjoint owned regions (float16: 8 bytes a pixel).
+      if (strategy != cluster::Strategy::Gather)
+        CHECK(rep.bytes_gathered <= static_cast<std::size_t>(img.width * img.height) * 8);
     }
 }
 
@@ -164,6 +197,14 @@ TEST_CASE("cluster: bubble on 3 nodes equals the single-process slicer") {
   render::Scene s = scene_of("preset:bubble", render::RenderMode::Dvr, 1);
   s.frame.camera = render::Camera::perspective({1.6, -1.2, 1.1}, {0.5, 0.5, 0.5}, {0, 0, 1}, 35.0);
   check_equal_to_reference(c, s);
+}
+
+TEST_CASE("cluster: small and bubble on 2 nodes equal the single-process slicer") {
+  LocalCluster& c = two_node_cluster();
+  check_equal_to_reference(c, scene_of("preset:small", render::RenderMode::Dvr), 2);
+  render::Scene s = scene_of("preset:bubble", render::RenderMode::Dvr, 1);
+  s.frame.camera = render::Camera::perspective({1.6, -1.2, 1.1}, {0.5, 0.5, 0.5}, {0, 0, 1}, 35.0);
+  check_equal_to_reference(c, s, 2);
 }
 
 TEST_CASE("cluster: a malformed message gets ERROR and the frame still renders") {
@@ -221,6 +262,53 @@ TEST_CASE("cluster: a node SIGKILLed mid-session and a node joining later") {
   CHECK(rep.parts == 3);
   CHECK(rep.reassigned == 0);
   CHECK(max_abs_diff(after_join, ref) < 5e-3);
+}
+
+TEST_CASE("cluster: a node SIGKILLed mid-frame with tree or swap compositing: the frame completes") {
+  LocalCluster c(4);
+  render::Scene scene = scene_of("preset:bubble", render::RenderMode::Dvr, 1);
+  scene.frame.camera = render::Camera::perspective({1.6, -1.2, 1.1}, {0.5, 0.5, 0.5}, {0, 0, 1}, 35.0);
+  const render::Image ref = reference().render(c.session.wire_scene(scene));
+  cluster::FrameReport rep;
+
+  // Tree: the node dies as the frame starts. The coordinator still counts it, so it gets WORK
+  // and a rank; the others render and wait in the exchange for its pieces until the heartbeat
+  // expiry (3 s) ends the attempt, and the frame runs again on the three left.
+  c.session.set_options({spatial::DecompositionMethod::CostRange, cluster::Strategy::Tree, 60s});
+  (void)c.session.render(scene, &rep);
+  check_compositing(rep, cluster::Strategy::Tree);
+  c.nodes.kill_hard(c.nodes.pids()[1]);
+  const render::Image tree_img = c.session.render(scene, &rep);
+  CHECK(rep.attempts == 2);
+  REQUIRE(rep.retries.size() == 1);
+  CHECK(rep.retries[0].find("died before its final piece") != std::string::npos);
+  CHECK(rep.nodes == 3);
+  CHECK(rep.compositing == "tree");
+  CHECK(rep.seconds_total < 3.0 + 5.0); // noticed within 3 s, then one more frame
+  CHECK(max_abs_diff(tree_img, ref) < 5e-3);
+  CHECK(c.session.live_nodes() == 3);
+
+  // Swap: killed while the frame is under way (WORK out, nodes rendering or exchanging).
+  c.session.set_options({spatial::DecompositionMethod::CostRange, cluster::Strategy::BinarySwap, 60s});
+  (void)c.session.render(scene, &rep);
+  check_compositing(rep, cluster::Strategy::BinarySwap);
+  const double frame_s = rep.seconds_total;
+  const pid_t victim = c.nodes.pids()[2];
+  std::thread killer([&] {
+    std::this_thread::sleep_for(std::chrono::duration<double>(frame_s * 0.3));
+    c.nodes.kill_hard(victim);
+  });
+  const render::Image swap_img = c.session.render(scene, &rep);
+  killer.join();
+  MESSAGE("swap frame " << frame_s << " s; with the kill " << rep.seconds_total << " s, attempts "
+                        << rep.attempts);
+  CHECK(max_abs_diff(swap_img, ref) < 5e-3);
+  CHECK(rep.attempts >= 1);
+  // Whether the kill came before or after the last piece, the next frame runs on the two left.
+  const render::Image next = c.session.render(scene, &rep);
+  CHECK(max_abs_diff(next, ref) < 5e-3);
+  CHECK(rep.nodes == 2);
+  CHECK(c.session.live_nodes() == 2);
 }
 
 #endif // AMRVR_WITH_VULKAN

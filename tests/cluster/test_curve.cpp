@@ -47,22 +47,22 @@ TEST_CASE("curve: only a node holding an allowed key gets in") {
                 quiet(CurveSettings{server.public_key, server.secret_key, {}, {allowed.public_key}}));
 
   SUBCASE("a stranger's key is refused") {
-    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "stranger"},
+    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "stranger", "", ""},
                      quiet(CurveSettings{stranger.public_key, stranger.secret_key, server.public_key, {}}));
     CHECK_FALSE(joins(c, n, 700ms));
     CHECK(c.live_nodes().empty());
   }
   SUBCASE("a plain client is refused") {
-    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "plain"}, quiet());
+    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "plain", "", ""}, quiet());
     CHECK_FALSE(joins(c, n, 700ms));
   }
   SUBCASE("a client with the wrong server key is refused") {
-    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "wrong-server"},
+    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "wrong-server", "", ""},
                      quiet(CurveSettings{allowed.public_key, allowed.secret_key, stranger.public_key, {}}));
     CHECK_FALSE(joins(c, n, 700ms));
   }
   SUBCASE("the allowed key gets in") {
-    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "friend"},
+    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "friend", "", ""},
                      quiet(CurveSettings{allowed.public_key, allowed.secret_key, server.public_key, {}}));
     CHECK(joins(c, n, 3000ms));
     CHECK(c.live_nodes().size() == 1);
@@ -94,4 +94,36 @@ TEST_CASE("curve: loopback endpoints") {
   CHECK_FALSE(is_loopback("tcp://0.0.0.0:5555"));
   CHECK_FALSE(is_loopback("tcp://*:5555"));
   CHECK_FALSE(is_loopback("tcp://10.0.0.5:5555"));
+}
+
+TEST_CASE("curve: a node's peer socket admits only the keys it was told, and plain peers not at all") {
+  const KeyPair b_keys = generate_keypair();
+  const KeyPair a_keys = generate_keypair();
+  const KeyPair stranger_keys = generate_keypair();
+  const auto curve = [](const KeyPair& k) {
+    CurveSettings c;
+    c.public_key = k.public_key;
+    c.secret_key = k.secret_key;
+    return c;
+  };
+  // One context each: every context has its own ZAP handler, as every node process does.
+  zmq::context_t b_ctx, a_ctx, s_ctx, p_ctx;
+  PeerLink b(b_ctx, "tcp://127.0.0.1:*", quiet(curve(b_keys)));
+  PeerLink a(a_ctx, "tcp://127.0.0.1:*", quiet(curve(a_keys)));
+  PeerLink stranger(s_ctx, "tcp://127.0.0.1:*", quiet(curve(stranger_keys)));
+  PeerLink plain(p_ctx, "tcp://127.0.0.1:*", quiet());
+  CHECK(b.public_key() == b_keys.public_key);
+  b.allow({a_keys.public_key});
+  const PeerAddress to_b{b.endpoint(), b_keys.public_key};
+  const Piece piece{1, 0, 0, {0, 0, 1, 1}, PixelFormat::Rgba16F, std::string(8, '\1')};
+  const Piece from_stranger{1, 0, 9, {0, 0, 1, 1}, PixelFormat::Rgba16F, std::string(8, '\2')};
+  REQUIRE(stranger.send(to_b, from_stranger));
+  REQUIRE(plain.send({b.endpoint(), ""}, from_stranger));
+  REQUIRE(a.send(to_b, piece));
+  const auto got = b.receive(Clock::now() + 2000ms);
+  REQUIRE(got);
+  CHECK(std::get<Piece>(*got) == piece);
+  CHECK_FALSE(b.receive(Clock::now() + 500ms)); // the stranger's and the plain piece never came
+  // A CURVE node cannot send to a peer without a key.
+  CHECK_THROWS_AS((void)a.send({plain.endpoint(), ""}, piece), std::runtime_error);
 }

@@ -46,10 +46,41 @@ Work sample_work() {
   return w;
 }
 
+ExchangePlan sample_plan() {
+  ExchangePlan p;
+  p.rank = 1;
+  p.ranks = 3;
+  p.op = BlendOp::Max;
+  p.format = PixelFormat::Rgba16F;
+  p.deadline_ms = 1234;
+  p.peers = {{"tcp://127.0.0.1:1", ""}, {"tcp://h:2", std::string(40, 'k')}, {"ipc://x", ""}};
+  PlanRound a;
+  a.keep = {0, 0, 10, 5};
+  a.sends = {{0, {-2, 3, 4, 5}}, {2, {0, 0, 0, 0}}};
+  a.receives = {0, 2};
+  PlanRound b;
+  b.keep = {};
+  b.sends = {{0, {1, 1, 1, 1}}};
+  p.rounds = {a, b};
+  return p;
+}
+
 } // namespace
 
 TEST_CASE("cluster protocol: every message round-trips") {
-  const Message all[] = {Hello{3, "host:1234"},
+  Work planned = sample_work();
+  planned.exchange = sample_plan();
+  Result timed = sample_result();
+  timed.peer_bytes_sent = 0x1122334455ULL;
+  timed.render_us = 77;
+  timed.exchange_us = 0xfffffff0u;
+  Piece piece{99, 3, 2, {-1, 4, 1, 2}, PixelFormat::Rgba32F, std::string(32, 'p')};
+  const Message all[] = {Hello{3, "host:1234", "", ""},
+                         Hello{0, "n", "tcp://127.0.0.1:4000", std::string(40, 'z')},
+                         planned,
+                         timed,
+                         piece,
+                         Piece{},
                          Heartbeat{},
                          sample_work(),
                          Work{},
@@ -67,16 +98,16 @@ TEST_CASE("cluster protocol: every message round-trips") {
 
 TEST_CASE("cluster protocol: little-endian layout, whatever the host") {
   const Frames f = encode(sample_work());
-  CHECK(f[0] == std::string("AMRVR\x01\x00", 7));
+  CHECK(f[0] == std::string("AMRVR\x02\x00", 7));
   CHECK(f[1] == std::string("\x03", 1));
-  // u64 frame id 42, u32 patch count 4, u32 settings bytes 11, u32 part 3.
-  CHECK(f[2] == std::string("\x2a\0\0\0\0\0\0\0\x04\0\0\0\x0b\0\0\0\x03\0\0\0", 20));
+  // u64 frame id 42, u32 patch count 4, u32 settings bytes 11, u32 part 3, u32 plan bytes 0.
+  CHECK(f[2] == std::string("\x2a\0\0\0\0\0\0\0\x04\0\0\0\x0b\0\0\0\x03\0\0\0\0\0\0\0", 24));
   CHECK(f[3].substr(0, 8) == std::string("\x05\0\0\0\0\0\0\0", 8));
   CHECK(f[3].substr(8, 4) == std::string("\xfe\xff\xff\xff", 4));
   const Frames r = encode(sample_result());
   CHECK(r[2].substr(0, 8) == std::string("\x08\x07\x06\x05\x04\x03\x02\x01", 8));
   CHECK(r[2].substr(8, 4) == std::string("\xfd\xff\xff\xff", 4)); // x = -3
-  CHECK(r[2].size() == 40);
+  CHECK(r[2].size() == 56);
   CHECK(r[2].substr(36, 4) == std::string("\x0d\x0c\x0b\x0a", 4)); // part
 }
 
@@ -97,19 +128,19 @@ TEST_CASE("cluster protocol: wrong id and wrong version are told apart") {
   CHECK(error_of(f).find("frame 0 (protocol id)") != std::string::npos);
   f[0] = std::string("AMRVX\x01\x00", 7);
   CHECK(error_of(f).find("another id") != std::string::npos);
-  f[0] = std::string("AMRVR\x02\x00", 7);
+  f[0] = std::string("AMRVR\x01\x00", 7); // version 1: before peer exchange
   try {
     (void)decode(f);
     FAIL("no exception");
   } catch (const VersionMismatch& e) {
-    CHECK(e.received() == 2);
-    CHECK(e.expected() == 1);
+    CHECK(e.received() == 1);
+    CHECK(e.expected() == 2);
     const Error reply = error_reply(e);
     CHECK(reply.code == ErrorCode::VersionMismatch);
-    CHECK(reply.message == "protocol version 2, expected 1");
+    CHECK(reply.message == "protocol version 1, expected 2");
   }
-  f[0] = std::string("AMRVR\x01\x01", 7); // version 257: the high byte is read too
-  CHECK(error_of(f) == "version: protocol version 257, expected 1");
+  f[0] = std::string("AMRVR\x02\x01", 7); // version 258: the high byte is read too
+  CHECK(error_of(f) == "version: protocol version 258, expected 2");
 }
 
 TEST_CASE("cluster protocol: unknown command and short or long headers") {
@@ -121,10 +152,10 @@ TEST_CASE("cluster protocol: unknown command and short or long headers") {
 
   f = frames_of(sample_work());
   f[2].pop_back();
-  CHECK(error_of(f).find("frame 2 (WORK header): expected 20 bytes, got 19") != std::string::npos);
+  CHECK(error_of(f).find("frame 2 (WORK header): expected 24 bytes, got 23") != std::string::npos);
   f = frames_of(sample_result());
   f[2] += "x";
-  CHECK(error_of(f).find("frame 2 (RESULT header): expected 40 bytes, got 41") !=
+  CHECK(error_of(f).find("frame 2 (RESULT header): expected 56 bytes, got 57") !=
         std::string::npos);
   f = frames_of(Heartbeat{});
   f[2].push_back('x');
@@ -143,7 +174,7 @@ TEST_CASE("cluster protocol: body size must match the header") {
   f = frames_of(sample_result());
   f[3] += "extra";
   CHECK(error_of(f).find("frame 3 (RESULT body): expected 48 bytes, got 53") != std::string::npos);
-  f = frames_of(Hello{1, "abc"});
+  f = frames_of(Hello{1, "abc", "", ""});
   f[3] = "ab";
   CHECK(error_of(f).find("frame 3 (HELLO body): expected 3 bytes, got 2") != std::string::npos);
   f = frames_of(Error{ErrorCode::Internal, 0, "boom"});
@@ -181,7 +212,7 @@ TEST_CASE("cluster protocol: absurd counts are rejected before allocation") {
   f[2][10] = '\xff';
   f[2][11] = '\x7f';
   CHECK(error_of(f).find("overflows int32") != std::string::npos);
-  f = frames_of(Hello{0, "n"});
+  f = frames_of(Hello{0, "n", "", ""});
   f[2][7] = 1; // name_bytes = 2^24 + 1
   CHECK(error_of(f).find("name_bytes") != std::string::npos);
   f = frames_of(Error{ErrorCode::Internal, 0, ""});
@@ -197,4 +228,64 @@ TEST_CASE("cluster protocol: texts are clipped to the limit on encode") {
   const std::string long_text(5000, 'e');
   const auto m = std::get<Error>(decode(encode(Error{ErrorCode::Internal, 1, long_text})));
   CHECK(m.message.size() == Limits{}.max_text_bytes);
+}
+
+TEST_CASE("cluster protocol: a malformed exchange plan is rejected naming the field") {
+  Work w = sample_work();
+  w.exchange = sample_plan();
+  const Frames good = frames_of(w);
+  const std::size_t plan_at = 4 * w.patches.size() + w.settings.size();
+  // Truncated: the header's plan_bytes no longer matches the body.
+  Frames f = good;
+  f[3].pop_back();
+  CHECK(error_of(f).find("frame 3 (WORK body): expected") != std::string::npos);
+  // Truncated consistently (plan_bytes lowered too): the plan reader runs out.
+  f = good;
+  f[3].resize(f[3].size() - 3);
+  f[2][20] = static_cast<char>(static_cast<unsigned char>(f[2][20]) - 3);
+  CHECK(error_of(f).find("exchange plan") != std::string::npos);
+  // rank >= ranks.
+  f = good;
+  f[3][plan_at] = 3;
+  CHECK(error_of(f).find("rank: 3 is not below ranks = 3") != std::string::npos);
+  // A lying peer count.
+  f = good;
+  f[3][plan_at + 16] = 9;
+  CHECK(error_of(f).find("peer_count: expected ranks = 3, got 9") != std::string::npos);
+  // Unknown blend op.
+  f = good;
+  f[3][plan_at + 8] = 4;
+  CHECK(error_of(f).find("unknown blend op 4") != std::string::npos);
+  // Absurd rank count before any allocation.
+  f = good;
+  f[3][plan_at + 7] = 0x7f;
+  CHECK(error_of(f).find("ranks = ") != std::string::npos);
+  // A receive from itself (encode() asserts against it: patch a valid plan's last receive).
+  ExchangePlan self = sample_plan();
+  self.rounds[1].receives = {0};
+  Work bad = sample_work();
+  bad.exchange = self;
+  f = frames_of(bad);
+  f[3][f[3].size() - 4] = 1;
+  CHECK(error_of(f).find("receive from rank 1: expected another rank") != std::string::npos);
+  // Trailing bytes after the last round.
+  f = good;
+  f[3] += "xy";
+  f[2][20] = static_cast<char>(static_cast<unsigned char>(f[2][20]) + 2);
+  CHECK(error_of(f).find("bytes after the last round") != std::string::npos);
+}
+
+TEST_CASE("cluster protocol: PIECE sizes are checked like RESULT's") {
+  Piece p{5, 0, 1, {0, 0, 2, 2}, PixelFormat::Rgba16F, std::string(32, 'a')};
+  Frames f = frames_of(p);
+  CHECK(f[2].size() == 44);
+  f[3].pop_back();
+  CHECK(error_of(f).find("frame 3 (PIECE body): expected 32 bytes, got 31") != std::string::npos);
+  f = frames_of(p);
+  f[2][24] = 0x7f; // width = 2 + 0x7f000000... beyond the limit
+  f[2][27] = 0x7f;
+  CHECK(error_of(f).find("(PIECE header) width") != std::string::npos);
+  f = frames_of(p);
+  f[2][32] = 3;
+  CHECK(error_of(f).find("unknown pixel format 3") != std::string::npos);
 }

@@ -23,14 +23,14 @@ TEST_CASE("transport: a node reconnecting under the same name replaces its old e
     return false;
   };
   std::vector<CoordinatorEvent> seen;
-  NodeConnection first(ctx, c.endpoint(), Hello{0, "host:42"}, t);
-  NodeConnection other(ctx, c.endpoint(), Hello{1, "host:43"}, t);
+  NodeConnection first(ctx, c.endpoint(), Hello{0, "host:42", "", ""}, t);
+  NodeConnection other(ctx, c.endpoint(), Hello{1, "host:43", "", ""}, t);
   while (c.live_nodes().size() < 2)
     REQUIRE(wait_for(CoordinatorEvent::Kind::Joined, seen));
   const auto ids = c.live_nodes();
   const NodeId first_id = c.find(ids[0])->hello.name == "host:42" ? ids[0] : ids[1];
 
-  NodeConnection again(ctx, c.endpoint(), Hello{0, "host:42"}, t); // as after a reconnect
+  NodeConnection again(ctx, c.endpoint(), Hello{0, "host:42", "", ""}, t); // as after a reconnect
   seen.clear();
   REQUIRE(wait_for(CoordinatorEvent::Kind::Left, seen));
   CHECK(seen.back().node == first_id);

@@ -35,7 +35,7 @@ public:
   FakeNode(zmq::context_t& ctx, const std::string& endpoint, std::string name, Ending ending,
            TransportOptions options = fast())
       : thread_([this, &ctx, endpoint, name, ending, options] {
-          NodeConnection node(ctx, endpoint, Hello{0, name}, options);
+          NodeConnection node(ctx, endpoint, Hello{0, name, "", ""}, options);
           while (!stop_) {
             if (auto m = node.poll(10ms)) {
               if (const auto* w = std::get_if<Work>(&*m)) {
@@ -232,16 +232,16 @@ TEST_CASE("transport: malformed and wrong-version messages get ERROR and the res
   CHECK(err.code == ErrorCode::Malformed);
   CHECK(err.message.find("expected 4 frames") != std::string::npos);
 
-  Frames v2 = encode(Hello{0, "future"});
-  v2[0][5] = 2;
-  raw.send(v2);
+  Frames v3 = encode(Hello{0, "future", "", ""});
+  v3[0][5] = 3;
+  raw.send(v3);
   reply = raw.reply(coord, 1000ms);
   REQUIRE(reply);
   err = std::get<Error>(decode(*reply));
   CHECK(err.code == ErrorCode::VersionMismatch);
-  CHECK(err.message == "protocol version 2, expected 1");
+  CHECK(err.message == "protocol version 3, expected 2");
 
-  Frames short_header = encode(Work{1, 0, {1, 2}, ""});
+  Frames short_header = encode(Work{1, 0, {1, 2}, "", std::nullopt});
   short_header[2].resize(3);
   raw.send(short_header);
   reply = raw.reply(coord, 1000ms);
@@ -260,7 +260,7 @@ TEST_CASE("transport: malformed and wrong-version messages get ERROR and the res
 
   // The good node noticed nothing: it is alive and still does its work.
   CHECK(coord.live_nodes().size() == 1);
-  coord.send(coord.live_nodes()[0], Work{7, 0, {0, 1}, "camera"});
+  coord.send(coord.live_nodes()[0], Work{7, 0, {0, 1}, "camera", std::nullopt});
   const auto events = poll_until(coord, CoordinatorEvent::Kind::Received, 1000ms);
   REQUIRE(count(events, CoordinatorEvent::Kind::Received) == 1);
   CHECK(std::get<Result>(*first(events, CoordinatorEvent::Kind::Received).message).frame_id == 7);
@@ -289,7 +289,7 @@ TEST_CASE("transport: a node declared dead comes back with a new HELLO") {
 TEST_CASE("transport: a node notices a vanished coordinator and reconnects") {
   zmq::context_t ctx;
   std::optional<Coordinator> coord(std::in_place, ctx, "tcp://127.0.0.1:*", fast());
-  NodeConnection node(ctx, coord->endpoint(), Hello{1, "n"}, fast());
+  NodeConnection node(ctx, coord->endpoint(), Hello{1, "n", "", ""}, fast());
   for (int i = 0; i < 10; ++i) {
     (void)coord->poll(10ms);
     (void)node.poll(10ms);

@@ -59,7 +59,7 @@ public:
   NodeThread(zmq::context_t& ctx, const std::string& endpoint, std::string name, Mode mode,
              PixelFormat wire = PixelFormat::Rgba32F)
       : thread_([this, &ctx, endpoint, name, mode, wire] {
-          NodeConnection node(ctx, endpoint, Hello{0, name}, fast());
+          NodeConnection node(ctx, endpoint, Hello{0, name, "", ""}, fast());
           StripeRenderer renderer(mode == Mode::Failing, mode == Mode::Slow ? 500ms : 0ms);
           if (mode == Mode::Normal || mode == Mode::Failing || mode == Mode::Slow) {
             serve(node, renderer, stop_, wire, 10ms);
