@@ -9,19 +9,6 @@
 namespace amrvr::cluster {
 namespace {
 
-constexpr std::size_t kMaxParts = 8;
-
-bool recv_parts(zmq::socket_t& s, std::vector<std::string>& parts) {
-  zmq::message_t msg;
-  if (!s.recv(msg, zmq::recv_flags::dontwait)) return false;
-  parts.clear();
-  for (;;) {
-    if (parts.size() < kMaxParts) parts.emplace_back(msg.to_string());
-    if (!msg.more()) return true;
-    if (!s.recv(msg, zmq::recv_flags::none)) return true;
-  }
-}
-
 double seconds(std::uint64_t us) {
   return static_cast<double>(us) * 1e-6;
 }

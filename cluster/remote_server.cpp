@@ -11,21 +11,6 @@
 namespace amrvr::cluster {
 namespace {
 
-// Parts beyond this are drained and dropped (decode then reports the wrong frame count), so a
-// flood of parts cannot exhaust memory: routing id + 4 frames + slack.
-constexpr std::size_t kMaxParts = 8;
-
-bool recv_parts(zmq::socket_t& s, std::vector<std::string>& parts) {
-  zmq::message_t msg;
-  if (!s.recv(msg, zmq::recv_flags::dontwait)) return false;
-  parts.clear();
-  for (;;) {
-    if (parts.size() < kMaxParts) parts.emplace_back(msg.to_string());
-    if (!msg.more()) return true;
-    if (!s.recv(msg, zmq::recv_flags::none)) return true;
-  }
-}
-
 std::uint64_t micros(Clock::duration d) {
   return static_cast<std::uint64_t>(
       std::max<std::int64_t>(0, std::chrono::duration_cast<std::chrono::microseconds>(d).count()));

@@ -12,22 +12,6 @@
 namespace amrvr::cluster {
 namespace {
 
-// Parts beyond this are drained and dropped, so a flood of parts cannot exhaust memory; decode()
-// then reports the wrong frame count. 4 frames + the ROUTER's routing id + slack.
-constexpr std::size_t kMaxParts = 8;
-
-// One whole multipart message, without blocking; false when none is queued. ZeroMQ delivers the
-// parts of a message atomically, so once the first is here the rest are too.
-bool recv_parts(zmq::socket_t& s, std::vector<std::string>& parts) {
-  zmq::message_t msg;
-  if (!s.recv(msg, zmq::recv_flags::dontwait)) return false;
-  parts.clear();
-  for (;;) {
-    if (parts.size() < kMaxParts) parts.emplace_back(msg.to_string());
-    if (!msg.more()) return true;
-    if (!s.recv(msg, zmq::recv_flags::none)) return true;
-  }
-}
 
 // An ERROR is never answered, even an undecodable one: two peers of different versions would
 // otherwise bounce ERRORs forever.
@@ -73,6 +57,23 @@ void check_key(const std::string& key, const char* what) {
 }
 
 } // namespace
+
+// Parts beyond this are drained and dropped, so a flood of parts cannot exhaust memory; decode()
+// then reports the wrong frame count. 4 frames + the ROUTER's routing id + slack.
+constexpr std::size_t kMaxParts = 8;
+
+// One whole multipart message, without blocking; false when none is queued. ZeroMQ delivers the
+// parts of a message atomically, so once the first is here the rest are too.
+bool recv_parts(zmq::socket_t& s, std::vector<std::string>& parts) {
+  zmq::message_t msg;
+  if (!s.recv(msg, zmq::recv_flags::dontwait)) return false;
+  parts.clear();
+  for (;;) {
+    if (parts.size() < kMaxParts) parts.emplace_back(msg.to_string());
+    if (!msg.more()) return true;
+    if (!s.recv(msg, zmq::recv_flags::none)) return true;
+  }
+}
 
 bool is_loopback(const std::string& endpoint) {
   if (endpoint.rfind("ipc://", 0) == 0 || endpoint.rfind("inproc://", 0) == 0) return true;

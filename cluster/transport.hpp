@@ -20,6 +20,11 @@
 
 namespace amrvr::cluster {
 
+// One whole multipart ZeroMQ message, without blocking; false when none is queued. Parts beyond
+// 8 (routing id + 4 frames + slack) are drained and dropped, so a flood of parts cannot exhaust
+// memory; decoding then reports the wrong frame count. Shared by every amrvr socket.
+bool recv_parts(zmq::socket_t& s, std::vector<std::string>& parts);
+
 using Clock = std::chrono::steady_clock;
 
 struct HeartbeatSettings {
