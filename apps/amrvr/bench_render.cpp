@@ -126,7 +126,7 @@ void bench_render(const BenchRenderOptions& o) {
   for (const auto& preset : split(o.presets)) {
     const auto dir = plotfile_of(o.data_dir, preset);
     const amr::Hierarchy probe = io::open_dataset(dir.string());
-    std::printf("\n### `%s` (%d levels, %lld grids, %lld cells), dvr, nearest, rgba16f, default view orbiting, "
+    std::printf("\n### `%s` (%d levels, %lld grids, %lld cells), dvr, nearest, rgba16f (with the default float16 remedy), default view orbiting, "
                 "on %s\n\n",
                 preset.c_str(), probe.num_levels(), static_cast<long long>(probe.num_grids()),
                 static_cast<long long>(probe.num_cells()), dev.name.c_str());
