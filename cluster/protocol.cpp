@@ -11,7 +11,6 @@ namespace {
 using wire::Reader;
 using wire::Writer;
 
-constexpr std::size_t kIdFrameBytes = kProtocolId.size() + 2;
 constexpr std::size_t kHelloHeader = 16;
 constexpr std::size_t kWorkHeader = 24;
 constexpr std::size_t kResultHeader = 56;
@@ -19,22 +18,14 @@ constexpr std::size_t kErrorHeader = 16;
 constexpr std::size_t kPieceHeader = 44;
 constexpr std::size_t kPlanFixed = 24;
 
-[[noreturn]] void fail(std::string_view what) {
-  throw ProtocolError("malformed message: " + std::string(what));
-}
+constexpr std::string_view kMalformed = "malformed message: ";
 
-std::string header_name(Command c) {
-  return "frame 2 (" + std::string(to_string(c)) + " header)";
-}
-std::string body_name(Command c) {
-  return "frame 3 (" + std::string(to_string(c)) + " body)";
-}
-
+[[noreturn]] void fail(std::string_view what) { wire::fail(kMalformed, what); }
 void expect_size(std::string_view frame, std::size_t actual, std::uint64_t expected) {
-  if (actual != expected)
-    fail(std::string(frame) + ": expected " + std::to_string(expected) + " bytes, got " +
-         std::to_string(actual));
+  wire::expect_size(kMalformed, frame, actual, expected);
 }
+using wire::body_name;
+using wire::header_name;
 
 void expect_at_most(const std::string& field, std::uint64_t actual, std::uint64_t limit) {
   if (actual > limit)
@@ -290,9 +281,7 @@ VersionMismatch::VersionMismatch(std::uint16_t received, std::uint16_t expected)
       received_(received), expected_(expected) {}
 
 Frames encode(const Message& m, const Limits& limits) {
-  Writer id;
-  id.bytes(kProtocolId);
-  id.u16(kProtocolVersion);
+  const std::string id = wire::id_frame(kProtocolId, kProtocolVersion);
   const Command cmd = command_of(m);
   Writer header;
   Writer body;
@@ -370,27 +359,13 @@ Frames encode(const Message& m, const Limits& limits) {
       m);
   Writer c;
   c.u8(static_cast<std::uint8_t>(cmd));
-  return {id.take(), c.take(), header.take(), body.take()};
+  return {id, c.take(), header.take(), body.take()};
 }
 
 Message decode(const Frames& frames, const Limits& limits) {
-  if (frames.size() != 4)
-    fail("expected 4 frames (id, command, header, body), got " + std::to_string(frames.size()));
-
-  // Frame 0: the id first, so a stranger's traffic is "not our protocol", not a version clash.
-  const std::string_view id = frames[0];
-  if (id.size() != kIdFrameBytes || id.substr(0, kProtocolId.size()) != kProtocolId)
-    fail("frame 0 (protocol id): expected \"AMRVR\" + u16 version (" +
-         std::to_string(kIdFrameBytes) + " bytes), got " + std::to_string(id.size()) + " bytes" +
-         (id.size() >= kProtocolId.size() ? " with another id" : ""));
-  const std::uint16_t version = Reader(id.substr(kProtocolId.size())).u16();
-  if (version != kProtocolVersion) throw VersionMismatch(version, kProtocolVersion);
-
-  expect_size("frame 1 (command)", frames[1].size(), 1);
-  const auto raw = static_cast<std::uint8_t>(frames[1][0]);
-  if (raw < static_cast<std::uint8_t>(Command::Hello) ||
-      raw > static_cast<std::uint8_t>(Command::Piece))
-    fail("frame 1 (command): unknown command " + std::to_string(raw) + ", expected 1..7");
+  const std::uint8_t raw = wire::decode_envelope(kMalformed, frames, kProtocolId, kProtocolVersion,
+                                                 static_cast<std::uint8_t>(Command::Hello),
+                                                 static_cast<std::uint8_t>(Command::Piece));
   const auto cmd = static_cast<Command>(raw);
   const std::string_view hdr = frames[2];
   const std::string_view body = frames[3];

@@ -9,28 +9,19 @@ namespace {
 using wire::Reader;
 using wire::Writer;
 
-constexpr std::size_t kIdFrameBytes = kProtocolId.size() + 2;
 constexpr std::size_t kRequestHeader = 24;
 constexpr std::size_t kFrameHeader = 56;
 constexpr std::size_t kErrorHeader = 16;
 constexpr std::uint8_t kFlagMoving = 1;
 
-[[noreturn]] void fail(std::string_view what) {
-  throw ProtocolError("malformed viewer message: " + std::string(what));
-}
+constexpr std::string_view kMalformed = "malformed viewer message: ";
 
-std::string header_name(Command c) {
-  return "frame 2 (" + std::string(to_string(c)) + " header)";
-}
-std::string body_name(Command c) {
-  return "frame 3 (" + std::string(to_string(c)) + " body)";
-}
-
+[[noreturn]] void fail(std::string_view what) { wire::fail(kMalformed, what); }
 void expect_size(std::string_view frame, std::size_t actual, std::uint64_t expected) {
-  if (actual != expected)
-    fail(std::string(frame) + ": expected " + std::to_string(expected) + " bytes, got " +
-         std::to_string(actual));
+  wire::expect_size(kMalformed, frame, actual, expected);
 }
+using wire::body_name;
+using wire::header_name;
 
 void expect_range(const std::string& field, std::uint64_t actual, std::uint64_t lo,
                   std::uint64_t hi) {
@@ -94,9 +85,7 @@ Command command_of(const Message& m) {
 }
 
 Frames encode(const Message& m, const Limits& limits) {
-  Writer id;
-  id.bytes(kProtocolId);
-  id.u16(kProtocolVersion);
+  const std::string id = wire::id_frame(kProtocolId, kProtocolVersion);
   Writer header;
   Writer body;
   std::visit(
@@ -149,26 +138,13 @@ Frames encode(const Message& m, const Limits& limits) {
       m);
   Writer c;
   c.u8(static_cast<std::uint8_t>(command_of(m)));
-  return {id.take(), c.take(), header.take(), body.take()};
+  return {id, c.take(), header.take(), body.take()};
 }
 
 Message decode(const Frames& frames, const Limits& limits) {
-  if (frames.size() != 4)
-    fail("expected 4 frames (id, command, header, body), got " + std::to_string(frames.size()));
-
-  const std::string_view id = frames[0];
-  if (id.size() != kIdFrameBytes || id.substr(0, kProtocolId.size()) != kProtocolId)
-    fail("frame 0 (protocol id): expected \"AMRVR-VIEW\" + u16 version (" +
-         std::to_string(kIdFrameBytes) + " bytes), got " + std::to_string(id.size()) + " bytes" +
-         (id.size() >= kProtocolId.size() ? " with another id" : ""));
-  const std::uint16_t version = Reader(id.substr(kProtocolId.size())).u16();
-  if (version != kProtocolVersion) throw VersionMismatch(version, kProtocolVersion);
-
-  expect_size("frame 1 (command)", frames[1].size(), 1);
-  const auto raw = static_cast<std::uint8_t>(frames[1][0]);
-  if (raw < static_cast<std::uint8_t>(Command::Request) ||
-      raw > static_cast<std::uint8_t>(Command::Bye))
-    fail("frame 1 (command): unknown command " + std::to_string(raw) + ", expected 1..5");
+  const std::uint8_t raw = wire::decode_envelope(kMalformed, frames, kProtocolId, kProtocolVersion,
+                                                 static_cast<std::uint8_t>(Command::Request),
+                                                 static_cast<std::uint8_t>(Command::Bye));
   const auto cmd = static_cast<Command>(raw);
   const std::string_view hdr = frames[2];
   const std::string_view body = frames[3];
