@@ -1,120 +1,44 @@
 #include "io/image.hpp"
 
 #include "core/error.hpp"
-
-#include <png.h>
+#include "io/png_memory.hpp"
 
 #include <bit>
 #include <cstdio>
+#include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <memory>
+#include <iterator>
 #include <string>
 
 namespace amrvr::io {
 
 static_assert(std::endian::native == std::endian::little, "the .npy writer assumes little-endian");
 
-namespace {
-
-struct FileCloser {
-  void operator()(std::FILE* f) const {
-    if (f != nullptr) std::fclose(f);
-  }
-};
-using FilePtr = std::unique_ptr<std::FILE, FileCloser>;
-
-// libpng reports errors through a callback; throwing from it (C++ through C frames) is unsafe,
-// so the message is kept and libpng's longjmp path is used.
-struct PngError {
-  std::string message;
-};
-
-void png_error_fn(png_structp png, png_const_charp msg) {
-  auto* e = static_cast<PngError*>(png_get_error_ptr(png));
-  if (e != nullptr) e->message = msg;
-  png_longjmp(png, 1);
-}
-
-void png_warning_fn(png_structp, png_const_charp) {}
-
-} // namespace
-
+// PNG files are the in-memory codec (png_memory.hpp) plus file I/O: one libpng setup for both.
 void write_png(const std::filesystem::path& path, int width, int height,
                std::span<const std::uint8_t> rgba) {
   AMRVR_ASSERT(width > 0 && height > 0);
   AMRVR_ASSERT(rgba.size() == static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 4);
-  FilePtr f(std::fopen(path.string().c_str(), "wb"));
-  if (!f) throw std::runtime_error(path.string() + ": cannot open for writing: " + std::strerror(errno));
-  PngError err;
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
-  if (png == nullptr) throw std::runtime_error(path.string() + ": libpng could not start");
-  png_infop info = png_create_info_struct(png);
-  std::vector<png_bytep> rows(static_cast<std::size_t>(height));
-  for (int j = 0; j < height; ++j)
-    rows[static_cast<std::size_t>(j)] = const_cast<png_bytep>(
-        rgba.data() + static_cast<std::size_t>(j) * static_cast<std::size_t>(width) * 4);
-  volatile bool ok = false; // read after a possible longjmp
-  if (info != nullptr && setjmp(png_jmpbuf(png)) == 0) {
-    png_init_io(png, f.get());
-    png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
-                 PNG_COLOR_TYPE_RGBA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
-                 PNG_FILTER_TYPE_DEFAULT);
-    png_write_info(png, info);
-    png_write_image(png, rows.data());
-    png_write_end(png, nullptr);
-    ok = true;
+  std::string bytes;
+  try {
+    bytes = encode_png(width, height, 4, rgba);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(path.string() + ": writing PNG failed: " + e.what());
   }
-  png_destroy_write_struct(&png, info != nullptr ? &info : nullptr);
-  if (!ok) throw std::runtime_error(path.string() + ": writing PNG failed: " + err.message);
-  if (std::fflush(f.get()) != 0 || std::ferror(f.get()) != 0)
-    throw std::runtime_error(path.string() + ": write error");
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing: " + std::strerror(errno));
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  out.flush();
+  if (!out) throw std::runtime_error(path.string() + ": write error");
 }
 
 Rgba8Image read_png(const std::filesystem::path& path) {
-  FilePtr f(std::fopen(path.string().c_str(), "rb"));
-  if (!f) throw DataError(path.string() + ": cannot open PNG file");
-  unsigned char sig[8] = {};
-  if (std::fread(sig, 1, 8, f.get()) != 8 || png_sig_cmp(sig, 0, 8) != 0)
-    throw DataError(path.string() + ": not a PNG file (bad signature)");
-  PngError err;
-  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &err, png_error_fn, png_warning_fn);
-  if (png == nullptr) throw std::runtime_error(path.string() + ": libpng could not start");
-  png_infop info = png_create_info_struct(png);
-  Rgba8Image img;
-  std::vector<png_bytep> rows; // outside the setjmp scope: a longjmp must not skip destructors
-  volatile bool ok = false; // read after a possible longjmp
-  if (info != nullptr && setjmp(png_jmpbuf(png)) == 0) {
-    png_init_io(png, f.get());
-    png_set_sig_bytes(png, 8);
-    png_read_info(png, info);
-    const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
-    const int bit_depth = png_get_bit_depth(png, info);
-    const int color = png_get_color_type(png, info);
-    if (bit_depth == 16) png_set_strip_16(png);
-    if (color == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
-    if (color == PNG_COLOR_TYPE_GRAY && bit_depth < 8) png_set_expand_gray_1_2_4_to_8(png);
-    if (png_get_valid(png, info, PNG_INFO_tRNS) != 0) png_set_tRNS_to_alpha(png);
-    if (color == PNG_COLOR_TYPE_GRAY || color == PNG_COLOR_TYPE_GRAY_ALPHA) png_set_gray_to_rgb(png);
-    if (color == PNG_COLOR_TYPE_RGB || color == PNG_COLOR_TYPE_GRAY || color == PNG_COLOR_TYPE_PALETTE)
-      png_set_filler(png, 0xff, PNG_FILLER_AFTER);
-    png_read_update_info(png, info);
-    if (w == 0 || h == 0 || w > 65536 || h > 65536 || png_get_rowbytes(png, info) != w * 4) {
-      err.message = "unsupported size or layout";
-    } else {
-      img.width = static_cast<int>(w);
-      img.height = static_cast<int>(h);
-      img.rgba.resize(static_cast<std::size_t>(w) * h * 4);
-      rows.resize(h);
-      for (png_uint_32 j = 0; j < h; ++j) rows[j] = img.rgba.data() + static_cast<std::size_t>(j) * w * 4;
-      png_read_image(png, rows.data());
-      png_read_end(png, nullptr);
-      ok = true;
-    }
-  }
-  png_destroy_read_struct(&png, info != nullptr ? &info : nullptr, nullptr);
-  if (!ok) throw DataError(path.string() + ": bad PNG: " + err.message);
-  return img;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DataError(path.string() + ": cannot open PNG file");
+  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  if (in.bad()) throw DataError(path.string() + ": read error");
+  return decode_png(bytes, path.string(), std::size_t{65536} * 65536);
 }
 
 void write_npy(const std::filesystem::path& path, std::span<const float> data,

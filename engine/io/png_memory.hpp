@@ -1,6 +1,6 @@
 #pragma once
-// PNG in memory (libpng), for the remote viewer's lossless frames (the camera at rest). image.hpp
-// writes and reads PNG files; these do the same with a byte string, with the same pixel layout.
+// PNG in memory (libpng): the remote viewer's lossless frames (the camera at rest), and the codec
+// under image.hpp's write_png/read_png, which add only the file I/O.
 #include "io/image.hpp"
 
 #include <cstddef>
