@@ -434,15 +434,14 @@ private:
     return image;
   }
 
-  // The view as a scene the coordinator can render: this frame, the TF as its preset spec (or
-  // the scene's inline one), no local-only settings.
+  // The view as a scene (`C` prints it, --remote sends it): this frame, the TF named by its
+  // preset spec (or the scene's own), not stored as a table.
   render::Scene scene_of(const render::FrameDescription& f) const {
     render::Scene s = scene_;
     s.frame = f;
     s.frame.tf.reset();
     s.camera_from_data = {};
     s.renderer.target = kTargets[target_];
-    s.grid_overlay = false;
     if (preset_ >= 0) {
       render::TfSpec spec;
       spec.preset = render::TransferFunction::preset_names()[static_cast<std::size_t>(preset_)];
@@ -459,7 +458,9 @@ private:
   // frame arrives for display (RGBA8 over the background): kept in remote_display_ for
   // display_of, and returned as an opaque image of the same pixels.
   render::Image remote_frame(const render::FrameDescription& f, bool moving) {
-    const std::uint64_t id = remote_->request(scene_of(f), moving);
+    render::Scene s = scene_of(f);
+    s.grid_overlay = false; // not drawn remotely
+    const std::uint64_t id = remote_->request(s, moving);
     for (;;) {
       auto fr = remote_->poll(std::chrono::milliseconds(50));
       if (!fr || fr->request_id < id) {
@@ -759,19 +760,7 @@ private:
   void print_scene() {
     int fw = 0, fh = 0;
     window_->framebuffer_size(fw, fh);
-    render::Scene s = scene_;
-    s.frame = current_frame(refinement_->still_level(), fw, fh);
-    s.frame.tf.reset(); // the TF is named by the spec below, not stored as a table
-    s.camera_from_data = {};
-    s.renderer.target = kTargets[target_];
-    if (preset_ >= 0) {
-      render::TfSpec spec;
-      spec.preset = render::TransferFunction::preset_names()[static_cast<std::size_t>(preset_)];
-      spec.range = std::array<double, 2>{tf_lo_, tf_hi_};
-      spec.scale = tf_scale_;
-      spec.opacity = opacity_;
-      s.tf = spec;
-    }
+    const render::Scene s = scene_of(current_frame(refinement_->still_level(), fw, fh));
     std::printf("%s\n", render::scene_to_json(s).c_str());
     std::fflush(stdout);
   }
