@@ -4,6 +4,7 @@
 // lossless frame must equal its PNG pixel for pixel) and through the single-process `amrvr render`
 // (within 2/255 per channel: float16 partial images on the cluster side). Moving frames are JPEG
 // within a stated PSNR (28 dB at quality 80). Without Vulkan nothing here is built.
+#include "support/image_compare.hpp"
 #include "cluster/local_nodes.hpp"
 #include "cluster/remote_client.hpp"
 #include "io/image.hpp"
@@ -29,6 +30,9 @@ extern char** environ;
 
 using namespace amrvr;
 using namespace std::chrono_literals;
+
+using amrvr::test::psnr_rgb;
+using amrvr::test::max_channel_diff;
 
 namespace {
 
@@ -75,26 +79,6 @@ std::optional<cluster::RemoteFrame> frame_for(cluster::RemoteClient& c, std::uin
   while (cluster::Clock::now() < end)
     if (auto f = c.poll(100ms); f && f->request_id == id) return f;
   return std::nullopt;
-}
-
-int max_channel_diff(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
-  REQUIRE(a.size() == b.size());
-  int d = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(int(a[i]) - int(b[i])));
-  return d;
-}
-
-double psnr_rgb(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
-  REQUIRE(a.size() == b.size());
-  double se = 0.0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (i % 4 == 3) continue;
-    const double d = double(a[i]) - double(b[i]);
-    se += d * d;
-    ++n;
-  }
-  return se == 0.0 ? 1e9 : 10.0 * std::log10(255.0 * 255.0 * double(n) / se);
 }
 
 } // namespace

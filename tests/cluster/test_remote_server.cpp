@@ -5,6 +5,7 @@
 // one answered), a viewer that stops reading or vanishes, malformed messages and bad scenes
 // answered with ERROR without disturbing other viewers, a dead server noticed by the client, and
 // CURVE refusing a viewer without an allowed key.
+#include "support/image_compare.hpp"
 #include "cluster/keys.hpp"
 #include "cluster/remote_client.hpp"
 #include "cluster/remote_server.hpp"
@@ -27,6 +28,8 @@
 using namespace amrvr;
 using namespace amrvr::cluster;
 using namespace std::chrono_literals;
+
+using amrvr::test::psnr_rgb;
 
 namespace {
 
@@ -86,19 +89,6 @@ render::Scene scene(double azimuth = 0.0, int size = 48) {
 std::vector<std::uint8_t> oracle_rgba8(const render::Scene& s) {
   const render::Image img = backend().render(s);
   return render::to_display_rgba8(img, false, s.frame.background);
-}
-
-double psnr_rgb(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
-  REQUIRE(a.size() == b.size());
-  double se = 0.0;
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (i % 4 == 3) continue;
-    const double d = double(a[i]) - double(b[i]);
-    se += d * d;
-    ++n;
-  }
-  return se == 0.0 ? 1e9 : 10.0 * std::log10(255.0 * 255.0 * double(n) / se);
 }
 
 // The server on its own thread, polling until stopped.
