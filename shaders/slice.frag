@@ -16,13 +16,20 @@ layout(constant_id = kSliceSpecSegments) const int kSegments = 0;
 layout(std140, binding = kSliceFrameBinding) uniform Frame { SliceFrame fr; };
 layout(std430, binding = kSlicePatchBinding) readonly buffer Patches { SlicePatch patches[]; };
 layout(binding = kSliceTfBinding) uniform sampler3D tf_table;
-layout(binding = kSliceVolumeBinding) uniform sampler3D volume;
+layout(constant_id = kSliceSpecGroup) const int kGroup = 1;
+// The draw group's grid images. `member` is uniform within each draw of the group's multi-draw
+// (each draw is its own invocation group), so it indexes the array without nonuniformEXT.
+layout(binding = kSliceVolumeBinding) uniform texture3D volumes[kGroup];
+layout(binding = kSliceVolumeSamplerBinding) uniform sampler volume_sampler;
 layout(push_constant) uniform Push { SliceDrawPush pc; };
 
 layout(location = 0) flat in int plane;
+layout(location = 1) flat in int member;
 layout(location = 0) out vec4 color;
 
-float value_at(ivec3 cell, SlicePatch P) { return texelFetch(volume, cell - P.stored_lo.xyz, 0).r; }
+float value_at(ivec3 cell, SlicePatch P) {
+  return texelFetch(sampler3D(volumes[member], volume_sampler), cell - P.stored_lo.xyz, 0).r;
+}
 
 // log1p and expm1 accurate near 0 (GLSL has neither). Not Goldberg's log(u)·x/(u−1): Vulkan
 // only bounds log's ABSOLUTE error (2^-21) on [0.5, 2], so log(u) for u near 1 may be wrong in
@@ -76,7 +83,7 @@ bool inside(vec3 lo, vec3 hi, vec3 o, vec3 dir, float t, out vec3 p) {
 }
 
 void main() {
-  const SlicePatch P = patches[pc.patch_index];
+  const SlicePatch P = patches[pc.group_base + uint(member)];
   const bool ortho = fr.origin.w != 0.0;
   precise vec2 ndc = vec2(2.0 * gl_FragCoord.x / fr.target.x - 1.0, 1.0 - 2.0 * gl_FragCoord.y / fr.target.y);
   precise vec3 offs = ndc.x * fr.right.w * fr.right.xyz + ndc.y * fr.up.w * fr.up.xyz;

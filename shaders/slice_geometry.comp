@@ -1,11 +1,11 @@
 #version 450
-// Slice polygons on the GPU (issue 4): invocation (j, patch) cuts the patch's enlarged box with
-// its j-th plane counted from the back, so each patch's planes come out back to front. The
-// polygon (3 to 6 corners, sorted by angle around their centroid), clipped to the widened view
-// frustum (up to 11 corners), is written as a fan of nine triangles; unused triangles repeat one
-// corner (zero area, no fragments). Invocation (count, patch) writes the patch's cover quad (see
-// kSliceCoverSlots in shared.h) in the same format. Exact shared edges do
-// not depend on this geometry: it only has to cover the patch, slice.frag decides ownership.
+// Slice polygons on the GPU (issue 4): one invocation per polygon slot. Slot j < count of a patch
+// cuts the patch's enlarged box with its j-th plane counted from the back, so each patch's planes
+// come out back to front. The polygon (3 to 6 corners, sorted by angle around their centroid),
+// clipped to the widened view frustum (up to 11 corners), is written as a fan of nine triangles;
+// unused triangles repeat one corner (zero area, no fragments). Slot j = count writes the patch's
+// cover quad (see kSliceCoverSlots in shared.h) in the same format. Exact shared edges do not
+// depend on this geometry: it only has to cover the patch, slice.frag decides ownership.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
@@ -16,21 +16,27 @@ layout(std430, binding = kSliceGeomDrawBinding) writeonly buffer Draws { uvec4 d
 layout(push_constant) uniform Push { SliceGeometryPush pc; };
 
 void main() {
-  // Patches along y and z: maxComputeWorkGroupCount may be 65535 per dimension.
-  const uint pi = gl_GlobalInvocationID.y + gl_GlobalInvocationID.z * gl_NumWorkGroups.y;
-  const uint j = gl_GlobalInvocationID.x;
-  if (pi >= pc.patch_count) return;
+  // One invocation per polygon slot (x, then y beyond maxComputeWorkGroupCount[0]); its patch is
+  // the last one whose first slot is not after it (patches hold consecutive slot ranges).
+  const uint slot = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * kSliceGeomLocalSize;
+  if (slot >= pc.slot_count || pc.patch_count == 0u) return;
+  uint lo = 0u, hi = pc.patch_count - 1u;
+  while (lo < hi) {
+    const uint mid = (lo + hi + 1u) / 2u;
+    if (uint(patches[mid].planes.z) <= slot) lo = mid;
+    else hi = mid - 1u;
+  }
+  const uint pi = lo;
   const SlicePatch P = patches[pi];
   const uint count = uint(P.planes.y);
-  const uint slot = uint(P.planes.z) + j;
+  const uint j = slot - uint(P.planes.z);
   const uint total = count + kSliceCoverSlots;
-  if (j == 0u) draws[pi] = uvec4(total * kSliceVerticesPerPlane, 1u, uint(P.planes.z) * kSliceVerticesPerPlane, 0u);
-  if (j >= total) return;
+  if (j == 0u) draws[pi] = uvec4(total * kSliceVerticesPerPlane, 1u, uint(P.planes.z) * kSliceVerticesPerPlane, pi % pc.group);
 
   vec3 pts[11];
   int n = 0;
   int K;
-  if (j >= count) {
+  if (j == count) {
     // The cover quad: the bounding rectangle, in a plane orthogonal to forward at the box's far
     // depth, of the box corners projected onto it from the eye (along forward for ortho). With
     // a corner near or behind the eye the projection is unbounded: then a rectangle far larger
@@ -112,9 +118,13 @@ void main() {
     }
   }
   }
-  // Sutherland-Hodgman against the frustum planes.
+  // Sutherland-Hodgman against the frustum planes, those the polygon crosses (most polygons
+  // lie inside all of them: then nothing changes and nothing is copied).
   for (uint ci = 0u; ci < pc.clip_count && n >= 3; ++ci) {
     const vec4 pl = pc.clip[ci];
+    bool crosses = false;
+    for (int i = 0; i < n; ++i) crosses = crosses || dot(pts[i], pl.xyz) + pl.w < 0.0;
+    if (!crosses) continue;
     vec3 outp[11];
     int m = 0;
     for (int i = 0; i < n; ++i) {

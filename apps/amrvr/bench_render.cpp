@@ -41,6 +41,7 @@ struct BenchRenderOptions {
   std::string data_dir = "build/bench-data";
   std::string device;
   int repeats = 5;
+  std::uint32_t draw_group = 0; // SliceRendererOptions::draw_group (0: the default)
 };
 
 #ifdef AMRVR_WITH_VULKAN
@@ -130,10 +131,10 @@ void bench_render(const BenchRenderOptions& o) {
                 "on %s\n\n",
                 preset.c_str(), probe.num_levels(), static_cast<long long>(probe.num_grids()),
                 static_cast<long long>(probe.num_cells()), dev.name.c_str());
-    std::printf("| max level | size | patches drawn (skipped) | slices | initial frame (s) | transient "
+    std::printf("| max level | size | patches drawn (skipped) | multi-draws | slices | initial frame (s) | transient "
                 "median of %d (s) | transient frames/s | slices/s | fragments/s | target |\n",
                 o.repeats);
-    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (int level = 0; level <= probe.finest_level(); ++level) {
       for (const int size : sizes) {
         const auto t0 = Clock::now();
@@ -146,6 +147,7 @@ void bench_render(const BenchRenderOptions& o) {
         const spatial::KdTree tree = spatial::KdTree::build(h, rf0.max_level);
         vk::SliceRendererOptions so;
         so.count_fragments = true;
+        so.draw_group = o.draw_group;
         vk::SliceRenderer slicer(ctx, h, so);
         vk::SliceRenderStats st0;
         (void)slicer.render(tree, rf0, &st0);
@@ -183,8 +185,9 @@ void bench_render(const BenchRenderOptions& o) {
                    " (initial " + (initial < 2.0 ? "< 2 s" : "≥ 2 s") + ")";
         if (preset == "bubble" && full && !cpu_device && size == 1024)
           target = std::string("GPU: ≥ 60 frames/s: ") + (1.0 / median >= 60.0 ? "**met**" : "**missed**");
-        std::printf("| %d | %d² | %d (%d) | %llu | %.3f | %.4f | %.1f | %s | %s | %s |\n", level, size,
-                    st.patches_drawn, st.patches_skipped, static_cast<unsigned long long>(st.slices), initial,
+        std::printf("| %d | %d² | %d (%d) | %d | %llu | %.3f | %.4f | %.1f | %s | %s | %s |\n", level, size,
+                    st.patches_drawn, st.patches_skipped, st.draw_groups, static_cast<unsigned long long>(st.slices),
+                    initial,
                     median, 1.0 / median, rate(slices / total).c_str(),
                     counted ? rate(fragments / total).c_str() : "not counted", target.c_str());
         std::fflush(stdout);
@@ -207,6 +210,10 @@ void add_bench_render_command(CLI::App& bench) {
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--device", o->device, "Vulkan device: index or name substring (default: the best one)");
   cmd->add_option("--data-dir", o->data_dir, "where generated plotfiles are kept")->capture_default_str();
+  cmd->add_option("--draw-group", o->draw_group,
+                  "patches per multi-draw (0: the renderer's default; 1: one draw per patch, to measure what "
+                  "grouping saves)")
+      ->capture_default_str();
   cmd->callback([o] {
 #ifdef AMRVR_WITH_VULKAN
     bench_render(*o);

@@ -153,8 +153,9 @@ void run_render(const FrameOptions& fo) {
                   st.float16_stagnates ? ": this frame was drawn into rgba32f instead (--float16-remedy off keeps rgba16f)"
                                        : "",
                   st.seconds_float16_check);
-    std::printf("stats: patches %d drawn, %d skipped (invisible under the transfer function)\n",
-                st.patches_drawn, st.patches_skipped);
+    std::printf("stats: patches %d drawn, %d skipped (invisible under the transfer function), %d draws in %d "
+                "multi-draws\n",
+                st.patches_drawn, st.patches_skipped, st.pieces_drawn, st.draw_groups);
     // 0: the device has no pipeline-statistics queries.
     std::printf("stats: slices %llu, fragments %s\n", static_cast<unsigned long long>(st.slices),
                 st.fragments > 0 ? std::to_string(st.fragments).c_str() : "not counted by this device");

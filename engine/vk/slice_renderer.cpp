@@ -61,6 +61,8 @@ namespace {
   return ::vk::Format::eR16G16B16A16Sfloat;
 }
 
+constexpr std::uint32_t kDefaultDrawGroup = 8;
+
 std::uint32_t texel_bytes(TargetFormat f) {
   switch (f) {
   case TargetFormat::Rgba16f: return 8;
@@ -133,6 +135,23 @@ struct RenderTarget {
   ::vk::raii::ImageView view{nullptr};
 };
 
+// Patches per draw group: one multi-draw indirect and one descriptor set draw up to this many
+// patches, each draw's firstInstance selecting its grid image in the set's array. Per-draw
+// descriptor and push-constant changes cost lavapipe ~40 us a draw (a third of a bubble frame
+// at 1,376 patches); within a multi-draw nothing changes. The array must fit the fragment
+// stage's limits next to its other resources (uniform, storage buffer, TF, colour attachment).
+// Without multiDrawIndirect or drawIndirectFirstInstance: one patch per group.
+std::uint32_t draw_group_size(const ContextImpl& ci, std::uint32_t asked) {
+  const auto features = ci.physical.getFeatures();
+  const auto& lim = ci.physical.getProperties().limits;
+  if (!features.multiDrawIndirect || !features.drawIndirectFirstInstance) return 1;
+  const std::uint32_t fits = std::min({lim.maxPerStageDescriptorSampledImages - 1,
+                                       lim.maxDescriptorSetSampledImages - 1, lim.maxPerStageResources - 4,
+                                       lim.maxDrawIndirectCount});
+  const std::uint32_t want = asked == 0 ? kDefaultDrawGroup : asked;
+  return std::max<std::uint32_t>(1, std::min(want, fits));
+}
+
 } // namespace
 
 struct SliceRenderer::Impl {
@@ -147,8 +166,9 @@ struct SliceRenderer::Impl {
                   sh::kSliceGeomDrawBinding == 2);
     auto& ci = ctx.impl();
     sampler = ci.make_texel_fetch_sampler("slice sampler");
+    group = draw_group_size(ci, opt.draw_group);
     using SS = ::vk::ShaderStageFlagBits;
-    const std::array<::vk::DescriptorSetLayoutBinding, 5> b{
+    const std::array<::vk::DescriptorSetLayoutBinding, 6> b{
         ::vk::DescriptorSetLayoutBinding{sh::kSliceFrameBinding, ::vk::DescriptorType::eUniformBuffer, 1,
                                          SS::eVertex | SS::eFragment},
         ::vk::DescriptorSetLayoutBinding{sh::kSlicePatchBinding, ::vk::DescriptorType::eStorageBuffer, 1,
@@ -157,8 +177,10 @@ struct SliceRenderer::Impl {
                                          SS::eVertex},
         ::vk::DescriptorSetLayoutBinding{sh::kSliceTfBinding, ::vk::DescriptorType::eCombinedImageSampler, 1,
                                          SS::eFragment},
-        ::vk::DescriptorSetLayoutBinding{sh::kSliceVolumeBinding, ::vk::DescriptorType::eCombinedImageSampler, 1,
-                                         SS::eFragment}};
+        ::vk::DescriptorSetLayoutBinding{sh::kSliceVolumeBinding, ::vk::DescriptorType::eSampledImage, group,
+                                         SS::eFragment},
+        ::vk::DescriptorSetLayoutBinding{sh::kSliceVolumeSamplerBinding, ::vk::DescriptorType::eSampler, 1,
+                                         SS::eFragment, &*sampler}};
     set_layout = ::vk::raii::DescriptorSetLayout(ci.device, ::vk::DescriptorSetLayoutCreateInfo{{}, b});
     const ::vk::PushConstantRange range{SS::eFragment, 0, sizeof(sh::SliceDrawPush)};
     layout = ::vk::raii::PipelineLayout(ci.device, ::vk::PipelineLayoutCreateInfo{{}, *set_layout, range});
@@ -184,12 +206,16 @@ struct SliceRenderer::Impl {
     if (it != pipelines.end()) return **it->second;
     auto& ci = ctx.impl();
     static_assert(sh::kSliceSpecMode == 0 && sh::kSliceSpecSampling == 1 && sh::kSliceSpecHasTf == 2 &&
-                  sh::kSliceSpecTfLog == 3 && sh::kSliceSpecSegments == 4);
-    const std::array<std::int32_t, 5> spec_values{mode, sampling == render::Sampling::Linear ? 1 : 0, has_tf ? 1 : 0,
-                                                  tf_log ? 1 : 0, opt.segments == SliceSegments::Classic ? 1 : 0};
-    std::array<::vk::SpecializationMapEntry, 5> entries;
-    for (std::uint32_t i = 0; i < 5; ++i) entries[i] = ::vk::SpecializationMapEntry(i, i * 4U, 4);
-    const ::vk::SpecializationInfo spec(5, entries.data(), sizeof spec_values, spec_values.data());
+                  sh::kSliceSpecTfLog == 3 && sh::kSliceSpecSegments == 4 && sh::kSliceSpecGroup == 5);
+    const std::array<std::int32_t, 6> spec_values{mode,
+                                                  sampling == render::Sampling::Linear ? 1 : 0,
+                                                  has_tf ? 1 : 0,
+                                                  tf_log ? 1 : 0,
+                                                  opt.segments == SliceSegments::Classic ? 1 : 0,
+                                                  static_cast<std::int32_t>(group)};
+    std::array<::vk::SpecializationMapEntry, 6> entries;
+    for (std::uint32_t i = 0; i < 6; ++i) entries[i] = ::vk::SpecializationMapEntry(i, i * 4U, 4);
+    const ::vk::SpecializationInfo spec(6, entries.data(), sizeof spec_values, spec_values.data());
     const std::array<::vk::PipelineShaderStageCreateInfo, 2> stages{
         ::vk::PipelineShaderStageCreateInfo{{}, ::vk::ShaderStageFlagBits::eVertex, *vert, "main"},
         ::vk::PipelineShaderStageCreateInfo{{}, ::vk::ShaderStageFlagBits::eFragment, *frag, "main", &spec}};
@@ -234,6 +260,7 @@ struct SliceRenderer::Impl {
   SliceRendererOptions opt;
   ComputePipeline geometry;
   ::vk::raii::Sampler sampler{nullptr};
+  std::uint32_t group = 1; // patches per draw group (see draw_group_size)
   ::vk::raii::DescriptorSetLayout set_layout{nullptr};
   ::vk::raii::PipelineLayout layout{nullptr};
   ::vk::raii::ShaderModule vert{nullptr};
@@ -315,7 +342,6 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   std::vector<const Image3D*> images;
   std::uint32_t slots = 0;
   std::uint64_t plane_slots = 0;
-  std::uint32_t max_count = 0;
   m.residency->begin_frame();
   const auto t_upload = Clock::now();
   for (const int pi : order) {
@@ -439,7 +465,6 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
     // The planes, then the cover quad (slice.frag draws plane-less crossings on it).
     slots += count + sh::kSliceCoverSlots;
     plane_slots += count;
-    max_count = std::max(max_count, count + sh::kSliceCoverSlots);
     gpu_patches.push_back(sp);
     images.push_back(&dp.piece->image);
     }
@@ -557,45 +582,49 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   }
   const Image3D& tf_bound = has_tf ? m.tf_image : m.dummy_tf;
 
-  // One descriptor set per drawn patch (they differ in the grid image only).
-  const auto n_sets = static_cast<std::uint32_t>(std::max<std::size_t>(1, n_patches));
-  const std::array<::vk::DescriptorPoolSize, 3> sizes{
-      ::vk::DescriptorPoolSize{::vk::DescriptorType::eUniformBuffer, n_sets},
-      ::vk::DescriptorPoolSize{::vk::DescriptorType::eStorageBuffer, 2 * n_sets},
-      ::vk::DescriptorPoolSize{::vk::DescriptorType::eCombinedImageSampler, 2 * n_sets}};
+  // One descriptor set per draw group (they differ in the grid images only); a group's unused
+  // array entries repeat its first image (every entry must be valid).
+  const std::uint32_t group = m.group;
+  const auto n_groups = static_cast<std::uint32_t>((n_patches + group - 1) / group);
+  const std::uint32_t n_sets = std::max<std::uint32_t>(1, n_groups);
   if (n_sets > m.pool_sets) {
     m.pool.clear();
     m.pool_sets = std::max(n_sets, m.pool_sets + m.pool_sets / 2);
-    const std::array<::vk::DescriptorPoolSize, 3> cap{
+    const std::array<::vk::DescriptorPoolSize, 5> cap{
         ::vk::DescriptorPoolSize{::vk::DescriptorType::eUniformBuffer, m.pool_sets},
         ::vk::DescriptorPoolSize{::vk::DescriptorType::eStorageBuffer, 2 * m.pool_sets},
-        ::vk::DescriptorPoolSize{::vk::DescriptorType::eCombinedImageSampler, 2 * m.pool_sets}};
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eCombinedImageSampler, m.pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eSampledImage, group * m.pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eSampler, m.pool_sets}};
     m.pool = ::vk::raii::DescriptorPool(ci.device, ::vk::DescriptorPoolCreateInfo{{}, m.pool_sets, cap});
   } else {
     m.pool.reset();
   }
-  (void)sizes;
   const ::vk::raii::DescriptorPool& pool = m.pool;
-  std::vector<::vk::DescriptorSetLayout> layouts(n_patches, *m.set_layout);
   std::vector<::vk::DescriptorSet> sets;
-  if (n_patches > 0) {
+  if (n_groups > 0) {
+    const std::vector<::vk::DescriptorSetLayout> layouts(n_groups, *m.set_layout);
     const ::vk::DescriptorSetAllocateInfo ai{*pool, layouts};
     sets = (*ci.device).allocateDescriptorSets(ai);
     const ::vk::DescriptorBufferInfo fb{frame_buf.handle(), 0, VK_WHOLE_SIZE};
     const ::vk::DescriptorBufferInfo pb{patch_buf.handle(), 0, VK_WHOLE_SIZE};
     const ::vk::DescriptorBufferInfo vb{vertex_buf.handle(), 0, VK_WHOLE_SIZE};
     const ::vk::DescriptorImageInfo ti{*m.sampler, tf_bound.view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
-    std::vector<::vk::DescriptorImageInfo> vis(n_patches);
+    std::vector<::vk::DescriptorImageInfo> vis(std::size_t{n_groups} * group);
     std::vector<::vk::WriteDescriptorSet> writes;
-    writes.reserve(n_patches * 5);
-    for (std::size_t i = 0; i < n_patches; ++i) {
-      vis[i] = ::vk::DescriptorImageInfo{*m.sampler, images[i]->view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
-      writes.emplace_back(sets[i], sh::kSliceFrameBinding, 0, 1, ::vk::DescriptorType::eUniformBuffer, nullptr, &fb);
-      writes.emplace_back(sets[i], sh::kSlicePatchBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &pb);
-      writes.emplace_back(sets[i], sh::kSliceVertexBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &vb);
-      writes.emplace_back(sets[i], sh::kSliceTfBinding, 0, 1, ::vk::DescriptorType::eCombinedImageSampler, &ti);
-      writes.emplace_back(sets[i], sh::kSliceVolumeBinding, 0, 1, ::vk::DescriptorType::eCombinedImageSampler,
-                          &vis[i]);
+    writes.reserve(std::size_t{n_groups} * 5);
+    for (std::uint32_t gi = 0; gi < n_groups; ++gi) {
+      const std::size_t first = std::size_t{gi} * group;
+      for (std::size_t k = 0; k < group; ++k) {
+        const std::size_t i = first + k < n_patches ? first + k : first;
+        vis[first + k] = ::vk::DescriptorImageInfo{{}, images[i]->view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
+      }
+      writes.emplace_back(sets[gi], sh::kSliceFrameBinding, 0, 1, ::vk::DescriptorType::eUniformBuffer, nullptr, &fb);
+      writes.emplace_back(sets[gi], sh::kSlicePatchBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &pb);
+      writes.emplace_back(sets[gi], sh::kSliceVertexBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &vb);
+      writes.emplace_back(sets[gi], sh::kSliceTfBinding, 0, 1, ::vk::DescriptorType::eCombinedImageSampler, &ti);
+      writes.emplace_back(sets[gi], sh::kSliceVolumeBinding, 0, group, ::vk::DescriptorType::eSampledImage,
+                          &vis[first]);
     }
     ci.device.updateDescriptorSets(writes, {});
   }
@@ -631,11 +660,12 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
           }
           for (std::size_t i = 0; i < clips.size(); ++i) put(gp.clip[i], clips[i].first, clips[i].second);
           gp.clip_count = static_cast<std::uint32_t>(clips.size());
-          const std::uint32_t gx = std::max<std::uint32_t>(1, (max_count + sh::kSliceGeomLocalSize - 1) /
-                                                                  sh::kSliceGeomLocalSize);
-          const auto np = static_cast<std::uint32_t>(n_patches);
-          const std::uint32_t gy = std::min<std::uint32_t>(np, 65535U);
-          const std::uint32_t gz = (np + gy - 1) / gy;
+          gp.group = group;
+          gp.slot_count = slots;
+          const std::uint32_t groups = std::max<std::uint32_t>(1, (slots + sh::kSliceGeomLocalSize - 1) /
+                                                                      sh::kSliceGeomLocalSize);
+          const std::uint32_t gx = std::min<std::uint32_t>(groups, 65535U);
+          const std::uint32_t gy = (groups + gx - 1) / gx, gz = 1;
           m.geometry.record(cmd, {&patch_buf, &vertex_buf, &draw_buf}, push_bytes(gp), {gx, gy, gz});
           const ::vk::MemoryBarrier2 mb{::vk::PipelineStageFlagBits2::eComputeShader,
                                         ::vk::AccessFlagBits2::eShaderStorageWrite,
@@ -668,12 +698,16 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
           cmd.bindPipeline(::vk::PipelineBindPoint::eGraphics, pipe);
           cmd.setViewport(0, ::vk::Viewport{0, 0, static_cast<float>(w), static_cast<float>(hgt), 0, 1});
           cmd.setScissor(0, area);
-          for (std::size_t i = 0; i < n_patches; ++i) {
-            cmd.bindDescriptorSets(::vk::PipelineBindPoint::eGraphics, *m.layout, 0, sets[i], {});
-            const sh::SliceDrawPush push{static_cast<std::uint32_t>(i)};
+          // Groups in order, each one multi-draw of its patches in order: back to front.
+          for (std::uint32_t gi = 0; gi < n_groups; ++gi) {
+            const std::uint32_t first = gi * group;
+            const auto count = static_cast<std::uint32_t>(std::min<std::size_t>(group, n_patches - first));
+            cmd.bindDescriptorSets(::vk::PipelineBindPoint::eGraphics, *m.layout, 0, sets[gi], {});
+            const sh::SliceDrawPush push{first};
             cmd.pushConstants(*m.layout, ::vk::ShaderStageFlagBits::eFragment, 0, sizeof push, &push);
-            cmd.drawIndirect(draw_buf.handle(), i * 16, 1, 16);
+            cmd.drawIndirect(draw_buf.handle(), std::uint64_t{first} * 16, count, 16);
           }
+          stats.draw_groups = static_cast<int>(n_groups);
         }
         cmd.endRendering();
         if (*m.fragment_query) cmd.endQuery(*m.fragment_query, 0);

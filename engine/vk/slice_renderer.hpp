@@ -52,12 +52,18 @@ struct SliceRendererOptions {
   // such a frame is drawn into rgba32f instead, and SliceRenderStats says so. Off: the target
   // as asked, always (tests and the Figure 9 demonstration use that).
   bool float16_remedy = true;
+  // Patches per draw group: each group is one descriptor set (its grid images as an array) and
+  // one multi-draw indirect. 0: the default (64, or fewer where the device's descriptor limits
+  // say so); 1: one draw per patch (also the fallback without multiDrawIndirect or
+  // drawIndirectFirstInstance). Images are the same for every value.
+  std::uint32_t draw_group = 0;
 };
 
 struct SliceRenderStats {
   int patches_drawn = 0;
   int patches_skipped = 0;      // invisible under the transfer function
   int pieces_drawn = 0;         // draws: a patch of a grid split into images draws one per piece
+  int draw_groups = 0;          // multi-draws (descriptor sets bound), draw_group pieces each
   std::uint64_t slices = 0;     // plane polygons generated
   std::uint64_t bytes_uploaded = 0;
   std::uint64_t bytes_resident = 0;

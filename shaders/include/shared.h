@@ -21,9 +21,13 @@ AMRVR_CONST kSampleVolumeImageBinding = 0;
 AMRVR_CONST kSampleVolumeOutBinding = 1;
 AMRVR_CONST kSampleVolumeLocalSize = 64;
 
-// Slicer (issue 4). slice_geometry.comp: one invocation per (plane, patch) writes the plane's
-// polygon as kSliceVerticesPerPlane vertices (a fan of 4 triangles, unused ones degenerate) and
-// invocation 0 of each patch its VkDrawIndirectCommand. slice.vert/slice.frag draw them.
+// Slicer (issue 4). slice_geometry.comp: one invocation per polygon slot (plane or cover quad of
+// a patch) writes the plane's
+// polygon as kSliceVerticesPerPlane vertices (a fan of 9 triangles, unused ones degenerate) and
+// invocation 0 of each patch its VkDrawIndirectCommand, whose firstInstance is the patch's index
+// within its draw group. slice.vert/slice.frag draw them: one multi-draw indirect per group of up
+// to kSliceSpecGroup patches, whose grid images are the group's descriptor array (a patch's
+// index in it is gl_InstanceIndex, uniform within each draw of the multi-draw).
 AMRVR_CONST kSliceGeomPatchBinding = 0;
 AMRVR_CONST kSliceGeomVertexBinding = 1;
 AMRVR_CONST kSliceGeomDrawBinding = 2;
@@ -34,13 +38,15 @@ AMRVR_CONST kSliceFrameBinding = 0;  // uniform SliceFrame
 AMRVR_CONST kSlicePatchBinding = 1;  // readonly SlicePatch[]
 AMRVR_CONST kSliceVertexBinding = 2; // readonly vec4[]: xyz world minus domain centre, w plane
 AMRVR_CONST kSliceTfBinding = 3;     // transfer function table, an N x 1 x 1 RGBA32F image
-AMRVR_CONST kSliceVolumeBinding = 4; // the patch's grid piece, R32F or R16F
+AMRVR_CONST kSliceVolumeBinding = 4; // the group's grid pieces, texture3D[group], R32F or R16F
+AMRVR_CONST kSliceVolumeSamplerBinding = 5; // one nearest sampler for them (texelFetch only)
 // Specialization constant ids of slice.frag.
 AMRVR_CONST kSliceSpecMode = 0;      // 0 dvr, 1 emission, 2 mip, 3 coverage (count, length)
 AMRVR_CONST kSliceSpecSampling = 1;  // 0 nearest, 1 linear
 AMRVR_CONST kSliceSpecHasTf = 2;     // 0: raw field (emission, mip)
 AMRVR_CONST kSliceSpecTfLog = 3;     // 1: log10 scale
 AMRVR_CONST kSliceSpecSegments = 4;  // 0 exact per-fragment segment, 1 classic (s = plane spacing)
+AMRVR_CONST kSliceSpecGroup = 5;     // grid images per draw group (the descriptor array's size)
 // After its planes, each drawn patch has kSliceCoverSlots = 1 more polygon slot: one view-
 // orthogonal quad behind the patch covering its enlarged box's silhouette (one convex polygon,
 // so each pixel gets one fragment), whose vertices carry plane index kSliceCoverPlane (far below
@@ -110,12 +116,13 @@ struct SliceGeometryPush {
   float clip[5][4];
   uint patch_count;
   uint clip_count;
-  uint pad_[2];
+  uint group;           // patches per draw group (firstInstance = patch index mod group)
+  uint slot_count;      // polygon slots of all patches (one invocation each)
   float eye[4];         // xyz: eye (world minus centre; perspective); w: 1 ortho (cover quads)
 };
 static_assert(sizeof(SliceGeometryPush) == 128);
 struct SliceDrawPush {
-  uint patch_index;
+  uint group_base; // index of the group's first patch in the patch buffer
 };
 } // namespace amrvr::shader
 #else
@@ -164,12 +171,12 @@ struct SliceGeometryPush {
   vec4 clip[5];
   uint patch_count;
   uint clip_count;
-  uint pad0_;
-  uint pad1_;
+  uint group;
+  uint slot_count;
   vec4 eye;
 };
 struct SliceDrawPush {
-  uint patch_index;
+  uint group_base; // index of the group's first patch in the patch buffer
 };
 #endif
 

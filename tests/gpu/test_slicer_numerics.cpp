@@ -190,6 +190,39 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: grids split into pieces draw the unsplit 
   }
 }
 
+TEST_CASE_FIXTURE(GpuFixture, "slicer: draw groups of 1, 3 and the default draw the same image bit for bit") {
+  // Grouping only changes how patches are submitted (descriptor arrays and one multi-draw per
+  // group, each draw's firstInstance picking its image): the same fragments in the same order.
+  // Group 3 leaves a partial last group; split grids put several pieces of one grid in a group.
+  const auto h = amrvr::gen::make_preset("small");
+  for (const std::uint32_t max_dim : {0U, 5U}) {
+    for (const auto mode : {render::RenderMode::Dvr, render::RenderMode::Emission}) {
+      for (const auto sampling : {render::Sampling::Nearest, render::Sampling::Linear}) {
+        auto fd = frame(48, 40);
+        fd.mode = mode;
+        fd.sampling = sampling;
+        CAPTURE(max_dim);
+        CAPTURE(render::to_string(mode));
+        CAPTURE(render::to_string(sampling));
+        avk::SliceRenderStats s1, s3, sd;
+        const auto one = slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = max_dim, .draw_group = 1}, &s1);
+        const auto three = slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = max_dim, .draw_group = 3}, &s3);
+        const auto dflt = slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = max_dim}, &sd);
+        REQUIRE(s1.pieces_drawn > 3);
+        CHECK(s1.draw_groups == s1.pieces_drawn);
+        // Devices without multiDrawIndirect or drawIndirectFirstInstance fall back to groups of 1.
+        CHECK((s3.draw_groups == (s3.pieces_drawn + 2) / 3 || s3.draw_groups == s3.pieces_drawn));
+        CHECK(sd.draw_groups <= s3.draw_groups);
+        double peak = 0.0;
+        for (const double v : one.rgba) peak = std::max(peak, v);
+        CHECK(peak > 0.01);
+        CHECK(max_abs_diff(one, three) == 0.0);
+        CHECK(max_abs_diff(one, dflt) == 0.0);
+      }
+    }
+  }
+}
+
 TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opacity (rgba32f 1e-5, rgba16f with the float16 remedy 2e-3, raw 1e-2, rgba8 misses)") {
   const auto h = amrvr::gen::make_preset("constant");
   REQUIRE(h.num_levels() == 4);
