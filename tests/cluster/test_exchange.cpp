@@ -26,6 +26,14 @@ TransportOptions fast() {
   return o;
 }
 
+// For tests of results rather than of death: a 2 s expiry, so that a 2-core machine busy with
+// other tests (ctest -j2 compiling shaders) cannot make a live node thread look dead.
+TransportOptions tolerant() {
+  TransportOptions o = fast();
+  o.heartbeat.liveness = 40;
+  return o;
+}
+
 // Patch p covers a 6x5 block at (3p, p) with colour depending on p: blocks of neighbouring ranks
 // overlap, so any ordering or region mistake changes the image.
 class BlockRenderer : public PartialRenderer {
@@ -54,10 +62,11 @@ enum class Mode { Normal, DieOnWork };
 
 class PeerNode {
 public:
-  PeerNode(zmq::context_t& ctx, const std::string& endpoint, std::string name, Mode mode)
-      : peers_(ctx, "tcp://127.0.0.1:*", fast()), thread_([this, &ctx, endpoint, name, mode] {
+  PeerNode(zmq::context_t& ctx, const std::string& endpoint, std::string name, Mode mode,
+           const TransportOptions& opts)
+      : peers_(ctx, "tcp://127.0.0.1:*", opts), thread_([this, &ctx, endpoint, name, mode, opts] {
           Hello hello{0, name, peers_.endpoint(), ""};
-          NodeConnection node(ctx, endpoint, hello, fast());
+          NodeConnection node(ctx, endpoint, hello, opts);
           BlockRenderer renderer;
           if (mode == Mode::Normal) {
             serve(node, renderer, stop_, PixelFormat::Rgba16F, 5ms, &peers_);
@@ -82,13 +91,14 @@ private:
 
 struct Cluster {
   zmq::context_t ctx;
-  Coordinator coord{ctx, "tcp://127.0.0.1:*", fast()};
+  Coordinator coord;
   WorkLoop loop{coord};
   std::vector<std::unique_ptr<PeerNode>> nodes;
-  Cluster(int n, int dying = -1) {
+  explicit Cluster(int n, int dying = -1, const TransportOptions& opts = fast())
+      : coord(ctx, "tcp://127.0.0.1:*", opts) {
     for (int i = 0; i < n; ++i)
       nodes.push_back(std::make_unique<PeerNode>(ctx, coord.endpoint(), "n" + std::to_string(i),
-                                                 i == dying ? Mode::DieOnWork : Mode::Normal));
+                                                 i == dying ? Mode::DieOnWork : Mode::Normal, opts));
     for (int i = 0; i < 400 && coord.live_nodes().size() < static_cast<std::size_t>(n); ++i)
       loop.idle(10ms);
     REQUIRE(coord.live_nodes().size() == static_cast<std::size_t>(n));
@@ -135,7 +145,7 @@ float error_vs_one_place(const ExchangeRequest& r, const ExchangeOutcome& out, B
 
 TEST_CASE("exchange: tree, swap and radix-k between 3 and 4 node threads equal one-place compositing") {
   for (const int n : {3, 4}) {
-    Cluster c(n);
+    Cluster c(n, -1, tolerant());
     std::uint64_t frame = 0;
     for (const Strategy s : {Strategy::Tree, Strategy::BinarySwap, Strategy::RadixK})
       for (const BlendOp op : {BlendOp::Over, BlendOp::Add, BlendOp::Max}) {
