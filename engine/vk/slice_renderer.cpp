@@ -337,6 +337,11 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   const render::Vec3 fine_dx = m.h.cell_size(fine);
   const render::Vec3 fine_origin = m.h.prob_lo - centre;
   const render::Vec3 eye_rel = cam.origin() - centre;
+  // 16 float32 ulps of the largest coordinate the shaders handle (the domain, the eye).
+  const double ulp_margin =
+      16.0 * std::ldexp(1.0, -23) *
+      std::max({m.h.prob_hi[0] - m.h.prob_lo[0], m.h.prob_hi[1] - m.h.prob_lo[1], m.h.prob_hi[2] - m.h.prob_lo[2],
+                std::sqrt(render::dot(eye_rel, eye_rel))});
   const bool ortho = desc.camera->projection == render::Projection::Orthographic;
   std::vector<sh::SlicePatch> gpu_patches;
   std::vector<const Image3D*> images;
@@ -403,10 +408,12 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
     sh::SlicePatch sp{};
     render::Vec3 wlo{}, whi{};
     world_box(dfine, wlo, whi);
-    // Polygons grow by a margin larger than any rasterization or float error (a tenth of a cell,
-    // at least a twentieth of a pixel's footprint at the patch's far side: ~13 units of the usual
-    // 8-bit subpixel grid), so every pixel centre the patch owns is covered; slice.frag throws
-    // away what it does not own. More margin is overdraw: every extra fragment is discarded.
+    // Polygons grow by a margin larger than any rasterization or float error (a twentieth of a
+    // pixel's footprint at the patch's far side, ~13 units of the usual 8-bit subpixel grid; at
+    // least 16 float32 ulps of the frame's coordinates and a hundredth of a cell), so every pixel
+    // centre the patch owns is covered; slice.frag throws away what it does not own. More margin
+    // is overdraw: every extra fragment is discarded (a tenth of a cell here cost 8 % of a
+    // `bubble` frame's fragments on lavapipe).
     double far_dist = 0.0;
     for (int c = 0; c < 8; ++c) {
       const render::Vec3 p{(c & 1) != 0 ? whi[0] : wlo[0], (c & 2) != 0 ? whi[1] : wlo[1],
@@ -423,7 +430,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
       const auto ua = static_cast<std::size_t>(a);
       eye_gap = std::max({eye_gap, wlo[ua] - eye_rel[ua], eye_rel[ua] - whi[ua]});
     }
-    const double cell_margin = 0.1 * std::min({dx[0], dx[1], dx[2]});
+    const double cell_margin = std::max(0.01 * std::min({dx[0], dx[1], dx[2]}), ulp_margin);
     double margin = std::max(cell_margin, 0.05 * pixel);
     if (desc.camera->projection == render::Projection::Perspective)
       margin = std::max(cell_margin, std::min(margin, 0.5 * eye_gap));
