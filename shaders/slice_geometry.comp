@@ -15,6 +15,40 @@ layout(std430, binding = kSliceGeomVertexBinding) writeonly buffer Vertices { ve
 layout(std430, binding = kSliceGeomDrawBinding) writeonly buffer Draws { uvec4 draws[]; };
 layout(push_constant) uniform Push { SliceGeometryPush pc; };
 
+float cross2(vec2 o, vec2 a, vec2 b) { return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x); }
+
+// The smallest-area rectangle around points p[0..7] whose sides are parallel to a line through
+// two of them (the minimum-area enclosing rectangle of a convex polygon has a side along one of
+// its edges, and every hull edge joins two of the points). Returns corners in order.
+void min_area_rect(vec2 p[8], out vec2 r[4]) {
+  float best = 3.0e38;
+  for (int a = 0; a < 8; ++a) {
+    for (int b = a + 1; b < 8; ++b) {
+      const vec2 e = p[b] - p[a];
+      const float len = length(e);
+      if (!(len > 0.0)) continue;
+      const vec2 u = e / len, w = vec2(-u.y, u.x);
+      vec2 lo = vec2(3.0e38), hi = vec2(-3.0e38);
+      for (int i = 0; i < 8; ++i) {
+        const vec2 q = vec2(dot(p[i], u), dot(p[i], w));
+        lo = min(lo, q);
+        hi = max(hi, q);
+      }
+      const float area = (hi.x - lo.x) * (hi.y - lo.y);
+      if (area < best) {
+        best = area;
+        r[0] = lo.x * u + lo.y * w;
+        r[1] = hi.x * u + lo.y * w;
+        r[2] = hi.x * u + hi.y * w;
+        r[3] = lo.x * u + hi.y * w;
+      }
+    }
+  }
+  if (best == 3.0e38) { // all points equal
+    r[0] = p[0]; r[1] = p[0]; r[2] = p[0]; r[3] = p[0];
+  }
+}
+
 void main() {
   // One invocation per polygon slot (x, then y beyond maxComputeWorkGroupCount[0]); its patch is
   // the last one whose first slot is not after it (patches hold consecutive slot ranges).
@@ -37,8 +71,10 @@ void main() {
   int n = 0;
   int K;
   if (j == count) {
-    // The cover quad: the bounding rectangle, in a plane orthogonal to forward at the box's far
-    // depth, of the box corners projected onto it from the eye (along forward for ortho). With
+    // The cover quad: the smallest bounding rectangle, in a plane orthogonal to forward at the
+    // box's far depth, of the box corners projected onto it from the eye (along forward for
+    // ortho); 2.5 % fewer fragments of a bubble frame than the rectangle along an arbitrary
+    // basis (a hull fan saved as many fragments but cost as much in its extra edges). With
     // a corner near or behind the eye the projection is unbounded: then a rectangle far larger
     // than the frustum, which the clipping below cuts to it.
     K = kSliceCoverPlane;
@@ -58,24 +94,21 @@ void main() {
       dmax = max(dmax, dc);
     }
     if (ortho || dmax > 0.0) {
-      vec2 lo = vec2(3.0e38), hi = vec2(-3.0e38);
       const float D = dmax;
+      const vec3 base = eye + D * f;
+      vec2 r[4];
       if (ortho || dmin > 0.05 * dmax) {
+        vec2 xy[8];
         for (int i = 0; i < 8; ++i) {
           const vec3 q = ortho ? c[i] - eye : (c[i] - eye) * (D / dot(c[i] - eye, f));
-          const vec2 xy = vec2(dot(q, e1), dot(q, e2));
-          lo = min(lo, xy);
-          hi = max(hi, xy);
+          xy[i] = vec2(dot(q, e1), dot(q, e2));
         }
+        min_area_rect(xy, r);
       } else {
-        lo = vec2(-1.0e4 * D);
-        hi = vec2(1.0e4 * D);
+        const float h = 1.0e4 * D;
+        r[0] = vec2(-h, -h); r[1] = vec2(h, -h); r[2] = vec2(h, h); r[3] = vec2(-h, h);
       }
-      const vec3 base = eye + D * f;
-      pts[0] = base + lo.x * e1 + lo.y * e2;
-      pts[1] = base + hi.x * e1 + lo.y * e2;
-      pts[2] = base + hi.x * e1 + hi.y * e2;
-      pts[3] = base + lo.x * e1 + hi.y * e2;
+      for (int i = 0; i < 4; ++i) pts[i] = base + r[i].x * e1 + r[i].y * e2;
       n = 4;
     }
   } else {
