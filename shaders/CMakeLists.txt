@@ -4,5 +4,6 @@ amrvr_add_shaders(amrvr_shaders
   slice_geometry.comp
   slice.vert
   slice.frag
+  slice.frag@AMRVR_NONUNIFORM
 )
 add_library(amrvr::shaders ALIAS amrvr_shaders)

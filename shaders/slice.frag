@@ -6,6 +6,17 @@
 // cover. `precise` keeps the compiler from contracting these operations differently per pipeline.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
+// AMRVR_NONUNIFORM (a second build of this shader, used where the device has
+// shaderSampledImageArrayNonUniformIndexing): the image index is marked nonuniformEXT, so a
+// device that packs fragments of several draws into one subgroup still samples each one's own
+// image. Without it (lavapipe has no such feature) the index relies on being uniform within each
+// draw of the multi-draw.
+#ifdef AMRVR_NONUNIFORM
+#extension GL_EXT_nonuniform_qualifier : require
+#define AMRVR_IMAGE_INDEX(i) nonuniformEXT(i)
+#else
+#define AMRVR_IMAGE_INDEX(i) (i)
+#endif
 
 layout(constant_id = kSliceSpecMode) const int kMode = 0;
 layout(constant_id = kSliceSpecSampling) const int kSampling = 0;
@@ -17,8 +28,7 @@ layout(std140, binding = kSliceFrameBinding) uniform Frame { SliceFrame fr; };
 layout(std430, binding = kSlicePatchBinding) readonly buffer Patches { SlicePatch patches[]; };
 layout(binding = kSliceTfBinding) uniform sampler3D tf_table;
 layout(constant_id = kSliceSpecGroup) const int kGroup = 1;
-// The draw group's grid images. `member` is uniform within each draw of the group's multi-draw
-// (each draw is its own invocation group), so it indexes the array without nonuniformEXT.
+// The draw group's grid images, indexed by `member`, the draw's firstInstance (see above).
 layout(binding = kSliceVolumeBinding) uniform texture3D volumes[kGroup];
 layout(binding = kSliceVolumeSamplerBinding) uniform sampler volume_sampler;
 layout(push_constant) uniform Push { SliceDrawPush pc; };
@@ -28,7 +38,7 @@ layout(location = 1) flat in int member;
 layout(location = 0) out vec4 color;
 
 float value_at(ivec3 cell, SlicePatch P) {
-  return texelFetch(sampler3D(volumes[member], volume_sampler), cell - P.stored_lo.xyz, 0).r;
+  return texelFetch(sampler3D(volumes[AMRVR_IMAGE_INDEX(member)], volume_sampler), cell - P.stored_lo.xyz, 0).r;
 }
 
 // log1p and expm1 accurate near 0 (GLSL has neither). Not Goldberg's log(u)·x/(u−1): Vulkan

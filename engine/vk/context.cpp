@@ -239,6 +239,8 @@ ContextImpl::ContextImpl(const ContextOptions& options, bool create_device) {
   auto& e12 = enable.get<::vk::PhysicalDeviceVulkan12Features>();
   e12.shaderFloat16 = h12.shaderFloat16;
   e12.hostQueryReset = h12.hostQueryReset;
+  // The slicer's nonuniformEXT image index (shaders/slice.frag, AMRVR_NONUNIFORM) where present.
+  e12.shaderSampledImageArrayNonUniformIndexing = h12.shaderSampledImageArrayNonUniformIndexing;
   auto& e13 = enable.get<::vk::PhysicalDeviceVulkan13Features>();
   e13.dynamicRendering = VK_TRUE;
   e13.synchronization2 = VK_TRUE;

@@ -10,6 +10,7 @@
 #include "vk/resources.hpp"
 
 #include "amrvr/spirv/slice_frag.h"
+#include "amrvr/spirv/slice_frag_amrvr_nonuniform.h"
 #include "amrvr/spirv/slice_geometry_comp.h"
 #include "amrvr/spirv/slice_vert.h"
 #include "shared.h"
@@ -185,7 +186,13 @@ struct SliceRenderer::Impl {
     const ::vk::PushConstantRange range{SS::eFragment, 0, sizeof(sh::SliceDrawPush)};
     layout = ::vk::raii::PipelineLayout(ci.device, ::vk::PipelineLayoutCreateInfo{{}, *set_layout, range});
     vert = make_module(ci, amrvr_spv_slice_vert);
-    frag = make_module(ci, amrvr_spv_slice_frag);
+    // The nonuniformEXT build where the device can index image arrays non-uniformly (the context
+    // enables the feature whenever it is present): correct even if a subgroup mixes draws.
+    const bool nonuniform =
+        ci.physical.getFeatures2<::vk::PhysicalDeviceFeatures2, ::vk::PhysicalDeviceVulkan12Features>()
+            .get<::vk::PhysicalDeviceVulkan12Features>()
+            .shaderSampledImageArrayNonUniformIndexing == VK_TRUE;
+    frag = nonuniform ? make_module(ci, amrvr_spv_slice_frag_amrvr_nonuniform) : make_module(ci, amrvr_spv_slice_frag);
     // An empty transfer function table for raw-field frames (the binding must hold an image).
     dummy_tf = Image3D(ctx, Image3DDesc{.width = 1, .format = ::vk::Format::eR32G32B32A32Sfloat, .name = "empty tf"});
     StagingUploader up(ctx, 1U << 16U);
