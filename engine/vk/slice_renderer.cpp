@@ -138,7 +138,7 @@ struct RenderTarget {
 
 // Patches per draw group: one multi-draw indirect and one descriptor set draw up to this many
 // patches, each draw's firstInstance selecting its grid image in the set's array. Per-draw
-// descriptor and push-constant changes cost lavapipe ~40 us a draw (a third of a bubble frame
+// descriptor and push-constant changes cost lavapipe ~40 us a draw (a fifth of a bubble frame
 // at 1,376 patches); within a multi-draw nothing changes. The array must fit the fragment
 // stage's limits next to its other resources (uniform, storage buffer, TF, colour attachment).
 // Without multiDrawIndirect or drawIndirectFirstInstance: one patch per group.
