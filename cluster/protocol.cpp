@@ -220,6 +220,35 @@ ExchangePlan decode_plan(std::string_view bytes, const Limits& limits) {
   return p;
 }
 
+// The pixel block RESULT and PIECE headers share, in wire order: rect (x, y, w, h), format,
+// three reserved zero bytes and the pixel byte count, which must equal the rect's pixels in that
+// format and the body's size. Returns the checked rect and format; the body is the pixels.
+struct PixelBlock {
+  Rect rect;
+  PixelFormat format;
+};
+PixelBlock read_pixel_block(Reader& h, std::string_view body, const std::string& header, const std::string& body_field,
+                            const Limits& limits) {
+  const std::int32_t x = h.i32();
+  const std::int32_t y = h.i32();
+  const std::uint32_t w = h.u32();
+  const std::uint32_t hh = h.u32();
+  const std::uint8_t format = h.u8();
+  const std::uint8_t r0 = h.u8();
+  const std::uint8_t r1 = h.u8();
+  const std::uint8_t r2 = h.u8();
+  const std::uint64_t pixel_bytes = h.u64();
+  PixelBlock p{checked_rect(x, y, w, hh, header, limits), checked_format(format, header)};
+  if (r0 != 0 || r1 != 0 || r2 != 0) fail(header + " reserved bytes: expected 0");
+  const std::uint64_t expected_pixels =
+      std::uint64_t{w} * hh * bytes_per_pixel(p.format); // <= 2^28 * 16: no overflow
+  if (pixel_bytes != expected_pixels)
+    fail(header + " pixel_bytes: expected " + std::to_string(expected_pixels) + " (" + std::to_string(w) + "x" +
+         std::to_string(hh) + " pixels), got " + std::to_string(pixel_bytes));
+  expect_size(body_field, body.size(), pixel_bytes);
+  return p;
+}
+
 } // namespace
 
 std::string_view to_string(Command c) {
@@ -420,30 +449,13 @@ Message decode(const Frames& frames, const Limits& limits) {
     expect_size(header_name(cmd), hdr.size(), kResultHeader);
     Result m;
     m.frame_id = h.u64();
-    const std::int32_t x = h.i32();
-    const std::int32_t y = h.i32();
-    const std::uint32_t w = h.u32();
-    const std::uint32_t hh = h.u32();
-    const std::uint8_t format = h.u8();
-    const std::uint8_t r0 = h.u8();
-    const std::uint8_t r1 = h.u8();
-    const std::uint8_t r2 = h.u8();
-    const std::uint64_t pixel_bytes = h.u64();
+    const PixelBlock p = read_pixel_block(h, body, header_name(cmd), body_name(cmd), limits);
+    m.rect = p.rect;
+    m.format = p.format;
     m.part = h.u32();
     m.render_us = h.u32();
     m.peer_bytes_sent = h.u64();
     m.exchange_us = h.u32();
-    m.rect = checked_rect(x, y, w, hh, header_name(cmd), limits);
-    m.format = checked_format(format, header_name(cmd));
-    if (r0 != 0 || r1 != 0 || r2 != 0)
-      fail(header_name(cmd) + " reserved bytes: expected 0");
-    const std::uint64_t expected_pixels =
-        std::uint64_t{w} * hh * bytes_per_pixel(m.format); // <= 2^28 * 16: no overflow
-    if (pixel_bytes != expected_pixels)
-      fail(header_name(cmd) + " pixel_bytes: expected " + std::to_string(expected_pixels) + " (" +
-           std::to_string(w) + "x" + std::to_string(hh) + " pixels), got " +
-           std::to_string(pixel_bytes));
-    expect_size(body_name(cmd), body.size(), pixel_bytes);
     m.pixels = std::string(body);
     return m;
   }
@@ -453,24 +465,9 @@ Message decode(const Frames& frames, const Limits& limits) {
     m.frame_id = h.u64();
     m.round = h.u32();
     m.from = h.u32();
-    const std::int32_t x = h.i32();
-    const std::int32_t y = h.i32();
-    const std::uint32_t w = h.u32();
-    const std::uint32_t hh = h.u32();
-    const std::uint8_t format = h.u8();
-    const std::uint8_t r0 = h.u8();
-    const std::uint8_t r1 = h.u8();
-    const std::uint8_t r2 = h.u8();
-    const std::uint64_t pixel_bytes = h.u64();
-    m.rect = checked_rect(x, y, w, hh, header_name(cmd), limits);
-    m.format = checked_format(format, header_name(cmd));
-    if (r0 != 0 || r1 != 0 || r2 != 0) fail(header_name(cmd) + " reserved bytes: expected 0");
-    const std::uint64_t expected_pixels = std::uint64_t{w} * hh * bytes_per_pixel(m.format);
-    if (pixel_bytes != expected_pixels)
-      fail(header_name(cmd) + " pixel_bytes: expected " + std::to_string(expected_pixels) + " (" +
-           std::to_string(w) + "x" + std::to_string(hh) + " pixels), got " +
-           std::to_string(pixel_bytes));
-    expect_size(body_name(cmd), body.size(), pixel_bytes);
+    const PixelBlock p = read_pixel_block(h, body, header_name(cmd), body_name(cmd), limits);
+    m.rect = p.rect;
+    m.format = p.format;
     m.pixels = std::string(body);
     return m;
   }
