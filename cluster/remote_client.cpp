@@ -38,13 +38,8 @@ void RemoteClient::open() {
   socket_.set(zmq::sockopt::maxmsgsize,
               static_cast<std::int64_t>(options_.limits.max_image_bytes) + 4096);
   if (options_.curve) {
-    const CurveSettings& c = *options_.curve;
-    if (c.public_key.size() != 40 || c.secret_key.size() != 40 || c.server_public_key.size() != 40)
-      throw std::runtime_error("remote client CURVE: expected 40-character Z85 keys (own pair "
-                               "and the coordinator's public key)");
-    socket_.set(zmq::sockopt::curve_serverkey, c.server_public_key);
-    socket_.set(zmq::sockopt::curve_publickey, c.public_key);
-    socket_.set(zmq::sockopt::curve_secretkey, c.secret_key);
+    set_curve_client(socket_, *options_.curve, options_.curve->server_public_key, "viewer",
+                     "coordinator public key");
   }
   try {
     socket_.connect(endpoint_);

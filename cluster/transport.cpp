@@ -58,6 +58,16 @@ void check_key(const std::string& key, const char* what) {
 
 } // namespace
 
+void set_curve_client(zmq::socket_t& s, const CurveSettings& own, const std::string& server_key, const char* who,
+                      const char* server_what) {
+  check_key(own.public_key, (std::string(who) + " public key").c_str());
+  check_key(own.secret_key, (std::string(who) + " secret key").c_str());
+  check_key(server_key, server_what);
+  s.set(zmq::sockopt::curve_serverkey, server_key);
+  s.set(zmq::sockopt::curve_publickey, own.public_key);
+  s.set(zmq::sockopt::curve_secretkey, own.secret_key);
+}
+
 // Parts beyond this are drained and dropped, so a flood of parts cannot exhaust memory; decode()
 // then reports the wrong frame count. 4 frames + the ROUTER's routing id + slack.
 constexpr std::size_t kMaxParts = 8;
@@ -399,10 +409,7 @@ bool PeerLink::send(const PeerAddress& to, const Message& m) {
     if (options_.curve) {
       if (to.public_key.empty())
         throw std::runtime_error("peer " + to.endpoint + ": no CURVE key, and this node uses CURVE");
-      check_key(to.public_key, "peer public key");
-      s.set(zmq::sockopt::curve_serverkey, to.public_key);
-      s.set(zmq::sockopt::curve_publickey, options_.curve->public_key);
-      s.set(zmq::sockopt::curve_secretkey, options_.curve->secret_key);
+      set_curve_client(s, *options_.curve, to.public_key, "node", "peer public key");
     }
     try {
       s.connect(to.endpoint);
@@ -455,13 +462,7 @@ void NodeConnection::open() {
   socket_ = zmq::socket_t(ctx_, zmq::socket_type::dealer);
   configure(socket_, options_);
   if (options_.curve) {
-    const CurveSettings& c = *options_.curve;
-    check_key(c.public_key, "node public key");
-    check_key(c.secret_key, "node secret key");
-    check_key(c.server_public_key, "coordinator public key");
-    socket_.set(zmq::sockopt::curve_serverkey, c.server_public_key);
-    socket_.set(zmq::sockopt::curve_publickey, c.public_key);
-    socket_.set(zmq::sockopt::curve_secretkey, c.secret_key);
+    set_curve_client(socket_, *options_.curve, options_.curve->server_public_key, "node", "coordinator public key");
   }
   try {
     socket_.connect(endpoint_);

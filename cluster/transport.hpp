@@ -43,6 +43,12 @@ struct CurveSettings {
   std::vector<std::string> allowed_clients;
 };
 
+// The client side of a CURVE connection: `own` key pair and the server's public key, each
+// checked to be 40-character Z85 first (errors name "<who> public key", "<who> secret key" and
+// `server_what`). Shared by the node's coordinator socket, its peer sockets and the remote viewer.
+void set_curve_client(zmq::socket_t& s, const CurveSettings& own, const std::string& server_key,
+                      const char* who, const char* server_what);
+
 struct TransportOptions {
   std::optional<CurveSettings> curve; // none: plain TCP (loopback only, see is_loopback)
   HeartbeatSettings heartbeat;
