@@ -1,6 +1,11 @@
 find_package(doctest REQUIRED)
 include(doctest)
 
+# doctest's main and the temporary-directory helper, compiled once for every test binary.
+add_library(amrvr_test_support OBJECT main.cpp support/temp_dir.cpp)
+target_link_libraries(amrvr_test_support PRIVATE amrvr::engine doctest::doctest amrvr::warnings)
+target_include_directories(amrvr_test_support PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
 # amrvr_add_test(<name> LABEL <label> SOURCES ...): one executable with doctest's main, one CTest
 # entry per test case, labelled so `ctest -L unit` runs what needs no GPU.
 function(amrvr_add_test name)
@@ -13,8 +18,9 @@ function(amrvr_add_test name)
       message(FATAL_ERROR "${src}: a TEST_CASE name contains ';', which CTest cannot run: ${bad}")
     endif()
   endforeach()
-  add_executable(${name} main.cpp ${T_SOURCES})
-  target_link_libraries(${name} PRIVATE amrvr::engine doctest::doctest amrvr::warnings ${T_LIBS})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE amrvr_test_support amrvr::engine doctest::doctest
+                                        amrvr::warnings ${T_LIBS})
   target_compile_definitions(${name} PRIVATE
     AMRVR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     AMRVR_BINARY="$<TARGET_FILE:amrvr>"
@@ -25,14 +31,14 @@ function(amrvr_add_test name)
 endfunction()
 
 file(GLOB unit_sources CONFIGURE_DEPENDS unit/*.cpp)
-amrvr_add_test(amrvr_unit_tests LABEL unit SOURCES ${unit_sources} support/temp_dir.cpp)
+amrvr_add_test(amrvr_unit_tests LABEL unit SOURCES ${unit_sources})
 
 if(AMRVR_WITH_VULKAN)
   file(GLOB gpu_sources CONFIGURE_DEPENDS gpu/*.cpp)
-  amrvr_add_test(amrvr_gpu_tests LABEL gpu SOURCES ${gpu_sources} support/temp_dir.cpp
+  amrvr_add_test(amrvr_gpu_tests LABEL gpu SOURCES ${gpu_sources}
                  LIBS amrvr::vk amrvr::shaders)
 endif()
 
 file(GLOB cluster_sources CONFIGURE_DEPENDS cluster/*.cpp)
-amrvr_add_test(amrvr_cluster_tests LABEL cluster SOURCES ${cluster_sources} support/temp_dir.cpp
+amrvr_add_test(amrvr_cluster_tests LABEL cluster SOURCES ${cluster_sources}
                LIBS amrvr::cluster)

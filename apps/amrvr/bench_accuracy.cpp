@@ -9,6 +9,7 @@
 // Not the full cross product: on lavapipe that is hours; the one-axis sweeps and the small grid
 // answer "which setting is worth its cost" in minutes.
 #include "bench_accuracy.hpp"
+#include "bench_stats.hpp"
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
@@ -83,23 +84,10 @@ std::string key(const Point& p) {
   return s.str();
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
-
 #ifdef AMRVR_WITH_VULKAN
-// SliceRendererOptions::segments (Exact | Classic) exists once the slicer engineer adds it; until
-// then the segments axis is skipped. Detected at compile time so this file builds either way.
-template <class O>
-constexpr bool has_segments_v = requires(O o) { o.segments; };
-template <class O>
-void set_segments(O& o, const std::string& s) {
-  if constexpr (has_segments_v<O>) {
-    using S = decltype(o.segments);
-    if (s == "classic") o.segments = S::Classic;
-    else if (s == "exact") o.segments = S::Exact;
-  }
+void set_segments(vk::SliceRendererOptions& o, const std::string& s) {
+  if (s == "classic") o.segments = vk::SliceSegments::Classic;
+  else if (s == "exact") o.segments = vk::SliceSegments::Exact;
 }
 #endif
 
@@ -265,10 +253,11 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
   def.group = "default";
   def.max_level = finest;
   def.size = default_size;
-  bool slicer_has_segments = false;
 #ifdef AMRVR_WITH_VULKAN
-  slicer_has_segments = has_segments_v<vk::SliceRendererOptions>;
-  if (slicer_has_segments) def.segments = "exact";
+  constexpr bool with_slicer = true;
+  def.segments = "exact";
+#else
+  constexpr bool with_slicer = false;
 #endif
   std::vector<Point> pts;
   std::map<std::string, std::size_t> seen;
@@ -305,7 +294,7 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
     p.size = s;
     add(p, "size");
   }
-  if (slicer_has_segments) {
+  if (with_slicer) {
     Point p = def;
     p.segments = "classic";
     add(p, "segments");
@@ -386,7 +375,7 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
 #endif
   std::printf("bench accuracy: %s, %d levels, device %s, default %dx%d spc 1 rgba16f nearest float32 max level %d%s\n",
               h.name.c_str(), finest + 1, device.c_str(), default_size, default_size, finest,
-              slicer_has_segments ? " exact segments" : " (the slicer has no segments option yet)");
+              with_slicer ? " exact segments" : " (built without Vulkan: CPU renderer only)");
   std::fflush(stdout);
 
   for (auto& p : pts) {

@@ -34,6 +34,7 @@
 // as free. The model knows nothing of what 16..1024 GPUs would contend for (file system, NIC
 // queueing); for gather it is a lower bound, since the coordinator's link and compositing limit
 // it once n grows.
+#include "bench_stats.hpp"
 #include "cluster_cli.hpp"
 
 #include "cluster/local_nodes.hpp"
@@ -76,11 +77,6 @@ struct Measured {
   int grids_max = 0, distinct_grids = 0, busy = 0, attempts = 0;
   double pixels = 0;
 };
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
 
 std::vector<int> parse_counts(const std::string& s) {
   std::vector<int> out;

@@ -7,6 +7,8 @@
 //                    of --repeats frames after one warm-up frame.
 // The targets are printed beside the rows they apply to. Speed targets live here, never
 // in timed tests.
+#include "bench_stats.hpp"
+
 #include "core/error.hpp"
 #include "gen/presets.hpp"
 #include "io/dataset.hpp"
@@ -170,25 +172,23 @@ void bench_render(const BenchRenderOptions& o) {
           counted = counted && fr.has_value();
           if (fr) fragments += *fr;
         }
-        std::vector<double> sorted = times;
-        std::sort(sorted.begin(), sorted.end());
-        const double median = sorted[sorted.size() / 2];
+        const double med = median(times);
         double total = 0.0;
         for (double t : times) total += t;
 
         std::string target;
         const bool full = level == probe.finest_level();
         if (preset == "bubble" && level == 1 && size == 512)
-          target = std::string(cpu_device ? "lavapipe: " : "") + "≥ 5 frames/s: " + (1.0 / median >= 5.0 ? "**met**" : "**missed**");
+          target = std::string(cpu_device ? "lavapipe: " : "") + "≥ 5 frames/s: " + (1.0 / med >= 5.0 ? "**met**" : "**missed**");
         if (preset == "bubble" && full && cpu_device)
-          target = std::string("full-quality still frame < 2 s: ") + (median < 2.0 ? "**met**" : "**missed**") +
+          target = std::string("full-quality still frame < 2 s: ") + (med < 2.0 ? "**met**" : "**missed**") +
                    " (initial " + (initial < 2.0 ? "< 2 s" : "≥ 2 s") + ")";
         if (preset == "bubble" && full && !cpu_device && size == 1024)
-          target = std::string("GPU: ≥ 60 frames/s: ") + (1.0 / median >= 60.0 ? "**met**" : "**missed**");
+          target = std::string("GPU: ≥ 60 frames/s: ") + (1.0 / med >= 60.0 ? "**met**" : "**missed**");
         std::printf("| %d | %d² | %d (%d) | %d | %llu | %.3f | %.4f | %.1f | %s | %s | %s |\n", level, size,
                     st.patches_drawn, st.patches_skipped, st.draw_groups, static_cast<unsigned long long>(st.slices),
                     initial,
-                    median, 1.0 / median, rate(slices / total).c_str(),
+                    med, 1.0 / med, rate(slices / total).c_str(),
                     counted ? rate(fragments / total).c_str() : "not counted", target.c_str());
         std::fflush(stdout);
       }

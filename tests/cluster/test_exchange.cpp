@@ -5,6 +5,7 @@
 // Also: a node that dies before its pieces (the exchange fails fast instead of hanging), stale
 // pieces of an earlier frame in a node's queue, and a node's exchange deadline.
 #include "cluster/work_loop.hpp"
+#include "fast_heartbeat.hpp"
 
 #include <doctest/doctest.h>
 
@@ -15,21 +16,14 @@
 
 using namespace amrvr::cluster;
 using namespace std::chrono_literals;
+using amrvr::test::fast_heartbeat;
 
 namespace {
-
-TransportOptions fast() {
-  TransportOptions o;
-  o.heartbeat.interval = 50ms;
-  o.heartbeat.liveness = 4;
-  o.log = [](std::string_view) {};
-  return o;
-}
 
 // For tests of results rather than of death: a 2 s expiry, so that a 2-core machine busy with
 // other tests (ctest -j2 compiling shaders) cannot make a live node thread look dead.
 TransportOptions tolerant() {
-  TransportOptions o = fast();
+  TransportOptions o = fast_heartbeat(4);
   o.heartbeat.liveness = 40;
   return o;
 }
@@ -94,7 +88,7 @@ struct Cluster {
   Coordinator coord;
   WorkLoop loop{coord};
   std::vector<std::unique_ptr<PeerNode>> nodes;
-  explicit Cluster(int n, int dying = -1, const TransportOptions& opts = fast())
+  explicit Cluster(int n, int dying = -1, const TransportOptions& opts = fast_heartbeat(4))
       : coord(ctx, "tcp://127.0.0.1:*", opts) {
     for (int i = 0; i < n; ++i)
       nodes.push_back(std::make_unique<PeerNode>(ctx, coord.endpoint(), "n" + std::to_string(i),
@@ -201,7 +195,7 @@ TEST_CASE("exchange: stale pieces of an earlier frame are dropped, and a node's 
   PartialImage white = PartialImage::transparent(kScreen);
   std::fill(white.rgba.begin(), white.rgba.end(), 1.0f);
   Piece stale{1, 0, 1, kScreen, PixelFormat::Rgba32F, pack_pixels(white, PixelFormat::Rgba32F)};
-  PeerLink rogue(c.ctx, "tcp://127.0.0.1:*", fast());
+  PeerLink rogue(c.ctx, "tcp://127.0.0.1:*", fast_heartbeat(4));
   const std::string rank0 = c.coord.find(live[0])->hello.peer_endpoint;
   REQUIRE(rogue.send({rank0, ""}, stale));
   REQUIRE(rogue.send({rank0, ""}, stale));

@@ -131,10 +131,10 @@ std::optional<RemoteFrame> frame_for(RemoteClient& c, std::uint64_t id, std::chr
 }
 
 // A raw DEALER, for what RemoteClient never does (bursts, garbage, never reading).
-struct RawPeer {
+struct RawViewer {
   zmq::context_t ctx;
   zmq::socket_t s{ctx, zmq::socket_type::dealer};
-  explicit RawPeer(const std::string& endpoint, int rcvhwm = 1000) {
+  explicit RawViewer(const std::string& endpoint, int rcvhwm = 1000) {
     s.set(zmq::sockopt::linger, 0);
     s.set(zmq::sockopt::rcvhwm, rcvhwm);
     s.connect(endpoint);
@@ -219,7 +219,7 @@ TEST_CASE("remote: stale requests are dropped, the newest is answered") {
   SUBCASE("a burst of 20 queued requests renders once, the last") {
     zmq::context_t ctx;
     RemoteServer server(ctx, "tcp://127.0.0.1:*", cpu_fn(), quiet_server());
-    RawPeer peer(server.endpoint());
+    RawViewer peer(server.endpoint());
     // Let the connection come up so the whole burst is queued at the server before it polls.
     peer.send(remote::encode(remote::Heartbeat{}));
     while (!peer.recv(10ms)) (void)server.poll(10ms);
@@ -262,7 +262,7 @@ TEST_CASE("remote: stale requests are dropped, the newest is answered") {
 TEST_CASE("remote: a viewer that stops reading or vanishes never blocks the server") {
   ServerThread st;
   {
-    RawPeer deaf(st.server.endpoint(), /*rcvhwm=*/1);
+    RawViewer deaf(st.server.endpoint(), /*rcvhwm=*/1);
     for (std::uint64_t id = 1; id <= 30; ++id) {
       deaf.send(remote::encode(request_of(scene(0.2 * double(id), 32), id, false)));
       std::this_thread::sleep_for(5ms);
@@ -270,7 +270,7 @@ TEST_CASE("remote: a viewer that stops reading or vanishes never blocks the serv
     std::this_thread::sleep_for(300ms);
     // `deaf` goes away here without a BYE, with frames still addressed to it.
   }
-  RawPeer ghost(st.server.endpoint());
+  RawViewer ghost(st.server.endpoint());
   ghost.send(remote::encode(request_of(scene(1.0, 32), 1, true)));
   // ghost closes at once: its request may render into the void.
   RemoteClient client(st.server.endpoint(), client_options(5000ms));
@@ -282,7 +282,7 @@ TEST_CASE("remote: a viewer that stops reading or vanishes never blocks the serv
 TEST_CASE("remote: malformed messages and bad scenes get an ERROR and disturb nobody") {
   ServerThread st;
   RemoteClient client(st.server.endpoint(), client_options());
-  RawPeer bad(st.server.endpoint());
+  RawViewer bad(st.server.endpoint());
 
   bad.send({"garbage"});
   auto reply = bad.recv(5s);

@@ -1,6 +1,7 @@
 // The coordinator's frame loop against fake renderers in threads: a cluster frame equals the
 // single-process render; killed, frozen, failing and late nodes; stale results.
 #include "cluster/work_loop.hpp"
+#include "fast_heartbeat.hpp"
 
 #include <doctest/doctest.h>
 
@@ -11,16 +12,9 @@
 
 using namespace amrvr::cluster;
 using namespace std::chrono_literals;
+using amrvr::test::fast_heartbeat;
 
 namespace {
-
-TransportOptions fast() {
-  TransportOptions o;
-  o.heartbeat.interval = 50ms;
-  o.heartbeat.liveness = 3;
-  o.log = [](std::string_view) {};
-  return o;
-}
 
 // Patch p paints 3 pixels at x = p .. p+2 with half-transparent colour depending on p, so
 // neighbouring patches overlap and any ordering mistake changes the image.
@@ -59,7 +53,7 @@ public:
   NodeThread(zmq::context_t& ctx, const std::string& endpoint, std::string name, Mode mode,
              PixelFormat wire = PixelFormat::Rgba32F)
       : thread_([this, &ctx, endpoint, name, mode, wire] {
-          NodeConnection node(ctx, endpoint, Hello{0, name, "", ""}, fast());
+          NodeConnection node(ctx, endpoint, Hello{0, name, "", ""}, fast_heartbeat(3));
           StripeRenderer renderer(mode == Mode::Failing, mode == Mode::Slow ? 500ms : 0ms);
           if (mode == Mode::Normal || mode == Mode::Failing || mode == Mode::Slow) {
             serve(node, renderer, stop_, wire, 10ms);
@@ -124,7 +118,7 @@ float error_vs_single_process(const FrameRequest& r, const FrameOutcome& out) {
 TEST_CASE("work loop: three nodes render a frame equal to the single-process render") {
   for (const PixelFormat wire : {PixelFormat::Rgba32F, PixelFormat::Rgba16F}) {
     zmq::context_t ctx;
-    Coordinator coord(ctx, "tcp://127.0.0.1:*", fast());
+    Coordinator coord(ctx, "tcp://127.0.0.1:*", fast_heartbeat(3));
     WorkLoop loop(coord);
     NodeThread a(ctx, coord.endpoint(), "a", Mode::Normal, wire);
     NodeThread b(ctx, coord.endpoint(), "b", Mode::Normal, wire);
@@ -147,7 +141,7 @@ TEST_CASE("work loop: three nodes render a frame equal to the single-process ren
 
 TEST_CASE("work loop: a node killed mid-frame: its part goes to the living, the frame completes") {
   zmq::context_t ctx;
-  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast());
+  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast_heartbeat(3));
   WorkLoop loop(coord);
   NodeThread a(ctx, coord.endpoint(), "a", Mode::Normal);
   NodeThread b(ctx, coord.endpoint(), "doomed", Mode::DieOnWork);
@@ -169,7 +163,7 @@ TEST_CASE("work loop: a node killed mid-frame: its part goes to the living, the 
 
 TEST_CASE("work loop: stale results are dropped") {
   zmq::context_t ctx;
-  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast());
+  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast_heartbeat(3));
   WorkLoop loop(coord);
   NodeThread a(ctx, coord.endpoint(), "echo", Mode::StaleFirst);
   NodeThread b(ctx, coord.endpoint(), "b", Mode::Normal);
@@ -183,7 +177,7 @@ TEST_CASE("work loop: stale results are dropped") {
 
 TEST_CASE("work loop: the missing node is named at the deadline") {
   zmq::context_t ctx;
-  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast());
+  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast_heartbeat(3));
   WorkLoop loop(coord);
   CHECK(loop.render_frame(request(1, 4), 50ms).missing ==
         std::vector<std::string>{"no live nodes"});
@@ -203,7 +197,7 @@ TEST_CASE("work loop: the missing node is named at the deadline") {
 TEST_CASE(
     "work loop: a failing renderer's part is reassigned, and failing everywhere is reported") {
   zmq::context_t ctx;
-  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast());
+  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast_heartbeat(3));
   WorkLoop loop(coord);
   {
     NodeThread bad(ctx, coord.endpoint(), "bad", Mode::Failing);
@@ -224,7 +218,7 @@ TEST_CASE(
 
 TEST_CASE("work loop: a node joining later takes work from the next frame") {
   zmq::context_t ctx;
-  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast());
+  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast_heartbeat(3));
   WorkLoop loop(coord);
   NodeThread a(ctx, coord.endpoint(), "a", Mode::Normal);
   NodeThread b(ctx, coord.endpoint(), "b", Mode::Normal);
@@ -242,7 +236,7 @@ TEST_CASE("work loop: a node joining later takes work from the next frame") {
 
 TEST_CASE("work loop: a frame slower than the heartbeat expiry does not kill its node") {
   zmq::context_t ctx;
-  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast());
+  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast_heartbeat(3));
   WorkLoop loop(coord);
   NodeThread slow(ctx, coord.endpoint(), "slow", Mode::Slow); // 500 ms per frame, expiry 150 ms
   NodeThread quick(ctx, coord.endpoint(), "quick", Mode::Normal);
