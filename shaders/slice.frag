@@ -101,91 +101,86 @@ void main() {
   precise vec3 dir = ortho ? fr.forward.xyz : fr.forward.xyz + offs;
   precise float g = dot(fr.forward.xyz, dir);
   precise float d0 = dot(o, fr.forward.xyz);
-  vec3 p;
-  float s;
-  if (plane == kSliceCoverPlane) {
-    // A fragment of the patch's cover quad (drawn after its planes, in the same draw; one per
-    // pixel). Kept only where the ray's crossing of the patch [tin, tout) has no plane the patch
-    // owns: then one sample at the crossing's midpoint stands for all of it, as in the CPU slice
-    // integration. Crossings with a plane are covered exactly by the plane fragments, so every
-    // crossing is counted once.
-    if (kSegments == 1) discard; // the classic slicer has no such correction
-    // Most cover fragments lie where the crossing is long: the patch's plane nearest its centre's
-    // depth is then in it and owned, which the full test below would also find (a plane point
-    // inside the patch lies within the crossing; the candidates there extend one plane beyond
-    // it). One plane test instead of the box clip and the candidate loop.
-    {
-      const int step0 = P.planes.w;
-      const float dl0 = fr.forward.w * float(step0);
-      const vec3 mid = 0.5 * (P.world_lo.xyz + P.world_hi.xyz);
-      const float tc0 = plane_t(int(round(dot(mid, fr.forward.xyz) / dl0)) * step0, d0, g);
-      vec3 unused0;
-      if (inside(P.seg_lo.xyz, P.seg_hi.xyz, o, dir, tc0, unused0) && (ortho || tc0 >= 0.0)) discard;
-    }
-    float tin = ortho ? -3.0e38 : 0.0;
-    float tout = 3.0e38;
-    for (int a = 0; a < 3; ++a) {
-      if (dir[a] != 0.0) {
-        const float t0 = (P.world_lo[a] - o[a]) / dir[a];
-        const float t1 = (P.world_hi[a] - o[a]) / dir[a];
-        tin = max(tin, min(t0, t1));
-        tout = max(min(tout, max(t0, t1)), tin);
-      }
-    }
-    if (!(tout > tin)) discard;
-    // Candidate planes of the level around [tin, tout]: a crossing longer than a few spacings
-    // along forward always holds one.
-    const int step = P.planes.w;
-    const float dl = fr.forward.w * float(step);
-    const float kin = floor((d0 + tin * g) / dl);
-    const float kout = ceil((d0 + tout * g) / dl);
-    if (kout - kin > 4.0) discard;
-    vec3 unused;
-    for (int k = int(kin) - 1; k <= int(kout) + 1; ++k) {
-      const float tc = plane_t(k * step, d0, g);
-      if (inside(P.seg_lo.xyz, P.seg_hi.xyz, o, dir, tc, unused) && (ortho || tc >= 0.0)) discard;
-    }
-    // Split grids: the piece whose part holds the midpoint draws it (half-open: exactly one).
-    const float tm = 0.5 * (tin + tout);
-    if (!inside(P.own_lo.xyz, P.own_hi.xyz, o, dir, tm, p)) discard;
-    s = (tout - tin) * length(dir);
-  } else {
-  const float tk = plane_t(plane, d0, g);
-  if (!inside(P.own_lo.xyz, P.own_hi.xyz, o, dir, tk, p)) discard;
-  if (!ortho && tk < 0.0) discard;
-
-  if (kSegments == 1) {
-    // The classic slicer: every slice stands for its level's plane spacing Δ_L.
-    s = float(P.planes.w) * fr.forward.w;
-  } else {
-  // The segment this sample stands for: to the next plane if this patch owns it, else to the
-  // patch exit; from the patch entry if this patch does not own the previous plane (the CPU
-  // slice integration's rule; deciding "first" and "last" by the same ownership test makes the
-  // segments of all patches tile the ray also where planes lie exactly on patch faces). The
-  // patch's entry and exit are only needed at its first and last plane on the ray.
+  // Plane and cover fragments (see below) share one code path. llvmpipe (lavapipe) does not branch
+  // on an `if`: it runs both sides under a lane mask, so two separate paths cost every fragment
+  // both; only a vector whose lanes are all discarded skips the rest. Hence the same tests in the
+  // same order on per-lane selected inputs, one ray-box clip, and the cheapest test first. (A loop
+  // whose stride differed per lane crashed lavapipe's compiler; this one counts by 1.)
+  const bool cover = plane == kSliceCoverPlane;
+  if (kSegments == 1 && cover) discard; // the classic slicer has no cover correction
   const int step = P.planes.w;
-  const float tprev = plane_t(plane - step, d0, g);
-  const float tnext = plane_t(plane + step, d0, g);
-  vec3 unused;
-  const bool prev_owned = inside(P.seg_lo.xyz, P.seg_hi.xyz, o, dir, tprev, unused) && (ortho || tprev >= 0.0);
-  const bool next_owned = inside(P.seg_lo.xyz, P.seg_hi.xyz, o, dir, tnext, unused);
-  float start = tk, end = tnext;
-  if (!(prev_owned && next_owned)) {
-    float tin = ortho ? -3.0e38 : 0.0;
-    float tout = 3.0e38;
-    for (int a = 0; a < 3; ++a) {
-      if (dir[a] != 0.0) {
-        const float t0 = (P.world_lo[a] - o[a]) / dir[a];
-        const float t1 = (P.world_hi[a] - o[a]) / dir[a];
-        tin = max(tin, min(t0, t1));
-        tout = max(min(tout, max(t0, t1)), tin);
-      }
+
+  // First test. A plane fragment is kept only if the patch owns its point. A cover fragment (of
+  // the patch's cover quad, drawn after its planes in the same draw, one per pixel) is kept only
+  // where the crossing holds no plane the patch owns: then one sample at the crossing's midpoint
+  // stands for all of it, as in the CPU slice integration; crossings with a plane are covered
+  // exactly by the plane fragments, so every crossing is counted once. Most cover fragments lie
+  // where the crossing is long: the patch's plane nearest its centre's depth is then in it.
+  const vec3 mid = 0.5 * (P.world_lo.xyz + P.world_hi.xyz);
+  const int kmid = int(round(dot(mid, fr.forward.xyz) / (fr.forward.w * float(step)))) * step;
+  const float tk = plane_t(cover ? kmid : plane, d0, g);
+  vec3 p;
+  const bool in0 = inside(cover ? P.seg_lo.xyz : P.own_lo.xyz, cover ? P.seg_hi.xyz : P.own_hi.xyz, o, dir,
+                          tk, p) && (ortho || tk >= 0.0);
+  if (in0 == cover) discard;
+
+  // The ray's crossing of the patch [tin, tout): a cover fragment's segment, and a plane
+  // fragment's at the patch's first or last plane on the ray.
+  float tin = ortho ? -3.0e38 : 0.0;
+  float tout = 3.0e38;
+  for (int a = 0; a < 3; ++a) {
+    if (dir[a] != 0.0) {
+      const float t0 = (P.world_lo[a] - o[a]) / dir[a];
+      const float t1 = (P.world_hi[a] - o[a]) / dir[a];
+      tin = max(tin, min(t0, t1));
+      tout = max(min(tout, max(t0, t1)), tin);
     }
-    start = prev_owned ? tk : min(tin, tk);
-    end = next_owned ? tnext : max(tout, tk);
   }
-  s = max(end - start, 0.0) * length(dir);
+
+  // Candidate planes of the patch's level, each tested for lying in the patch (seg box) on this
+  // ray. A plane fragment: its previous and next plane (whether it is the patch's first or last
+  // plane on the ray). A cover fragment: the planes around [tin, tout] (a crossing longer than a
+  // few spacings along forward always holds one, and is discarded).
+  const float dl = fr.forward.w * float(step);
+  const float kin = floor((d0 + tin * g) / dl);
+  const float kout = ceil((d0 + tout * g) / dl);
+  if (cover && (!(tout > tin) || kout - kin > 4.0)) discard;
+  const int kfirst = cover ? (int(kin) - 1) * step : plane - step;
+  const int kstride = cover ? step : 2 * step;
+  const int kcount = cover ? int(kout - kin) + 3 : (kSegments == 1 ? 0 : 2); // at most 7
+  bool first_owned = false, last_owned = false, any_owned = false;
+  vec3 unused;
+  for (int j = 0; j < kcount; ++j) {
+    const float tc = plane_t(kfirst + j * kstride, d0, g);
+    // (tc >= 0 always holds for a plane fragment's next plane: t grows with k and tk >= 0.)
+    const bool h = inside(P.seg_lo.xyz, P.seg_hi.xyz, o, dir, tc, unused) && (ortho || tc >= 0.0);
+    if (j == 0) first_owned = h;
+    last_owned = h;
+    any_owned = any_owned || h;
   }
+  if (cover && any_owned) discard;
+  // Split grids: the piece whose part holds the crossing's midpoint draws a cover sample
+  // (half-open: exactly one).
+  vec3 pm;
+  const bool own_mid = inside(P.own_lo.xyz, P.own_hi.xyz, o, dir, 0.5 * (tin + tout), pm);
+  if (cover && !own_mid) discard;
+
+  float s;
+  if (cover) {
+    p = pm;
+    s = (tout - tin) * length(dir);
+  } else if (kSegments == 1) {
+    // The classic slicer: every slice stands for its level's plane spacing Δ_L.
+    s = float(step) * fr.forward.w;
+  } else {
+    // The segment this sample stands for: to the next plane if this patch owns it, else to the
+    // patch exit; from the patch entry if this patch does not own the previous plane (the CPU
+    // slice integration's rule; deciding "first" and "last" by the same ownership test makes the
+    // segments of all patches tile the ray also where planes lie exactly on patch faces).
+    const float tnext = plane_t(plane + step, d0, g);
+    const float start = first_owned ? tk : min(tin, tk);
+    const float end = last_owned ? tnext : max(tout, tk);
+    s = max(end - start, 0.0) * length(dir);
   }
 
   if (kMode == 3) {
