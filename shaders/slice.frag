@@ -147,7 +147,10 @@ void main() {
   if (cover && (!(tout > tin) || kout - kin > 4.0)) discard;
   const int kfirst = cover ? (int(kin) - 1) * step : plane - step;
   const int kstride = cover ? step : 2 * step;
-  const int kcount = cover ? int(kout - kin) + 3 : (kSegments == 1 ? 0 : 2); // at most 7
+  // At most 7, clamped: lanes discarded above can still run the loop with their own, possibly
+  // long, candidate ranges (llvmpipe's loop mask need not drop discarded lanes). No live lane is
+  // changed by the clamp: a kept cover fragment has 0 <= kout - kin <= 4.
+  const int kcount = cover ? clamp(int(kout - kin), 0, 4) + 3 : (kSegments == 1 ? 0 : 2);
   bool first_owned = false, last_owned = false, any_owned = false;
   vec3 unused;
   for (int j = 0; j < kcount; ++j) {
