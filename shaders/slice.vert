@@ -9,7 +9,6 @@ layout(std430, binding = kSliceVertexBinding) readonly buffer Vertices { vec4 ve
 layout(location = 0) flat out int plane;
 layout(location = 1) flat out int member; // the patch's index within its draw group
 
-
 void main() {
   const vec4 v = vertices[gl_VertexIndex];
   gl_Position = fr.clip * vec4(v.xyz, 1.0);

@@ -15,8 +15,6 @@ layout(std430, binding = kSliceGeomVertexBinding) writeonly buffer Vertices { ve
 layout(std430, binding = kSliceGeomDrawBinding) writeonly buffer Draws { uvec4 draws[]; };
 layout(push_constant) uniform Push { SliceGeometryPush pc; };
 
-float cross2(vec2 o, vec2 a, vec2 b) { return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x); }
-
 // The smallest-area rectangle around points p[0..7] whose sides are parallel to a line through
 // two of them (the minimum-area enclosing rectangle of a convex polygon has a side along one of
 // its edges, and every hull edge joins two of the points). Returns corners in order.

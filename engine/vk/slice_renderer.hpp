@@ -53,7 +53,7 @@ struct SliceRendererOptions {
   // as asked, always (tests and the Figure 9 demonstration use that).
   bool float16_remedy = true;
   // Patches per draw group: each group is one descriptor set (its grid images as an array) and
-  // one multi-draw indirect. 0: the default (64, or fewer where the device's descriptor limits
+  // one multi-draw indirect. 0: the default (8, or fewer where the device's descriptor limits
   // say so); 1: one draw per patch (also the fallback without multiDrawIndirect or
   // drawIndirectFirstInstance). Images are the same for every value.
   std::uint32_t draw_group = 0;

@@ -22,9 +22,8 @@ AMRVR_CONST kSampleVolumeOutBinding = 1;
 AMRVR_CONST kSampleVolumeLocalSize = 64;
 
 // Slicer (issue 4). slice_geometry.comp: one invocation per polygon slot (plane or cover quad of
-// a patch) writes the plane's
-// polygon as kSliceVerticesPerPlane vertices (a fan of 9 triangles, unused ones degenerate) and
-// invocation 0 of each patch its VkDrawIndirectCommand, whose firstInstance is the patch's index
+// a patch) writes the polygon as kSliceVerticesPerPlane vertices (a fan of 9 triangles, unused
+// ones degenerate) and invocation 0 of each patch its VkDrawIndirectCommand, whose firstInstance is the patch's index
 // within its draw group. slice.vert/slice.frag draw them: one multi-draw indirect per group of up
 // to kSliceSpecGroup patches, whose grid images are the group's descriptor array (a patch's
 // index in it is gl_InstanceIndex, uniform within each draw of the multi-draw).
