@@ -25,20 +25,16 @@ layout(constant_id = kSliceSpecTfLog) const int kTfLog = 0;
 layout(constant_id = kSliceSpecSegments) const int kSegments = 0;
 
 layout(std140, binding = kSliceFrameBinding) uniform Frame { SliceFrame fr; };
-layout(std430, binding = kSlicePatchBinding) readonly buffer Patches { SlicePatch patches[]; };
 layout(binding = kSliceTfBinding) uniform sampler3D tf_table;
 layout(constant_id = kSliceSpecGroup) const int kGroup = 1;
 // The draw group's grid images, indexed by `member`, the draw's firstInstance (see above).
 layout(binding = kSliceVolumeBinding) uniform texture3D volumes[kGroup];
 layout(binding = kSliceVolumeSamplerBinding) uniform sampler volume_sampler;
-layout(push_constant) uniform Push { SliceDrawPush pc; };
-
-layout(location = 0) flat in int plane;
-layout(location = 1) flat in int member;
+#include "slice_varyings.h"
 layout(location = 0) out vec4 color;
 
 float value_at(ivec3 cell, SlicePatch P) {
-  return texelFetch(sampler3D(volumes[AMRVR_IMAGE_INDEX(member)], volume_sampler), cell - P.stored_lo.xyz, 0).r;
+  return texelFetch(sampler3D(volumes[AMRVR_IMAGE_INDEX(v_ids.y)], volume_sampler), cell - P.stored_lo.xyz, 0).r;
 }
 
 // log1p and expm1 accurate near 0 (GLSL has neither). Not Goldberg's log(u)·x/(u−1): Vulkan
@@ -93,7 +89,10 @@ bool inside(vec3 lo, vec3 hi, vec3 o, vec3 dir, float t, out vec3 p) {
 }
 
 void main() {
-  const SlicePatch P = patches[pc.group_base + uint(member)];
+  const int plane = v_ids.x;
+  const SlicePatch P = SlicePatch(vec4(0.0), vec4(0.0), v_world_lo, v_world_hi, v_own_lo, v_own_hi, v_seg_lo, v_seg_hi,
+                                  v_level_inv_dx, v_patch_lo, v_patch_hi, v_grid_lo, v_grid_hi, v_stored_lo,
+                                  ivec4(0, 0, 0, v_ids.z));
   const bool ortho = fr.origin.w != 0.0;
   precise vec2 ndc = vec2(2.0 * gl_FragCoord.x / fr.target.x - 1.0, 1.0 - 2.0 * gl_FragCoord.y / fr.target.y);
   precise vec3 offs = ndc.x * fr.right.w * fr.right.xyz + ndc.y * fr.up.w * fr.up.xyz;

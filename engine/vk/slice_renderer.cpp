@@ -173,7 +173,7 @@ struct SliceRenderer::Impl {
         ::vk::DescriptorSetLayoutBinding{sh::kSliceFrameBinding, ::vk::DescriptorType::eUniformBuffer, 1,
                                          SS::eVertex | SS::eFragment},
         ::vk::DescriptorSetLayoutBinding{sh::kSlicePatchBinding, ::vk::DescriptorType::eStorageBuffer, 1,
-                                         SS::eFragment},
+                                         SS::eVertex},
         ::vk::DescriptorSetLayoutBinding{sh::kSliceVertexBinding, ::vk::DescriptorType::eStorageBuffer, 1,
                                          SS::eVertex},
         ::vk::DescriptorSetLayoutBinding{sh::kSliceTfBinding, ::vk::DescriptorType::eCombinedImageSampler, 1,
@@ -183,7 +183,7 @@ struct SliceRenderer::Impl {
         ::vk::DescriptorSetLayoutBinding{sh::kSliceVolumeSamplerBinding, ::vk::DescriptorType::eSampler, 1,
                                          SS::eFragment, &*sampler}};
     set_layout = ::vk::raii::DescriptorSetLayout(ci.device, ::vk::DescriptorSetLayoutCreateInfo{{}, b});
-    const ::vk::PushConstantRange range{SS::eFragment, 0, sizeof(sh::SliceDrawPush)};
+    const ::vk::PushConstantRange range{SS::eVertex, 0, sizeof(sh::SliceDrawPush)};
     layout = ::vk::raii::PipelineLayout(ci.device, ::vk::PipelineLayoutCreateInfo{{}, *set_layout, range});
     vert = make_module(ci, amrvr_spv_slice_vert);
     // The nonuniformEXT build where the device can index image arrays non-uniformly (the context
@@ -718,7 +718,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
             const auto count = static_cast<std::uint32_t>(std::min<std::size_t>(group, n_patches - first));
             cmd.bindDescriptorSets(::vk::PipelineBindPoint::eGraphics, *m.layout, 0, sets[gi], {});
             const sh::SliceDrawPush push{first};
-            cmd.pushConstants(*m.layout, ::vk::ShaderStageFlagBits::eFragment, 0, sizeof push, &push);
+            cmd.pushConstants(*m.layout, ::vk::ShaderStageFlagBits::eVertex, 0, sizeof push, &push);
             cmd.drawIndirect(draw_buf.handle(), std::uint64_t{first} * 16, count, 16);
           }
           stats.draw_groups = static_cast<int>(n_groups);
