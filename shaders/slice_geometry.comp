@@ -2,8 +2,9 @@
 // Slice polygons on the GPU (issue 4): one invocation per polygon slot. Slot j < count of a patch
 // cuts the patch's enlarged box with its j-th plane counted from the back, so each patch's planes
 // come out back to front. The polygon (3 to 6 corners, sorted by angle around their centroid),
-// clipped to the widened view frustum (up to 11 corners), is written as a fan of nine triangles;
-// unused triangles repeat one corner (zero area, no fragments). Slot j = count writes the patch's
+// clipped to the widened view frustum (up to 11 corners), is written as its corners and the
+// indices of a fan of nine triangles; unused triangles repeat the first corner (zero area, no
+// fragments, no vertex shaded again). Slot j = count writes the patch's
 // cover quad (see kSliceCoverSlots in shared.h) in the same format. Exact shared edges do not
 // depend on this geometry: it only has to cover the patch, slice.frag decides ownership.
 #extension GL_GOOGLE_include_directive : require
@@ -12,7 +13,8 @@
 layout(local_size_x = kSliceGeomLocalSize) in;
 layout(std430, binding = kSliceGeomPatchBinding) readonly buffer Patches { SlicePatch patches[]; };
 layout(std430, binding = kSliceGeomVertexBinding) writeonly buffer Vertices { vec4 vertices[]; };
-layout(std430, binding = kSliceGeomDrawBinding) writeonly buffer Draws { uvec4 draws[]; };
+layout(std430, binding = kSliceGeomDrawBinding) writeonly buffer Draws { uint draws[]; };
+layout(std430, binding = kSliceGeomIndexBinding) writeonly buffer Indices { uint indices[]; };
 layout(push_constant) uniform Push { SliceGeometryPush pc; };
 
 // The smallest-area rectangle around points p[0..7] whose sides are parallel to a line through
@@ -63,7 +65,14 @@ void main() {
   const uint count = uint(P.planes.y);
   const uint j = slot - uint(P.planes.z);
   const uint total = count + kSliceCoverSlots;
-  if (j == 0u) draws[pi] = uvec4(total * kSliceVerticesPerPlane, 1u, uint(P.planes.z) * kSliceVerticesPerPlane, pi % pc.group);
+  if (j == 0u) { // VkDrawIndexedIndirectCommand: indices of all the patch's slots, vertexOffset 0
+    const uint d = pi * kSliceDrawWords;
+    draws[d] = total * kSliceIndicesPerPlane;
+    draws[d + 1u] = 1u;
+    draws[d + 2u] = uint(P.planes.z) * kSliceIndicesPerPlane;
+    draws[d + 3u] = 0u;
+    draws[d + 4u] = pi % pc.group;
+  }
 
   vec3 pts[11];
   int n = 0;
@@ -169,16 +178,18 @@ void main() {
     n = m;
     for (int i = 0; i < n; ++i) pts[i] = outp[i];
   }
-  const uint base = slot * kSliceVerticesPerPlane;
+  const uint vbase = slot * kSliceCornersPerPlane;
+  const uint ibase = slot * kSliceIndicesPerPlane;
   if (n < 3) {
-    for (uint i = 0u; i < kSliceVerticesPerPlane; ++i) vertices[base + i] = vec4(0.0, 0.0, 0.0, float(K));
+    vertices[vbase] = vec4(0.0, 0.0, 0.0, float(K));
+    for (uint i = 0u; i < kSliceIndicesPerPlane; ++i) indices[ibase + i] = vbase;
     return;
   }
+  for (int i = 0; i < n; ++i) vertices[vbase + uint(i)] = vec4(pts[i], float(K));
   for (int t = 0; t < 9; ++t) {
-    const int i1 = min(t + 1, n - 1);
-    const int i2 = min(t + 2, n - 1);
-    vertices[base + uint(3 * t)] = vec4(pts[0], float(K));
-    vertices[base + uint(3 * t + 1)] = vec4(pts[i1], float(K));
-    vertices[base + uint(3 * t + 2)] = vec4(pts[i2], float(K));
+    const bool used = t + 2 < n;
+    indices[ibase + uint(3 * t)] = vbase;
+    indices[ibase + uint(3 * t + 1)] = used ? vbase + uint(t + 1) : vbase;
+    indices[ibase + uint(3 * t + 2)] = used ? vbase + uint(t + 2) : vbase;
   }
 }

@@ -160,11 +160,12 @@ struct SliceRenderer::Impl {
       : ctx(c), h(hier), opt(o),
         geometry(c, ComputePipelineDesc{.spirv = amrvr_spv_slice_geometry_comp,
                                         .bindings = {BindingType::StorageBuffer, BindingType::StorageBuffer,
-                                                     BindingType::StorageBuffer},
+                                                     BindingType::StorageBuffer, BindingType::StorageBuffer},
                                         .push_constant_bytes = sizeof(sh::SliceGeometryPush),
                                         .name = "slice_geometry"}) {
     static_assert(sh::kSliceGeomPatchBinding == 0 && sh::kSliceGeomVertexBinding == 1 &&
-                  sh::kSliceGeomDrawBinding == 2);
+                  sh::kSliceGeomDrawBinding == 2 && sh::kSliceGeomIndexBinding == 3);
+    static_assert(sh::kSliceDrawWords * 4 == sizeof(VkDrawIndexedIndirectCommand));
     auto& ci = ctx.impl();
     sampler = ci.make_texel_fetch_sampler("slice sampler");
     group = draw_group_size(ci, opt.draw_group);
@@ -288,7 +289,7 @@ struct SliceRenderer::Impl {
     }
     return b;
   }
-  Buffer frame_buf, patch_buf, vertex_buf, draw_buf, readback;
+  Buffer frame_buf, patch_buf, vertex_buf, index_buf, draw_buf, readback;
   std::unique_ptr<RenderTarget> target;
   Image3D tf_image;
   std::vector<float> tf_texels;
@@ -550,9 +551,11 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   Buffer& patch_buf = m.ensure(m.patch_buf, std::max<std::size_t>(1, n_patches) * sizeof(sh::SlicePatch),
                                BU::eStorageBuffer, MemoryUsage::Upload, "slice patches");
   if (n_patches > 0) std::memcpy(patch_buf.mapped(), gpu_patches.data(), n_patches * sizeof(sh::SlicePatch));
-  Buffer& vertex_buf = m.ensure(m.vertex_buf, std::max<std::uint64_t>(1, slots) * sh::kSliceVerticesPerPlane * 16,
+  Buffer& vertex_buf = m.ensure(m.vertex_buf, std::max<std::uint64_t>(1, slots) * sh::kSliceCornersPerPlane * 16,
                                 BU::eStorageBuffer, MemoryUsage::GpuOnly, "slice vertices");
-  Buffer& draw_buf = m.ensure(m.draw_buf, std::max<std::size_t>(1, n_patches) * 16,
+  Buffer& index_buf = m.ensure(m.index_buf, std::max<std::uint64_t>(1, slots) * sh::kSliceIndicesPerPlane * 4,
+                               BU::eStorageBuffer | BU::eIndexBuffer, MemoryUsage::GpuOnly, "slice indices");
+  Buffer& draw_buf = m.ensure(m.draw_buf, std::max<std::size_t>(1, n_patches) * sh::kSliceDrawWords * 4,
                               BU::eStorageBuffer | BU::eIndirectBuffer, MemoryUsage::GpuOnly, "slice draws");
   // The frame's target: as asked, or rgba32f where rgba16f is predicted to stagnate.
   TargetFormat target_format = m.opt.target;
@@ -680,12 +683,14 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
                                                                       sh::kSliceGeomLocalSize);
           const std::uint32_t gx = std::min<std::uint32_t>(groups, 65535U);
           const std::uint32_t gy = (groups + gx - 1) / gx, gz = 1;
-          m.geometry.record(cmd, {&patch_buf, &vertex_buf, &draw_buf}, push_bytes(gp), {gx, gy, gz});
+          m.geometry.record(cmd, {&patch_buf, &vertex_buf, &draw_buf, &index_buf}, push_bytes(gp), {gx, gy, gz});
           const ::vk::MemoryBarrier2 mb{::vk::PipelineStageFlagBits2::eComputeShader,
                                         ::vk::AccessFlagBits2::eShaderStorageWrite,
                                         ::vk::PipelineStageFlagBits2::eDrawIndirect |
+                                            ::vk::PipelineStageFlagBits2::eIndexInput |
                                             ::vk::PipelineStageFlagBits2::eVertexShader,
                                         ::vk::AccessFlagBits2::eIndirectCommandRead |
+                                            ::vk::AccessFlagBits2::eIndexRead |
                                             ::vk::AccessFlagBits2::eShaderStorageRead};
           cmd.pipelineBarrier2(::vk::DependencyInfo{{}, mb});
         }
@@ -712,6 +717,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
           cmd.bindPipeline(::vk::PipelineBindPoint::eGraphics, pipe);
           cmd.setViewport(0, ::vk::Viewport{0, 0, static_cast<float>(w), static_cast<float>(hgt), 0, 1});
           cmd.setScissor(0, area);
+          cmd.bindIndexBuffer(index_buf.handle(), 0, ::vk::IndexType::eUint32);
           // Groups in order, each one multi-draw of its patches in order: back to front.
           for (std::uint32_t gi = 0; gi < n_groups; ++gi) {
             const std::uint32_t first = gi * group;
@@ -719,7 +725,8 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
             cmd.bindDescriptorSets(::vk::PipelineBindPoint::eGraphics, *m.layout, 0, sets[gi], {});
             const sh::SliceDrawPush push{first};
             cmd.pushConstants(*m.layout, ::vk::ShaderStageFlagBits::eVertex, 0, sizeof push, &push);
-            cmd.drawIndirect(draw_buf.handle(), std::uint64_t{first} * 16, count, 16);
+            constexpr std::uint32_t stride = sh::kSliceDrawWords * 4;
+            cmd.drawIndexedIndirect(draw_buf.handle(), std::uint64_t{first} * stride, count, stride);
           }
           stats.draw_groups = static_cast<int>(n_groups);
         }

@@ -22,16 +22,21 @@ AMRVR_CONST kSampleVolumeOutBinding = 1;
 AMRVR_CONST kSampleVolumeLocalSize = 64;
 
 // Slicer (issue 4). slice_geometry.comp: one invocation per polygon slot (plane or cover quad of
-// a patch) writes the polygon as kSliceVerticesPerPlane vertices (a fan of 9 triangles, unused
-// ones degenerate) and invocation 0 of each patch its VkDrawIndirectCommand, whose firstInstance is the patch's index
-// within its draw group. slice.vert/slice.frag draw them: one multi-draw indirect per group of up
-// to kSliceSpecGroup patches, whose grid images are the group's descriptor array (a patch's
-// index in it is gl_InstanceIndex, uniform within each draw of the multi-draw).
+// a patch) writes the polygon's corners (up to kSliceCornersPerPlane) and kSliceIndicesPerPlane
+// indices, a fan of 9 triangles whose unused ones repeat the first corner (so each corner is
+// shaded once: lavapipe reuses a vertex whose index repeats within a draw), and invocation 0 of
+// each patch its VkDrawIndexedIndirectCommand, whose firstInstance is the patch's index within
+// its draw group. slice.vert/slice.frag draw them: one multi-draw indirect per group of up to
+// kSliceSpecGroup patches, whose grid images are the group's descriptor array (a patch's index in
+// it is gl_InstanceIndex, uniform within each draw of the multi-draw).
 AMRVR_CONST kSliceGeomPatchBinding = 0;
 AMRVR_CONST kSliceGeomVertexBinding = 1;
 AMRVR_CONST kSliceGeomDrawBinding = 2;
+AMRVR_CONST kSliceGeomIndexBinding = 3;
 AMRVR_CONST kSliceGeomLocalSize = 64;
-AMRVR_CONST kSliceVerticesPerPlane = 27; // up to 11 corners after frustum clipping
+AMRVR_CONST kSliceCornersPerPlane = 11; // a hexagon clipped by 5 frustum planes
+AMRVR_CONST kSliceIndicesPerPlane = 27;
+AMRVR_CONST kSliceDrawWords = 5;        // VkDrawIndexedIndirectCommand
 AMRVR_CONST kSliceMaxClipPlanes = 5;
 AMRVR_CONST kSliceFrameBinding = 0;  // uniform SliceFrame
 AMRVR_CONST kSlicePatchBinding = 1;  // readonly SlicePatch[]
