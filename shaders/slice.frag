@@ -138,18 +138,19 @@ void main() {
 
   // Candidate planes of the patch's level, each tested for lying in the patch (seg box) on this
   // ray. A plane fragment: its previous and next plane (whether it is the patch's first or last
-  // plane on the ray). A cover fragment: the planes around [tin, tout] (a crossing longer than a
-  // few spacings along forward always holds one, and is discarded).
+  // plane on the ray). A cover fragment: the planes kin..kout whose depths bracket [tin, tout]
+  // (a crossing longer than a few spacings along forward always holds one, and is discarded);
+  // the planes beyond them lie a whole spacing outside the crossing, which no rounding reaches.
   const float dl = fr.forward.w * float(step);
   const float kin = floor((d0 + tin * g) / dl);
   const float kout = ceil((d0 + tout * g) / dl);
   if (cover && (!(tout > tin) || kout - kin > 4.0)) discard;
-  const int kfirst = cover ? (int(kin) - 1) * step : plane - step;
+  const int kfirst = cover ? int(kin) * step : plane - step;
   const int kstride = cover ? step : 2 * step;
-  // At most 7, clamped: lanes discarded above can still run the loop with their own, possibly
-  // long, candidate ranges (llvmpipe's loop mask need not drop discarded lanes). No live lane is
-  // changed by the clamp: a kept cover fragment has 0 <= kout - kin <= 4.
-  const int kcount = cover ? clamp(int(kout - kin), 0, 4) + 3 : (kSegments == 1 ? 0 : 2);
+  // At most 5, clamped: lanes discarded above still run the loop with their own, possibly long,
+  // candidate ranges (llvmpipe runs every instruction after a discard, only masked). No live lane
+  // is changed by the clamp: a kept cover fragment has 0 <= kout - kin <= 4.
+  const int kcount = cover ? clamp(int(kout - kin), 0, 4) + 1 : (kSegments == 1 ? 0 : 2);
   bool first_owned = false, last_owned = false, any_owned = false;
   vec3 unused;
   for (int j = 0; j < kcount; ++j) {
