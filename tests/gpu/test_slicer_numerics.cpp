@@ -51,15 +51,16 @@ amr::Vec3d centre_of(const amr::Hierarchy& h) {
   return {(h.prob_lo[0] + h.prob_hi[0]) / 2, (h.prob_lo[1] + h.prob_hi[1]) / 2, (h.prob_lo[2] + h.prob_hi[2]) / 2};
 }
 
-// The constant field as ONE level-0 grid over the constant preset's domain.
-amr::Hierarchy one_grid_like(const amr::Hierarchy& like) {
+// The constant field as ONE level-0 grid over the constant preset's domain, with the cells of
+// `like`'s level `resolution_of`.
+amr::Hierarchy one_grid_like(const amr::Hierarchy& like, int resolution_of = 0) {
   amr::Hierarchy h;
   h.name = "one grid";
   h.fields = like.fields;
   h.prob_lo = like.prob_lo;
   h.prob_hi = like.prob_hi;
   amr::Level level;
-  level.domain = like.levels[0].domain;
+  level.domain = like.levels[static_cast<std::size_t>(resolution_of)].domain;
   level.grids.push_back({level.domain, {}});
   h.levels.push_back(level);
   amr::fill_from_function(h, [](int, const amr::Vec3d&) { return amrvr::gen::constant_value; });
@@ -276,11 +277,12 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opac
   }
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one grid of it (rgba32f, 5e-6 on every pixel)") {
-  const auto many = amrvr::gen::make_preset("constant");
-  const auto one = one_grid_like(many);
-  const auto c = centre_of(many);
-  const double ext = many.prob_hi[0] - many.prob_lo[0];
+namespace {
+// Views of a box for the seam tests: orthographic and perspective along each axis (planes on
+// cell and patch faces) and from four random directions.
+std::vector<std::pair<std::string, render::Camera>> box_views(const amr::Hierarchy& h) {
+  const auto c = centre_of(h);
+  const double ext = h.prob_hi[0] - h.prob_lo[0];
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::vector<std::pair<std::string, render::Camera>> cams;
@@ -296,6 +298,48 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one gr
     cams.emplace_back("ortho random", render::Camera::orthographic(c, d, {0, 0, 1}, 1.8 * ext));
     cams.emplace_back("perspective random", render::Camera::perspective(c - (2.2 + u(rng)) * ext * d, c, {0, 0, 1}, 45.0));
   }
+  return cams;
+}
+} // namespace
+
+TEST_CASE_FIXTURE(GpuFixture, "slicer: the constant box split into many patches of one level against one patch (rgba32f, 1e-6 on every pixel)") {
+  // The issue's seam test on one plane set: the constant preset's box as one grid, with the cells
+  // of its level 0 and of its finest level, drawn as the kd-tree's cost-halved patches (64 and
+  // 1,024 patches of that grid) and as one patch. Each segment of the one patch is the sum of the
+  // many patches' segments on it, so only the float32 rounding of the split segments and of their
+  // extra blends can differ. (With several levels the plane sets differ: next test.)
+  const auto preset = amrvr::gen::make_preset("constant");
+  double worst = 0.0;
+  for (const int res : {0, preset.finest_level()}) {
+    const auto one = one_grid_like(preset, res);
+    for (const auto& [name, cam] : box_views(preset)) {
+      CAPTURE(res);
+      CAPTURE(name);
+      auto fd = frame(48, 48);
+      fd.camera = cam;
+      fd.tf = render::TransferFunction::preset("viridis", 0.0, 2.0, render::TfScale::Linear, 0.1);
+      avk::SliceRenderStats whole_stats, split_stats;
+      const auto whole = slice(ctx(), one, fd, {.target = avk::TargetFormat::Rgba32f}, &whole_stats, true);
+      const auto split = slice(ctx(), one, fd, {.target = avk::TargetFormat::Rgba32f}, &split_stats);
+      REQUIRE(whole_stats.patches_drawn == 1);
+      CHECK(split_stats.patches_drawn >= 64);
+      double peak = 0.0;
+      for (const double v : whole.rgba) peak = std::max(peak, v);
+      CHECK(peak > 0.1);
+      const double d = max_abs_diff(split, whole);
+      MESSAGE("cells of level " << res << ", " << name << ": " << split_stats.patches_drawn
+                                << " patches against one, max abs diff " << d);
+      CHECK(d <= 1e-6);
+      worst = std::max(worst, d);
+    }
+  }
+  MESSAGE("one level, many patches vs one: worst " << worst);
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one grid of it (rgba32f, 5e-6 on every pixel)") {
+  const auto many = amrvr::gen::make_preset("constant");
+  const auto one = one_grid_like(many);
+  const auto cams = box_views(many);
   double worst = 0.0;
   int total_planeless = 0;
   for (const auto& [name, cam] : cams) {
@@ -350,10 +394,12 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one gr
   }
   CHECK(total_planeless > 0); // the midpoint samples are exercised
   MESSAGE("many vs one: worst " << worst);
-  // 1e-6 holds on axis-aligned orthographic views (checked above, every pixel). Elsewhere the
-  // measured worst is 1.9e-6 (lavapipe): the many-patch ray blends up to 16x more slices (level-3
-  // planes against level-0 ones), each rounding its float32 segment ends (ray-plane divisions)
-  // and its float32 blend (half an ulp is 3e-8 at opacity 0.5), a few hundred times per ray.
+  // 1e-6 holds on axis-aligned orthographic views (checked above, every pixel) and wherever both
+  // sides draw the same planes (previous test). Elsewhere the measured worst is 1.01e-6
+  // (lavapipe, perspective along an axis): the many-patch ray blends up to 8x more slices
+  // (level-3 planes against level-0 ones), each rounding its float32 segment ends (ray-plane
+  // divisions) and its float32 blend (half an ulp is 3e-8 at opacity 0.5), a hundred times and
+  // more per ray.
   CHECK(worst < 5e-6);
 }
 
