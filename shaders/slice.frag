@@ -27,7 +27,7 @@ layout(constant_id = kSliceSpecSegments) const int kSegments = 0;
 layout(std140, binding = kSliceFrameBinding) uniform Frame { SliceFrame fr; };
 layout(binding = kSliceTfBinding) uniform sampler3D tf_table;
 layout(constant_id = kSliceSpecGroup) const int kGroup = 1;
-// The draw group's grid images, indexed by `member`, the draw's firstInstance (see above).
+// The draw group's grid images, indexed by the draw's member of it (v_ids.y, its firstInstance).
 layout(binding = kSliceVolumeBinding) uniform texture3D volumes[kGroup];
 layout(binding = kSliceVolumeSamplerBinding) uniform sampler volume_sampler;
 #include "slice_varyings.h"

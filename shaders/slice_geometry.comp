@@ -65,12 +65,12 @@ void main() {
   const uint count = uint(P.planes.y);
   const uint j = slot - uint(P.planes.z);
   const uint total = count + kSliceCoverSlots;
-  if (j == 0u) { // VkDrawIndexedIndirectCommand: indices of all the patch's slots, vertexOffset 0
+  if (j == 0u) { // VkDrawIndexedIndirectCommand: all the patch's slots
     const uint d = pi * kSliceDrawWords;
     draws[d] = total * kSliceIndicesPerPlane;
     draws[d + 1u] = 1u;
     draws[d + 2u] = uint(P.planes.z) * kSliceIndicesPerPlane;
-    draws[d + 3u] = 0u;
+    draws[d + 3u] = uint(P.planes.z) * kSliceCornersPerPlane; // vertexOffset: the patch's first corner
     draws[d + 4u] = pi % pc.group;
   }
 
@@ -178,18 +178,21 @@ void main() {
     n = m;
     for (int i = 0; i < n; ++i) pts[i] = outp[i];
   }
+  // Indices count from the patch's first corner (the draw's vertexOffset), so they stay far below
+  // the 2^24 - 1 every device takes without fullDrawIndexUint32.
   const uint vbase = slot * kSliceCornersPerPlane;
   const uint ibase = slot * kSliceIndicesPerPlane;
+  const uint first = j * kSliceCornersPerPlane;
   if (n < 3) {
     vertices[vbase] = vec4(0.0, 0.0, 0.0, float(K));
-    for (uint i = 0u; i < kSliceIndicesPerPlane; ++i) indices[ibase + i] = vbase;
+    for (uint i = 0u; i < kSliceIndicesPerPlane; ++i) indices[ibase + i] = first;
     return;
   }
   for (int i = 0; i < n; ++i) vertices[vbase + uint(i)] = vec4(pts[i], float(K));
   for (int t = 0; t < 9; ++t) {
     const bool used = t + 2 < n;
-    indices[ibase + uint(3 * t)] = vbase;
-    indices[ibase + uint(3 * t + 1)] = used ? vbase + uint(t + 1) : vbase;
-    indices[ibase + uint(3 * t + 2)] = used ? vbase + uint(t + 2) : vbase;
+    indices[ibase + uint(3 * t)] = first;
+    indices[ibase + uint(3 * t + 1)] = used ? first + uint(t + 1) : first;
+    indices[ibase + uint(3 * t + 2)] = used ? first + uint(t + 2) : first;
   }
 }
