@@ -396,7 +396,7 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one gr
   MESSAGE("many vs one: worst " << worst);
   // 1e-6 holds on axis-aligned orthographic views (checked above, every pixel) and wherever both
   // sides draw the same planes (previous test). Elsewhere the measured worst is 1.01e-6
-  // (lavapipe, perspective along an axis): the many-patch ray blends up to 8x more slices
+  // (lavapipe, perspective along an axis): the many-patch ray blends up to 16x more slices
   // (level-3 planes against level-0 ones), each rounding its float32 segment ends (ray-plane
   // divisions) and its float32 blend (half an ulp is 3e-8 at opacity 0.5), a hundred times and
   // more per ray.
