@@ -1,6 +1,7 @@
 #pragma once
 // Statistics the bench subcommands share.
 #include <algorithm>
+#include <cstddef>
 #include <vector>
 
 namespace amrvr::app {
