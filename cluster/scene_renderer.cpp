@@ -6,6 +6,7 @@
 #include "spatial/kd_tree.hpp"
 #ifdef AMRVR_WITH_VULKAN
 #include "vk/context.hpp"
+#include "vk/renderer_settings.hpp"
 #include "vk/slice_renderer.hpp"
 #endif
 
@@ -91,15 +92,8 @@ PartialImage SceneRenderer::render(std::span<const std::uint32_t> patches,
     m.tree.emplace(spatial::KdTree::build(h, rf.max_level));
     m.tree_level = rf.max_level;
   }
-  vk::SliceRendererOptions so;
-  so.target = vk::parse_target_format(scene.renderer.target);
-  if (scene.renderer.volume_precision != "float" && scene.renderer.volume_precision != "half")
-    throw DataError("WORK settings: renderer.volume_precision: expected float or half, got '" +
-                    scene.renderer.volume_precision + "'");
-  so.half_volume = scene.renderer.volume_precision == "half";
-  so.gpu_memory_budget =
-      static_cast<std::uint64_t>(scene.renderer.gpu_memory_budget_mib * 1048576.0);
-  so.float16_remedy = scene.renderer.float16_remedy != "off";
+  const vk::SliceRendererOptions so = vk::slicer_options(scene.renderer);
+  m.ctx.set_gpu_timeout(vk::context_options(scene.renderer).gpu_timeout_s);
   if (!m.slicer || so.target != m.slicer_options.target ||
       so.float16_remedy != m.slicer_options.float16_remedy ||
       so.half_volume != m.slicer_options.half_volume ||

@@ -15,6 +15,7 @@
 #include "render/scene.hpp"
 #include "spatial/kd_tree.hpp"
 #ifdef AMRVR_WITH_VULKAN
+#include "vk/renderer_settings.hpp"
 #include "vk/slice_renderer.hpp"
 #endif
 
@@ -64,8 +65,7 @@ void run_render(const FrameOptions& fo) {
 #ifdef AMRVR_WITH_VULKAN
   std::unique_ptr<vk::Context> ctx;
   if (scene.renderer.name == "vulkan") {
-    vk::ContextOptions co;
-    co.device = scene.renderer.device;
+    const vk::ContextOptions co = vk::context_options(scene.renderer);
     try {
       ctx = std::make_unique<vk::Context>(co);
     } catch (const std::runtime_error& e) {
@@ -119,15 +119,9 @@ void run_render(const FrameOptions& fo) {
 
 #ifdef AMRVR_WITH_VULKAN
   if (ctx) {
-    const vk::TargetFormat target = vk::parse_target_format(rs.target);
-    vk::SliceRenderer slicer(*ctx, h,
-                             {.target = target,
-                              .half_volume = rs.volume_precision == "half",
-                              .gpu_memory_budget = static_cast<std::uint64_t>(rs.gpu_memory_budget_mib * 1048576.0),
-                              .coverage = false,
-                              .count_fragments = out.stats,
-                              .max_image_dim = 0,
-                              .float16_remedy = rs.float16_remedy == "auto"});
+    vk::SliceRendererOptions so = vk::slicer_options(rs);
+    so.count_fragments = out.stats;
+    vk::SliceRenderer slicer(*ctx, h, so);
     vk::SliceRenderStats st;
     render::Image image = slicer.render(tree, rf, &st);
     if (st.values_clamped > 0)

@@ -31,6 +31,7 @@
 #include "view/refinement.hpp"
 #include "view/transient_budget.hpp"
 #include "vk/context.hpp"
+#include "vk/renderer_settings.hpp"
 #include "vk/slice_renderer.hpp"
 #include "vk/window.hpp"
 
@@ -231,8 +232,7 @@ public:
       refinement_->set_available_level(h_.finest_level());
     }
 
-    vk::ContextOptions co;
-    co.device = scene_.renderer.device;
+    vk::ContextOptions co = vk::context_options(scene_.renderer);
     co.validation = o.validation;
     co.instance_extensions = vk::Window::required_instance_extensions();
     co.swapchain = true;
@@ -377,12 +377,9 @@ private:
     if (scene_.renderer.name != "vulkan" || remote_) return;
     renderer_.reset();
     ctx_->wait_idle();
-    renderer_ = std::make_unique<vk::SliceRenderer>(
-        *ctx_, h_,
-        vk::SliceRendererOptions{
-            .target = vk::parse_target_format(kTargets[target_]),
-            .half_volume = scene_.renderer.volume_precision == "half",
-            .gpu_memory_budget = static_cast<std::uint64_t>(scene_.renderer.gpu_memory_budget_mib * 1048576.0)});
+    vk::SliceRendererOptions so = vk::slicer_options(scene_.renderer);
+    so.target = vk::parse_target_format(kTargets[target_]); // the T key cycles it
+    renderer_ = std::make_unique<vk::SliceRenderer>(*ctx_, h_, so);
   }
 
   // The frame as it is now, at `w`×`h` pixels with the levels of `req`.

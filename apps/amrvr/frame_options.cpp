@@ -43,7 +43,8 @@ struct FrameOptions {
               *o_spc = nullptr, *o_ref = nullptr, *o_background = nullptr, *o_renderer = nullptr,
               *o_target = nullptr, *o_device = nullptr, *o_volume_precision = nullptr,
               *o_budget = nullptr, *o_threads = nullptr, *o_cpu_integration = nullptr,
-              *o_linear_steps = nullptr, *o_float16_remedy = nullptr;
+              *o_linear_steps = nullptr, *o_float16_remedy = nullptr,
+              *o_gpu_timeout = nullptr;
 };
 
 namespace {
@@ -219,6 +220,11 @@ void apply_renderer(const FrameOptions& o, render::RendererSettings& r) {
       throw DataError("--gpu-memory-budget: expected a positive number of MiB");
     r.gpu_memory_budget_mib = o.renderer.gpu_memory_budget_mib;
   }
+  if (given(o.o_gpu_timeout)) {
+    if (!(o.renderer.gpu_timeout_s >= 0.0) || !std::isfinite(o.renderer.gpu_timeout_s))
+      throw DataError("--gpu-timeout: expected a number of seconds >= 0 (0: no limit)");
+    r.gpu_timeout_s = o.renderer.gpu_timeout_s;
+  }
   if (given(o.o_threads)) {
     if (o.renderer.threads < 0 || o.renderer.threads > 1024)
       throw DataError("--threads: thread count must be in 0..1024, got " + std::to_string(o.renderer.threads));
@@ -293,6 +299,10 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
                               ->capture_default_str();
   o->o_budget = cmd.add_option("--gpu-memory-budget", o->renderer.gpu_memory_budget_mib, "Vulkan grid image budget, MiB")
                     ->capture_default_str();
+  o->o_gpu_timeout = cmd.add_option("--gpu-timeout", o->renderer.gpu_timeout_s,
+                                     "seconds one GPU submission may run before the frame ends with an error, "
+                                     "once the device is idle (0: no limit)")
+                         ->capture_default_str();
   o->o_threads = cmd.add_option("--threads", o->renderer.threads, "CPU renderer threads (0: all cores)")->capture_default_str();
   o->o_cpu_integration = cmd.add_option("--cpu-integration", o->renderer.cpu_integration,
                                         "exact (cell segments) or slice (the GPU slicer's samples)")

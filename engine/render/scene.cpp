@@ -198,7 +198,7 @@ TfSpec read_tf(const Reader& t, const std::filesystem::path& base_dir) {
 
 void read_renderer(const Reader& r, RendererSettings& s) {
   r.only({"name", "target", "volume_precision", "gpu_memory_budget_mib", "cpu_integration",
-          "linear_steps", "threads", "device", "float16_remedy"});
+          "linear_steps", "threads", "device", "float16_remedy", "gpu_timeout_s"});
   auto one_of = [&](const char* key, std::string& out, std::initializer_list<const char*> values) {
     if (!r.has(key)) return;
     out = r.string(key);
@@ -218,6 +218,11 @@ void read_renderer(const Reader& r, RendererSettings& s) {
     s.gpu_memory_budget_mib = r.number("gpu_memory_budget_mib");
     if (!(s.gpu_memory_budget_mib > 0.0))
       r.fail("gpu_memory_budget_mib", "expected a positive number of MiB, got " + r.at("gpu_memory_budget_mib").dump());
+  }
+  if (r.has("gpu_timeout_s")) {
+    s.gpu_timeout_s = r.number("gpu_timeout_s");
+    if (!(s.gpu_timeout_s >= 0.0) || !std::isfinite(s.gpu_timeout_s))
+      r.fail("gpu_timeout_s", "expected a number of seconds >= 0 (0: no limit), got " + r.at("gpu_timeout_s").dump());
   }
   if (r.has("linear_steps")) s.linear_steps = r.integer("linear_steps", 1, 1024);
   if (r.has("threads")) s.threads = r.integer("threads", 0, 1024);
@@ -411,7 +416,8 @@ std::string scene_to_json(const Scene& s) {
                    {"linear_steps", r.linear_steps},
                    {"threads", r.threads},
                    {"device", r.device},
-                   {"float16_remedy", r.float16_remedy}};
+                   {"float16_remedy", r.float16_remedy},
+                   {"gpu_timeout_s", r.gpu_timeout_s}};
   j["effects"] = s.grid_overlay ? Json::array({"grid_overlay"}) : Json::array();
   std::string text;
   pretty(j, 0, text);

@@ -26,8 +26,10 @@
 //                  "volume_precision": "float"|"half", "gpu_memory_budget_mib": m,
 //                  "cpu_integration": "exact"|"slice", "linear_steps": n, "threads": t,
 //                  "device": "" | "N" | "name substring",
-//                  "float16_remedy": "auto"|"off"},  auto: an rgba16f dvr frame predicted to
+//                  "float16_remedy": "auto"|"off",  auto: an rgba16f dvr frame predicted to
 //                                   stagnate is drawn into rgba32f (docs/numerics.md)
+//                  "gpu_timeout_s": t},  a GPU submission longer than t seconds ends the frame
+//                                   with an error once the device is idle (0: no limit)
 //     "effects": ["grid_overlay"]   the AMR grid boxes drawn over the image (render/grid_overlay.hpp);
 //                                   any other entry is an error naming it
 //   }
@@ -61,6 +63,7 @@ struct RendererSettings {
   int threads = 0;
   std::string device;                   // Vulkan device: "" the best one, an index or a name part
   std::string float16_remedy = "auto";  // "auto" or "off" (vk::SliceRendererOptions::float16_remedy)
+  double gpu_timeout_s = 600.0;         // vk::ContextOptions::gpu_timeout_s; 0: no limit
 };
 
 // Camera parts that follow the data set, filled in by frame_of(): the look-at point (perspective)

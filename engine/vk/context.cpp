@@ -93,6 +93,7 @@ DeviceInfo describe(const ::vk::raii::PhysicalDevice& pd, int index) {
   const auto& driver = chain.get<::vk::PhysicalDeviceDriverProperties>();
   info.driver_name = driver.driverName.data();
   info.driver_info = driver.driverInfo.data();
+  info.pads_power_of_two_extents = driver.driverID == ::vk::DriverId::eMesaLlvmpipe;
   info.max_memory_allocation_size = chain.get<::vk::PhysicalDeviceMaintenance3Properties>().maxMemoryAllocationSize;
 
   const auto features = pd.getFeatures2<::vk::PhysicalDeviceFeatures2, ::vk::PhysicalDeviceVulkan12Features,
@@ -147,6 +148,7 @@ bool validation_requested_by_env() {
 
 ContextImpl::ContextImpl(const ContextOptions& options, bool create_device) {
   log->print = options.print_validation;
+  gpu_timeout_s = options.gpu_timeout_s;
   validation = options.validation || validation_requested_by_env();
   try {
     loader = std::make_unique<::vk::raii::Context>();
@@ -291,6 +293,13 @@ std::vector<std::string> Context::validation_messages() const { return impl_->lo
 std::shared_ptr<const ValidationLog> Context::validation_log() const { return impl_->log; }
 MemoryStats Context::memory_stats() const { return impl_->memory->stats(); }
 void Context::wait_idle() { impl_->device.waitIdle(); }
+
+double Context::gpu_timeout() const { return impl_->gpu_timeout_s; }
+
+void Context::set_gpu_timeout(double seconds) {
+  if (!(seconds >= 0.0)) throw std::invalid_argument("gpu timeout must be >= 0 seconds");
+  impl_->gpu_timeout_s = seconds;
+}
 
 std::vector<DeviceInfo> list_devices(const ContextOptions& options, DeviceChoice* choice) {
   ContextImpl impl(options, false);

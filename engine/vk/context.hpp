@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,18 @@ struct ContextOptions {
   // an error naming it. Headless use leaves both empty. The window checks that the queue presents.
   std::vector<std::string> instance_extensions;
   bool swapchain = false;
+  // How long one submission (a frame, an upload batch) may run before it ends with GpuTimeout;
+  // 0 waits for ever. The work is never abandoned: after the timeout the device is waited on
+  // until it is idle (or lost) and only then is anything destroyed.
+  double gpu_timeout_s = kDefaultGpuTimeoutSeconds;
+  static constexpr double kDefaultGpuTimeoutSeconds = 600.0;
+};
+
+// A submission outlasted ContextOptions::gpu_timeout_s. Thrown only once the device is idle or
+// lost, so unwinding may destroy every object the submission used.
+class GpuTimeout : public std::runtime_error {
+public:
+  using std::runtime_error::runtime_error;
 };
 
 struct MemoryStats {
@@ -86,6 +99,9 @@ public:
 
   [[nodiscard]] MemoryStats memory_stats() const;
   void wait_idle();
+  // ContextOptions::gpu_timeout_s, changeable between submissions (0: no limit).
+  [[nodiscard]] double gpu_timeout() const;
+  void set_gpu_timeout(double seconds);
 
   // For engine/vk sources: the Vulkan-Hpp objects (include vk/raii.hpp to use them).
   [[nodiscard]] ContextImpl& impl() { return *impl_; }

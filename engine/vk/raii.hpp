@@ -31,6 +31,7 @@ struct ContextImpl {
   std::string choice_error; // why no device was chosen (chosen == -1)
   bool validation = false;
   bool debug_utils = false; // VK_EXT_debug_utils enabled: objects get names
+  double gpu_timeout_s = ContextOptions::kDefaultGpuTimeoutSeconds; // 0: none
 
   std::unique_ptr<::vk::raii::Context> loader; // dlopen()s libvulkan: absent loader -> clear error
   ::vk::raii::Instance instance{nullptr};

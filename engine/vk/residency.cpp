@@ -3,6 +3,7 @@
 
 #include "render/opacity.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace amrvr::vk {
@@ -12,6 +13,9 @@ GridResidency::GridResidency(Context& ctx, const amr::Hierarchy& h, int componen
     : ctx_(ctx), h_(h), component_(component), precision_(precision), overlap_(overlap),
       max_dim_(max_image_dim != 0 ? max_image_dim : ctx.device().max_image_dimension_3d), uploader_(ctx),
       lru_(budget_bytes) {
+  // A piece padded by volume_image_extent must still fit the device's limit.
+  const DeviceInfo& dev = ctx.device();
+  if (dev.pads_power_of_two_extents) max_dim_ = std::min(max_dim_, dev.max_image_dimension_3d - 1);
   if (!h.source()) throw std::runtime_error("GridResidency: hierarchy '" + h.name + "' has no cell data source");
   stats_.budget_bytes = budget_bytes;
 }

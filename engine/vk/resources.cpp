@@ -2,20 +2,37 @@
 #include "vk/resources.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
 namespace amrvr::vk {
-namespace {
 
-constexpr std::uint64_t kFenceTimeoutNs = 60ULL * 1000 * 1000 * 1000;
-
+// Past the timeout the work cannot be taken back from the device, and destroying what it uses
+// (the fence, its command buffer, the images it reads) while it runs is undefined behaviour: so
+// the device is waited on until it is idle, or lost, and only then does GpuTimeout unwind the
+// caller.
 void wait_fence(const ContextImpl& ctx, const ::vk::raii::Fence& fence, const char* what) {
-  const auto r = ctx.device.waitForFences(*fence, VK_TRUE, kFenceTimeoutNs);
-  if (r == ::vk::Result::eTimeout)
-    throw std::runtime_error(std::string(what) + ": the GPU did not finish within 60 s");
+  const double limit = ctx.gpu_timeout_s;
+  const std::uint64_t ns = limit > 0.0 && limit < 1.8e10 ? static_cast<std::uint64_t>(limit * 1e9)
+                                                        : std::numeric_limits<std::uint64_t>::max();
+  const auto r = ctx.device.waitForFences(*fence, VK_TRUE, ns);
+  if (r == ::vk::Result::eTimeout) {
+    std::string state = "the device is idle again";
+    try {
+      ctx.device.waitIdle();
+    } catch (const ::vk::SystemError& e) {
+      state = std::string("the device is lost (") + e.what() + ")";
+    }
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%g", limit);
+    throw GpuTimeout(std::string(what) + ": the GPU did not finish within the GPU timeout of " + buf +
+                     " s (--gpu-timeout SECONDS, 0 for none); the frame was abandoned once " + state);
+  }
   check(r, what);
 }
+
+namespace {
 
 std::uint32_t format_bytes(::vk::Format f) {
   switch (f) {
@@ -218,7 +235,12 @@ void StagingUploader::upload(Buffer& dst, std::uint64_t dst_offset, std::span<co
 }
 
 void StagingUploader::upload(Image3D& dst, std::span<const std::byte> texels) {
-  const auto e = dst.extent();
+  upload(dst, texels, dst.extent());
+}
+
+void StagingUploader::upload(Image3D& dst, std::span<const std::byte> texels, ::vk::Extent3D e) {
+  const auto full = dst.extent();
+  AMRVR_ASSERT(e.width <= full.width && e.height <= full.height && e.depth <= full.depth);
   const std::uint64_t slice_bytes = std::uint64_t{e.width} * e.height * dst.texel_bytes();
   if (texels.size() != slice_bytes * e.depth)
     throw std::runtime_error("upload to image '" + dst.desc().name + "': " + std::to_string(texels.size()) +
@@ -236,7 +258,8 @@ void StagingUploader::upload(Image3D& dst, std::span<const std::byte> texels) {
     const std::uint64_t at = reserve(n); // may flush, which moves pending images to eShaderReadOnlyOptimal
     std::memcpy(staging_.mapped() + at, texels.data() + slice_bytes * z, n);
     if (pending_set_.insert(handle).second) {
-      // The first slab may discard the old contents (eUndefined): this call writes every texel.
+      // The first slab may discard the old contents (eUndefined): this call writes every texel
+      // that is ever read.
       // Later slabs follow a flush and keep what the earlier ones wrote.
       transition(*cmd_, handle, z == 0 ? ::vk::ImageLayout::eUndefined : ::vk::ImageLayout::eShaderReadOnlyOptimal,
                  ::vk::ImageLayout::eTransferDstOptimal, ::vk::PipelineStageFlagBits2::eAllCommands,

@@ -85,6 +85,10 @@ private:
 
 // Records `record` into a fresh primary command buffer, submits it alone and waits for its fence
 // (timeout: a minute, then std::runtime_error naming `what` instead of a hang).
+// Waits for `fence` within the context's GPU timeout (ContextOptions::gpu_timeout_s); past it,
+// waits until the device is idle or lost and then throws GpuTimeout naming `what`.
+void wait_fence(const ContextImpl& ctx, const ::vk::raii::Fence& fence, const char* what);
+
 void submit_one_shot(Context& ctx, const std::function<void(::vk::CommandBuffer)>& record,
                      const char* what);
 
@@ -111,6 +115,8 @@ public:
   // eShaderReadOnlyOptimal at once, which is true after flush(); the image may be moved but must
   // stay alive until then.
   void upload(Image3D& dst, std::span<const std::byte> texels);
+  // The same for the block `region` at the image's origin (texels outside it stay undefined).
+  void upload(Image3D& dst, std::span<const std::byte> texels, ::vk::Extent3D region);
   void flush();
 
   [[nodiscard]] std::uint64_t bytes_uploaded() const { return bytes_uploaded_; }

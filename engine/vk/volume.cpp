@@ -48,18 +48,26 @@ std::vector<std::byte> volume_texels(const amr::Box& grid, std::span<const doubl
   return out;
 }
 
+std::uint32_t volume_image_extent(std::uint32_t data, const DeviceInfo& device) {
+  const bool power_of_two = data != 0 && (data & (data - 1)) == 0;
+  return device.pads_power_of_two_extents && power_of_two ? data + 1 : data;
+}
+
 Image3D upload_volume(Context& ctx, StagingUploader& uploader, const amr::Box& grid, std::span<const double> values,
                       const amr::Box& piece, VolumePrecision p, const std::string& name) {
   const auto size = piece.size();
-  Image3D img(ctx, Image3DDesc{.width = static_cast<std::uint32_t>(size[0]),
-                               .height = static_cast<std::uint32_t>(size[1]),
-                               .depth = static_cast<std::uint32_t>(size[2]),
+  const ::vk::Extent3D data{static_cast<std::uint32_t>(size[0]), static_cast<std::uint32_t>(size[1]),
+                            static_cast<std::uint32_t>(size[2])};
+  const DeviceInfo& dev = ctx.device();
+  Image3D img(ctx, Image3DDesc{.width = volume_image_extent(data.width, dev),
+                               .height = volume_image_extent(data.height, dev),
+                               .depth = volume_image_extent(data.depth, dev),
                                .format = volume_format(p),
                                .usage = ::vk::ImageUsageFlagBits::eSampled | ::vk::ImageUsageFlagBits::eTransferDst |
                                         ::vk::ImageUsageFlagBits::eTransferSrc,
                                .name = name});
   const auto texels = volume_texels(grid, values, piece, p);
-  uploader.upload(img, texels);
+  uploader.upload(img, texels, data);
   return img;
 }
 

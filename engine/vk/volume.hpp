@@ -23,7 +23,12 @@ enum class VolumePrecision { Float32, Float16 };
 [[nodiscard]] std::vector<std::byte> volume_texels(const amr::Box& grid, std::span<const double> values,
                                                    const amr::Box& piece, VolumePrecision p);
 
-// A sampled, transfer-destination 3D image the size of `piece`, uploaded (recorded into `uploader`;
+// The image extent that holds `data` texels along one axis on `device`: `data`, or data + 1 where
+// the device keys shader variants on power-of-two extents and `data` is one (see
+// DeviceInfo::pads_power_of_two_extents). The extra texels are never written nor read.
+[[nodiscard]] std::uint32_t volume_image_extent(std::uint32_t data, const DeviceInfo& device);
+
+// A sampled, transfer-destination 3D image holding `piece` at its origin (volume_image_extent), uploaded (recorded into `uploader`;
 // usable once it is flushed).
 [[nodiscard]] Image3D upload_volume(Context& ctx, StagingUploader& uploader, const amr::Box& grid,
                                     std::span<const double> values, const amr::Box& piece, VolumePrecision p,

@@ -297,7 +297,7 @@ struct Window::Impl {
     const ::vk::CommandBufferSubmitInfo cbi{cb};
     const ::vk::SemaphoreSubmitInfo signal{*rendered[index], 0, S::eAllCommands};
     c.queue.submit2(::vk::SubmitInfo2{{}, wait, cbi, signal}, *fence);
-    check(c.device.waitForFences(*fence, VK_TRUE, 60ULL * 1000000000ULL), "window frame fence");
+    wait_fence(c, fence, "window frame fence");
     c.device.resetFences(*fence);
 
     if (capture) {

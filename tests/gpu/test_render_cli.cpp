@@ -141,3 +141,18 @@ TEST_CASE("amrvr render: a bad scene file and a missing Vulkan device are clear 
   CHECK(out.find("error: ") != std::string::npos);
   CHECK(out.find("no-such-gpu") != std::string::npos);
 }
+
+TEST_CASE("amrvr render: --gpu-timeout ends a long frame with a clear error, validation clean") {
+  test::TempDir dir("amrvr-render-timeout");
+  std::string out;
+  // 1 µs: every frame is longer. Exit status 1, the error, no crash, no validation message.
+  CHECK(run_amrvr("render preset:small --size 256x256 --gpu-timeout 0.000001 --out " + (dir / "t.png").string(), &out) ==
+        1);
+  CAPTURE(out);
+  CHECK(out.find("error: ") != std::string::npos);
+  CHECK(out.find("the GPU did not finish within the GPU timeout of 1e-06 s") != std::string::npos);
+  check_no_validation(out);
+  CHECK_FALSE(std::filesystem::exists(dir / "t.png"));
+  CHECK(run_amrvr("render preset:small --size 16x16 --gpu-timeout -1 --out " + (dir / "t.png").string(), &out) == 1);
+  CHECK(out.find("error: --gpu-timeout: expected a number of seconds >= 0") != std::string::npos);
+}

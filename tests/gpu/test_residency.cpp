@@ -35,7 +35,7 @@ amrvr::amr::Hierarchy row_of_grids() {
 int wrong_texels(avk::Context& ctx, const amrvr::amr::Hierarchy& h, GridRef g, const avk::ResidentPiece& p) {
   const Box& box = h.grid(g).box;
   const auto values = h.source()->read(g, 0);
-  const auto got = amrvr::test::sample_all(ctx, p.image);
+  const auto got = amrvr::test::sample_all(ctx, p.image, p.piece.stored);
   int wrong = 0;
   std::size_t i = 0;
   for (int z = p.piece.stored.lo[2]; z <= p.piece.stored.hi[2]; ++z)
@@ -109,7 +109,7 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: a grid larger than the image limit is split 
     owned += p.piece.owned.num_cells();
     const auto e = p.image.extent();
     CHECK(e.width <= 5);
-    CHECK(static_cast<int>(e.width) == p.piece.stored.length(0));
+    CHECK(e.width == avk::volume_image_extent(static_cast<std::uint32_t>(p.piece.stored.length(0)), ctx().device()));
     CHECK(wrong_texels(ctx(), h, {0, 5}, p) == 0);
   }
   CHECK(owned == 512);

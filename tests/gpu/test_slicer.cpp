@@ -339,3 +339,30 @@ TEST_CASE("amrvr render --renderer vulkan: same raw image as --renderer cpu --cp
   CHECK(amrvr::test::run_command(common + "--renderer vulkan --target rgba12 --raw " + gpu + " 2>&1", &out) != 0);
   CHECK(out.find("rgba12") != std::string::npos);
 }
+
+TEST_CASE_FIXTURE(GpuFixture, "gpu: a frame past the GPU timeout ends with GpuTimeout after the device is idle") {
+  // Issue 15: a wait that gave up used to throw at once, and unwinding destroyed the fence and
+  // command buffer lavapipe was still executing (a crash). Now the error comes only after the
+  // device is idle; the fixture fails on any validation message, and the renderer draws on.
+  const auto h = amrvr::gen::make_preset("small");
+  const auto rf = render::resolve(small_frame(384, 384), h);
+  const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
+  avk::SliceRenderer gpu(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
+  const render::Image before = gpu.render(tree, rf); // grids resident: only the frame can time out
+  const double kept = ctx().gpu_timeout();
+  ctx().set_gpu_timeout(1e-9);
+  std::string message;
+  try {
+    (void)gpu.render(tree, rf);
+  } catch (const avk::GpuTimeout& e) {
+    message = e.what();
+  }
+  ctx().set_gpu_timeout(kept);
+  CAPTURE(message);
+  CHECK(message.find("slice render: the GPU did not finish within the GPU timeout of 1e-09 s") == 0);
+  CHECK(message.find("--gpu-timeout") != std::string::npos);
+  CHECK(message.find("the device is idle again") != std::string::npos);
+  const render::Image after = gpu.render(tree, rf);
+  CHECK(after.rgba == before.rgba);
+  CHECK_THROWS_AS(ctx().set_gpu_timeout(-1.0), std::invalid_argument);
+}

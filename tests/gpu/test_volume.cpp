@@ -40,7 +40,7 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: grid values in an R32_SFLOAT 3D image, texel
   CHECK(up.submits() == 5);
   CHECK(up.bytes_uploaded() == 37U * 23U * 19U * 4U);
 
-  const auto got = amrvr::test::sample_all(ctx(), img);
+  const auto got = amrvr::test::sample_all(ctx(), img, grid);
   int wrong = 0;
   for (std::size_t i = 0; i < values.size(); ++i) wrong += got[i] != static_cast<float>(values[i]);
   CHECK(wrong == 0);
@@ -60,7 +60,7 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: half-precision R16_SFLOAT image of a grid pi
   avk::Image3D img = avk::upload_volume(ctx(), up, grid, values, piece, avk::VolumePrecision::Float16, "half piece");
   up.flush();
   CHECK(img.desc().format == ::vk::Format::eR16Sfloat);
-  const auto got = amrvr::test::sample_all(ctx(), img);
+  const auto got = amrvr::test::sample_all(ctx(), img, piece);
   int wrong = 0;
   double max_rel = 0.0;
   std::size_t i = 0;
@@ -75,6 +75,28 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: half-precision R16_SFLOAT image of a grid pi
   CHECK(i == static_cast<std::size_t>(piece.num_cells()));
   CHECK(wrong == 0);
   CHECK(max_rel <= 1.0 / 2048.0); // half keeps 11 significant bits
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "gpu: power-of-two grid extents are padded where the driver keys variants on them") {
+  // llvmpipe compiles a fragment shader variant per combination of its images' power-of-two
+  // flags; padded, every grid image is non-power-of-two and one variant serves all draws.
+  const Box grid{{0, 0, 0}, {15, 7, 11}}; // 16 x 8 x 12
+  const auto values = grid_values(grid);
+  avk::StagingUploader up(ctx());
+  avk::Image3D img = avk::upload_volume(ctx(), up, grid, values, grid, avk::VolumePrecision::Float32, "pot grid");
+  up.flush();
+  const auto& dev = ctx().device();
+  const auto e = img.extent();
+  CHECK(dev.pads_power_of_two_extents == (dev.driver_name.find("llvmpipe") != std::string::npos));
+  CHECK(e.width == (dev.pads_power_of_two_extents ? 17U : 16U));
+  CHECK(e.height == (dev.pads_power_of_two_extents ? 9U : 8U));
+  CHECK(e.depth == 12U);
+  CHECK(avk::volume_image_extent(1, dev) == (dev.pads_power_of_two_extents ? 2U : 1U));
+  CHECK(avk::volume_image_extent(12, dev) == 12U);
+  const auto got = amrvr::test::sample_all(ctx(), img, grid);
+  int wrong = 0;
+  for (std::size_t i = 0; i < values.size(); ++i) wrong += got[i] != static_cast<float>(values[i]);
+  CHECK(wrong == 0);
 }
 
 TEST_CASE_FIXTURE(GpuFixture, "gpu: hundreds of grid images share a few memory blocks and one submit") {
@@ -96,7 +118,7 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: hundreds of grid images share a few memory b
     CHECK(s.blocks <= before.blocks + 2);                      // one for images, one for staging
     CHECK(s.bytes_allocated >= before.bytes_allocated + n_grids * grid.num_cells() * 4);
     // Spot-check one image in the middle of the batch.
-    const auto got = amrvr::test::sample_all(ctx(), images[n_grids / 2]);
+    const auto got = amrvr::test::sample_all(ctx(), images[n_grids / 2], grid);
     int wrong = 0;
     for (std::size_t i = 0; i < values.size(); ++i) wrong += got[i] != static_cast<float>(values[i]);
     CHECK(wrong == 0);
