@@ -19,6 +19,8 @@
 #include "vk/slice_renderer.hpp"
 #endif
 
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -35,6 +37,13 @@ using Clock = std::chrono::steady_clock;
 double secs(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 #ifdef AMRVR_WITH_VULKAN
+// The process's peak resident set (getrusage: Linux reports ru_maxrss in KiB).
+std::uint64_t peak_rss_bytes() {
+  rusage u{};
+  if (getrusage(RUSAGE_SELF, &u) != 0) return 0;
+  return static_cast<std::uint64_t>(u.ru_maxrss) * 1024U;
+}
+
 std::string mib(std::uint64_t bytes) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.1f MiB", static_cast<double>(bytes) / 1048576.0);
@@ -147,15 +156,19 @@ void run_render(const FrameOptions& fo) {
                   st.float16_stagnates ? ": this frame was drawn into rgba32f instead (--float16-remedy off keeps rgba16f)"
                                        : "",
                   st.seconds_float16_check);
-    std::printf("stats: patches %d drawn, %d skipped (invisible under the transfer function), %d draws in %d "
-                "multi-draws\n",
-                st.patches_drawn, st.patches_skipped, st.pieces_drawn, st.draw_groups);
+    std::printf("stats: patches %d drawn, %d skipped (invisible under the transfer function), %d culled (on no "
+                "pixel centre), %d draws in %d multi-draws\n",
+                st.patches_drawn, st.patches_skipped, st.patches_culled, st.pieces_drawn, st.draw_groups);
     // 0: the device has no pipeline-statistics queries.
     std::printf("stats: slices %llu, fragments %s\n", static_cast<unsigned long long>(st.slices),
                 st.fragments > 0 ? std::to_string(st.fragments).c_str() : "not counted by this device");
     std::printf("stats: bytes uploaded %llu (%s), resident %llu (%s)\n",
                 static_cast<unsigned long long>(st.bytes_uploaded), mib(st.bytes_uploaded).c_str(),
                 static_cast<unsigned long long>(st.bytes_resident), mib(st.bytes_resident).c_str());
+    const std::uint64_t gpu_bytes = ctx->memory_stats().bytes_allocated;
+    std::printf("stats: memory: GPU resident %s (grid images %s, budget %s), host peak RSS %s\n",
+                mib(gpu_bytes).c_str(), mib(st.bytes_resident).c_str(), mib(so.gpu_memory_budget).c_str(),
+                mib(peak_rss_bytes()).c_str());
     std::printf("stats: time open %.3f s, frame setup %.3f s, kd-tree %.3f s, upload %.3f s, gpu %.3f s, "
                 "frame %.3f s, total %.3f s\n",
                 secs(t0, t1), secs(t1, t2), secs(t2, t3), st.seconds_upload, st.seconds_gpu,
@@ -182,6 +195,7 @@ void run_render(const FrameOptions& fo) {
   if (!out.stats) return;
   std::printf("stats: patches %d drawn, %d skipped (invisible under the transfer function)\n",
               r.stats.patches, r.stats.patches_skipped);
+  std::printf("stats: memory: host peak RSS %s\n", mib(peak_rss_bytes()).c_str());
   std::printf("stats: rays %lld, %s %lld, non-finite samples %lld\n", static_cast<long long>(r.stats.rays),
               rs.cpu_integration == "slice" || rf.desc.sampling == render::Sampling::Linear ? "samples" : "cell segments",
               static_cast<long long>(r.stats.segments), static_cast<long long>(r.stats.nonfinite_samples));

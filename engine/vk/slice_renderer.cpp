@@ -153,6 +153,41 @@ std::uint32_t draw_group_size(const ContextImpl& ci, std::uint32_t asked) {
   return std::max<std::uint32_t>(1, std::min(want, fits));
 }
 
+// True when the box [lo, hi] (relative to the frame's reference point, like `eye_rel`) projects
+// onto no pixel centre of the image. Fragments exist only at pixel centres inside a patch's
+// polygons, which lie inside its enlarged box, so such a patch draws nothing and is skipped
+// before its grid is even uploaded: on deep hierarchies most fine patches are far smaller than a
+// pixel. A box reaching the eye plane is never skipped. `slack_px` covers the rounding of the
+// GPU's projection against this one.
+bool covers_no_pixel_centre(const render::CameraFrame& cam, bool ortho, int width, int height,
+                            const render::Vec3& eye_rel, const render::Vec3& lo, const render::Vec3& hi) {
+  constexpr double slack_px = 1e-3;
+  double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin, ymin = xmin, ymax = -xmin;
+  const render::Vec3& f = cam.forward();
+  for (int c = 0; c < 8; ++c) {
+    const render::Vec3 p{(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1], (c & 4) != 0 ? hi[2] : lo[2]};
+    const render::Vec3 q = p - eye_rel;
+    double z = 1.0;
+    if (!ortho) {
+      z = render::dot(q, f);
+      if (!(z > 0.0)) return false;
+    }
+    const double nx = render::dot(q, cam.right()) / (z * cam.half_w());
+    const double ny = render::dot(q, cam.true_up()) / (z * cam.half_h());
+    const double px = (nx + 1.0) * 0.5 * width, py = (1.0 - ny) * 0.5 * height;
+    xmin = std::min(xmin, px);
+    xmax = std::max(xmax, px);
+    ymin = std::min(ymin, py);
+    ymax = std::max(ymax, py);
+  }
+  // Pixel centres i + 0.5, i in [0, width).
+  const double ix0 = std::max(0.0, std::ceil(xmin - slack_px - 0.5));
+  const double ix1 = std::min(width - 1.0, std::floor(xmax + slack_px - 0.5));
+  const double iy0 = std::max(0.0, std::ceil(ymin - slack_px - 0.5));
+  const double iy1 = std::min(height - 1.0, std::floor(ymax + slack_px - 0.5));
+  return ix0 > ix1 || iy0 > iy1;
+}
+
 } // namespace
 
 struct SliceRenderer::Impl {
@@ -368,7 +403,6 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
       ++stats.patches_skipped;
       continue;
     }
-    const auto& pieces = m.residency->acquire(patch.grid);
     const int level = patch.grid.level;
     const int step = m.h.ratio_between(level, fine);
     const render::Vec3 dx = m.h.cell_size(level);
@@ -383,6 +417,27 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
     // piece of a split grid draws the sample, so a split grid draws exactly the unsplit image.
     render::Vec3 plo{}, phi{};
     world_box(patch.fine_box, plo, phi);
+    const double cell_margin = std::max(0.01 * std::min({dx[0], dx[1], dx[2]}), ulp_margin);
+    // The pixel footprint at a box's far side, for the polygon margin below.
+    const auto pixel_at_far_side = [&](const render::Vec3& lo, const render::Vec3& hi) {
+      double far_dist = 0.0;
+      for (int c = 0; c < 8; ++c) {
+        const render::Vec3 p{(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1], (c & 4) != 0 ? hi[2] : lo[2]};
+        far_dist = std::max(far_dist, std::abs(render::dot(p - eye_rel, f)));
+      }
+      return desc.camera->projection == render::Projection::Perspective ? 2.0 * far_dist * cam.half_h() / desc.height
+                                                                         : 2.0 * cam.half_h() / desc.height;
+    };
+    {
+      // The patch box with at least the margin any of its pieces' polygons get.
+      const double pm = std::max(cell_margin, 0.05 * pixel_at_far_side(plo, phi));
+      const render::Vec3 clo{plo[0] - pm, plo[1] - pm, plo[2] - pm}, chi{phi[0] + pm, phi[1] + pm, phi[2] + pm};
+      if (m.opt.cull_subpixel_patches && covers_no_pixel_centre(cam, ortho, desc.width, desc.height, eye_rel, clo, chi)) {
+        ++stats.patches_culled;
+        continue;
+      }
+    }
+    const auto& pieces = m.residency->acquire(patch.grid);
     // A split grid's pieces (their owned boxes tile the grid, so patch ∩ owned tile the patch)
     // back to front: lexicographically by (z, y, x) slab, farthest first, the kd-tree order of
     // the pieces' regular grid.
@@ -422,15 +477,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
     // centre the patch owns is covered; slice.frag throws away what it does not own. More margin
     // is overdraw: every extra fragment is discarded (a tenth of a cell here cost 8 % of a
     // `bubble` frame's fragments on lavapipe).
-    double far_dist = 0.0;
-    for (int c = 0; c < 8; ++c) {
-      const render::Vec3 p{(c & 1) != 0 ? whi[0] : wlo[0], (c & 2) != 0 ? whi[1] : wlo[1],
-                           (c & 4) != 0 ? whi[2] : wlo[2]};
-      far_dist = std::max(far_dist, std::abs(render::dot(p - eye_rel, f)));
-    }
-    const double pixel = desc.camera->projection == render::Projection::Perspective
-                             ? 2.0 * far_dist * cam.half_h() / desc.height
-                             : 2.0 * cam.half_h() / desc.height;
+    const double pixel = pixel_at_far_side(wlo, whi);
     // Near the eye, vertices close to w = 0 would leave the rasterizer's guard band: the margin
     // never brings the box closer to the eye than half its distance.
     double eye_gap = 0.0;
@@ -438,7 +485,6 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
       const auto ua = static_cast<std::size_t>(a);
       eye_gap = std::max({eye_gap, wlo[ua] - eye_rel[ua], eye_rel[ua] - whi[ua]});
     }
-    const double cell_margin = std::max(0.01 * std::min({dx[0], dx[1], dx[2]}), ulp_margin);
     double margin = std::max(cell_margin, 0.05 * pixel);
     if (desc.camera->projection == render::Projection::Perspective)
       margin = std::max(cell_margin, std::min(margin, 0.5 * eye_gap));

@@ -57,11 +57,16 @@ struct SliceRendererOptions {
   // say so); 1: one draw per patch (also the fallback without multiDrawIndirect or
   // drawIndirectFirstInstance). Images are the same for every value.
   std::uint32_t draw_group = 0;
+  // Skip patches whose (margin-enlarged) box projects onto no pixel centre: they draw nothing,
+  // and on deep hierarchies most fine patches are smaller than a pixel. Off only to test that the
+  // image is the same.
+  bool cull_subpixel_patches = true;
 };
 
 struct SliceRenderStats {
   int patches_drawn = 0;
   int patches_skipped = 0;      // invisible under the transfer function
+  int patches_culled = 0;       // projected onto no pixel centre (nothing to draw, not uploaded)
   int pieces_drawn = 0;         // draws: a patch of a grid split into images draws one per piece
   int draw_groups = 0;          // multi-draws (descriptor sets bound), draw_group pieces each
   std::uint64_t slices = 0;     // plane polygons generated

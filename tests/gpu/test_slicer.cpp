@@ -366,3 +366,24 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: a frame past the GPU timeout ends with GpuTi
   CHECK(after.rgba == before.rgba);
   CHECK_THROWS_AS(ctx().set_gpu_timeout(-1.0), std::invalid_argument);
 }
+
+TEST_CASE_FIXTURE(GpuFixture, "gpu: patches on no pixel centre are culled and the image stays bit for bit the same") {
+  // A deep hierarchy of many small grids at a small image: most fine patches are sub-pixel.
+  const auto h = amrvr::gen::make_cluster(3, 6, 16);
+  for (const bool ortho : {false, true}) {
+    CAPTURE(ortho);
+    render::FrameDescription fd = small_frame(61, 47);
+    if (ortho) fd.camera = render::Camera::orthographic({0.5, 0.5, 0.5}, {-0.3, -0.5, -0.8}, {0, 0, 1}, 1.2);
+    const auto rf = render::resolve(fd, h);
+    const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
+    avk::SliceRenderer culled(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
+    avk::SliceRenderer all(ctx(), h, {.target = avk::TargetFormat::Rgba32f, .cull_subpixel_patches = false});
+    avk::SliceRenderStats sc, sa;
+    const render::Image a = culled.render(tree, rf, &sc);
+    const render::Image b = all.render(tree, rf, &sa);
+    CHECK(sc.patches_culled > sa.patches_drawn / 20); // 614 and 178 of 3,132 here
+    CHECK(sa.patches_culled == 0);
+    CHECK(sc.patches_drawn + sc.patches_culled == sa.patches_drawn);
+    CHECK(a.rgba == b.rgba);
+  }
+}
