@@ -12,6 +12,7 @@
 #include "render/frame.hpp"
 #include "render/budget.hpp"
 #include "render/grid_overlay.hpp"
+#include "render/level_of_detail.hpp"
 #include "render/scene.hpp"
 #include "spatial/kd_tree.hpp"
 #ifdef AMRVR_WITH_VULKAN
@@ -122,7 +123,7 @@ void run_render(const FrameOptions& fo) {
   const auto t1 = Clock::now();
   const render::ResolvedFrame rf = render::resolve(render::frame_of(scene, h), h);
   const auto t2 = Clock::now();
-  const spatial::KdTree tree = spatial::KdTree::build(h, rf.max_level);
+  const spatial::KdTree tree = render::frame_tree(h, rf);
   const auto t3 = Clock::now();
   const render::RendererSettings& rs = scene.renderer;
 

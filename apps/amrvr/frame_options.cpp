@@ -29,6 +29,7 @@ struct FrameOptions {
   double tf_opacity = 0.2;
   std::string field;
   int max_level = -1;
+  double lod_pixels = 0.0;
   double samples_per_cell = 1.0, reference_length = 0.0;
   std::string background;
   render::RendererSettings renderer;
@@ -39,7 +40,7 @@ struct FrameOptions {
               *o_up = nullptr, *o_dir = nullptr, *o_fov = nullptr, *o_ortho = nullptr,
               *o_width = nullptr, *o_height = nullptr, *o_mode = nullptr, *o_sampling = nullptr,
               *o_tf = nullptr, *o_tf_range = nullptr, *o_tf_scale = nullptr,
-              *o_tf_opacity = nullptr, *o_field = nullptr, *o_max_level = nullptr,
+              *o_tf_opacity = nullptr, *o_field = nullptr, *o_max_level = nullptr, *o_lod = nullptr,
               *o_spc = nullptr, *o_ref = nullptr, *o_background = nullptr, *o_renderer = nullptr,
               *o_target = nullptr, *o_device = nullptr, *o_volume_precision = nullptr,
               *o_budget = nullptr, *o_threads = nullptr, *o_cpu_integration = nullptr,
@@ -282,6 +283,9 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
                         ->capture_default_str();
   o->o_field = cmd.add_option("--field", o->field, "field to render (default: the first)");
   o->o_max_level = cmd.add_option("--max-level", o->max_level, "finest level used (default: all)");
+  o->o_lod = cmd.add_option("--lod", o->lod_pixels,
+                            "level of detail: each region at the coarsest level whose cells project to at most "
+                            "PIXELS pixels (0: every level, exact)");
   o->o_spc = cmd.add_option("--samples-per-cell", o->samples_per_cell, "slice planes per cell of each level")
                  ->capture_default_str();
   o->o_ref = cmd.add_option("--reference-length", o->reference_length,
@@ -333,6 +337,11 @@ render::Scene scene_from_command_line(const FrameOptions& o) {
   if (given(o.o_sampling)) f.sampling = render::parse_sampling(o.sampling);
   if (given(o.o_field)) f.field = o.field;
   if (given(o.o_max_level)) f.max_level = o.max_level;
+  if (given(o.o_lod)) {
+    if (!(o.lod_pixels >= 0.0) || !std::isfinite(o.lod_pixels))
+      throw DataError("--lod: expected a number of pixels >= 0 (0: off)");
+    f.lod_pixels = o.lod_pixels;
+  }
   if (given(o.o_spc)) f.samples_per_cell = o.samples_per_cell;
   if (given(o.o_ref)) f.reference_length = o.reference_length;
   if (given(o.o_background)) f.background = parse_vec3(o.background, "--background");

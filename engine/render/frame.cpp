@@ -89,6 +89,8 @@ ResolvedFrame resolve(const FrameDescription& frame, const amr::Hierarchy& h) {
   if (!(d.samples_per_cell > 0.0 && d.samples_per_cell <= 1024.0))
     throw DataError("samples per cell must be in (0, 1024], got " +
                     std::to_string(d.samples_per_cell));
+  if (!(d.lod_pixels >= 0.0 && std::isfinite(d.lod_pixels)))
+    throw DataError("level of detail: expected a number of pixels >= 0 (0: off), got " + std::to_string(d.lod_pixels));
   if (d.reference_length == 0.0) d.reference_length = base_cell_size(h);
   if (!(d.reference_length > 0.0 && std::isfinite(d.reference_length)))
     throw DataError("reference length must be positive, got " + std::to_string(d.reference_length));

@@ -57,6 +57,7 @@ struct FrameDescription {
   std::string field;                     // empty: the first field
   int max_level = -1;                    // < 0: all levels
   double samples_per_cell = 1.0;         // slice planes per cell of each level (GPU and CPU slice)
+  double lod_pixels = 0.0;               // > 0: level of detail (render/level_of_detail.hpp); 0: exact
   double reference_length = 0.0;         // opacity reference path, world units; 0: level-0 cell
   Vec3 background{0, 0, 0};              // only for display (PNG); never in the raw image
 };

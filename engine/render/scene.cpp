@@ -299,7 +299,7 @@ Scene scene_from_json(const std::string& text, const std::string& origin,
   if (!j.is_object()) throw DataError(origin + ": expected a JSON object at the top level");
   const Reader r(j, origin, "");
   r.only({"format_version", "dataset", "field", "size", "camera", "transfer_function", "mode",
-          "sampling", "max_level", "samples_per_cell", "reference_length", "background",
+          "sampling", "max_level", "lod_pixels", "samples_per_cell", "reference_length", "background",
           "renderer", "effects"});
   if (r.has("format_version") && r.integer("format_version", 0, 1 << 30) != kFormatVersion)
     r.fail("format_version", "this amrvr reads format_version " + std::to_string(kFormatVersion) +
@@ -327,6 +327,11 @@ Scene scene_from_json(const std::string& text, const std::string& origin,
     throw DataError(origin + ": " + e.what()); // "mode: expected dvr, emission or mip, got 'x'"
   }
   if (r.has("max_level")) s.frame.max_level = r.integer("max_level", -1, 1 << 20);
+  if (r.has("lod_pixels")) {
+    s.frame.lod_pixels = r.number("lod_pixels");
+    if (!(s.frame.lod_pixels >= 0.0 && std::isfinite(s.frame.lod_pixels)))
+      r.fail("lod_pixels", "expected a number of pixels >= 0 (0: off), got " + r.at("lod_pixels").dump());
+  }
   if (r.has("samples_per_cell")) {
     s.frame.samples_per_cell = r.number("samples_per_cell");
     if (!(s.frame.samples_per_cell > 0.0 && s.frame.samples_per_cell <= 1024.0))
@@ -404,6 +409,7 @@ std::string scene_to_json(const Scene& s) {
   j["mode"] = to_string(s.frame.mode);
   j["sampling"] = to_string(s.frame.sampling);
   j["max_level"] = s.frame.max_level;
+  j["lod_pixels"] = s.frame.lod_pixels;
   j["samples_per_cell"] = s.frame.samples_per_cell;
   j["reference_length"] = s.frame.reference_length;
   j["background"] = vec_json(s.frame.background);

@@ -21,7 +21,8 @@
 //                        | {"file": "tf.json", "range": [lo, hi], "scale": ..}
 //                        | {"points": [...], "range": .., "scale": .., "entries": ..} (TF format),
 //     "mode": "dvr"|"emission"|"mip", "sampling": "nearest"|"linear",
-//     "max_level": L, "samples_per_cell": s, "reference_length": r, "background": [r,g,b],
+//     "max_level": L, "lod_pixels": p (> 0: each region at the coarsest level whose cells
+//                  project to at most p pixels, render/level_of_detail.hpp; 0: exact), "samples_per_cell": s, "reference_length": r, "background": [r,g,b],
 //     "renderer": {"name": "vulkan"|"cpu", "target": "rgba16f"|"rgba8"|"rgba32f",
 //                  "volume_precision": "float"|"half", "gpu_memory_budget_mib": m,
 //                  "cpu_integration": "exact"|"slice", "linear_steps": n, "threads": t,

@@ -44,6 +44,9 @@ public:
     check_levels();
   }
 
+  // Patches name grid grid_ids[level][i] instead of i (a tree built over a subset of the grids).
+  void set_grid_ids(std::vector<std::vector<int>> ids) { grid_ids_ = std::move(ids); }
+
   KdTree run() {
     const auto t0 = std::chrono::steady_clock::now();
     compute_fine_boxes();
@@ -537,7 +540,9 @@ private:
         continue;
       }
       Patch p;
-      p.grid = {src.level, src.grid};
+      p.grid = {src.level, grid_ids_.empty() ? src.grid
+                                             : grid_ids_[static_cast<std::size_t>(src.level)]
+                                                        [static_cast<std::size_t>(src.grid)]};
       p.fine_box = src.box;
       p.box = src.box.coarsen(ratio_to_top_[static_cast<std::size_t>(src.level)]);
       AMRVR_ASSERT(p.box.refine(ratio_to_top_[static_cast<std::size_t>(src.level)]) == src.box);
@@ -577,6 +582,7 @@ private:
 
   const Hierarchy& h_;
   KdTreeOptions options_;
+  std::vector<std::vector<int>> grid_ids_;
   int top_ = 0;
   std::vector<std::unique_ptr<amr::BoxIndex>> index_; // per level, over fine_
   double total_grids_ = 0.0;     // grids of levels 0..top_
@@ -599,6 +605,30 @@ KdTree KdTree::build(const Hierarchy& h, int max_level) {
 
 KdTree KdTree::build(const Hierarchy& h, int max_level, const KdTreeOptions& options) {
   return KdTreeBuilder(h, max_level, options).run();
+}
+
+KdTree KdTree::build(const Hierarchy& h, int max_level, const KdTreeOptions& options, const GridMask& keep) {
+  // The kept grids as a hierarchy of their own (structure only); its patches then name the
+  // grids of `h` again.
+  Hierarchy view;
+  view.name = h.name;
+  view.fields = h.fields;
+  view.prob_lo = h.prob_lo;
+  view.prob_hi = h.prob_hi;
+  std::vector<std::vector<int>> ids(h.levels.size());
+  for (std::size_t l = 0; l < h.levels.size(); ++l) {
+    const amr::Level& src = h.levels[l];
+    amr::Level lv{src.domain, src.ratio_to_next, {}};
+    for (std::size_t i = 0; i < src.grids.size(); ++i) {
+      if (l < keep.size() && i < keep[l].size() && keep[l][i] == 0) continue;
+      lv.grids.push_back(src.grids[i]);
+      ids[l].push_back(static_cast<int>(i));
+    }
+    view.levels.push_back(std::move(lv));
+  }
+  KdTreeBuilder b(view, max_level, options);
+  b.set_grid_ids(std::move(ids));
+  return b.run();
 }
 
 bool KdTree::right_first(int node, const Viewpoint& view) const {

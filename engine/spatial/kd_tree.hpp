@@ -83,6 +83,11 @@ public:
   // inconsistent level domains); run amr::validate first for a complete list of problems.
   static KdTree build(const amr::Hierarchy& h, int max_level = -1);
   static KdTree build(const amr::Hierarchy& h, int max_level, const KdTreeOptions& options);
+  // Only the grids with keep[level][index] != 0 (levels or indices beyond `keep` are kept): the
+  // screen-space level of detail (render/level_of_detail.hpp). Keep every level-0 grid, and a
+  // grid only with the coarser grids under it, or the tree has holes.
+  using GridMask = std::vector<std::vector<char>>;
+  static KdTree build(const amr::Hierarchy& h, int max_level, const KdTreeOptions& options, const GridMask& keep);
 
   [[nodiscard]] const std::vector<Patch>& patches() const { return patches_; }
   // In left-first pre-order: the root is node 0, a parent precedes its children and a left

@@ -35,11 +35,6 @@ std::vector<std::filesystem::path> example_scenes() {
   return files;
 }
 
-std::string file_bytes(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
 } // namespace
 
 TEST_CASE("amrvr render: every docs/scenes example with the Vulkan default matches the CPU slice mode") {
@@ -104,7 +99,7 @@ TEST_CASE("amrvr render: --save-scene then --scene reproduces the image exactly"
     REQUIRE(std::filesystem::exists(scene));
     REQUIRE(run_amrvr("render --scene " + scene.string() + " --quiet --raw " + b.string(), &out) == 0);
     check_no_validation(out);
-    const std::string ba = file_bytes(a), bb = file_bytes(b);
+    const std::string ba = test::file_bytes(a), bb = test::file_bytes(b);
     CHECK(ba.size() > 1000);
     CHECK(ba == bb);
     // A command-line option overrides the scene file, the rest stays.

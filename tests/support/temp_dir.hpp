@@ -18,6 +18,9 @@ private:
   std::filesystem::path path_;
 };
 
+// The whole file as bytes ("" when it cannot be read).
+std::string file_bytes(const std::filesystem::path& p);
+
 // Runs a shell command, returns its exit status and captures stdout+stderr into `output`.
 int run_command(const std::string& cmd, std::string* output = nullptr);
 

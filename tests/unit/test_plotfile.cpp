@@ -52,11 +52,6 @@ std::vector<double> check_read_back(const amr::Hierarchy& h, const amr::Hierarch
   return got;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), {}};
-}
-
 } // namespace
 
 TEST_CASE("plotfile round trip: same structure and data for every writer option") {
@@ -103,11 +98,11 @@ TEST_CASE("plotfile reader extracts the valid region of FABs with ghost cells") 
       ghosts.ngrow_as_vector = as_vector;
       ghosts.ghost_value = std::numeric_limits<double>::quiet_NaN();
       io::write_plotfile(h, plt, {version, io::RealType::Float64, io::ByteOrder::Little, 2}, ghosts);
-      const std::string cell_h = slurp(plt / "Level_1" / "Cell_H");
+      const std::string cell_h = amrvr::test::file_bytes(plt / "Level_1" / "Cell_H");
       CHECK(cell_h.find(as_vector ? "\n(1,2,0)\n" : "\n2\n") != std::string::npos);
       if (version == 1) {
         // The FAB box on disk is the grown box.
-        const std::string d = slurp(plt / "Level_1" / "Cell_D_00000");
+        const std::string d = amrvr::test::file_bytes(plt / "Level_1" / "Cell_D_00000");
         CHECK(d.find(as_vector ? "((1,0,2) (6,11,9) (0,0,0)) 2\n" : "((0,0,0) (7,11,11) (0,0,0)) 2\n") !=
               std::string::npos);
       }
@@ -124,7 +119,7 @@ TEST_CASE("plotfile writer output matches the AMReX text layout") {
   const amr::Hierarchy h = test::mixed_ratio_hierarchy();
   test::TempDir dir("amrvr-plt");
   io::write_plotfile(h, dir / "plt", {1, io::RealType::Float32, io::ByteOrder::Big, 64});
-  const std::string header = slurp(dir / "plt" / "Header");
+  const std::string header = amrvr::test::file_bytes(dir / "plt" / "Header");
   CHECK(header.rfind("HyperCLaw-V1.1\n2\ndensity\ntemp\n3\n1.25\n2\n-1 0 0.5 \n1 4 2.5 \n2 4 \n"
                      "((0,0,0) (7,7,7) (0,0,0)) ((0,0,0) (15,15,15) (0,0,0)) "
                      "((0,0,0) (63,63,63) (0,0,0)) \n0 0 0 \n0.25 0.5 0.25 \n",
@@ -132,12 +127,12 @@ TEST_CASE("plotfile writer output matches the AMReX text layout") {
   // Level 1 grid 0 ((2,2,2) (5,9,9)) at dx 0.125, 0.25, 0.125: physical bounds from the integers.
   CHECK(header.find("1 2 1.25\n0\n-0.75 -0.25\n0.5 2.5\n0.75 1.75\n") != std::string::npos);
   CHECK(header.find("Level_2/Cell\n") != std::string::npos);
-  const std::string cell_h = slurp(dir / "plt" / "Level_0" / "Cell_H");
+  const std::string cell_h = amrvr::test::file_bytes(dir / "plt" / "Level_0" / "Cell_H");
   CHECK(cell_h.rfind("1\n0\n2\n0\n(2 0\n((0,0,0) (3,7,7) (0,0,0))\n((4,0,0) (7,7,7) (0,0,0))\n)\n2\n"
                      "FabOnDisk: Cell_D_00000 0\nFabOnDisk: Cell_D_00000 ",
                      0) == 0);
   CHECK(cell_h.find("\n2,2\n") != std::string::npos);
-  const std::string d = slurp(dir / "plt" / "Level_0" / "Cell_D_00000");
+  const std::string d = amrvr::test::file_bytes(dir / "plt" / "Level_0" / "Cell_D_00000");
   CHECK(d.rfind("FAB ((4, (32 8 23 0 1 9 0 127)),(4, (1 2 3 4)))((0,0,0) (3,7,7) (0,0,0)) 2\n", 0) == 0);
   // Big-endian float32: the first density value's bytes in network order.
   const double first = h.source()->read({0, 0}, 0)[0];

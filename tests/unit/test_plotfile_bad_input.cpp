@@ -18,11 +18,6 @@ using namespace amrvr;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), {}};
-}
-
 void put(const fs::path& p, const std::string& s) {
   std::ofstream f(p, std::ios::binary | std::ios::trunc);
   f << s;
@@ -30,7 +25,7 @@ void put(const fs::path& p, const std::string& s) {
 
 // Replaces the first occurrence of `from` in file `p`; the test fails if it is not there.
 void edit(const fs::path& p, const std::string& from, const std::string& to) {
-  std::string s = slurp(p);
+  std::string s = amrvr::test::file_bytes(p);
   const auto at = s.find(from);
   REQUIRE_MESSAGE(at != std::string::npos, "'" << from << "' not in " << p);
   s.replace(at, from.size(), to);
@@ -88,7 +83,7 @@ void check_cli_fails(const fs::path& p, const std::string& must_contain, bool sc
 
 TEST_CASE("bad plotfile: truncated Header") {
   Plotfile p;
-  const std::string h = slurp(p / "Header");
+  const std::string h = amrvr::test::file_bytes(p / "Header");
   put(p / "Header", h.substr(0, h.find("Level_0/Cell") - 20));
   const std::string e = load_error(p.path);
   CHECK_HAS(e, (p / "Header").string() + " line ");
@@ -124,7 +119,7 @@ TEST_CASE("bad plotfile: Header grid count disagrees with the grid lines") {
 TEST_CASE("bad plotfile: truncated or inconsistent Cell_H") {
   Plotfile p;
   const fs::path ch = p / "Level_1/Cell_H";
-  const std::string full = slurp(ch);
+  const std::string full = amrvr::test::file_bytes(ch);
   put(ch, full.substr(0, full.find("FabOnDisk: Cell_D_00000", full.find("FabOnDisk:") + 1)));
   std::string e = load_error(p.path);
   CHECK_HAS(e, ch.string() + " line ");
@@ -153,7 +148,7 @@ TEST_CASE("bad plotfile: truncated or inconsistent Cell_H") {
     amr::fill_from_function(one, [](int, const amr::Vec3d&) { return 1.0; });
     test::TempDir other("amrvr-bad");
     io::write_plotfile(one, other / "plt");
-    put(ch, slurp(other / "plt/Level_1/Cell_H"));
+    put(ch, amrvr::test::file_bytes(other / "plt/Level_1/Cell_H"));
   }
   e = load_error(p.path);
   CHECK_HAS(e, ch.string() + ": field component count (expected 2");
@@ -195,7 +190,7 @@ TEST_CASE("bad plotfile: FAB box or component count disagrees with Cell_H") {
 
 TEST_CASE("bad plotfile: absurd sizes are rejected before anything is allocated") {
   Plotfile p;
-  const std::string header = slurp(p / "Header");
+  const std::string header = amrvr::test::file_bytes(p / "Header");
   edit(p / "Header", "HyperCLaw-V1.1\n2\n", "HyperCLaw-V1.1\n1000000000\n");
   CHECK_HAS(load_error(p.path), "Header line 2: number of variables (expected an integer in [1, 100000], got 1000000000)");
   check_cli_fails(p.path, "number of variables");
