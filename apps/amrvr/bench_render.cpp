@@ -13,7 +13,9 @@
 #include "gen/presets.hpp"
 #include "io/dataset.hpp"
 #include "io/plotfile.hpp"
+#include "render/cpu_renderer.hpp"
 #include "render/frame.hpp"
+#include "render/level_of_detail.hpp"
 #include "spatial/kd_tree.hpp"
 #ifdef AMRVR_WITH_VULKAN
 #include "vk/slice_renderer.hpp"
@@ -44,6 +46,7 @@ struct BenchRenderOptions {
   std::string device;
   int repeats = 5;
   std::uint32_t draw_group = 0; // SliceRendererOptions::draw_group (0: the default)
+  bool cpu = true;              // time the exact CPU renderer beside full-quality rows
 };
 
 #ifdef AMRVR_WITH_VULKAN
@@ -107,17 +110,23 @@ std::string rate(double per_s) {
 
 void bench_render(const BenchRenderOptions& o) {
   if (o.repeats < 1) throw DataError("--repeats: expected at least 1");
-  std::vector<int> sizes;
+  // N (square) or WxH.
+  std::vector<std::pair<int, int>> sizes;
   for (const auto& s : split(o.sizes)) {
-    std::size_t used = 0;
-    int v = 0;
-    try {
-      v = std::stoi(s, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != s.size() || v < 1 || v > 8192) throw DataError("--sizes: expected sizes in 1..8192, got '" + s + "'");
-    sizes.push_back(v);
+    const auto one = [&](const std::string& t) {
+      std::size_t used = 0;
+      int v = 0;
+      try {
+        v = std::stoi(t, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != t.size() || v < 1 || v > 8192)
+        throw DataError("--sizes: expected N or WxH with sizes in 1..8192, got '" + s + "'");
+      return v;
+    };
+    const auto x = s.find('x');
+    sizes.emplace_back(one(s.substr(0, x)), x == std::string::npos ? one(s) : one(s.substr(x + 1)));
   }
   vk::ContextOptions co;
   co.device = o.device;
@@ -127,26 +136,31 @@ void bench_render(const BenchRenderOptions& o) {
   const bool cpu_device = dev.kind == vk::DeviceKind::Cpu;
 
   for (const auto& preset : split(o.presets)) {
-    const auto dir = plotfile_of(o.data_dir, preset);
+    // A preset name is generated into --data-dir once; anything else is a data set path.
+    const auto names = gen::preset_names();
+    const bool is_preset = std::find(names.begin(), names.end(), preset) != names.end();
+    const auto dir = is_preset ? plotfile_of(o.data_dir, preset) : std::filesystem::path(preset);
     const amr::Hierarchy probe = io::open_dataset(dir.string());
     std::printf("\n### `%s` (%d levels, %lld grids, %lld cells), dvr, nearest, rgba16f (with the default float16 remedy), default view orbiting, "
                 "on %s\n\n",
                 preset.c_str(), probe.num_levels(), static_cast<long long>(probe.num_grids()),
                 static_cast<long long>(probe.num_cells()), dev.name.c_str());
-    std::printf("| max level | size | patches drawn (skipped) | multi-draws | slices | initial frame (s) | transient "
-                "median of %d (s) | transient frames/s | slices/s | fragments/s | target |\n",
+    std::printf("| max level | size | patches drawn (skipped, culled) | multi-draws | slices | fragments | initial "
+                "frame (s) | transient median of %d (s) | transient frames/s | slices/s | fragments/s | exact CPU "
+                "renderer, render stage (s) | target |\n",
                 o.repeats);
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (int level = 0; level <= probe.finest_level(); ++level) {
-      for (const int size : sizes) {
+      for (const auto& [size, size_h] : sizes) {
         const auto t0 = Clock::now();
         const amr::Hierarchy h = io::open_dataset(dir.string());
         render::FrameDescription f;
-        f.width = f.height = size;
+        f.width = size;
+        f.height = size_h;
         f.max_level = level;
-        f.camera = orbit(h, size, size, 0.0);
+        f.camera = orbit(h, size, size_h, 0.0);
         const render::ResolvedFrame rf0 = render::resolve(f, h);
-        const spatial::KdTree tree = spatial::KdTree::build(h, rf0.max_level);
+        const spatial::KdTree tree = render::frame_tree(h, rf0);
         vk::SliceRendererOptions so;
         so.count_fragments = true;
         so.draw_group = o.draw_group;
@@ -161,7 +175,7 @@ void bench_render(const BenchRenderOptions& o) {
         bool counted = true;
         for (int k = 0; k <= o.repeats; ++k) { // k = 0: warm-up
           render::ResolvedFrame rf = rf0;
-          rf.desc.camera = orbit(h, size, size, 3.0 * (k + 1));
+          rf.desc.camera = orbit(h, size, size_h, 3.0 * (k + 1));
           const auto t = Clock::now();
           (void)slicer.render(tree, rf, &st);
           const double dt = secs(t);
@@ -178,18 +192,33 @@ void bench_render(const BenchRenderOptions& o) {
 
         std::string target;
         const bool full = level == probe.finest_level();
-        if (preset == "bubble" && level == 1 && size == 512)
+        // The exact CPU renderer on the last timed view, at full quality only (the issue's
+        // comparison), in the same run.
+        std::string cpu = "";
+        if (full && o.cpu) {
+          render::ResolvedFrame rf = rf0;
+          rf.desc.camera = orbit(h, size, size_h, 3.0 * (o.repeats + 1));
+          const auto r = render::render_cpu(h, tree, rf.desc, {});
+          char buf[32];
+          std::snprintf(buf, sizeof buf, "%.3f", r.stats.seconds_render);
+          cpu = buf;
+          if (preset == "cluster")
+            target = std::string("slicer no slower than the CPU renderer: ") +
+                     (med <= r.stats.seconds_render ? "**met**" : "**missed**");
+        }
+        if (preset == "bubble" && level == 1 && size == 512 && size_h == 512)
           target = std::string(cpu_device ? "lavapipe: " : "") + "≥ 5 frames/s: " + (1.0 / med >= 5.0 ? "**met**" : "**missed**");
         if (preset == "bubble" && full && cpu_device)
           target = std::string("full-quality still frame < 2 s: ") + (med < 2.0 ? "**met**" : "**missed**") +
                    " (initial " + (initial < 2.0 ? "< 2 s" : "≥ 2 s") + ")";
-        if (preset == "bubble" && full && !cpu_device && size == 1024)
+        if (preset == "bubble" && full && !cpu_device && size == 1024 && size_h == 1024)
           target = std::string("GPU: ≥ 60 frames/s: ") + (1.0 / med >= 60.0 ? "**met**" : "**missed**");
-        std::printf("| %d | %d² | %d (%d) | %d | %llu | %.3f | %.4f | %.1f | %s | %s | %s |\n", level, size,
-                    st.patches_drawn, st.patches_skipped, st.draw_groups, static_cast<unsigned long long>(st.slices),
-                    initial,
-                    med, 1.0 / med, rate(slices / total).c_str(),
-                    counted ? rate(fragments / total).c_str() : "not counted", target.c_str());
+        std::printf("| %d | %dx%d | %d (%d, %d) | %d | %llu | %s | %.3f | %.4f | %.1f | %s | %s | %s | %s |\n", level,
+                    size, size_h, st.patches_drawn, st.patches_skipped, st.patches_culled, st.draw_groups,
+                    static_cast<unsigned long long>(st.slices),
+                    counted ? rate(fragments / static_cast<double>(times.size())).c_str() : "not counted", initial, med,
+                    1.0 / med, rate(slices / total).c_str(), counted ? rate(fragments / total).c_str() : "not counted",
+                    cpu.c_str(), target.c_str());
         std::fflush(stdout);
       }
     }
@@ -203,12 +232,13 @@ void bench_render(const BenchRenderOptions& o) {
 void add_bench_render_command(CLI::App& bench) {
   auto o = std::make_shared<BenchRenderOptions>();
   auto* cmd = bench.add_subcommand("render", "Vulkan slicer frame times per preset, max level and size");
-  cmd->add_option("--presets", o->presets, "comma-separated presets")->capture_default_str();
-  cmd->add_option("--sizes", o->sizes, "comma-separated square image sizes")->capture_default_str();
+  cmd->add_option("--presets", o->presets, "comma-separated presets (small, bubble, cluster, deep, constant) or data set paths")->capture_default_str();
+  cmd->add_option("--sizes", o->sizes, "comma-separated image sizes, N (square) or WxH")->capture_default_str();
   cmd->add_option("--repeats", o->repeats, "transient frames timed (median reported) after one warm-up")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--device", o->device, "Vulkan device: index or name substring (default: the best one)");
+  cmd->add_flag("!--no-cpu", o->cpu, "skip the exact CPU renderer's timing beside the full-quality rows");
   cmd->add_option("--data-dir", o->data_dir, "where generated plotfiles are kept")->capture_default_str();
   cmd->add_option("--draw-group", o->draw_group,
                   "patches per multi-draw (0: the renderer's default; 1: one draw per patch, to measure what "
