@@ -37,7 +37,6 @@ using Clock = std::chrono::steady_clock;
 
 double secs(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
-#ifdef AMRVR_WITH_VULKAN
 // The process's peak resident set (getrusage: Linux reports ru_maxrss in KiB).
 std::uint64_t peak_rss_bytes() {
   rusage u{};
@@ -50,7 +49,6 @@ std::string mib(std::uint64_t bytes) {
   std::snprintf(buf, sizeof buf, "%.1f MiB", static_cast<double>(bytes) / 1048576.0);
   return buf;
 }
-#endif
 
 void write_outputs(const OutputOptions& out, const render::Scene& scene, const amr::Hierarchy& h,
                    const render::ResolvedFrame& rf, render::Image& image) {
