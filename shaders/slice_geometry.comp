@@ -15,6 +15,7 @@ layout(std430, binding = kSliceGeomPatchBinding) readonly buffer Patches { Slice
 layout(std430, binding = kSliceGeomVertexBinding) writeonly buffer Vertices { vec4 vertices[]; };
 layout(std430, binding = kSliceGeomDrawBinding) writeonly buffer Draws { uint draws[]; };
 layout(std430, binding = kSliceGeomIndexBinding) writeonly buffer Indices { uint indices[]; };
+layout(std430, binding = kSliceGeomFrameBinding) readonly buffer FrameBuf { SliceFrame fr; };
 layout(push_constant) uniform Push { SliceGeometryPush pc; };
 
 // The smallest-area rectangle around points p[0..7] whose sides are parallel to a line through
@@ -177,6 +178,26 @@ void main() {
     }
     n = m;
     for (int i = 0; i < n; ++i) pts[i] = outp[i];
+  }
+  // A polygon whose projection holds no pixel centre makes no fragment (the rasterizer samples
+  // pixel centres only; its vertices snap by at most 1/512 pixel, far inside the slack): it is
+  // written degenerate, so its corner is shaded once and no triangle is set up. On deep
+  // hierarchies most slices of fine patches are such sub-pixel polygons.
+  if (n >= 3 && fr.fine_inv_dx.w != 0.0) {
+    const bool ortho = fr.origin.w != 0.0;
+    vec2 bmin = vec2(3.0e38), bmax = vec2(-3.0e38);
+    for (int i = 0; i < n; ++i) {
+      const vec3 q = pts[i] - fr.origin.xyz;
+      const float z = ortho ? 1.0 : dot(q, fr.forward.xyz); // > 0: clipped to the near plane
+      const vec2 ndc = vec2(dot(q, fr.right.xyz) / (z * fr.right.w), dot(q, fr.up.xyz) / (z * fr.up.w));
+      const vec2 px = vec2((ndc.x + 1.0) * 0.5 * fr.target.x, (1.0 - ndc.y) * 0.5 * fr.target.y);
+      bmin = min(bmin, px);
+      bmax = max(bmax, px);
+    }
+    const float slack = 0.01;
+    const vec2 first_centre = max(ceil(bmin - slack - 0.5), vec2(0.0));
+    const vec2 last_centre = min(floor(bmax + slack - 0.5), fr.target.xy - 1.0);
+    if (any(greaterThan(first_centre, last_centre))) n = 0;
   }
   // Indices count from the patch's first corner (the draw's vertexOffset), so they stay far below
   // the 2^24 - 1 every device takes without fullDrawIndexUint32.

@@ -156,8 +156,10 @@ void run_render(const FrameOptions& fo) {
                                        : "",
                   st.seconds_float16_check);
     std::printf("stats: patches %d drawn, %d skipped (invisible under the transfer function), %d culled (on no "
-                "pixel centre), %d draws in %d multi-draws\n",
-                st.patches_drawn, st.patches_skipped, st.patches_culled, st.pieces_drawn, st.draw_groups);
+                "pixel centre), %d draws in %d multi-draws, %d pass%s%s\n",
+                st.patches_drawn, st.patches_skipped, st.patches_culled, st.pieces_drawn, st.draw_groups, st.passes,
+                st.passes == 1 ? "" : "es",
+                st.passes > 1 ? " (the frame's grids exceed --gpu-memory-budget: drawn in order, evicting between)" : "");
     // 0: the device has no pipeline-statistics queries.
     std::printf("stats: slices %llu, fragments %s\n", static_cast<unsigned long long>(st.slices),
                 st.fragments > 0 ? std::to_string(st.fragments).c_str() : "not counted by this device");

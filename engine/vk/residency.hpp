@@ -62,6 +62,9 @@ public:
   void flush();
 
   [[nodiscard]] bool resident(amr::GridRef grid) const { return grids_.count(grid) != 0; }
+  // The grids acquired since begin_frame() alone exceed the budget (nothing else is left to
+  // evict): a renderer may draw what it has and begin a new frame to make room.
+  [[nodiscard]] bool over_budget() const { return lru_.over_budget(); }
   [[nodiscard]] ResidencyStats stats() const;
 
 private:

@@ -195,11 +195,13 @@ struct SliceRenderer::Impl {
       : ctx(c), h(hier), opt(o),
         geometry(c, ComputePipelineDesc{.spirv = amrvr_spv_slice_geometry_comp,
                                         .bindings = {BindingType::StorageBuffer, BindingType::StorageBuffer,
-                                                     BindingType::StorageBuffer, BindingType::StorageBuffer},
+                                                     BindingType::StorageBuffer, BindingType::StorageBuffer,
+                                                     BindingType::StorageBuffer},
                                         .push_constant_bytes = sizeof(sh::SliceGeometryPush),
                                         .name = "slice_geometry"}) {
     static_assert(sh::kSliceGeomPatchBinding == 0 && sh::kSliceGeomVertexBinding == 1 &&
-                  sh::kSliceGeomDrawBinding == 2 && sh::kSliceGeomIndexBinding == 3);
+                  sh::kSliceGeomDrawBinding == 2 && sh::kSliceGeomIndexBinding == 3 &&
+                  sh::kSliceGeomFrameBinding == 4);
     static_assert(sh::kSliceDrawWords * 4 == sizeof(VkDrawIndexedIndirectCommand));
     auto& ci = ctx.impl();
     sampler = ci.make_texel_fetch_sampler("slice sampler");
@@ -386,10 +388,296 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
       std::max({m.h.prob_hi[0] - m.h.prob_lo[0], m.h.prob_hi[1] - m.h.prob_lo[1], m.h.prob_hi[2] - m.h.prob_lo[2],
                 std::sqrt(render::dot(eye_rel, eye_rel))});
   const bool ortho = desc.camera->projection == render::Projection::Orthographic;
-  std::vector<sh::SlicePatch> gpu_patches;
-  std::vector<const Image3D*> images;
-  std::uint32_t slots = 0;
+  // Frame uniforms.
+  sh::SliceFrame fr{};
+  double near_d = 0.0, far_d = 0.0;
+  {
+    // Near/far from the domain corners along forward (no depth buffer: they only bound clipping).
+    const render::Vec3 lo = m.h.prob_lo, hi = m.h.prob_hi;
+    double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
+    const render::Vec3 o = cam.origin();
+    for (int c = 0; c < 8; ++c) {
+      const render::Vec3 p{(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1], (c & 4) != 0 ? hi[2] : lo[2]};
+      const double d = render::dot(p - o, f);
+      dmin = std::min(dmin, d);
+      dmax = std::max(dmax, d);
+    }
+    const double extent = std::max(dmax - dmin, 1e-30);
+    if (desc.camera->projection == render::Projection::Perspective) {
+      far_d = std::max(dmax, 0.0) + 0.01 * extent + 1e-30;
+      near_d = far_d * 1e-6;
+    } else {
+      near_d = dmin - 0.01 * extent;
+      far_d = dmax + 0.01 * extent;
+    }
+    render::Mat4 translate{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, centre[0], centre[1], centre[2], 1};
+    const render::Mat4 clip = render::multiply(cam.world_to_clip(near_d, far_d), translate);
+    // Constant NDC depth 0.5: with no depth buffer, depth only decides clipping, and a far plane
+    // at 1 - near/w from 1 would clip distant slices by rounding. The compute shader already
+    // clipped every polygon to the frustum (near plane included), so nothing is clipped here.
+    render::Mat4 flat = clip;
+    for (std::size_t col = 0; col < 4; ++col) flat[col * 4 + 2] = 0.5 * clip[col * 4 + 3];
+    for (std::size_t i = 0; i < 16; ++i) fr.clip[i] = static_cast<float>(flat[i]);
+  }
+  put(fr.origin, cam.origin() - centre, ortho ? 1.0 : 0.0);
+  put(fr.forward, f, fine_delta);
+  put(fr.right, cam.right(), cam.half_w());
+  put(fr.up, cam.true_up(), cam.half_h());
+  put(fr.fine_origin, fine_origin, 0.0);
+  put(fr.fine_inv_dx, render::Vec3{1.0 / fine_dx[0], 1.0 / fine_dx[1], 1.0 / fine_dx[2]},
+      m.opt.cull_subpixel_patches ? 1.0 : 0.0);
+  fr.target[0] = static_cast<float>(desc.width);
+  fr.target[1] = static_cast<float>(desc.height);
+  fr.target[2] = static_cast<float>(desc.reference_length);
+  fr.target[3] = has_tf ? static_cast<float>(tf->entries()) : 1.0F;
+  bool tf_log = false;
+  if (has_tf) {
+    tf_log = tf->scale() == render::TfScale::Log;
+    const double lmin = tf_log ? std::log10(tf->vmin()) : tf->vmin();
+    const double lmax = tf_log ? std::log10(tf->vmax()) : tf->vmax();
+    fr.tf_range[0] = static_cast<float>(lmin);
+    fr.tf_range[1] = static_cast<float>(lmax);
+    fr.tf_range[2] = static_cast<float>(tf->vmin());
+    fr.tf_range[3] = static_cast<float>(tf->vmax());
+  }
+
+  // Buffers, target, readback and TF table are kept between frames (frames are synchronous) and
+  // only grow or change when the frame needs it.
+  using BU = ::vk::BufferUsageFlagBits;
+  Buffer& frame_buf = m.ensure(m.frame_buf, sizeof(sh::SliceFrame), BU::eUniformBuffer | BU::eStorageBuffer,
+                               MemoryUsage::Upload, "slice frame");
+  std::memcpy(frame_buf.mapped(), &fr, sizeof fr);
+  // The frame's target: as asked, or rgba32f where rgba16f is predicted to stagnate.
+  TargetFormat target_format = m.opt.target;
+  if (target_format == TargetFormat::Rgba16f && m.opt.float16_remedy && !m.opt.coverage &&
+      desc.mode == render::RenderMode::Dvr && has_tf) {
+    const auto t_check = Clock::now();
+    const auto st = render::predict_frame_float16_stagnation(m.h, tree, frame);
+    stats.float16_checked = true;
+    stats.float16_stagnates = st.stagnates;
+    stats.float16_deficit = st.worst_deficit;
+    stats.seconds_float16_check = std::chrono::duration<double>(Clock::now() - t_check).count();
+    if (st.stagnates) target_format = TargetFormat::Rgba32f;
+  }
+  stats.target = target_format;
+  const std::uint32_t w = static_cast<std::uint32_t>(desc.width), hgt = static_cast<std::uint32_t>(desc.height);
+  if (!m.target || m.target->width != w || m.target->height != hgt || m.target->format != target_format) {
+    m.target.reset();
+    m.target = std::make_unique<RenderTarget>(m.ctx, target_format, w, hgt);
+  }
+  RenderTarget& target = *m.target;
+  const std::uint32_t tb = texel_bytes(target_format);
+  Buffer& readback = m.ensure(m.readback, std::uint64_t{w} * hgt * tb, BU::eTransferDst, MemoryUsage::Readback,
+                              "slice readback");
+
+  // Transfer function table as an N x 1 x 1 RGBA32F image, uploaded when it changes.
+  if (has_tf) {
+    const auto& table = tf->table();
+    std::vector<float> texels;
+    texels.reserve(table.size() * 4);
+    for (const auto& e : table)
+      for (const double c : e) texels.push_back(static_cast<float>(c));
+    if (texels != m.tf_texels) {
+      m.tf_image = Image3D(m.ctx, Image3DDesc{.width = static_cast<std::uint32_t>(table.size()),
+                                              .format = ::vk::Format::eR32G32B32A32Sfloat,
+                                              .name = "transfer function"});
+      StagingUploader up(m.ctx, std::max<std::uint64_t>(1U << 16U, texels.size() * 4 + 256));
+      up.upload(m.tf_image, std::as_bytes(std::span(texels)));
+      up.flush();
+      m.tf_texels = std::move(texels);
+    }
+  }
+  const Image3D& tf_bound = has_tf ? m.tf_image : m.dummy_tf;
+
+  const int mode = m.opt.coverage ? 3
+                   : desc.mode == render::RenderMode::Dvr      ? 0
+                   : desc.mode == render::RenderMode::Emission ? 1
+                                                               : 2;
+  const ::vk::Pipeline pipe = m.pipeline(mode, desc.sampling, has_tf, tf_log, target_format);
+
+  struct Pass {
+    std::vector<sh::SlicePatch> patches;
+    std::vector<const Image3D*> images;
+    std::uint32_t slots = 0;
+  };
+  // One pass: the geometry and draws of `pass`'s patches, blended onto the target (cleared by the
+  // first pass); the last pass also copies the target out. A frame whose grids do not fit the
+  // GPU memory budget is drawn in several passes in draw order, each pass's grids evictable once
+  // it has finished (see the patch loop).
+  const auto draw_pass = [&](const Pass& pass, bool first_pass, bool last_pass) {
+  const std::size_t n_patches = pass.patches.size();
+  Buffer& patch_buf = m.ensure(m.patch_buf, std::max<std::size_t>(1, n_patches) * sizeof(sh::SlicePatch),
+                               BU::eStorageBuffer, MemoryUsage::Upload, "slice patches");
+  if (n_patches > 0) std::memcpy(patch_buf.mapped(), pass.patches.data(), n_patches * sizeof(sh::SlicePatch));
+  Buffer& vertex_buf = m.ensure(m.vertex_buf, std::max<std::uint64_t>(1, pass.slots) * sh::kSliceCornersPerPlane * 16,
+                                BU::eStorageBuffer, MemoryUsage::GpuOnly, "slice vertices");
+  Buffer& index_buf = m.ensure(m.index_buf, std::max<std::uint64_t>(1, pass.slots) * sh::kSliceIndicesPerPlane * 4,
+                               BU::eStorageBuffer | BU::eIndexBuffer, MemoryUsage::GpuOnly, "slice indices");
+  Buffer& draw_buf = m.ensure(m.draw_buf, std::max<std::size_t>(1, n_patches) * sh::kSliceDrawWords * 4,
+                              BU::eStorageBuffer | BU::eIndirectBuffer, MemoryUsage::GpuOnly, "slice draws");
+  // One descriptor set per draw group (they differ in the grid images only); a group's unused
+  // array entries repeat its first image (every entry must be valid).
+  const std::uint32_t group = m.group;
+  const auto n_groups = static_cast<std::uint32_t>((n_patches + group - 1) / group);
+  const std::uint32_t n_sets = std::max<std::uint32_t>(1, n_groups);
+  if (n_sets > m.pool_sets) {
+    m.pool.clear();
+    m.pool_sets = std::max(n_sets, m.pool_sets + m.pool_sets / 2);
+    const std::array<::vk::DescriptorPoolSize, 5> cap{
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eUniformBuffer, m.pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eStorageBuffer, 2 * m.pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eCombinedImageSampler, m.pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eSampledImage, group * m.pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eSampler, m.pool_sets}};
+    m.pool = ::vk::raii::DescriptorPool(ci.device, ::vk::DescriptorPoolCreateInfo{{}, m.pool_sets, cap});
+  } else {
+    m.pool.reset();
+  }
+  const ::vk::raii::DescriptorPool& pool = m.pool;
+  std::vector<::vk::DescriptorSet> sets;
+  if (n_groups > 0) {
+    const std::vector<::vk::DescriptorSetLayout> layouts(n_groups, *m.set_layout);
+    const ::vk::DescriptorSetAllocateInfo ai{*pool, layouts};
+    sets = (*ci.device).allocateDescriptorSets(ai);
+    const ::vk::DescriptorBufferInfo fb{frame_buf.handle(), 0, VK_WHOLE_SIZE};
+    const ::vk::DescriptorBufferInfo pb{patch_buf.handle(), 0, VK_WHOLE_SIZE};
+    const ::vk::DescriptorBufferInfo vb{vertex_buf.handle(), 0, VK_WHOLE_SIZE};
+    const ::vk::DescriptorImageInfo ti{*m.sampler, tf_bound.view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
+    std::vector<::vk::DescriptorImageInfo> vis(std::size_t{n_groups} * group);
+    std::vector<::vk::WriteDescriptorSet> writes;
+    writes.reserve(std::size_t{n_groups} * 5);
+    for (std::uint32_t gi = 0; gi < n_groups; ++gi) {
+      const std::size_t first = std::size_t{gi} * group;
+      for (std::size_t k = 0; k < group; ++k) {
+        const std::size_t i = first + k < n_patches ? first + k : first;
+        vis[first + k] = ::vk::DescriptorImageInfo{{}, pass.images[i]->view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
+      }
+      writes.emplace_back(sets[gi], sh::kSliceFrameBinding, 0, 1, ::vk::DescriptorType::eUniformBuffer, nullptr, &fb);
+      writes.emplace_back(sets[gi], sh::kSlicePatchBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &pb);
+      writes.emplace_back(sets[gi], sh::kSliceVertexBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &vb);
+      writes.emplace_back(sets[gi], sh::kSliceTfBinding, 0, 1, ::vk::DescriptorType::eCombinedImageSampler, &ti);
+      writes.emplace_back(sets[gi], sh::kSliceVolumeBinding, 0, group, ::vk::DescriptorType::eSampledImage,
+                          &vis[first]);
+    }
+    ci.device.updateDescriptorSets(writes, {});
+  }
+  const auto t_gpu = Clock::now();
+  submit_one_shot(
+      m.ctx,
+      [&](::vk::CommandBuffer cmd) {
+        if (n_patches > 0) {
+          sh::SliceGeometryPush gp{};
+          put(gp.forward, f, fine_delta);
+          gp.patch_count = static_cast<std::uint32_t>(n_patches);
+          put(gp.eye, eye_rel, ortho ? 1.0 : 0.0);
+          // Frustum widened by 4 pixels on every side.
+          const double mw = 1.0 + 8.0 / desc.width, mh = 1.0 + 8.0 / desc.height;
+          const render::Vec3 r = cam.right(), u = cam.true_up();
+          std::vector<std::pair<render::Vec3, double>> clips;
+          if (!ortho) {
+            for (const auto& nrm : {r + (mw * cam.half_w()) * f, (mw * cam.half_w()) * f - r,
+                                    u + (mh * cam.half_h()) * f, (mh * cam.half_h()) * f - u})
+              clips.emplace_back(nrm, -render::dot(eye_rel, nrm));
+            clips.emplace_back(f, -render::dot(eye_rel, f) - 2.0 * near_d);
+          } else {
+            clips.emplace_back(r, -render::dot(eye_rel, r) + mw * cam.half_w());
+            clips.emplace_back(-1.0 * r, render::dot(eye_rel, r) + mw * cam.half_w());
+            clips.emplace_back(u, -render::dot(eye_rel, u) + mh * cam.half_h());
+            clips.emplace_back(-1.0 * u, render::dot(eye_rel, u) + mh * cam.half_h());
+          }
+          for (std::size_t i = 0; i < clips.size(); ++i) put(gp.clip[i], clips[i].first, clips[i].second);
+          gp.clip_count = static_cast<std::uint32_t>(clips.size());
+          gp.group = group;
+          gp.slot_count = pass.slots;
+          const std::uint32_t groups = std::max<std::uint32_t>(1, (pass.slots + sh::kSliceGeomLocalSize - 1) /
+                                                                      sh::kSliceGeomLocalSize);
+          const std::uint32_t gx = std::min<std::uint32_t>(groups, 65535U);
+          const std::uint32_t gy = (groups + gx - 1) / gx, gz = 1;
+          m.geometry.record(cmd, {&patch_buf, &vertex_buf, &draw_buf, &index_buf, &frame_buf}, push_bytes(gp),
+                            {gx, gy, gz});
+          const ::vk::MemoryBarrier2 mb{::vk::PipelineStageFlagBits2::eComputeShader,
+                                        ::vk::AccessFlagBits2::eShaderStorageWrite,
+                                        ::vk::PipelineStageFlagBits2::eDrawIndirect |
+                                            ::vk::PipelineStageFlagBits2::eIndexInput |
+                                            ::vk::PipelineStageFlagBits2::eVertexShader,
+                                        ::vk::AccessFlagBits2::eIndirectCommandRead |
+                                            ::vk::AccessFlagBits2::eIndexRead |
+                                            ::vk::AccessFlagBits2::eShaderStorageRead};
+          cmd.pipelineBarrier2(::vk::DependencyInfo{{}, mb});
+        }
+        // A later pass blends onto what the earlier ones drew (their submissions have finished).
+        if (first_pass)
+          transition(cmd, *target.image, ::vk::ImageLayout::eUndefined, ::vk::ImageLayout::eColorAttachmentOptimal,
+                     ::vk::PipelineStageFlagBits2::eTopOfPipe, {},
+                     ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+                     ::vk::AccessFlagBits2::eColorAttachmentWrite | ::vk::AccessFlagBits2::eColorAttachmentRead);
+        else
+          transition(cmd, *target.image, ::vk::ImageLayout::eColorAttachmentOptimal,
+                     ::vk::ImageLayout::eColorAttachmentOptimal, ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+                     ::vk::AccessFlagBits2::eColorAttachmentWrite,
+                     ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+                     ::vk::AccessFlagBits2::eColorAttachmentWrite | ::vk::AccessFlagBits2::eColorAttachmentRead);
+        const ::vk::ClearValue clear{::vk::ClearColorValue{std::array<float, 4>{0, 0, 0, 0}}};
+        const ::vk::RenderingAttachmentInfo color{*target.view,
+                                                  ::vk::ImageLayout::eColorAttachmentOptimal,
+                                                  ::vk::ResolveModeFlagBits::eNone,
+                                                  {},
+                                                  ::vk::ImageLayout::eUndefined,
+                                                  first_pass ? ::vk::AttachmentLoadOp::eClear
+                                                             : ::vk::AttachmentLoadOp::eLoad,
+                                                  ::vk::AttachmentStoreOp::eStore,
+                                                  clear};
+        const ::vk::Rect2D area{{0, 0}, {w, hgt}};
+        if (*m.fragment_query) {
+          cmd.resetQueryPool(*m.fragment_query, 0, 1);
+          cmd.beginQuery(*m.fragment_query, 0, {});
+        }
+        cmd.beginRendering(::vk::RenderingInfo{{}, area, 1, 0, color});
+        if (n_patches > 0) {
+          cmd.bindPipeline(::vk::PipelineBindPoint::eGraphics, pipe);
+          cmd.setViewport(0, ::vk::Viewport{0, 0, static_cast<float>(w), static_cast<float>(hgt), 0, 1});
+          cmd.setScissor(0, area);
+          cmd.bindIndexBuffer(index_buf.handle(), 0, ::vk::IndexType::eUint32);
+          // Groups in order, each one multi-draw of its patches in order: back to front.
+          for (std::uint32_t gi = 0; gi < n_groups; ++gi) {
+            const std::uint32_t first = gi * group;
+            const auto count = static_cast<std::uint32_t>(std::min<std::size_t>(group, n_patches - first));
+            cmd.bindDescriptorSets(::vk::PipelineBindPoint::eGraphics, *m.layout, 0, sets[gi], {});
+            const sh::SliceDrawPush push{first};
+            cmd.pushConstants(*m.layout, ::vk::ShaderStageFlagBits::eVertex, 0, sizeof push, &push);
+            constexpr std::uint32_t stride = sh::kSliceDrawWords * 4;
+            cmd.drawIndexedIndirect(draw_buf.handle(), std::uint64_t{first} * stride, count, stride);
+          }
+          stats.draw_groups += static_cast<int>(n_groups);
+        }
+        cmd.endRendering();
+        if (*m.fragment_query) cmd.endQuery(*m.fragment_query, 0);
+        if (!last_pass) return;
+        transition(cmd, *target.image, ::vk::ImageLayout::eColorAttachmentOptimal,
+                   ::vk::ImageLayout::eTransferSrcOptimal, ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+                   ::vk::AccessFlagBits2::eColorAttachmentWrite, ::vk::PipelineStageFlagBits2::eCopy,
+                   ::vk::AccessFlagBits2::eTransferRead);
+        const ::vk::BufferImageCopy region{0, 0, 0, {::vk::ImageAspectFlagBits::eColor, 0, 0, 1}, {0, 0, 0},
+                                           {w, hgt, 1}};
+        cmd.copyImageToBuffer(*target.image, ::vk::ImageLayout::eTransferSrcOptimal, readback.handle(), region);
+        const ::vk::MemoryBarrier2 hb{::vk::PipelineStageFlagBits2::eCopy, ::vk::AccessFlagBits2::eTransferWrite,
+                                      ::vk::PipelineStageFlagBits2::eHost, ::vk::AccessFlagBits2::eHostRead};
+        cmd.pipelineBarrier2(::vk::DependencyInfo{{}, hb});
+      },
+      "slice render");
+  stats.seconds_gpu += std::chrono::duration<double>(Clock::now() - t_gpu).count();
+  if (*m.fragment_query) {
+    const auto [res, count] = m.fragment_query.getResult<std::uint64_t>(
+        0, 1, sizeof(std::uint64_t), ::vk::QueryResultFlagBits::e64 | ::vk::QueryResultFlagBits::eWait);
+    if (res == ::vk::Result::eSuccess) stats.fragments += count;
+  }
+
+    ++stats.passes;
+  };
+
+  Pass pass;
   std::uint64_t plane_slots = 0;
+  double seconds_in_passes = 0.0;
   m.residency->begin_frame();
   const auto t_upload = Clock::now();
   for (const int pi : order) {
@@ -437,7 +725,19 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
         continue;
       }
     }
-    const auto& pieces = m.residency->acquire(patch.grid);
+    const std::vector<ResidentPiece>* acquired = &m.residency->acquire(patch.grid);
+    if (m.residency->over_budget() && !pass.patches.empty()) {
+      // This frame's grids exceed the budget: draw what is gathered, then let the next pass
+      // evict those grids (least recently used first); this patch's grid stays (a hit, touched).
+      m.residency->flush();
+      const auto t_pass = Clock::now();
+      draw_pass(pass, stats.passes == 0, false);
+      seconds_in_passes += std::chrono::duration<double>(Clock::now() - t_pass).count();
+      pass = Pass{};
+      m.residency->begin_frame();
+      acquired = &m.residency->acquire(patch.grid);
+    }
+    const std::vector<ResidentPiece>& pieces = *acquired;
     // A split grid's pieces (their owned boxes tile the grid, so patch ∩ owned tile the patch)
     // back to front: lexicographically by (z, y, x) slab, farthest first, the kd-tree order of
     // the pieces' regular grid.
@@ -521,281 +821,20 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
     put_int(sp.stored_lo, dp.piece->piece.stored.lo);
     sp.planes[0] = static_cast<std::int32_t>(k_lo) * step;
     sp.planes[1] = static_cast<std::int32_t>(count);
-    sp.planes[2] = static_cast<std::int32_t>(slots);
+    sp.planes[2] = static_cast<std::int32_t>(pass.slots);
     sp.planes[3] = step;
     // The planes, then the cover quad (slice.frag draws plane-less crossings on it).
-    slots += count + sh::kSliceCoverSlots;
+    pass.slots += count + sh::kSliceCoverSlots;
     plane_slots += count;
-    gpu_patches.push_back(sp);
-    images.push_back(&dp.piece->image);
+    ++stats.pieces_drawn;
+    pass.patches.push_back(sp);
+    pass.images.push_back(&dp.piece->image);
     }
   }
   m.residency->flush();
-  stats.seconds_upload = std::chrono::duration<double>(Clock::now() - t_upload).count();
-  stats.pieces_drawn = static_cast<int>(gpu_patches.size());
+  stats.seconds_upload = std::chrono::duration<double>(Clock::now() - t_upload).count() - seconds_in_passes;
   stats.slices = plane_slots;
-
-  // Frame uniforms.
-  sh::SliceFrame fr{};
-  double near_d = 0.0, far_d = 0.0;
-  {
-    // Near/far from the domain corners along forward (no depth buffer: they only bound clipping).
-    const render::Vec3 lo = m.h.prob_lo, hi = m.h.prob_hi;
-    double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
-    const render::Vec3 o = cam.origin();
-    for (int c = 0; c < 8; ++c) {
-      const render::Vec3 p{(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1], (c & 4) != 0 ? hi[2] : lo[2]};
-      const double d = render::dot(p - o, f);
-      dmin = std::min(dmin, d);
-      dmax = std::max(dmax, d);
-    }
-    const double extent = std::max(dmax - dmin, 1e-30);
-    if (desc.camera->projection == render::Projection::Perspective) {
-      far_d = std::max(dmax, 0.0) + 0.01 * extent + 1e-30;
-      near_d = far_d * 1e-6;
-    } else {
-      near_d = dmin - 0.01 * extent;
-      far_d = dmax + 0.01 * extent;
-    }
-    render::Mat4 translate{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, centre[0], centre[1], centre[2], 1};
-    const render::Mat4 clip = render::multiply(cam.world_to_clip(near_d, far_d), translate);
-    // Constant NDC depth 0.5: with no depth buffer, depth only decides clipping, and a far plane
-    // at 1 - near/w from 1 would clip distant slices by rounding. The compute shader already
-    // clipped every polygon to the frustum (near plane included), so nothing is clipped here.
-    render::Mat4 flat = clip;
-    for (std::size_t col = 0; col < 4; ++col) flat[col * 4 + 2] = 0.5 * clip[col * 4 + 3];
-    for (std::size_t i = 0; i < 16; ++i) fr.clip[i] = static_cast<float>(flat[i]);
-  }
-  put(fr.origin, cam.origin() - centre, ortho ? 1.0 : 0.0);
-  put(fr.forward, f, fine_delta);
-  put(fr.right, cam.right(), cam.half_w());
-  put(fr.up, cam.true_up(), cam.half_h());
-  put(fr.fine_origin, fine_origin, 0.0);
-  put(fr.fine_inv_dx, render::Vec3{1.0 / fine_dx[0], 1.0 / fine_dx[1], 1.0 / fine_dx[2]}, 0.0);
-  fr.target[0] = static_cast<float>(desc.width);
-  fr.target[1] = static_cast<float>(desc.height);
-  fr.target[2] = static_cast<float>(desc.reference_length);
-  fr.target[3] = has_tf ? static_cast<float>(tf->entries()) : 1.0F;
-  bool tf_log = false;
-  if (has_tf) {
-    tf_log = tf->scale() == render::TfScale::Log;
-    const double lmin = tf_log ? std::log10(tf->vmin()) : tf->vmin();
-    const double lmax = tf_log ? std::log10(tf->vmax()) : tf->vmax();
-    fr.tf_range[0] = static_cast<float>(lmin);
-    fr.tf_range[1] = static_cast<float>(lmax);
-    fr.tf_range[2] = static_cast<float>(tf->vmin());
-    fr.tf_range[3] = static_cast<float>(tf->vmax());
-  }
-
-  // Buffers, target, readback and TF table are kept between frames (frames are synchronous) and
-  // only grow or change when the frame needs it.
-  using BU = ::vk::BufferUsageFlagBits;
-  Buffer& frame_buf = m.ensure(m.frame_buf, sizeof(sh::SliceFrame), BU::eUniformBuffer, MemoryUsage::Upload,
-                               "slice frame");
-  std::memcpy(frame_buf.mapped(), &fr, sizeof fr);
-  const std::size_t n_patches = gpu_patches.size();
-  Buffer& patch_buf = m.ensure(m.patch_buf, std::max<std::size_t>(1, n_patches) * sizeof(sh::SlicePatch),
-                               BU::eStorageBuffer, MemoryUsage::Upload, "slice patches");
-  if (n_patches > 0) std::memcpy(patch_buf.mapped(), gpu_patches.data(), n_patches * sizeof(sh::SlicePatch));
-  Buffer& vertex_buf = m.ensure(m.vertex_buf, std::max<std::uint64_t>(1, slots) * sh::kSliceCornersPerPlane * 16,
-                                BU::eStorageBuffer, MemoryUsage::GpuOnly, "slice vertices");
-  Buffer& index_buf = m.ensure(m.index_buf, std::max<std::uint64_t>(1, slots) * sh::kSliceIndicesPerPlane * 4,
-                               BU::eStorageBuffer | BU::eIndexBuffer, MemoryUsage::GpuOnly, "slice indices");
-  Buffer& draw_buf = m.ensure(m.draw_buf, std::max<std::size_t>(1, n_patches) * sh::kSliceDrawWords * 4,
-                              BU::eStorageBuffer | BU::eIndirectBuffer, MemoryUsage::GpuOnly, "slice draws");
-  // The frame's target: as asked, or rgba32f where rgba16f is predicted to stagnate.
-  TargetFormat target_format = m.opt.target;
-  if (target_format == TargetFormat::Rgba16f && m.opt.float16_remedy && !m.opt.coverage &&
-      desc.mode == render::RenderMode::Dvr && has_tf) {
-    const auto t_check = Clock::now();
-    const auto st = render::predict_frame_float16_stagnation(m.h, tree, frame);
-    stats.float16_checked = true;
-    stats.float16_stagnates = st.stagnates;
-    stats.float16_deficit = st.worst_deficit;
-    stats.seconds_float16_check = std::chrono::duration<double>(Clock::now() - t_check).count();
-    if (st.stagnates) target_format = TargetFormat::Rgba32f;
-  }
-  stats.target = target_format;
-  const std::uint32_t w = static_cast<std::uint32_t>(desc.width), hgt = static_cast<std::uint32_t>(desc.height);
-  if (!m.target || m.target->width != w || m.target->height != hgt || m.target->format != target_format) {
-    m.target.reset();
-    m.target = std::make_unique<RenderTarget>(m.ctx, target_format, w, hgt);
-  }
-  RenderTarget& target = *m.target;
-  const std::uint32_t tb = texel_bytes(target_format);
-  Buffer& readback = m.ensure(m.readback, std::uint64_t{w} * hgt * tb, BU::eTransferDst, MemoryUsage::Readback,
-                              "slice readback");
-
-  // Transfer function table as an N x 1 x 1 RGBA32F image, uploaded when it changes.
-  if (has_tf) {
-    const auto& table = tf->table();
-    std::vector<float> texels;
-    texels.reserve(table.size() * 4);
-    for (const auto& e : table)
-      for (const double c : e) texels.push_back(static_cast<float>(c));
-    if (texels != m.tf_texels) {
-      m.tf_image = Image3D(m.ctx, Image3DDesc{.width = static_cast<std::uint32_t>(table.size()),
-                                              .format = ::vk::Format::eR32G32B32A32Sfloat,
-                                              .name = "transfer function"});
-      StagingUploader up(m.ctx, std::max<std::uint64_t>(1U << 16U, texels.size() * 4 + 256));
-      up.upload(m.tf_image, std::as_bytes(std::span(texels)));
-      up.flush();
-      m.tf_texels = std::move(texels);
-    }
-  }
-  const Image3D& tf_bound = has_tf ? m.tf_image : m.dummy_tf;
-
-  // One descriptor set per draw group (they differ in the grid images only); a group's unused
-  // array entries repeat its first image (every entry must be valid).
-  const std::uint32_t group = m.group;
-  const auto n_groups = static_cast<std::uint32_t>((n_patches + group - 1) / group);
-  const std::uint32_t n_sets = std::max<std::uint32_t>(1, n_groups);
-  if (n_sets > m.pool_sets) {
-    m.pool.clear();
-    m.pool_sets = std::max(n_sets, m.pool_sets + m.pool_sets / 2);
-    const std::array<::vk::DescriptorPoolSize, 5> cap{
-        ::vk::DescriptorPoolSize{::vk::DescriptorType::eUniformBuffer, m.pool_sets},
-        ::vk::DescriptorPoolSize{::vk::DescriptorType::eStorageBuffer, 2 * m.pool_sets},
-        ::vk::DescriptorPoolSize{::vk::DescriptorType::eCombinedImageSampler, m.pool_sets},
-        ::vk::DescriptorPoolSize{::vk::DescriptorType::eSampledImage, group * m.pool_sets},
-        ::vk::DescriptorPoolSize{::vk::DescriptorType::eSampler, m.pool_sets}};
-    m.pool = ::vk::raii::DescriptorPool(ci.device, ::vk::DescriptorPoolCreateInfo{{}, m.pool_sets, cap});
-  } else {
-    m.pool.reset();
-  }
-  const ::vk::raii::DescriptorPool& pool = m.pool;
-  std::vector<::vk::DescriptorSet> sets;
-  if (n_groups > 0) {
-    const std::vector<::vk::DescriptorSetLayout> layouts(n_groups, *m.set_layout);
-    const ::vk::DescriptorSetAllocateInfo ai{*pool, layouts};
-    sets = (*ci.device).allocateDescriptorSets(ai);
-    const ::vk::DescriptorBufferInfo fb{frame_buf.handle(), 0, VK_WHOLE_SIZE};
-    const ::vk::DescriptorBufferInfo pb{patch_buf.handle(), 0, VK_WHOLE_SIZE};
-    const ::vk::DescriptorBufferInfo vb{vertex_buf.handle(), 0, VK_WHOLE_SIZE};
-    const ::vk::DescriptorImageInfo ti{*m.sampler, tf_bound.view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
-    std::vector<::vk::DescriptorImageInfo> vis(std::size_t{n_groups} * group);
-    std::vector<::vk::WriteDescriptorSet> writes;
-    writes.reserve(std::size_t{n_groups} * 5);
-    for (std::uint32_t gi = 0; gi < n_groups; ++gi) {
-      const std::size_t first = std::size_t{gi} * group;
-      for (std::size_t k = 0; k < group; ++k) {
-        const std::size_t i = first + k < n_patches ? first + k : first;
-        vis[first + k] = ::vk::DescriptorImageInfo{{}, images[i]->view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
-      }
-      writes.emplace_back(sets[gi], sh::kSliceFrameBinding, 0, 1, ::vk::DescriptorType::eUniformBuffer, nullptr, &fb);
-      writes.emplace_back(sets[gi], sh::kSlicePatchBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &pb);
-      writes.emplace_back(sets[gi], sh::kSliceVertexBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &vb);
-      writes.emplace_back(sets[gi], sh::kSliceTfBinding, 0, 1, ::vk::DescriptorType::eCombinedImageSampler, &ti);
-      writes.emplace_back(sets[gi], sh::kSliceVolumeBinding, 0, group, ::vk::DescriptorType::eSampledImage,
-                          &vis[first]);
-    }
-    ci.device.updateDescriptorSets(writes, {});
-  }
-  const int mode = m.opt.coverage ? 3
-                   : desc.mode == render::RenderMode::Dvr      ? 0
-                   : desc.mode == render::RenderMode::Emission ? 1
-                                                               : 2;
-  const ::vk::Pipeline pipe = m.pipeline(mode, desc.sampling, has_tf, tf_log, target_format);
-
-  const auto t_gpu = Clock::now();
-  submit_one_shot(
-      m.ctx,
-      [&](::vk::CommandBuffer cmd) {
-        if (n_patches > 0) {
-          sh::SliceGeometryPush gp{};
-          put(gp.forward, f, fine_delta);
-          gp.patch_count = static_cast<std::uint32_t>(n_patches);
-          put(gp.eye, eye_rel, ortho ? 1.0 : 0.0);
-          // Frustum widened by 4 pixels on every side.
-          const double mw = 1.0 + 8.0 / desc.width, mh = 1.0 + 8.0 / desc.height;
-          const render::Vec3 r = cam.right(), u = cam.true_up();
-          std::vector<std::pair<render::Vec3, double>> clips;
-          if (!ortho) {
-            for (const auto& nrm : {r + (mw * cam.half_w()) * f, (mw * cam.half_w()) * f - r,
-                                    u + (mh * cam.half_h()) * f, (mh * cam.half_h()) * f - u})
-              clips.emplace_back(nrm, -render::dot(eye_rel, nrm));
-            clips.emplace_back(f, -render::dot(eye_rel, f) - 2.0 * near_d);
-          } else {
-            clips.emplace_back(r, -render::dot(eye_rel, r) + mw * cam.half_w());
-            clips.emplace_back(-1.0 * r, render::dot(eye_rel, r) + mw * cam.half_w());
-            clips.emplace_back(u, -render::dot(eye_rel, u) + mh * cam.half_h());
-            clips.emplace_back(-1.0 * u, render::dot(eye_rel, u) + mh * cam.half_h());
-          }
-          for (std::size_t i = 0; i < clips.size(); ++i) put(gp.clip[i], clips[i].first, clips[i].second);
-          gp.clip_count = static_cast<std::uint32_t>(clips.size());
-          gp.group = group;
-          gp.slot_count = slots;
-          const std::uint32_t groups = std::max<std::uint32_t>(1, (slots + sh::kSliceGeomLocalSize - 1) /
-                                                                      sh::kSliceGeomLocalSize);
-          const std::uint32_t gx = std::min<std::uint32_t>(groups, 65535U);
-          const std::uint32_t gy = (groups + gx - 1) / gx, gz = 1;
-          m.geometry.record(cmd, {&patch_buf, &vertex_buf, &draw_buf, &index_buf}, push_bytes(gp), {gx, gy, gz});
-          const ::vk::MemoryBarrier2 mb{::vk::PipelineStageFlagBits2::eComputeShader,
-                                        ::vk::AccessFlagBits2::eShaderStorageWrite,
-                                        ::vk::PipelineStageFlagBits2::eDrawIndirect |
-                                            ::vk::PipelineStageFlagBits2::eIndexInput |
-                                            ::vk::PipelineStageFlagBits2::eVertexShader,
-                                        ::vk::AccessFlagBits2::eIndirectCommandRead |
-                                            ::vk::AccessFlagBits2::eIndexRead |
-                                            ::vk::AccessFlagBits2::eShaderStorageRead};
-          cmd.pipelineBarrier2(::vk::DependencyInfo{{}, mb});
-        }
-        transition(cmd, *target.image, ::vk::ImageLayout::eUndefined, ::vk::ImageLayout::eColorAttachmentOptimal,
-                   ::vk::PipelineStageFlagBits2::eTopOfPipe, {},
-                   ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
-                   ::vk::AccessFlagBits2::eColorAttachmentWrite | ::vk::AccessFlagBits2::eColorAttachmentRead);
-        const ::vk::ClearValue clear{::vk::ClearColorValue{std::array<float, 4>{0, 0, 0, 0}}};
-        const ::vk::RenderingAttachmentInfo color{*target.view,
-                                                  ::vk::ImageLayout::eColorAttachmentOptimal,
-                                                  ::vk::ResolveModeFlagBits::eNone,
-                                                  {},
-                                                  ::vk::ImageLayout::eUndefined,
-                                                  ::vk::AttachmentLoadOp::eClear,
-                                                  ::vk::AttachmentStoreOp::eStore,
-                                                  clear};
-        const ::vk::Rect2D area{{0, 0}, {w, hgt}};
-        if (*m.fragment_query) {
-          cmd.resetQueryPool(*m.fragment_query, 0, 1);
-          cmd.beginQuery(*m.fragment_query, 0, {});
-        }
-        cmd.beginRendering(::vk::RenderingInfo{{}, area, 1, 0, color});
-        if (n_patches > 0) {
-          cmd.bindPipeline(::vk::PipelineBindPoint::eGraphics, pipe);
-          cmd.setViewport(0, ::vk::Viewport{0, 0, static_cast<float>(w), static_cast<float>(hgt), 0, 1});
-          cmd.setScissor(0, area);
-          cmd.bindIndexBuffer(index_buf.handle(), 0, ::vk::IndexType::eUint32);
-          // Groups in order, each one multi-draw of its patches in order: back to front.
-          for (std::uint32_t gi = 0; gi < n_groups; ++gi) {
-            const std::uint32_t first = gi * group;
-            const auto count = static_cast<std::uint32_t>(std::min<std::size_t>(group, n_patches - first));
-            cmd.bindDescriptorSets(::vk::PipelineBindPoint::eGraphics, *m.layout, 0, sets[gi], {});
-            const sh::SliceDrawPush push{first};
-            cmd.pushConstants(*m.layout, ::vk::ShaderStageFlagBits::eVertex, 0, sizeof push, &push);
-            constexpr std::uint32_t stride = sh::kSliceDrawWords * 4;
-            cmd.drawIndexedIndirect(draw_buf.handle(), std::uint64_t{first} * stride, count, stride);
-          }
-          stats.draw_groups = static_cast<int>(n_groups);
-        }
-        cmd.endRendering();
-        if (*m.fragment_query) cmd.endQuery(*m.fragment_query, 0);
-        transition(cmd, *target.image, ::vk::ImageLayout::eColorAttachmentOptimal,
-                   ::vk::ImageLayout::eTransferSrcOptimal, ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
-                   ::vk::AccessFlagBits2::eColorAttachmentWrite, ::vk::PipelineStageFlagBits2::eCopy,
-                   ::vk::AccessFlagBits2::eTransferRead);
-        const ::vk::BufferImageCopy region{0, 0, 0, {::vk::ImageAspectFlagBits::eColor, 0, 0, 1}, {0, 0, 0},
-                                           {w, hgt, 1}};
-        cmd.copyImageToBuffer(*target.image, ::vk::ImageLayout::eTransferSrcOptimal, readback.handle(), region);
-        const ::vk::MemoryBarrier2 hb{::vk::PipelineStageFlagBits2::eCopy, ::vk::AccessFlagBits2::eTransferWrite,
-                                      ::vk::PipelineStageFlagBits2::eHost, ::vk::AccessFlagBits2::eHostRead};
-        cmd.pipelineBarrier2(::vk::DependencyInfo{{}, hb});
-      },
-      "slice render");
-  stats.seconds_gpu = std::chrono::duration<double>(Clock::now() - t_gpu).count();
-  if (*m.fragment_query) {
-    const auto [res, count] = m.fragment_query.getResult<std::uint64_t>(
-        0, 1, sizeof(std::uint64_t), ::vk::QueryResultFlagBits::e64 | ::vk::QueryResultFlagBits::eWait);
-    if (res == ::vk::Result::eSuccess) stats.fragments = count;
-  }
+  draw_pass(pass, stats.passes == 0, true);
 
   render::Image out;
   out.width = desc.width;

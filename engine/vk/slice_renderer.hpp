@@ -57,9 +57,10 @@ struct SliceRendererOptions {
   // say so); 1: one draw per patch (also the fallback without multiDrawIndirect or
   // drawIndirectFirstInstance). Images are the same for every value.
   std::uint32_t draw_group = 0;
-  // Skip patches whose (margin-enlarged) box projects onto no pixel centre: they draw nothing,
-  // and on deep hierarchies most fine patches are smaller than a pixel. Off only to test that the
-  // image is the same.
+  // Skip patches whose (margin-enlarged) box projects onto no pixel centre, and write slice
+  // polygons that hold none degenerate: they draw nothing, and on deep hierarchies most fine
+  // patches and their slices are smaller than a pixel. Off only to test that the image is the
+  // same.
   bool cull_subpixel_patches = true;
 };
 
@@ -69,6 +70,7 @@ struct SliceRenderStats {
   int patches_culled = 0;       // projected onto no pixel centre (nothing to draw, not uploaded)
   int pieces_drawn = 0;         // draws: a patch of a grid split into images draws one per piece
   int draw_groups = 0;          // multi-draws (descriptor sets bound), draw_group pieces each
+  int passes = 0;               // submissions: more than 1 where the frame's grids exceed the budget
   std::uint64_t slices = 0;     // plane polygons generated
   std::uint64_t bytes_uploaded = 0;
   std::uint64_t bytes_resident = 0;

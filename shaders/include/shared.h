@@ -33,6 +33,7 @@ AMRVR_CONST kSliceGeomPatchBinding = 0;
 AMRVR_CONST kSliceGeomVertexBinding = 1;
 AMRVR_CONST kSliceGeomDrawBinding = 2;
 AMRVR_CONST kSliceGeomIndexBinding = 3;
+AMRVR_CONST kSliceGeomFrameBinding = 4; // the frame's SliceFrame (pixel-centre cull of polygons)
 AMRVR_CONST kSliceGeomLocalSize = 64;
 AMRVR_CONST kSliceCornersPerPlane = 11; // a hexagon clipped by 5 frustum planes
 AMRVR_CONST kSliceIndicesPerPlane = 27;
@@ -90,7 +91,7 @@ struct SliceFrame {
   float up[4];          // w: half_h
   float target[4];      // width, height, reference length, TF entries
   float fine_origin[4]; // prob_lo minus centre
-  float fine_inv_dx[4]; // 1 / finest cell size
+  float fine_inv_dx[4]; // 1 / finest cell size; w: 1 = skip polygons on no pixel centre
   float tf_range[4];    // scaled vmin, scaled vmax, raw vmin, raw vmax
 };
 static_assert(sizeof(SliceFrame) == 192);

@@ -387,3 +387,27 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: patches on no pixel centre are culled and th
     CHECK(a.rgba == b.rgba);
   }
 }
+
+TEST_CASE_FIXTURE(GpuFixture, "gpu: a frame whose grids exceed the GPU memory budget is drawn in passes, same image") {
+  // Issue 15: eviction in draw order within a frame. Each pass blends onto the last in the same
+  // order, so the image is bit for bit the one drawn with everything resident.
+  const auto h = amrvr::gen::make_preset("small");
+  const auto rf = render::resolve(small_frame(96, 80), h);
+  const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
+  avk::SliceRenderer roomy(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
+  avk::SliceRenderStats sr;
+  const render::Image a = roomy.render(tree, rf, &sr);
+  CHECK(sr.passes == 1);
+  // A quarter of what the frame holds resident.
+  const std::uint64_t budget = sr.bytes_resident / 4;
+  avk::SliceRenderer tight(ctx(), h, {.target = avk::TargetFormat::Rgba32f, .gpu_memory_budget = budget});
+  avk::SliceRenderStats st;
+  const render::Image b = tight.render(tree, rf, &st);
+  CAPTURE(st.passes);
+  CHECK(st.passes >= 4);
+  CHECK(st.bytes_resident <= budget + sr.bytes_resident / 8); // at most one grid over
+  CHECK(b.rgba == a.rgba);
+  // The next frame works from what the last pass left resident.
+  const render::Image c = tight.render(tree, rf, &st);
+  CHECK(c.rgba == a.rgba);
+}
