@@ -3,6 +3,7 @@
 #include "core/error.hpp"
 #include "io/dataset.hpp"
 #include "render/scene.hpp"
+#include "render/level_of_detail.hpp"
 #include "spatial/kd_tree.hpp"
 #ifdef AMRVR_WITH_VULKAN
 #include "vk/context.hpp"
@@ -88,7 +89,11 @@ PartialImage SceneRenderer::render(std::span<const std::uint32_t> patches,
   }
   const amr::Hierarchy& h = *m.h;
   const render::ResolvedFrame rf = render::resolve(render::frame_of(scene, h), h);
-  if (!m.tree || m.tree_level != rf.max_level) {
+  // As the coordinator's session: level of detail builds this frame's tree.
+  if (rf.desc.lod_pixels > 0.0) {
+    m.tree.emplace(render::frame_tree(h, rf));
+    m.tree_level = -2;
+  } else if (!m.tree || m.tree_level != rf.max_level) {
     m.tree.emplace(spatial::KdTree::build(h, rf.max_level));
     m.tree_level = rf.max_level;
   }

@@ -3,6 +3,7 @@
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
+#include "render/level_of_detail.hpp"
 #include "spatial/kd_tree.hpp"
 
 #include <algorithm>
@@ -65,10 +66,15 @@ struct Session::Impl {
     }
     return *h;
   }
-  const spatial::KdTree& tree_for(int max_level) {
-    if (!tree || tree_level != max_level) {
-      tree.emplace(spatial::KdTree::build(*h, max_level));
-      tree_level = max_level;
+  // The frame's tree: cached per max level, or built for this frame's camera with level of
+  // detail (the nodes build the same one from the same wire scene, so patch indices agree).
+  const spatial::KdTree& tree_for(const render::ResolvedFrame& rf) {
+    if (rf.desc.lod_pixels > 0.0) {
+      tree.emplace(render::frame_tree(*h, rf));
+      tree_level = -2;
+    } else if (!tree || tree_level != rf.max_level) {
+      tree.emplace(spatial::KdTree::build(*h, rf.max_level));
+      tree_level = rf.max_level;
     }
     return *tree;
   }
@@ -127,7 +133,7 @@ render::Image Session::render(const render::Scene& scene, FrameReport* report) {
   const amr::Hierarchy& h = impl_->open(scene.dataset);
   const render::Scene wire = wire_scene(scene);
   const render::ResolvedFrame rf = render::resolve(render::frame_of(wire, h), h);
-  const spatial::KdTree& tree = impl_->tree_for(rf.max_level);
+  const spatial::KdTree& tree = impl_->tree_for(rf);
   const render::Camera& cam = *rf.desc.camera;
   const spatial::Viewpoint view =
       cam.projection == render::Projection::Perspective

@@ -23,6 +23,7 @@
 #include "render/cpu_renderer.hpp"
 #include "render/grid_overlay.hpp"
 #include "render/scene.hpp"
+#include "render/level_of_detail.hpp"
 #include "spatial/kd_tree_cache.hpp"
 #include "view/camera_controller.hpp"
 #include "view/camera_path.hpp"
@@ -66,6 +67,7 @@ struct ViewOptions {
   double remote_timeout_s = 30.0;
   CurveCli curve;
   double moving_scale = 0.5;
+  double moving_lod = 0.0; // level of detail while moving (pixels; 0: the scene's lod_pixels)
   double rest_ms = 200.0;
   bool no_vsync = false;
   bool validation = false;
@@ -406,11 +408,15 @@ private:
       if (budget_->point.renderer == "vulkan") f.samples_per_cell = budget_->point.samples_per_cell; // CPU rows: n/a
       f.sampling = render::parse_sampling(budget_->point.sampling);
     }
+    if (!req.full_quality && o_.moving_lod > 0.0) f.lod_pixels = o_.moving_lod;
     if (f.mode == render::RenderMode::Dvr && !f.tf) f.tf = dvr_tf();
     const render::ResolvedFrame rf = render::resolve(f, h_);
     *out_rf = rf;
     if (remote_) return remote_frame(f, !req.full_quality);
-    const spatial::KdTree& tree = trees_.tree(rf.max_level);
+    // Level of detail depends on the camera: that tree is built for this frame; the full
+    // hierarchy's trees per level are cached.
+    if (rf.desc.lod_pixels > 0.0) lod_tree_.emplace(render::frame_tree(h_, rf));
+    const spatial::KdTree& tree = rf.desc.lod_pixels > 0.0 ? *lod_tree_ : trees_.tree(rf.max_level);
     render::Image image;
     if (renderer_) {
       vk::SliceRenderStats st;
@@ -768,6 +774,7 @@ private:
   render::Scene scene_;
   amr::Hierarchy h_;
   spatial::KdTreeCache trees_;
+  std::optional<spatial::KdTree> lod_tree_; // this frame's, when level of detail is on
   render::FrameDescription base_;
   int component_ = 0;
   render::Camera home_;
@@ -849,6 +856,11 @@ void add_view_command(CLI::App& app) {
                   "max level while the camera moves (default: two below the still level --max-level)");
   cmd->add_option("--moving-scale", o->moving_scale, "image resolution while moving, fraction of the window")
       ->capture_default_str();
+  cmd->add_option("--moving-lod", o->moving_lod,
+                  "level of detail while the camera moves: each region at the coarsest level whose cells project "
+                  "to at most PIXELS pixels of the moving frame (0: as still frames, see --lod)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--rest-ms", o->rest_ms, "rest time before refining to full quality, ms")->capture_default_str();
   cmd->add_flag("--intermediate-stage", o->intermediate,
                 "after a move, show the transient level at full resolution before the still level");

@@ -10,6 +10,7 @@
 #include "cluster/scene_renderer.hpp"
 #include "cluster/session.hpp"
 #include "io/dataset.hpp"
+#include "render/level_of_detail.hpp"
 #include "render/scene.hpp"
 #include "spatial/kd_tree.hpp"
 
@@ -81,7 +82,7 @@ struct Reference {
     if (it == datasets.end()) it = datasets.emplace(scene.dataset, io::open_dataset(scene.dataset)).first;
     const amr::Hierarchy& h = it->second;
     const render::ResolvedFrame rf = render::resolve(render::frame_of(scene, h), h);
-    const spatial::KdTree tree = spatial::KdTree::build(h, rf.max_level);
+    const spatial::KdTree tree = render::frame_tree(h, rf);
     vk::SliceRendererOptions so;
     so.target = vk::parse_target_format(scene.renderer.target);
     vk::SliceRenderer slicer(*ctx, h, so);
@@ -196,6 +197,19 @@ TEST_CASE("cluster: bubble on 3 nodes equals the single-process slicer") {
   LocalCluster& c = shared_cluster();
   render::Scene s = scene_of("preset:bubble", render::RenderMode::Dvr, 1);
   s.frame.camera = render::Camera::perspective({1.6, -1.2, 1.1}, {0.5, 0.5, 0.5}, {0, 0, 1}, 35.0);
+  check_equal_to_reference(c, s);
+}
+
+TEST_CASE("cluster: a level-of-detail frame on 3 nodes equals the single-process one") {
+  // The coordinator and every node build the same camera-dependent tree from the wire scene, so
+  // the patch indices of WORK name the same patches.
+  LocalCluster& c = shared_cluster();
+  render::Scene s = scene_of("preset:bubble", render::RenderMode::Dvr);
+  s.frame.camera = render::Camera::perspective({1.6, -1.2, 1.1}, {0.5, 0.5, 0.5}, {0, 0, 1}, 35.0);
+  const render::Image full = reference().render(c.session.wire_scene(s));
+  s.frame.lod_pixels = 2.0;
+  const render::Image lod = reference().render(c.session.wire_scene(s));
+  CHECK(max_abs_diff(full, lod) > 1e-3); // level of detail drew coarser levels
   check_equal_to_reference(c, s);
 }
 
