@@ -15,6 +15,7 @@
 #include "io/dataset.hpp"
 #include "io/image.hpp"
 #include "render/cpu_renderer.hpp"
+#include "render/level_of_detail.hpp"
 #include "spatial/kd_tree.hpp"
 #ifdef AMRVR_WITH_VULKAN
 #include "vk/context.hpp"
@@ -70,6 +71,7 @@ struct Point {
   int size = 512;
   bool half = false;
   std::string segments = "-";   // "exact" / "classic" where the slicer has the option
+  double lod = 0.0;             // level of detail, pixels (0: every level); never on the front
   // results
   double ms = 0.0, gpu_ms = 0.0;
   ErrorStats vs_level, vs_full;
@@ -80,7 +82,7 @@ struct Point {
 std::string key(const Point& p) {
   std::ostringstream s;
   s << p.renderer << '|' << p.spc << '|' << p.target << '|' << static_cast<int>(p.sampling) << '|' << p.max_level
-    << '|' << p.size << '|' << p.half << '|' << p.segments;
+    << '|' << p.size << '|' << p.half << '|' << p.segments << '|' << p.lod;
   return s.str();
 }
 
@@ -299,6 +301,20 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
     p.segments = "classic";
     add(p, "segments");
   }
+  // Level of detail (issue 15) for both renderers: its error against the full hierarchy and its
+  // time. The sweep is named by its pixels, since accuracy.csv has no column for it.
+  for (const double px : o.quick ? std::vector<double>{1, 4} : std::vector<double>{0.5, 1, 2, 4}) {
+    char name[32];
+    std::snprintf(name, sizeof name, "lod %g px", px);
+    Point p = def;
+    p.lod = px;
+    if (with_slicer) add(p, name);
+    p.renderer = "cpu";
+    p.target = "-";
+    p.segments = "-";
+    p.spc = 0;
+    add(p, name);
+  }
   // The exact CPU renderer at every level (its error against itself is 0 at its own level).
   for (int l = 0; l <= finest; ++l) {
     Point p = def;
@@ -339,7 +355,15 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
     render::FrameDescription d = rf.desc;
     d.camera = render::Camera::default_view(h.prob_lo, h.prob_hi, p.size, p.size);
     rf.desc.camera = d.camera;
+    rf.desc.lod_pixels = p.lod;
     return rf;
+  };
+  // Level-of-detail points get their camera's tree (built once a point, outside the timing).
+  std::unique_ptr<spatial::KdTree> lod_tree;
+  auto point_tree = [&](const Point& p) -> const spatial::KdTree& {
+    if (!(p.lod > 0)) return tree_for(p.max_level);
+    lod_tree = std::make_unique<spatial::KdTree>(render::frame_tree(h, resolved(p)));
+    return *lod_tree;
   };
   auto reference = [&](int level, int size, render::Sampling s) -> const std::pair<render::Image, double>& {
     const auto k = std::make_tuple(level, size, static_cast<int>(s));
@@ -382,7 +406,18 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
     const auto& ref_level = reference(p.max_level, p.size, p.sampling);
     const auto& ref_full = reference(finest, p.size, p.sampling);
     render::Image img;
-    if (p.renderer == "cpu") {
+    if (p.renderer == "cpu" && p.lod > 0) {
+      const auto rf = resolved(p);
+      const spatial::KdTree& tree = point_tree(p);
+      std::vector<double> times;
+      for (int r = 0; r < std::max(1, repeats); ++r) {
+        const auto t0 = Clock::now();
+        auto res = render::render_cpu(h, tree, rf, {.threads = o.threads});
+        times.push_back(std::chrono::duration<double>(Clock::now() - t0).count() * 1e3);
+        img = std::move(res.image);
+      }
+      p.ms = median(times);
+    } else if (p.renderer == "cpu") {
       img = ref_level.first;
       p.ms = ref_level.second;
     } else {
@@ -395,7 +430,7 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
       set_segments(so, p.segments);
       vk::SliceRenderer slicer(*ctx, h, so);
       const auto rf = resolved(p);
-      const auto& tree = tree_for(p.max_level);
+      const auto& tree = point_tree(p);
       (void)slicer.render(tree, rf); // warm-up: uploads, pipelines
       std::vector<double> wall, gpu;
       for (int r = 0; r < repeats; ++r) {
@@ -425,7 +460,7 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
   // faster and "closer" to its own smaller reference, which is not a fair comparison).
   std::vector<Point> same_size;
   for (const auto& p : pts)
-    if (p.size == default_size) same_size.push_back(p);
+    if (p.size == default_size && !(p.lod > 0)) same_size.push_back(p);
   mark_pareto(same_size);
   for (auto& p : pts)
     for (const auto& q : same_size)
