@@ -3,8 +3,8 @@
 // cuts the patch's enlarged box with its j-th plane counted from the back, so each patch's planes
 // come out back to front. The polygon (3 to 6 corners, sorted by angle around their centroid),
 // clipped to the widened view frustum (up to 11 corners), is written as its corners and the
-// indices of a fan of nine triangles; unused triangles repeat the first corner (zero area, no
-// fragments, no vertex shaded again). Slot j = count writes the patch's
+// indices of one triangle strip over them, padded with primitive restarts (see
+// kSliceIndicesPerPlane in shared.h). Slot j = count writes the patch's
 // cover quad (see kSliceCoverSlots in shared.h) in the same format. Exact shared edges do not
 // depend on this geometry: it only has to cover the patch, slice.frag decides ownership.
 #extension GL_GOOGLE_include_directive : require
@@ -204,16 +204,13 @@ void main() {
   const uint vbase = slot * kSliceCornersPerPlane;
   const uint ibase = slot * kSliceIndicesPerPlane;
   const uint first = j * kSliceCornersPerPlane;
-  if (n < 3) {
-    vertices[vbase] = vec4(0.0, 0.0, 0.0, float(K));
-    for (uint i = 0u; i < kSliceIndicesPerPlane; ++i) indices[ibase + i] = first;
-    return;
-  }
+  if (n < 3) n = 0; // nothing to draw: every index restarts, no corner is referenced
   for (int i = 0; i < n; ++i) vertices[vbase + uint(i)] = vec4(pts[i], float(K));
-  for (int t = 0; t < 9; ++t) {
-    const bool used = t + 2 < n;
-    indices[ibase + uint(3 * t)] = first;
-    indices[ibase + uint(3 * t + 1)] = used ? first + uint(t + 1) : first;
-    indices[ibase + uint(3 * t + 2)] = used ? first + uint(t + 2) : first;
+  // Zigzag across the convex polygon: corners 0, 1, n-1, 2, n-2, ...; each strip triangle lies
+  // inside it and together they tile it (the pixels are the fan's: one polygon never overlaps
+  // itself, and ties on its diagonals go to exactly one triangle either way).
+  for (int k = 0; k < int(kSliceIndicesPerPlane); ++k) {
+    const int corner = k == 0 ? 0 : ((k & 1) != 0 ? (k + 1) / 2 : n - k / 2);
+    indices[ibase + uint(k)] = k < n ? first + uint(corner) : kSliceRestartIndex;
   }
 }

@@ -265,7 +265,8 @@ struct SliceRenderer::Impl {
         ::vk::PipelineShaderStageCreateInfo{{}, ::vk::ShaderStageFlagBits::eVertex, *vert, "main"},
         ::vk::PipelineShaderStageCreateInfo{{}, ::vk::ShaderStageFlagBits::eFragment, *frag, "main", &spec}};
     const ::vk::PipelineVertexInputStateCreateInfo vertex_input{};
-    const ::vk::PipelineInputAssemblyStateCreateInfo assembly{{}, ::vk::PrimitiveTopology::eTriangleList};
+    // Slice polygons are triangle strips separated by restart indices (slice_geometry.comp).
+    const ::vk::PipelineInputAssemblyStateCreateInfo assembly{{}, ::vk::PrimitiveTopology::eTriangleStrip, VK_TRUE};
     const ::vk::PipelineViewportStateCreateInfo viewport{{}, 1, nullptr, 1, nullptr};
     ::vk::PipelineRasterizationStateCreateInfo raster{};
     raster.setPolygonMode(::vk::PolygonMode::eFill).setCullMode(::vk::CullModeFlagBits::eNone).setLineWidth(1.0F);

@@ -23,8 +23,10 @@ AMRVR_CONST kSampleVolumeLocalSize = 64;
 
 // Slicer (issue 4). slice_geometry.comp: one invocation per polygon slot (plane or cover quad of
 // a patch) writes the polygon's corners (up to kSliceCornersPerPlane) and kSliceIndicesPerPlane
-// indices, a fan of 9 triangles whose unused ones repeat the first corner (so each corner is
-// shaded once: lavapipe reuses a vertex whose index repeats within a draw), and invocation 0 of
+// indices: the corners as one triangle strip in zigzag order (0, 1, n-1, 2, n-2, ...), the rest
+// primitive-restart indices (kSliceRestartIndex), so each corner is shaded once and a polygon of
+// n corners sets up n - 2 triangles, none degenerate (a fan of 9 triangles with unused ones
+// repeating the first corner wrote 27 indices a slot and set up 9). Invocation 0 of
 // each patch its VkDrawIndexedIndirectCommand, whose firstInstance is the patch's index within
 // its draw group. slice.vert/slice.frag draw them: one multi-draw indirect per group of up to
 // kSliceSpecGroup patches, whose grid images are the group's descriptor array (a patch's index in
@@ -36,7 +38,8 @@ AMRVR_CONST kSliceGeomIndexBinding = 3;
 AMRVR_CONST kSliceGeomFrameBinding = 4; // the frame's SliceFrame (pixel-centre cull of polygons)
 AMRVR_CONST kSliceGeomLocalSize = 64;
 AMRVR_CONST kSliceCornersPerPlane = 11; // a hexagon clipped by 5 frustum planes
-AMRVR_CONST kSliceIndicesPerPlane = 27;
+AMRVR_CONST kSliceIndicesPerPlane = 12; // the strip's 11 corners and a restart
+AMRVR_CONST kSliceRestartIndex = 0xFFFFFFFFu; // primitive restart for 32-bit indices
 AMRVR_CONST kSliceDrawWords = 5;        // VkDrawIndexedIndirectCommand
 AMRVR_CONST kSliceMaxClipPlanes = 5;
 AMRVR_CONST kSliceFrameBinding = 0;  // uniform SliceFrame
