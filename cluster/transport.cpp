@@ -1,6 +1,8 @@
 #include "cluster/transport.hpp"
 
 #include <algorithm>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <array>
 #include <atomic>
 #include <cerrno>
@@ -88,9 +90,25 @@ bool recv_parts(zmq::socket_t& s, std::vector<std::string>& parts) {
 bool is_loopback(const std::string& endpoint) {
   if (endpoint.rfind("ipc://", 0) == 0 || endpoint.rfind("inproc://", 0) == 0) return true;
   if (endpoint.rfind("tcp://", 0) != 0) return false;
-  const std::string host = endpoint.substr(6);
-  return host.rfind("127.", 0) == 0 || host.rfind("localhost:", 0) == 0 ||
-         host.rfind("[::1]:", 0) == 0;
+  // The address is parsed, never matched by prefix: "tcp://127.evil.example:5555" is a name that
+  // resolves anywhere. Loopback is a numeric IPv4 address in 127.0.0.0/8, the IPv6 address ::1
+  // in brackets, or the name "localhost" exactly; a port (or *) must follow. ZeroMQ's
+  // "source;destination" form and every other name need CURVE.
+  const std::string rest = endpoint.substr(6);
+  const auto colon = rest.rfind(':');
+  if (colon == std::string::npos || colon + 1 >= rest.size()) return false;
+  const std::string host = rest.substr(0, colon);
+  const std::string port = rest.substr(colon + 1);
+  if (port != "*" && !std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return false;
+  if (host == "localhost") return true;
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
+    in6_addr a6{};
+    return inet_pton(AF_INET6, host.substr(1, host.size() - 2).c_str(), &a6) == 1 && IN6_IS_ADDR_LOOPBACK(&a6);
+  }
+  in_addr a4{};
+  if (inet_pton(AF_INET, host.c_str(), &a4) != 1) return false;
+  return (ntohl(a4.s_addr) >> 24U) == 127U;
 }
 
 // ZAP (ZeroMQ RFC 27): libzmq asks inproc://zeromq.zap.01 about every CURVE handshake; the reply

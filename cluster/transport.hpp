@@ -82,8 +82,9 @@ struct CoordinatorEvent {
   std::string detail;
 };
 
-// True for endpoints only this machine can reach: ipc://, inproc://, tcp://127.*, tcp://localhost,
-// tcp://[::1]. Plain (non-CURVE) listening anywhere else is refused by the commands.
+// True for endpoints only this machine can reach: ipc://, inproc://, tcp:// with a numeric IPv4
+// address in 127.0.0.0/8, [::1], or the name localhost exactly, then :PORT or :*. Plain
+// (non-CURVE) sockets anywhere else are refused by the commands.
 [[nodiscard]] bool is_loopback(const std::string& endpoint);
 
 class ZapHandler; // transport.cpp: the CURVE allow-list, answering ZAP requests on its own thread

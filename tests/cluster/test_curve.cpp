@@ -94,6 +94,29 @@ TEST_CASE("curve: loopback endpoints") {
   CHECK_FALSE(is_loopback("tcp://0.0.0.0:5555"));
   CHECK_FALSE(is_loopback("tcp://*:5555"));
   CHECK_FALSE(is_loopback("tcp://10.0.0.5:5555"));
+  // Parsed, not matched by prefix (issue 16): names that merely start like loopback resolve
+  // anywhere and need CURVE.
+  CHECK(is_loopback("tcp://127.1.2.3:*"));
+  CHECK(is_loopback("tcp://[::1]:*"));
+  CHECK_FALSE(is_loopback("tcp://127.evil.example:5555"));
+  CHECK_FALSE(is_loopback("tcp://127.0.0.1.evil.example:5555"));
+  CHECK_FALSE(is_loopback("tcp://localhost.evil.example:5555"));
+  CHECK_FALSE(is_loopback("tcp://localhostx:5555"));
+  CHECK_FALSE(is_loopback("tcp://[::1]x:5555"));
+  CHECK_FALSE(is_loopback("tcp://[::2]:5555"));
+  CHECK_FALSE(is_loopback("tcp://127.0.0.1"));
+  CHECK_FALSE(is_loopback("tcp://127.0.0.1:55a5"));
+  CHECK_FALSE(is_loopback("tcp://eth0;127.0.0.1:5555"));
+  CHECK_FALSE(is_loopback("tcp://128.0.0.1:5555"));
+}
+
+TEST_CASE("curve: amrvr node refuses plain TCP to a name that only looks like loopback") {
+  std::string out;
+  CHECK(amrvr::test::run_command(std::string(AMRVR_BINARY) + " node --connect tcp://127.evil.example:5555 2>&1", &out) ==
+        1);
+  CAPTURE(out);
+  CHECK(out.find("error: --connect tcp://127.evil.example:5555: not a loopback endpoint") != std::string::npos);
+  CHECK(out.find("need CURVE") != std::string::npos);
 }
 
 TEST_CASE("curve: a node's peer socket admits only the keys it was told, and plain peers not at all") {
