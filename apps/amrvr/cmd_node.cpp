@@ -37,6 +37,11 @@ void run_node(const NodeCli& o) {
   }
   cluster::TransportOptions t;
   apply_node_curve(o.curve, t);
+  // Plain TCP only to an address this machine alone can reach (a name is looked up anywhere).
+  if (!t.curve && !cluster::is_loopback(o.connect))
+    throw DataError("--connect " + o.connect +
+                    ": not a loopback endpoint (127.0.0.0/8, [::1] or localhost); other addresses need CURVE "
+                    "(--curve-key and --server-key)");
   const std::atomic<bool>& stop = cluster::install_stop_signals();
   cluster::SceneRenderer renderer(o.device); // the Vulkan device first: its errors come before any traffic
   char host[256] = {};
@@ -48,11 +53,6 @@ void run_node(const NodeCli& o) {
   } catch (const std::exception&) {
     hello.device = 0; // a device name substring: the index is only for logs
   }
-  // Plain TCP only to an address this machine alone can reach (a name is looked up anywhere).
-  if (!t.curve && !cluster::is_loopback(o.connect))
-    throw DataError("--connect " + o.connect +
-                    ": not a loopback endpoint (127.0.0.0/8, [::1] or localhost); other addresses need CURVE "
-                    "(--curve-key and --server-key)");
   // The peer socket: loopback when the coordinator is (a one-machine cluster); otherwise every
   // interface, which like the coordinator's socket needs CURVE.
   const std::string peer_listen =
