@@ -8,6 +8,7 @@
 // The targets are printed beside the rows they apply to. Speed targets live here, never
 // in timed tests.
 #include "bench_stats.hpp"
+#include "option_parsing.hpp"
 
 #include "core/error.hpp"
 #include "gen/presets.hpp"
@@ -110,23 +111,11 @@ std::string rate(double per_s) {
 
 void bench_render(const BenchRenderOptions& o) {
   if (o.repeats < 1) throw DataError("--repeats: expected at least 1");
-  // N (square) or WxH.
   std::vector<std::pair<int, int>> sizes;
   for (const auto& s : split(o.sizes)) {
-    const auto one = [&](const std::string& t) {
-      std::size_t used = 0;
-      int v = 0;
-      try {
-        v = std::stoi(t, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != t.size() || v < 1 || v > 8192)
-        throw DataError("--sizes: expected N or WxH with sizes in 1..8192, got '" + s + "'");
-      return v;
-    };
-    const auto x = s.find('x');
-    sizes.emplace_back(one(s.substr(0, x)), x == std::string::npos ? one(s) : one(s.substr(x + 1)));
+    int w = 0, h = 0;
+    parse_size(s, "--sizes", w, h);
+    sizes.emplace_back(w, h);
   }
   vk::ContextOptions co;
   co.device = o.device;

@@ -64,28 +64,6 @@ std::string default_renderer() {
 #endif
 }
 
-void parse_size(const std::string& s, int& w, int& h) {
-  const auto x = s.find('x');
-  auto parse_int = [&](const std::string& t) {
-    std::size_t used = 0;
-    long v = 0;
-    try {
-      v = std::stol(t, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != t.size() || v < 1 || v > 65536)
-      throw DataError("--size: expected WxH with sizes in 1..65536, got '" + s + "'");
-    return static_cast<int>(v);
-  };
-  if (x == std::string::npos) {
-    w = h = parse_int(s);
-  } else {
-    w = parse_int(s.substr(0, x));
-    h = parse_int(s.substr(x + 1));
-  }
-}
-
 render::TfScale parse_scale(const std::string& s) {
   if (s == "linear") return render::TfScale::Linear;
   if (s == "log") return render::TfScale::Log;
@@ -332,7 +310,7 @@ render::Scene scene_from_command_line(const FrameOptions& o) {
     throw DataError("give a DATASET (a plotfile directory or preset:NAME[:SEED]) or --scene FILE.json");
 
   render::FrameDescription& f = s.frame;
-  if (given(o.o_size)) parse_size(o.size, f.width, f.height);
+  if (given(o.o_size)) parse_size(o.size, "--size", f.width, f.height);
   if (given(o.o_mode)) f.mode = render::parse_render_mode(o.mode);
   if (given(o.o_sampling)) f.sampling = render::parse_sampling(o.sampling);
   if (given(o.o_field)) f.field = o.field;

@@ -7,6 +7,28 @@
 
 namespace amrvr::app {
 
+void parse_size(const std::string& text, const std::string& option, int& w, int& h) {
+  const auto x = text.find('x');
+  auto parse_int = [&](const std::string& t) {
+    std::size_t used = 0;
+    long v = 0;
+    try {
+      v = std::stol(t, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != t.size() || v < 1 || v > 65536)
+      throw DataError(option + ": expected WxH with sizes in 1..65536, got '" + text + "'");
+    return static_cast<int>(v);
+  };
+  if (x == std::string::npos) {
+    w = h = parse_int(text);
+  } else {
+    w = parse_int(text.substr(0, x));
+    h = parse_int(text.substr(x + 1));
+  }
+}
+
 std::vector<double> parse_numbers(const std::string& text, std::size_t n,
                                   const std::string& option) {
   std::vector<double> v;

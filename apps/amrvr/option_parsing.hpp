@@ -12,6 +12,8 @@ namespace amrvr::app {
 // Exactly n comma-separated finite numbers ("1,2.5,-3").
 [[nodiscard]] std::vector<double> parse_numbers(const std::string& text, std::size_t n,
                                                 const std::string& option);
+// N (square) or WxH, each in 1..65536.
+void parse_size(const std::string& text, const std::string& option, int& w, int& h);
 // X,Y,Z.
 [[nodiscard]] amr::Vec3d parse_vec3(const std::string& text, const std::string& option);
 // --eye X,Y,Z (perspective) or --dir X,Y,Z (orthographic, non-zero); neither: the default

@@ -57,7 +57,7 @@ struct DeviceInfo {
   bool shader_float16 = false;
   // llvmpipe (lavapipe) compiles a fragment shader variant for each combination of the bound
   // images' power-of-two flags (one bit per extent per image), so a draw group of 8 grid images of
-  // mixed sizes can need a new multi-second JIT compile almost every draw: on deep hierarchies of
+  // mixed sizes can need a new JIT compile almost every draw: on deep hierarchies of
   // many small grids this was nearly all of a frame. On such a device every grid image extent
   // that is a power of two is grown by one texel (volume_image_extent), so all are non-power-of-two
   // and one variant serves every draw. Other drivers do not key on extents.

@@ -381,7 +381,7 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: patches on no pixel centre are culled and th
     avk::SliceRenderStats sc, sa;
     const render::Image a = culled.render(tree, rf, &sc);
     const render::Image b = all.render(tree, rf, &sa);
-    CHECK(sc.patches_culled > sa.patches_drawn / 20); // 614 and 178 of 3,132 here
+    CHECK(sc.patches_culled > sa.patches_drawn / 20);
     CHECK(sa.patches_culled == 0);
     CHECK(sc.patches_drawn + sc.patches_culled == sa.patches_drawn);
     CHECK(a.rgba == b.rgba);
