@@ -130,9 +130,13 @@ NpyArray read_npy(const std::filesystem::path& path) {
     } catch (const std::exception&) {
       throw DataError(p + ": bad shape entry '" + tok + "'");
     }
-    count *= arr.shape.back();
+    // Checked before multiplying: a product that wraps around could pass the size check below.
+    constexpr std::size_t kMaxCount = std::size_t{1} << 32;
+    const std::size_t extent = arr.shape.back();
+    if (extent != 0 && count > kMaxCount / extent)
+      throw DataError(p + ": .npy array too large (shape entry " + tok + " makes more than 2^32 values)");
+    count *= extent;
   }
-  if (count > (std::size_t{1} << 32)) throw DataError(p + ": .npy array too large");
   arr.data.resize(count);
   if (descr == "<f4") {
     in.read(reinterpret_cast<char*>(arr.data.data()), static_cast<std::streamsize>(count * 4));

@@ -217,11 +217,11 @@ void write_plotfile(const amr::Hierarchy& h, const fs::path& dir,
 void write_plotfile(const amr::Hierarchy& h, const fs::path& dir,
                     const PlotfileWriteOptions& options, const PlotfileGhostOptions& ghosts) {
   if (options.cell_h_version != 1 && options.cell_h_version != 3)
-    throw std::invalid_argument("write_plotfile: cell_h_version must be 1 or 3, got " +
+    throw DataError("write_plotfile: cell_h_version must be 1 or 3, got " +
                                 std::to_string(options.cell_h_version));
   if (options.grids_per_data_file < 1)
-    throw std::invalid_argument("write_plotfile: grids_per_data_file must be >= 1");
-  if (!h.source()) throw std::invalid_argument("write_plotfile: " + h.name + " has no cell data");
+    throw DataError("write_plotfile: grids_per_data_file must be >= 1");
+  if (!h.source()) throw DataError("write_plotfile: " + h.name + " has no cell data");
   const RealFormat format{options.real_type, options.byte_order};
   const auto ncomp = static_cast<int>(h.fields.size());
   fs::create_directories(dir);

@@ -1,10 +1,12 @@
 // Instance, validation messenger, device description and choice, logical device.
 #include "vk/context.hpp"
 
+#include "core/error.hpp"
 #include "vk/memory.hpp"
 #include "vk/raii.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -297,7 +299,8 @@ void Context::wait_idle() { impl_->device.waitIdle(); }
 double Context::gpu_timeout() const { return impl_->gpu_timeout_s; }
 
 void Context::set_gpu_timeout(double seconds) {
-  if (!(seconds >= 0.0)) throw std::invalid_argument("gpu timeout must be >= 0 seconds");
+  if (!(seconds >= 0.0) || !std::isfinite(seconds))
+    throw DataError("gpu timeout: expected a number of seconds >= 0, got " + std::to_string(seconds));
   impl_->gpu_timeout_s = seconds;
 }
 

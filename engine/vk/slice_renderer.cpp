@@ -683,8 +683,8 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   const auto t_upload = Clock::now();
   for (const int pi : order) {
     if (pi < 0 || static_cast<std::size_t>(pi) >= patches.size())
-      throw std::invalid_argument("slice renderer: patch index " + std::to_string(pi) + " out of range (the tree has " +
-                                  std::to_string(patches.size()) + " patches)");
+      throw DataError("slice renderer: patch order: index " + std::to_string(pi) + " out of range (the tree has " +
+                      std::to_string(patches.size()) + " patches)");
     const spatial::Patch& patch = patches[static_cast<std::size_t>(pi)];
     const amr::Grid& grid = m.h.grid(patch.grid);
     const auto comp = static_cast<std::size_t>(frame.component);

@@ -3,6 +3,7 @@
 // synchronous anyway, and it keeps semaphore reuse trivially correct.
 #include "vk/window.hpp"
 
+#include "core/error.hpp"
 #include "vk/memory.hpp"
 #include "vk/raii.hpp"
 #include "vk/resources.hpp"
@@ -232,7 +233,7 @@ struct Window::Impl {
   }
 
   bool present(const std::uint8_t* rgba, int w, int h, bool capture) {
-    if (w <= 0 || h <= 0) throw std::invalid_argument("Window::present: empty image");
+    AMRVR_ASSERT_MSG(w > 0 && h > 0, "Window::present: empty image"); // the viewer never makes one
     int fw = 0, fh = 0;
     glfwGetFramebufferSize(window, &fw, &fh);
     if (fw <= 0 || fh <= 0) return false; // minimized

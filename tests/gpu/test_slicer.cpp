@@ -4,6 +4,7 @@
 #include "gpu_fixture.hpp"
 
 #include "amr/memory_source.hpp"
+#include "core/error.hpp"
 #include "io/image.hpp"
 #include "support/temp_dir.hpp"
 #include "gen/presets.hpp"
@@ -364,7 +365,7 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: a frame past the GPU timeout ends with GpuTi
   CHECK(message.find("the device is idle again") != std::string::npos);
   const render::Image after = gpu.render(tree, rf);
   CHECK(after.rgba == before.rgba);
-  CHECK_THROWS_AS(ctx().set_gpu_timeout(-1.0), std::invalid_argument);
+  CHECK_THROWS_AS(ctx().set_gpu_timeout(-1.0), amrvr::DataError);
 }
 
 TEST_CASE_FIXTURE(GpuFixture, "gpu: patches on no pixel centre are culled and the image stays bit for bit the same") {

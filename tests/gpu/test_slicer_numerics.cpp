@@ -5,6 +5,7 @@
 #include "gpu_fixture.hpp"
 
 #include "amr/memory_source.hpp"
+#include "core/error.hpp"
 #include "gen/presets.hpp"
 #include "render/camera.hpp"
 #include "render/frame.hpp"
@@ -485,7 +486,7 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: explicit patch order and the fragment cou
   }
   MESSAGE("fragments: all " << all_stats.fragments << ", half the patches " << half_stats.fragments);
   const std::vector<int> bad{static_cast<int>(tree.patches().size())};
-  CHECK_THROWS_AS((void)gpu.render(tree, rf, bad), std::invalid_argument);
+  CHECK_THROWS_AS((void)gpu.render(tree, rf, bad), amrvr::DataError);
   avk::SliceRenderer plain(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
   avk::SliceRenderStats plain_stats;
   (void)plain.render(tree, rf, &plain_stats);

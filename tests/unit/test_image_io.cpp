@@ -109,3 +109,21 @@ TEST_CASE("Image IO: broken .npy files are DataErrors naming the file") {
     }
   }
 }
+
+TEST_CASE("read_npy refuses a shape whose product wraps around, before it allocates") {
+  // 2^32 * 2^32 is 0 in 64 bits: a size check after multiplying would pass it and return an
+  // array whose shape promises values that were never read.
+  test::TempDir dir("npy_overflow");
+  const std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296, 2), }\n";
+  const char len[2] = {static_cast<char>(header.size() & 0xff), static_cast<char>(header.size() >> 8)};
+  const auto path = dir.path() / "wrap.npy";
+  std::ofstream(path, std::ios::binary) << std::string("\x93NUMPY\x01\x00", 8) << std::string(len, 2) << header
+                                        << std::string(64, '\0');
+  try {
+    (void)io::read_npy(path);
+    FAIL("no throw");
+  } catch (const DataError& e) {
+    CHECK(std::string(e.what()).find("wrap.npy") != std::string::npos);
+    CHECK(std::string(e.what()).find("too large") != std::string::npos);
+  }
+}
