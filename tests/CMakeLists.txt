@@ -24,7 +24,8 @@ function(amrvr_add_test name)
   target_compile_definitions(${name} PRIVATE
     AMRVR_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     AMRVR_BINARY="$<TARGET_FILE:amrvr>"
-    AMRVR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    AMRVR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    AMRVR_VERSION="${PROJECT_VERSION}")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(${name} amrvr)
   doctest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} TIMEOUT 600)

@@ -79,7 +79,7 @@ void add_decompose_command(CLI::App& app) {
   cmd->add_option("--max-level", opt->max_level, "ignore levels above L (default: all)");
   auto* eye = cmd->add_option("--eye", opt->eye, "perspective eye X,Y,Z (world coordinates)");
   cmd->add_option("--dir", opt->dir,
-                  "orthographic view direction X,Y,Z (default without --eye: -1,-0.8,-0.6)")
+                  "orthographic view direction X,Y,Z (default without --eye: " + default_view_dir_text() + ")")
       ->excludes(eye);
   cmd->add_flag("--json", opt->json,
                 "JSON: dataset, view, results[] with method, nodes, imbalance (max/mean cost), "

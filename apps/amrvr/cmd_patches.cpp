@@ -30,7 +30,7 @@ void add_patches_command(CLI::App& app) {
   auto* eye = cmd->add_option("--eye", opt->eye, "perspective eye X,Y,Z (world coordinates)");
   cmd->add_option("--dir", opt->dir,
                   "orthographic view direction X,Y,Z, from the viewer into the scene "
-                  "(default without --eye: -1,-0.8,-0.6)")
+                  "(default without --eye: " + default_view_dir_text() + ")")
       ->excludes(eye);
   cmd->add_flag("--json", opt->json,
                 "JSON: dataset, max_level, depth, build_seconds, stats, view, and patches[] "

@@ -108,7 +108,7 @@ void apply_camera(const FrameOptions& o, render::Scene& s) {
 
   if (ortho) {
     if (given(o.o_eye)) throw DataError("--eye is for perspective views; --ortho takes --dir");
-    render::Vec3 dir = scene_ortho ? cam->view_dir : render::Vec3{-1.0, -0.8, -0.6};
+    render::Vec3 dir = scene_ortho ? cam->view_dir : render::kDefaultViewDir;
     double width = scene_ortho ? cam->width : 1.0;
     bool width_from_data = scene_ortho ? from_data.width : true;
     double height = scene_ortho ? cam->height : 0.0;
@@ -245,7 +245,7 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
   o->o_up = cmd.add_option("--up", o->up, "up vector X,Y,Z (default 0,0,1)");
   o->o_fov = cmd.add_option("--fov", o->fov, "perspective vertical field of view, degrees")->capture_default_str();
   o->o_ortho = cmd.add_flag("--ortho", o->ortho, "orthographic view (--center, --dir, --up, --width, --height)");
-  o->o_dir = cmd.add_option("--dir", o->dir, "ortho view direction X,Y,Z, from the viewer into the scene (default -1,-0.8,-0.6)");
+  o->o_dir = cmd.add_option("--dir", o->dir, "ortho view direction X,Y,Z, from the viewer into the scene (default " + default_view_dir_text() + ")");
   o->o_width = cmd.add_option("--width", o->width, "ortho view width, world units (default: domain diagonal)");
   o->o_height = cmd.add_option("--height", o->height, "ortho view height (default: width·H/W)");
   o->o_mode = cmd.add_option("--mode", o->mode, "dvr, emission or mip")->default_str(render::to_string(fd.mode));

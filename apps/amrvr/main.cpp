@@ -10,7 +10,7 @@
 int main(int argc, char** argv) {
   CLI::App app{"amrvr: direct volume rendering of AMR hierarchies (Kreylos et al.)", "amrvr"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "amrvr 0.1.0");
+  app.set_version_flag("--version", "amrvr " AMRVR_VERSION);
   // One line per subcommand (declared in commands.hpp, defined in cmd_<name>.cpp).
   amrvr::app::add_info_command(app);
   amrvr::app::add_devices_command(app);

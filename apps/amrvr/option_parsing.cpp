@@ -63,9 +63,15 @@ void check_max_level(const amr::Hierarchy& h, int max_level) {
                     " (levels 0.." + std::to_string(h.finest_level()) + ", or -1 for all)");
 }
 
+std::string default_view_dir_text() {
+  std::ostringstream s;
+  s << render::kDefaultViewDir[0] << ',' << render::kDefaultViewDir[1] << ',' << render::kDefaultViewDir[2];
+  return s.str();
+}
+
 spatial::Viewpoint parse_viewpoint(const std::string& eye, const std::string& dir) {
   if (!eye.empty()) return spatial::Viewpoint::eye(parse_vec3(eye, "--eye"));
-  if (dir.empty()) return spatial::Viewpoint::direction({-1.0, -0.8, -0.6});
+  if (dir.empty()) return spatial::Viewpoint::direction(render::kDefaultViewDir);
   const amr::Vec3d v = parse_vec3(dir, "--dir");
   if (v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0)
     throw DataError("--dir: the view direction must not be zero");

@@ -2,6 +2,7 @@
 // Parsing of option values shared by several subcommands. Bad values throw DataError naming the
 // option and the text given.
 #include "amr/hierarchy.hpp"
+#include "render/camera.hpp"
 #include "spatial/kd_tree.hpp"
 
 #include <string>
@@ -17,9 +18,11 @@ void parse_size(const std::string& text, const std::string& option, int& w, int&
 // X,Y,Z.
 [[nodiscard]] amr::Vec3d parse_vec3(const std::string& text, const std::string& option);
 // --eye X,Y,Z (perspective) or --dir X,Y,Z (orthographic, non-zero); neither: the default
-// oblique direction -1,-0.8,-0.6.
+// oblique direction render::kDefaultViewDir.
 // --max-level L: -1 (all levels) or a level of h; throws DataError otherwise.
 void check_max_level(const amr::Hierarchy& h, int max_level);
 [[nodiscard]] spatial::Viewpoint parse_viewpoint(const std::string& eye, const std::string& dir);
+// render::kDefaultViewDir as the --dir option writes it ("-1,-0.8,-0.6"), for help texts.
+[[nodiscard]] std::string default_view_dir_text();
 
 } // namespace amrvr::app

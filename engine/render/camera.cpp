@@ -66,7 +66,7 @@ Camera Camera::default_view(const Vec3& lo, const Vec3& hi, int width_px, int he
   const double tan_half_x = tan_half_y * width_px / height_px;
   const double half = std::min(std::atan(tan_half_y), std::atan(tan_half_x));
   const double dist = radius / std::sin(half);
-  return perspective(c + dist * normalize({1.0, 0.8, 0.6}), c, {0, 0, 1}, fov_y);
+  return perspective(c - dist * normalize(kDefaultViewDir), c, kDefaultUp, fov_y);
 }
 
 void Camera::validate(const char* what) const {

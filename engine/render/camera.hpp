@@ -26,7 +26,7 @@
 // Ray parameters t are world distances (dir is a unit vector).
 //
 // Default view (Camera::default_view): perspective, fov_y = 30°, looking at the domain centre c
-// from eye = c + D·normalize(1, 0.8, 0.6), up = +z, with D chosen so that the domain's bounding
+// from eye = c - D·normalize(kDefaultViewDir), up = +z, with D chosen so that the domain's bounding
 // sphere (radius R = half the diagonal) just fits the smaller of the vertical and horizontal
 // fields of view: D = R / sin(min(fov_y, fov_x) / 2).
 //
@@ -49,6 +49,12 @@ using Vec3 = amr::Vec3d;
 using Mat4 = std::array<double, 16>; // column-major: element (row, col) at [col * 4 + row]
 
 enum class Projection { Perspective, Orthographic };
+
+// The one default view direction (from the viewer into the scene): an oblique view that shows
+// three faces of the domain. The default perspective view looks along it, and an orthographic
+// view without a direction (--ortho, a scene's "dir" absent, the kd-tree commands) uses it.
+inline constexpr Vec3 kDefaultViewDir{-1.0, -0.8, -0.6};
+inline constexpr Vec3 kDefaultUp{0.0, 0.0, 1.0};
 
 struct Ray {
   Vec3 origin{};

@@ -21,8 +21,6 @@ namespace {
 using Json = nlohmann::ordered_json;
 
 constexpr int kFormatVersion = 1;
-const Vec3 kDefaultOrthoDir{-1.0, -0.8, -0.6}; // the CLI's default ortho view direction
-const Vec3 kDefaultUp{0.0, 0.0, 1.0};
 
 // One JSON object being read: its key path for messages and the keys a caller may use.
 class Reader {
@@ -135,7 +133,7 @@ void read_camera(const Reader& c, Scene& scene) {
     cam = Camera::perspective(c.vec3("eye"), center, up, fov);
   } else if (projection == "orthographic") {
     c.only({"projection", "center", "dir", "up", "width", "height"});
-    const Vec3 dir = c.has("dir") ? c.vec3("dir") : kDefaultOrthoDir;
+    const Vec3 dir = c.has("dir") ? c.vec3("dir") : kDefaultViewDir;
     if (std::hypot(dir[0], dir[1], dir[2]) == 0.0) c.fail("dir", "the view direction must not be zero");
     scene.camera_from_data.width = !c.has("width");
     const double width = c.has("width") ? c.number("width") : 1.0;

@@ -133,3 +133,9 @@ TEST_CASE("amrvr info --json: stable keys, Cell_H ranges, and --scan counts NaN 
   CHECK(text.find("3 levels, 6 grids, 5,632 cells (136 covered by finer levels)") != std::string::npos);
   CHECK(text.find("temp: range 0.625 .. 2.375") != std::string::npos);
 }
+
+TEST_CASE("amrvr --version prints the version that CMake's project() declares") {
+  std::string out;
+  REQUIRE(test::run_command(std::string(AMRVR_BINARY) + " --version", &out) == 0);
+  CHECK(out == std::string("amrvr ") + AMRVR_VERSION + "\n");
+}
