@@ -18,7 +18,7 @@
 #define AMRVR_IMAGE_INDEX(i) (i)
 #endif
 
-layout(constant_id = kSliceSpecMode) const int kMode = 0;
+layout(constant_id = kSliceSpecMode) const uint kMode = kSliceModeDvr;
 layout(constant_id = kSliceSpecSampling) const int kSampling = 0;
 layout(constant_id = kSliceSpecHasTf) const int kHasTf = 1;
 layout(constant_id = kSliceSpecTfLog) const int kTfLog = 0;
@@ -186,7 +186,7 @@ void main() {
     s = max(end - start, 0.0) * length(dir);
   }
 
-  if (kMode == 3) {
+  if (kMode == kSliceModeCoverage) {
     color = vec4(1.0, s, 0.0, 0.0);
     return;
   }
@@ -227,16 +227,16 @@ void main() {
   const float ref = fr.target.z;
 
   if (kHasTf == 0) {
-    if (kMode == 1) color = vec4(v * s, v * s, v * s, s);
+    if (kMode == kSliceModeEmission) color = vec4(v * s, v * s, v * s, s);
     else if (s > 0.0) color = vec4(v, v, v, 1.0);
     else discard;
     return;
   }
   const vec4 c = tf_lookup(v);
-  if (kMode == 0) {
+  if (kMode == kSliceModeDvr) {
     const float a = c.a >= 1.0 ? (s > 0.0 ? 1.0 : 0.0) : -expm1_(s * log1p_(-c.a) / ref);
     color = vec4(c.rgb * a, a);
-  } else if (kMode == 1) {
+  } else if (kMode == kSliceModeEmission) {
     color = vec4(c.rgb * c.a, c.a) * (s / ref);
   } else {
     if (!(s > 0.0)) discard;

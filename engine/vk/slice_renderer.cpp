@@ -244,20 +244,29 @@ struct SliceRenderer::Impl {
     }
   }
 
-  ::vk::Pipeline pipeline(int mode, render::Sampling sampling, bool has_tf, bool tf_log, TargetFormat target_format) {
-    const int key = static_cast<int>(target_format) * 10000 + mode * 1000 + (sampling == render::Sampling::Linear ? 100 : 0) +
-                    (has_tf ? 10 : 0) + (tf_log ? 1 : 0);
+  // What a frame's pipeline is specialized on; pipelines are made once per key and kept.
+  struct PipelineKey {
+    TargetFormat target = TargetFormat::Rgba16f;
+    sh::uint mode = sh::kSliceModeDvr;
+    render::Sampling sampling = render::Sampling::Nearest;
+    bool has_tf = false;
+    bool tf_log = false;
+    auto operator<=>(const PipelineKey&) const = default;
+  };
+
+  ::vk::Pipeline pipeline(const PipelineKey& key) {
+    const auto [target_format, mode, sampling, has_tf, tf_log] = key;
     auto it = pipelines.find(key);
     if (it != pipelines.end()) return **it->second;
     auto& ci = ctx.impl();
     static_assert(sh::kSliceSpecMode == 0 && sh::kSliceSpecSampling == 1 && sh::kSliceSpecHasTf == 2 &&
                   sh::kSliceSpecTfLog == 3 && sh::kSliceSpecSegments == 4 && sh::kSliceSpecGroup == 5);
-    const std::array<std::int32_t, 6> spec_values{mode,
-                                                  sampling == render::Sampling::Linear ? 1 : 0,
-                                                  has_tf ? 1 : 0,
-                                                  tf_log ? 1 : 0,
-                                                  opt.segments == SliceSegments::Classic ? 1 : 0,
-                                                  static_cast<std::int32_t>(group)};
+    const std::array<std::uint32_t, 6> spec_values{mode,
+                                                  sampling == render::Sampling::Linear ? 1U : 0U,
+                                                  has_tf ? 1U : 0U,
+                                                  tf_log ? 1U : 0U,
+                                                  opt.segments == SliceSegments::Classic ? 1U : 0U,
+                                                  group};
     std::array<::vk::SpecializationMapEntry, 6> entries;
     for (std::uint32_t i = 0; i < 6; ++i) entries[i] = ::vk::SpecializationMapEntry(i, i * 4U, 4);
     const ::vk::SpecializationInfo spec(6, entries.data(), sizeof spec_values, spec_values.data());
@@ -276,10 +285,10 @@ struct SliceRenderer::Impl {
         ::vk::ColorComponentFlagBits::eR | ::vk::ColorComponentFlagBits::eG | ::vk::ColorComponentFlagBits::eB |
         ::vk::ColorComponentFlagBits::eA);
     using BF = ::vk::BlendFactor;
-    if (mode == 0) { // premultiplied over, back to front
+    if (mode == sh::kSliceModeDvr) { // premultiplied over, back to front
       blend.setSrcColorBlendFactor(BF::eOne).setDstColorBlendFactor(BF::eOneMinusSrcAlpha);
       blend.setSrcAlphaBlendFactor(BF::eOne).setDstAlphaBlendFactor(BF::eOneMinusSrcAlpha);
-    } else if (mode == 2) {
+    } else if (mode == sh::kSliceModeMip) {
       blend.setColorBlendOp(::vk::BlendOp::eMax).setAlphaBlendOp(::vk::BlendOp::eMax);
       blend.setSrcColorBlendFactor(BF::eOne).setDstColorBlendFactor(BF::eOne);
       blend.setSrcAlphaBlendFactor(BF::eOne).setDstAlphaBlendFactor(BF::eOne);
@@ -311,7 +320,7 @@ struct SliceRenderer::Impl {
   ::vk::raii::PipelineLayout layout{nullptr};
   ::vk::raii::ShaderModule vert{nullptr};
   ::vk::raii::ShaderModule frag{nullptr};
-  std::map<int, std::unique_ptr<::vk::raii::Pipeline>> pipelines;
+  std::map<PipelineKey, std::unique_ptr<::vk::raii::Pipeline>> pipelines;
   Image3D dummy_tf;
   std::unique_ptr<GridResidency> residency;
   int residency_component = -1;
@@ -490,11 +499,11 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   }
   const Image3D& tf_bound = has_tf ? m.tf_image : m.dummy_tf;
 
-  const int mode = m.opt.coverage ? 3
-                   : desc.mode == render::RenderMode::Dvr      ? 0
-                   : desc.mode == render::RenderMode::Emission ? 1
-                                                               : 2;
-  const ::vk::Pipeline pipe = m.pipeline(mode, desc.sampling, has_tf, tf_log, target_format);
+  const sh::uint mode = m.opt.coverage                            ? sh::kSliceModeCoverage
+                        : desc.mode == render::RenderMode::Dvr      ? sh::kSliceModeDvr
+                        : desc.mode == render::RenderMode::Emission ? sh::kSliceModeEmission
+                                                                    : sh::kSliceModeMip;
+  const ::vk::Pipeline pipe = m.pipeline({target_format, mode, desc.sampling, has_tf, tf_log});
 
   struct Pass {
     std::vector<sh::SlicePatch> patches;

@@ -49,12 +49,17 @@ AMRVR_CONST kSliceTfBinding = 3;     // transfer function table, an N x 1 x 1 RG
 AMRVR_CONST kSliceVolumeBinding = 4; // the group's grid pieces, texture3D[group], R32F or R16F
 AMRVR_CONST kSliceVolumeSamplerBinding = 5; // one nearest sampler for them (texelFetch only)
 // Specialization constant ids of slice.frag.
-AMRVR_CONST kSliceSpecMode = 0;      // 0 dvr, 1 emission, 2 mip, 3 coverage (count, length)
+AMRVR_CONST kSliceSpecMode = 0;      // one of kSliceMode* below
 AMRVR_CONST kSliceSpecSampling = 1;  // 0 nearest, 1 linear
 AMRVR_CONST kSliceSpecHasTf = 2;     // 0: raw field (emission, mip)
 AMRVR_CONST kSliceSpecTfLog = 3;     // 1: log10 scale
 AMRVR_CONST kSliceSpecSegments = 4;  // 0 exact per-fragment segment, 1 classic (s = plane spacing)
 AMRVR_CONST kSliceSpecGroup = 5;     // grid images per draw group (the descriptor array's size)
+// The values of kSliceSpecMode, each with its own blending (SliceRenderer's pipeline).
+AMRVR_CONST kSliceModeDvr = 0;       // emission-absorption, premultiplied over, back to front
+AMRVR_CONST kSliceModeEmission = 1;  // additive
+AMRVR_CONST kSliceModeMip = 2;       // maximum intensity (max blending)
+AMRVR_CONST kSliceModeCoverage = 3;  // test instrument: fragment count and summed segment length
 // After its planes, each drawn patch has kSliceCoverSlots = 1 more polygon slot: one view-
 // orthogonal quad behind the patch covering its enlarged box's silhouette (one convex polygon,
 // so each pixel gets one fragment), whose vertices carry plane index kSliceCoverPlane (far below
