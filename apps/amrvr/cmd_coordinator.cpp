@@ -10,7 +10,6 @@
 #include "cluster/local_nodes.hpp"
 #include "cluster/remote_server.hpp"
 #include "core/error.hpp"
-#include "io/image.hpp"
 
 #include <cstdio>
 #include <stdexcept>
@@ -81,20 +80,14 @@ void apply_node_curve(const CurveCli& o, cluster::TransportOptions& t) {
 void render_and_write(cluster::Session& session, const FrameOptions& frame,
                       const cluster::SessionOptions& options) {
   const OutputOptions out = output_options(frame);
-  if (out.out.empty() && out.raw.empty())
-    throw DataError("give --out IMG.png and/or --raw IMG.npy");
+  require_image_output(out);
   render::Scene scene = scene_from_command_line(frame);
   if (scene.renderer.name != "vulkan")
     throw DataError("--renderer " + scene.renderer.name + ": render nodes draw with the Vulkan slicer (--renderer vulkan)");
   session.set_options(options);
   cluster::FrameReport rep;
   const render::Image image = session.render(scene, &rep);
-  if (!out.raw.empty())
-    io::write_npy(out.raw, render::to_float32(image),
-                  {static_cast<std::size_t>(image.height), static_cast<std::size_t>(image.width), 4});
-  if (!out.out.empty())
-    io::write_png(out.out, image.width, image.height,
-                  render::to_display_rgba8(image, !rep.has_tf, scene.frame.background));
+  write_image_outputs(out, image, rep.has_tf, scene.frame.background);
   if (out.quiet) return;
   std::printf("%s: %dx%d on %d nodes (%d with work), %s, %s compositing; imbalance %.2f, "
               "%d grid loads for %d grids\n",

@@ -7,7 +7,6 @@
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
-#include "io/image.hpp"
 #include "render/cpu_renderer.hpp"
 #include "render/frame.hpp"
 #include "render/budget.hpp"
@@ -53,18 +52,12 @@ std::string mib(std::uint64_t bytes) {
 void write_outputs(const OutputOptions& out, const render::Scene& scene, const amr::Hierarchy& h,
                    const render::ResolvedFrame& rf, render::Image& image) {
   if (scene.grid_overlay) (void)render::draw_grid_overlay(image, h, rf);
-  // Both renderers' images have one meaning: the same files from either.
-  if (!out.raw.empty())
-    io::write_npy(out.raw, render::to_float32(image),
-                  {static_cast<std::size_t>(image.height), static_cast<std::size_t>(image.width), 4});
-  if (!out.out.empty())
-    io::write_png(out.out, image.width, image.height,
-                  render::to_display_rgba8(image, !rf.desc.tf.has_value(), rf.desc.background));
+  write_image_outputs(out, image, rf.desc.tf.has_value(), rf.desc.background);
 }
 
 void run_render(const FrameOptions& fo) {
   const OutputOptions out = output_options(fo);
-  if (out.out.empty() && out.raw.empty()) throw DataError("render: give --out IMG.png and/or --raw IMG.npy");
+  require_image_output(out);
   const auto t_start = Clock::now();
   render::Scene scene = scene_from_command_line(fo);
   // A renderer chosen on the command line must be there; a default one falls back to the CPU.

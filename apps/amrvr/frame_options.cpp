@@ -7,6 +7,7 @@
 #include "option_parsing.hpp"
 
 #include "core/error.hpp"
+#include "io/image.hpp"
 #include "render/cpu_renderer.hpp"
 
 #include <cmath>
@@ -340,6 +341,18 @@ render::Scene scene_from_command_line(const FrameOptions& o) {
 }
 
 OutputOptions output_options(const FrameOptions& o) { return o.output; }
+
+void require_image_output(const OutputOptions& out) {
+  if (out.out.empty() && out.raw.empty()) throw DataError("give --out IMG.png and/or --raw IMG.npy");
+}
+
+void write_image_outputs(const OutputOptions& out, const render::Image& image, bool has_tf,
+                         const render::Vec3& background) {
+  if (!out.raw.empty())
+    io::write_npy(out.raw, render::to_float32(image),
+                  {static_cast<std::size_t>(image.height), static_cast<std::size_t>(image.width), 4});
+  if (!out.out.empty()) io::write_png(out.out, image.width, image.height, render::to_display_rgba8(image, !has_tf, background));
+}
 
 void add_grid_overlay_option(CLI::App& cmd, FrameOptions& o) {
   o.o_grid_overlay = cmd.add_flag("--grid-overlay", o.grid_overlay,

@@ -35,6 +35,13 @@ struct OutputOptions {
   std::string accuracy_front = "build/bench-accuracy/accuracy.csv";
 };
 [[nodiscard]] OutputOptions output_options(const FrameOptions& o);
+// A command that writes one image needs --out and/or --raw: DataError naming both otherwise.
+void require_image_output(const OutputOptions& out);
+// Writes --raw (the image as float32 H×W×4 .npy) and --out (PNG for display: over `background`
+// where the frame had a transfer function, the raw field as grey where `has_tf` is false), the
+// same files from every command and renderer.
+void write_image_outputs(const OutputOptions& out, const render::Image& image, bool has_tf,
+                         const render::Vec3& background);
 
 // Opt-in: --grid-overlay, the scene effect "grid_overlay", for a command that applies it to its
 // images (render); scene_from_command_line then honours it like any other frame option.
