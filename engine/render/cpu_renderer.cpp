@@ -117,7 +117,7 @@ public:
       : h_(h), walker_(h, tree), rf_(rf), opt_(opt),
         camera_(*rf.desc.camera, rf.desc.width, rf.desc.height),
         planes_(slice_planes(h, camera_, rf.desc.samples_per_cell)),
-        tf_(rf.desc.tf ? &*rf.desc.tf : nullptr) {
+        tf_(rf.desc.tf && !rf.desc.tf->empty() ? &*rf.desc.tf : nullptr) {
     load(stats);
   }
 
@@ -166,10 +166,7 @@ private:
       pd.level = patch.grid.level;
       pd.box = patch.box;
       pd.grid_box = h_.grid(patch.grid).box;
-      const auto& ranges = h_.grid(patch.grid).ranges;
-      const auto comp = static_cast<std::size_t>(rf_.component);
-      if (tf_ != nullptr && comp < ranges.size())
-        pd.visible = tf_->max_opacity_in(ranges[comp].min, ranges[comp].max) > 0.0;
+      pd.visible = !invisible_under_tf(rf_, h_.grid(patch.grid));
       if (!pd.visible) {
         ++stats.patches_skipped;
         continue;

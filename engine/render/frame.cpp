@@ -96,11 +96,19 @@ ResolvedFrame resolve(const FrameDescription& frame, const amr::Hierarchy& h) {
     throw DataError("reference length must be positive, got " + std::to_string(d.reference_length));
   if (!d.camera) d.camera = Camera::default_view(h.prob_lo, h.prob_hi, d.width, d.height);
   d.camera->validate();
+  if (d.tf && d.tf->empty()) d.tf.reset(); // a default-constructed TF holds no table to look up
   if (d.mode == RenderMode::Dvr && !d.tf) {
     const auto range = field_range(h, r.component, r.max_level);
     d.tf = TransferFunction::preset("viridis", range.min, range.max);
   }
   return r;
+}
+
+double max_grid_opacity(const ResolvedFrame& rf, const amr::Grid& grid) {
+  if (!rf.desc.tf || rf.desc.tf->empty()) return 1.0;
+  const auto comp = static_cast<std::size_t>(rf.component);
+  if (comp >= grid.ranges.size()) return rf.desc.tf->max_opacity_in(-HUGE_VAL, HUGE_VAL);
+  return rf.desc.tf->max_opacity_in(grid.ranges[comp].min, grid.ranges[comp].max);
 }
 
 SlicePlanes slice_planes(const amr::Hierarchy& h, const CameraFrame& camera,

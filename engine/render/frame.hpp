@@ -78,6 +78,16 @@ struct ResolvedFrame {
 };
 [[nodiscard]] ResolvedFrame resolve(const FrameDescription& frame, const amr::Hierarchy& h);
 
+// The one rule for skipping a grid under the transfer function, used by both renderers and the
+// float16 stagnation predictor: the largest opacity the frame's TF gives any value in the grid's
+// recorded range of the frame's component (the whole table where the grid records no range).
+// A grid at 0 adds nothing to the image. 1 where the frame has no TF: raw values are always
+// drawn. An empty (default-constructed) TF counts as none, as resolve() makes it.
+[[nodiscard]] double max_grid_opacity(const ResolvedFrame& rf, const amr::Grid& grid);
+[[nodiscard]] inline bool invisible_under_tf(const ResolvedFrame& rf, const amr::Grid& grid) {
+  return !(max_grid_opacity(rf, grid) > 0.0);
+}
+
 struct SlicePlanes {
   Vec3 reference_point{};
   Vec3 normal{};                 // unit, the camera's forward direction

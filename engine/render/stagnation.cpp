@@ -17,12 +17,9 @@ std::vector<SliceRun> slice_runs_along(const amr::Hierarchy& h, const spatial::K
   if (!(g > 0.0)) return runs;
   std::vector<PatchSegment> segs;
   walker.patches_along(ray, segs);
-  const auto comp = static_cast<std::size_t>(rf.component);
   for (auto it = segs.rbegin(); it != segs.rend(); ++it) {
     const auto& patch = tree.patches()[static_cast<std::size_t>(it->patch)];
-    const auto& ranges = h.grid(patch.grid).ranges;
-    const double alpha = comp < ranges.size() ? rf.desc.tf->max_opacity_in(ranges[comp].min, ranges[comp].max)
-                                              : rf.desc.tf->max_opacity_in(-HUGE_VAL, HUGE_VAL);
+    const double alpha = max_grid_opacity(rf, h.grid(patch.grid));
     if (!(alpha > 0.0)) continue;
     const double step = planes.spacing[static_cast<std::size_t>(patch.grid.level)] / g; // along the ray
     const auto n = static_cast<std::int64_t>(std::floor((it->t1 - it->t0) / step + 0.5));

@@ -696,8 +696,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
                       std::to_string(patches.size()) + " patches)");
     const spatial::Patch& patch = patches[static_cast<std::size_t>(pi)];
     const amr::Grid& grid = m.h.grid(patch.grid);
-    const auto comp = static_cast<std::size_t>(frame.component);
-    if (has_tf && comp < grid.ranges.size() && !(tf->max_opacity_in(grid.ranges[comp].min, grid.ranges[comp].max) > 0.0)) {
+    if (render::invisible_under_tf(frame, grid)) {
       ++stats.patches_skipped;
       continue;
     }

@@ -3,6 +3,7 @@
 #include "render/transfer_function.hpp"
 
 #include "core/error.hpp"
+#include "render/frame.hpp"
 
 #include <doctest/doctest.h>
 
@@ -154,4 +155,30 @@ TEST_CASE("Transfer function: segment opacity is stable from tiny exponents to n
   CHECK(render::segment_opacity(1.0, 0.1, 1.0) == 1.0);
   CHECK(render::segment_opacity(0.5, 0.0, 1.0) == 0.0);
   CHECK(render::segment_opacity(0.0, 5.0, 1.0) == 0.0);
+}
+
+TEST_CASE("Transfer function: one rule says which grids are invisible, also without a range or a TF") {
+  // Opacity 0 below u = 0.5 of [0, 10], rising to 1 at u = 1.
+  const TransferFunction tf({{0.0, {1, 1, 1, 0}}, {0.5, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 1}}}, 0.0, 10.0,
+                            TfScale::Linear);
+  render::ResolvedFrame rf;
+  rf.desc.tf = tf;
+  amr::Grid low, high, unknown;
+  low.ranges = {{0.0, 3.0}};
+  high.ranges = {{2.0, 9.0}};
+  CHECK(render::invisible_under_tf(rf, low));
+  CHECK_FALSE(render::invisible_under_tf(rf, high));
+  CHECK(render::max_grid_opacity(rf, high) == doctest::Approx(tf.max_opacity_in(2.0, 9.0)));
+  // No recorded range: the whole table decides (this TF reaches 1 somewhere).
+  CHECK(render::max_grid_opacity(rf, unknown) == tf.max_opacity_in(0.0, 10.0));
+  CHECK(render::max_grid_opacity(rf, unknown) > 0.99);
+  const TransferFunction zero({{0.0, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0}}}, 0.0, 10.0, TfScale::Linear);
+  rf.desc.tf = zero;
+  CHECK(render::invisible_under_tf(rf, unknown));
+  // No TF, or an empty one (which resolve() drops): raw values, nothing is skipped.
+  rf.desc.tf.reset();
+  CHECK_FALSE(render::invisible_under_tf(rf, low));
+  rf.desc.tf = TransferFunction();
+  CHECK_FALSE(render::invisible_under_tf(rf, low));
+  CHECK(render::max_grid_opacity(rf, low) == 1.0);
 }
