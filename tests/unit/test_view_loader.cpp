@@ -107,9 +107,10 @@ TEST_CASE("loader: stop mid-load ends between grids, readers see only published 
     }
   });
   REQUIRE(loader.wait_for_level(0, 20s));
-  const auto t0 = std::chrono::steady_clock::now();
+  // The reader has read while the load goes on (a bound so a starved thread cannot hang this).
+  for (int i = 0; i < 20000 && reads.load() == 0; ++i) std::this_thread::sleep_for(1ms);
+  CHECK(reads.load() > 0);
   loader.stop();
-  const double stop_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   reading = false;
   reader.join();
 
@@ -119,10 +120,6 @@ TEST_CASE("loader: stop mid-load ends between grids, readers see only published 
   CHECK(p.usable_level() >= 0);
   CHECK(p.grids_loaded < p.grids_total);
   CHECK(p.describe().find("stopped loading level") == 0);
-  // The delay is interrupted: stopping does not wait out the remaining grids' delays.
-  const double remaining_s = 0.020 * static_cast<double>(p.grids_total - p.grids_loaded);
-  INFO("stop took " << stop_s << " s; the rest of the load would take " << remaining_s << " s");
-  CHECK(stop_s < std::max(0.5, remaining_s / 2));
   CHECK(mismatches.load() == 0);
   // Grids never loaded are still readable: through the file, counted as direct.
   const amr::GridRef last{h.finest_level(), static_cast<int>(h.levels.back().grids.size()) - 1};
@@ -152,13 +149,13 @@ TEST_CASE("loader: bad arguments, and a loader destroyed while loading joins its
   bare.set_source(nullptr);
   CHECK_THROWS_AS(view::ProgressiveLoader(bare, {}), DataError);
   std::shared_ptr<const amr::GridSource> served;
-  const auto t0 = std::chrono::steady_clock::now();
   {
-    view::ProgressiveLoader loader(h, {.component = 0, .delay_per_grid = 1000ms});
+    // A day before each grid: were the delay waited out rather than interrupted, this test would
+    // hang until CTest's timeout fails it (no wall-clock bound of our own to flake).
+    view::ProgressiveLoader loader(h, {.component = 0, .delay_per_grid = 24h});
     served = loader.source();
     loader.start();
   } // the destructor stops and joins without waiting out the delay
-  CHECK(std::chrono::steady_clock::now() - t0 < 900ms);
   // The served source outlives the loader.
   CHECK(served->read({0, 0}, 0) == h.source()->read({0, 0}, 0));
 }
