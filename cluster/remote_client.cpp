@@ -171,7 +171,9 @@ std::optional<RemoteFrame> RemoteClient::poll(std::chrono::milliseconds timeout)
     }
 
     auto now = Clock::now();
-    if (!in_flight_ && !heartbeat_outstanding_ && now >= next_heartbeat_) {
+    // Also while a request is in flight: the server's socket thread answers heartbeats during a
+    // long frame, so only a silent server, not a slow frame, runs out the timeout.
+    if (!heartbeat_outstanding_ && now >= next_heartbeat_) {
       send(remote::Heartbeat{});
       heartbeat_outstanding_ = true;
       next_heartbeat_ = now + options_.heartbeat;
@@ -182,9 +184,8 @@ std::optional<RemoteFrame> RemoteClient::poll(std::chrono::milliseconds timeout)
            std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(now - waiting_since_).count()) +
            " ms (is `amrvr coordinator --serve` running there?)");
     if (now >= deadline) return std::nullopt;
-    auto wake = deadline;
-    if (!waiting) wake = std::min(wake, next_heartbeat_);
-    else wake = std::min(wake, waiting_since_ + options_.timeout);
+    auto wake = std::min(deadline, waiting ? waiting_since_ + options_.timeout : deadline);
+    if (!heartbeat_outstanding_) wake = std::min(wake, next_heartbeat_);
     const auto ms = std::chrono::ceil<std::chrono::milliseconds>(wake - now);
     zmq_pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
     try {

@@ -6,9 +6,10 @@
 // Only the latest camera matters. At most one request is in flight; request() while one is in
 // flight only replaces the pending request (the one sent when the in-flight one is answered), so
 // on a slow link intermediate cameras are dropped on this side, never queued. poll() keeps only
-// the newest frame and decodes only that one. When nothing is in flight the client sends a
-// HEARTBEAT every heartbeat interval; when the server has answered nothing for `timeout` while a
-// request or heartbeat was outstanding, poll() throws RemoteError ("no answer from the server at
+// the newest frame and decodes only that one. The client sends a HEARTBEAT every heartbeat
+// interval, also while a request is in flight (the server answers them while it renders); when
+// the server has answered nothing for `timeout` while a request or heartbeat was outstanding,
+// poll() throws RemoteError ("no answer from the server at
 // ...") and starts afresh on a new socket (the next request() tries again).
 //
 //   cluster::RemoteClient client("tcp://127.0.0.1:5556");

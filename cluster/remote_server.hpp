@@ -3,9 +3,16 @@
 // "remote frames for a thin client"): a ZeroMQ ROUTER socket; each viewer is a DEALER
 // (remote_client.hpp) speaking remote_protocol.hpp.
 //
-// Only the latest camera matters. poll() first drains everything queued on the socket and keeps,
-// per viewer, only its newest REQUEST (the older ones are counted as superseded and never
-// rendered), then renders one frame: the newest request of the viewer that has waited longest.
+// Two threads. The socket thread (started by the constructor) alone uses the ROUTER socket: it
+// receives requests, answers HEARTBEATs and bad messages at once and forgets silent viewers, so a
+// frame that takes longer than a viewer's timeout does not drop the viewer. Rendering stays on
+// the thread that calls poll(); finished frames go back to the socket thread over an inproc PAIR
+// (ZeroMQ sockets are not thread-safe), requests come the other way through a mutex and a
+// condition variable.
+//
+// Only the latest camera matters. Per viewer the socket thread keeps only its newest REQUEST (the
+// older ones are counted as superseded and never rendered); poll() renders one frame: the newest
+// request of the viewer that has waited longest.
 // A slow link therefore drops intermediate cameras instead of queueing them; on the way back, a
 // small send high-water mark and non-blocking sends drop a frame a viewer is not reading rather
 // than queue it, so a viewer that stops reading or vanishes never blocks the server (ROUTER drops
@@ -15,10 +22,9 @@
 // cluster::Session::render on the nodes) and in tests on the CPU renderer (image_renderer).
 //
 // Security is the node socket's (transport.hpp): plain TCP only on loopback (the command checks
-// with is_loopback), otherwise CURVE with the coordinator's key pair. The client allow-list is the
-// ZAP handler the cluster::Coordinator starts for its CURVE socket: ZAP serves every socket of the
-// ZeroMQ context, so create the RemoteServer in the Coordinator's context. (Without a Coordinator
-// in the context, CURVE still encrypts and admits any client that knows the server key.)
+// with is_loopback), otherwise CURVE with the coordinator's key pair. The viewers' allow-list is
+// options.curve's, checked by the context's ZapHandler in the socket's own domain (kZapViewers),
+// so a node's key is refused here and a viewer's key on the node socket.
 #include "cluster/remote_protocol.hpp"
 #include "cluster/transport.hpp"
 #include "render/frame.hpp"
@@ -26,12 +32,17 @@
 
 #include <zmq.hpp>
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 
 namespace amrvr::cluster {
 
@@ -53,7 +64,7 @@ using RemoteRenderFn = std::function<RenderedImage(const render::Scene&)>;
 [[nodiscard]] RemoteRenderFn image_renderer(std::function<render::Image(const render::Scene&)> f);
 
 struct RemoteServerOptions {
-  std::optional<CurveSettings> curve; // server key pair; see the header comment for the allow-list
+  std::optional<CurveSettings> curve; // server key pair and the viewers' allow-list
   remote::Limits limits;
   // Non-empty: every request renders this data set, whatever its scene says, so a viewer cannot
   // make the coordinator open other paths. Requests naming a transfer-function *file* are refused
@@ -63,7 +74,7 @@ struct RemoteServerOptions {
   int png_compression_level = 3;  // zlib level of lossless frames (speed over size)
   int send_hwm = 2;               // frames queued per viewer before newer ones are dropped
   std::chrono::milliseconds client_expiry{60000}; // viewers silent this long are forgotten
-  std::function<void(std::string_view)> log;      // stderr when empty
+  std::function<void(std::string_view)> log;      // stderr when empty; called from both threads
 };
 
 struct RemoteServerStats {
@@ -75,22 +86,22 @@ struct RemoteServerStats {
 
 class RemoteServer {
 public:
-  // Binds `endpoint` (loopback with a free port by default) and reads back the bound endpoint.
+  // Binds `endpoint` (loopback with a free port by default), reads back the bound endpoint and
+  // starts the socket thread.
   RemoteServer(zmq::context_t& ctx, const std::string& endpoint, RemoteRenderFn render,
                RemoteServerOptions options = {});
-  ~RemoteServer();
+  ~RemoteServer(); // stops and joins the socket thread
   RemoteServer(const RemoteServer&) = delete;
   RemoteServer& operator=(const RemoteServer&) = delete;
   [[nodiscard]] const std::string& endpoint() const { return endpoint_; }
 
-  // Waits at most `timeout` for viewer traffic, drains the socket (answering HEARTBEATs and bad
-  // messages at once), then renders and sends at most one frame. Returns true if it rendered (or
-  // answered a request with ERROR). Call it in a loop; between calls the coordinator tends its
-  // nodes.
+  // Waits at most `timeout` for a request, then renders and sends at most one frame on the
+  // calling thread. Returns true if it rendered (or answered a request with ERROR). Call it in a
+  // loop from one thread; between calls the coordinator tends its nodes.
   bool poll(std::chrono::milliseconds timeout);
 
-  [[nodiscard]] const RemoteServerStats& stats() const { return stats_; }
-  [[nodiscard]] std::size_t clients() const { return clients_.size(); }
+  [[nodiscard]] RemoteServerStats stats() const;
+  [[nodiscard]] std::size_t clients() const;
 
 private:
   struct Client {
@@ -99,18 +110,28 @@ private:
     Clock::time_point last_seen;
     std::uint32_t superseded = 0; // since the last FRAME to this client
   };
-  void drain();
+  // The socket thread.
+  void tend();
   void handle(std::vector<std::string> parts);
-  void send(const std::string& client, const remote::Message& m);
-  bool render_one();
+  void reply(const std::string& client, const remote::Message& m); // on the ROUTER
+  // The caller's thread.
+  bool render_one(std::unique_lock<std::mutex>& lock);
+  void post(const std::string& client, const remote::Message& m); // via the PAIR
   void log(const std::string& line) const;
 
   RemoteRenderFn render_;
   RemoteServerOptions options_;
-  zmq::socket_t socket_;
+  std::shared_ptr<ZapHandler> zap_; // before the sockets: outlives them
+  zmq::socket_t socket_;            // the ROUTER: socket thread only
+  zmq::socket_t outbox_;            // PAIR, caller's end: frames to send
+  zmq::socket_t outbox_in_;         // PAIR, socket thread's end
   std::string endpoint_;
+  mutable std::mutex mutex_; // guards clients_ and stats_
+  std::condition_variable requested_;
   std::map<std::string, Client> clients_; // by ROUTER routing id
   RemoteServerStats stats_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
 };
 
 // The scene a REQUEST asks for: its JSON parsed (DataError naming "viewer request N"), the size

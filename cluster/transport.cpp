@@ -58,6 +58,18 @@ void check_key(const std::string& key, const char* what) {
                              std::to_string(key.size()) + " characters");
 }
 
+std::vector<std::string> binary_keys(const std::vector<std::string>& keys) {
+  std::vector<std::string> bins;
+  for (const auto& k : keys) {
+    check_key(k, "allowed client key");
+    std::array<std::uint8_t, 32> bin{};
+    if (zmq_z85_decode(bin.data(), k.c_str()) == nullptr)
+      throw std::runtime_error("CURVE allowed client key: not valid Z85: " + k);
+    bins.emplace_back(reinterpret_cast<const char*>(bin.data()), bin.size());
+  }
+  return bins;
+}
+
 } // namespace
 
 void set_curve_client(zmq::socket_t& s, const CurveSettings& own, const std::string& server_key, const char* who,
@@ -111,79 +123,95 @@ bool is_loopback(const std::string& endpoint) {
   return (ntohl(a4.s_addr) >> 24U) == 127U;
 }
 
-// ZAP (ZeroMQ RFC 27): libzmq asks inproc://zeromq.zap.01 about every CURVE handshake; the reply
-// "200" admits the client, "400" refuses it before any message of it reaches the ROUTER.
-// `empty_admits_all`: the coordinator's rule (no allow-list: any client holding the server key);
-// a peer socket admits nobody until allow() names the keys.
-class ZapHandler {
-public:
-  ZapHandler(zmq::context_t& ctx, const std::vector<std::string>& allowed,
-             std::function<void(const std::string&)> log, bool empty_admits_all = true)
-      : socket_(ctx, zmq::socket_type::rep), log_(std::move(log)),
-        empty_admits_all_(empty_admits_all) {
-    allow(allowed);
-    socket_.set(zmq::sockopt::linger, 0);
-    socket_.bind("inproc://zeromq.zap.01");
-    thread_ = std::thread([this] { run(); });
-  }
-  ~ZapHandler() {
-    stop_ = true;
-    thread_.join();
-  }
-  ZapHandler(const ZapHandler&) = delete;
-  ZapHandler& operator=(const ZapHandler&) = delete;
+// ---- ZapHandler ----------------------------------------------------------------------------
 
-  void allow(const std::vector<std::string>& keys) {
-    std::vector<std::string> bins;
-    for (const auto& k : keys) {
-      check_key(k, "allowed client key");
-      std::array<std::uint8_t, 32> bin{};
-      if (zmq_z85_decode(bin.data(), k.c_str()) == nullptr)
-        throw std::runtime_error("CURVE allowed client key: not valid Z85: " + k);
-      bins.emplace_back(reinterpret_cast<const char*>(bin.data()), bin.size());
+std::shared_ptr<ZapHandler> ZapHandler::of(zmq::context_t& ctx) {
+  // libzmq allows one bind of the ZAP endpoint per context: every socket of a context shares it.
+  static std::mutex mutex;
+  static std::map<void*, std::weak_ptr<ZapHandler>> handlers;
+  const std::lock_guard lock(mutex);
+  std::erase_if(handlers, [](const auto& kv) { return kv.second.expired(); });
+  auto& slot = handlers[ctx.handle()];
+  if (auto h = slot.lock()) return h;
+  std::shared_ptr<ZapHandler> h(new ZapHandler(ctx));
+  slot = h;
+  return h;
+}
+
+ZapHandler::ZapHandler(zmq::context_t& ctx) : socket_(ctx, zmq::socket_type::rep) {
+  socket_.set(zmq::sockopt::linger, 0);
+  socket_.bind("inproc://zeromq.zap.01");
+  thread_ = std::thread([this] { run(); });
+}
+
+ZapHandler::~ZapHandler() {
+  stop_ = true;
+  thread_.join();
+}
+
+void ZapHandler::serve(const std::string& domain, const CurveSettings& settings, LogFn log) {
+  Domain d{{}, settings.allow_any_key, std::move(log)};
+  for (auto& b : binary_keys(settings.allowed_clients))
+    if (std::find(d.keys.begin(), d.keys.end(), b) == d.keys.end()) d.keys.push_back(std::move(b));
+  const std::lock_guard lock(mutex_);
+  if (!domains_.emplace(domain, std::move(d)).second)
+    throw std::runtime_error("CURVE: ZAP domain " + domain + " is already served in this ZeroMQ context");
+}
+
+void ZapHandler::allow(const std::string& domain, const std::vector<std::string>& keys) {
+  auto bins = binary_keys(keys);
+  const std::lock_guard lock(mutex_);
+  const auto it = domains_.find(domain);
+  AMRVR_ASSERT_MSG(it != domains_.end(), "ZapHandler::allow before serve");
+  for (auto& b : bins)
+    if (std::find(it->second.keys.begin(), it->second.keys.end(), b) == it->second.keys.end())
+      it->second.keys.push_back(std::move(b));
+}
+
+void ZapHandler::forget(const std::string& domain) {
+  const std::lock_guard lock(mutex_);
+  domains_.erase(domain);
+}
+
+bool ZapHandler::admits(const std::string& domain, const std::string& key, LogFn& log) {
+  const std::lock_guard lock(mutex_);
+  const auto it = domains_.find(domain);
+  if (it == domains_.end()) return false;
+  log = it->second.log;
+  if (it->second.any_key) return true;
+  const auto& keys = it->second.keys;
+  return std::find(keys.begin(), keys.end(), key) != keys.end();
+}
+
+void ZapHandler::run() {
+  std::vector<std::string> req;
+  while (!stop_) {
+    zmq_pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
+    try {
+      if (zmq::poll(items, 1, std::chrono::milliseconds{50}) <= 0) continue;
+    } catch (const zmq::error_t&) {
+      continue;
     }
-    const std::lock_guard lock(mutex_);
-    for (auto& b : bins)
-      if (std::find(allowed_.begin(), allowed_.end(), b) == allowed_.end())
-        allowed_.push_back(std::move(b));
-  }
-
-private:
-  bool admits(const std::string& key) {
-    const std::lock_guard lock(mutex_);
-    if (allowed_.empty()) return empty_admits_all_;
-    return std::find(allowed_.begin(), allowed_.end(), key) != allowed_.end();
-  }
-
-  void run() {
-    std::vector<std::string> req;
-    while (!stop_) {
-      zmq_pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
-      try {
-        if (zmq::poll(items, 1, std::chrono::milliseconds{50}) <= 0) continue;
-      } catch (const zmq::error_t&) {
-        continue;
-      }
-      if (!recv_parts(socket_, req)) continue;
-      // version, request id, domain, address, identity, mechanism, credentials...
-      const bool well_formed = req.size() >= 6 && req[0] == "1.0";
-      bool ok = false;
-      if (well_formed && req[5] == "CURVE" && req.size() >= 7) ok = admits(req[6]);
-      if (!ok && well_formed) log_("CURVE client from " + req[3] + " refused: key not allowed");
-      const Frames reply{"1.0", req.size() > 1 ? req[1] : std::string(), ok ? "200" : "400",
-                         ok ? "OK" : "client key not allowed", "", ""};
-      send_parts(socket_, nullptr, reply);
+    if (!recv_parts(socket_, req)) continue;
+    // version, request id, domain, address, identity, mechanism, credentials...
+    const bool well_formed = req.size() >= 6 && req[0] == "1.0";
+    bool ok = false;
+    LogFn log;
+    if (well_formed && req[5] == "CURVE" && req.size() >= 7) ok = admits(req[2], req[6], log);
+    if (!ok && well_formed) {
+      const std::string line = "CURVE client from " + req[3] + " refused on " +
+                               (req[2].empty() ? std::string("a socket without a ZAP domain") : req[2]) +
+                               ": key not allowed there";
+      if (log)
+        log(line);
+      else
+        std::cerr << "amrvr: " << line << '\n';
     }
+    const Frames reply{"1.0", req.size() > 1 ? req[1] : std::string(), ok ? "200" : "400",
+                       ok ? "OK" : "client key not allowed", "", ""};
+    send_parts(socket_, nullptr, reply);
   }
-
-  zmq::socket_t socket_;
-  std::function<void(const std::string&)> log_;
-  bool empty_admits_all_ = true;
-  std::mutex mutex_;
-  std::vector<std::string> allowed_; // 32-byte binary keys
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
+}
 
 std::string printable(const NodeId& id) {
   static constexpr char kHex[] = "0123456789abcdef";
@@ -204,8 +232,8 @@ Coordinator::Coordinator(zmq::context_t& ctx, const std::string& endpoint, Trans
     const CurveSettings& c = *options_.curve;
     check_key(c.public_key, "server public key");
     check_key(c.secret_key, "server secret key");
-    zap_ = std::make_unique<ZapHandler>(ctx, c.allowed_clients,
-                                        [this](const std::string& line) { log(line); });
+    zap_ = ZapHandler::of(ctx);
+    zap_->serve(kZapNodes, c, [this](const std::string& line) { log(line); });
   }
   socket_ = zmq::socket_t(ctx, zmq::socket_type::router);
   configure(socket_, options_);
@@ -213,7 +241,7 @@ Coordinator::Coordinator(zmq::context_t& ctx, const std::string& endpoint, Trans
     socket_.set(zmq::sockopt::curve_server, true);
     socket_.set(zmq::sockopt::curve_publickey, options_.curve->public_key);
     socket_.set(zmq::sockopt::curve_secretkey, options_.curve->secret_key);
-    socket_.set(zmq::sockopt::zap_domain, "amrvr");
+    socket_.set(zmq::sockopt::zap_domain, kZapNodes);
   }
   try {
     socket_.bind(endpoint);
@@ -226,6 +254,7 @@ Coordinator::Coordinator(zmq::context_t& ctx, const std::string& endpoint, Trans
 
 Coordinator::~Coordinator() {
   socket_.close(); // before the ZAP handler goes
+  if (zap_) zap_->forget(kZapNodes);
 }
 
 void Coordinator::log(const std::string& line) const {
@@ -373,8 +402,9 @@ PeerLink::PeerLink(zmq::context_t& ctx, const std::string& bind_endpoint, Transp
   if (options_.curve) {
     check_key(options_.curve->public_key, "node public key");
     check_key(options_.curve->secret_key, "node secret key");
-    zap_ = std::make_unique<ZapHandler>(
-        ctx, std::vector<std::string>{}, [this](const std::string& line) { log(line); }, false);
+    // Nobody at first: allow() names the nodes of each plan.
+    zap_ = ZapHandler::of(ctx);
+    zap_->serve(kZapPeers, CurveSettings{}, [this](const std::string& line) { log(line); });
   }
   pull_ = zmq::socket_t(ctx, zmq::socket_type::pull);
   configure(pull_, options_);
@@ -382,7 +412,7 @@ PeerLink::PeerLink(zmq::context_t& ctx, const std::string& bind_endpoint, Transp
     pull_.set(zmq::sockopt::curve_server, true);
     pull_.set(zmq::sockopt::curve_publickey, options_.curve->public_key);
     pull_.set(zmq::sockopt::curve_secretkey, options_.curve->secret_key);
-    pull_.set(zmq::sockopt::zap_domain, "amrvr-peer");
+    pull_.set(zmq::sockopt::zap_domain, kZapPeers);
   }
   try {
     pull_.bind(bind_endpoint);
@@ -401,6 +431,7 @@ PeerLink::PeerLink(zmq::context_t& ctx, const std::string& bind_endpoint, Transp
 PeerLink::~PeerLink() {
   push_.clear();
   pull_.close(); // before the ZAP handler goes
+  if (zap_) zap_->forget(kZapPeers);
 }
 
 void PeerLink::log(const std::string& line) const {
@@ -415,7 +446,7 @@ std::string PeerLink::public_key() const {
 }
 
 void PeerLink::allow(const std::vector<std::string>& keys) {
-  if (zap_) zap_->allow(keys);
+  if (zap_) zap_->allow(kZapPeers, keys);
 }
 
 bool PeerLink::send(const PeerAddress& to, const Message& m) {

@@ -8,14 +8,17 @@
 
 #include <zmq.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <vector>
 
 namespace amrvr::cluster {
@@ -38,9 +41,58 @@ struct CurveSettings {
   std::string public_key; // this side's key pair
   std::string secret_key;
   std::string server_public_key; // node side: the coordinator's public key
-  // Coordinator side: the client public keys let in (a ZAP handler checks every handshake);
-  // empty admits every client that completes the CURVE handshake with the server key.
+  // Server side: the client public keys this socket lets in. The ZAP handler checks every
+  // handshake against the list of the socket's own ZAP domain (kZapNodes, kZapViewers), so a key
+  // let in on one socket is refused on another. Fails closed: an empty list admits nobody unless
+  // allow_any_key, which the commands set only on an explicit --allow-any-key.
   std::vector<std::string> allowed_clients;
+  bool allow_any_key = false;
+};
+
+// The ZAP domain of each kind of CURVE server socket, one list each.
+inline constexpr const char* kZapNodes = "amrvr-nodes";     // the coordinator's node socket
+inline constexpr const char* kZapViewers = "amrvr-viewers"; // the coordinator's --serve socket
+inline constexpr const char* kZapPeers = "amrvr-peers";     // a node's peer socket
+
+// ZAP (ZeroMQ RFC 27): libzmq asks inproc://zeromq.zap.01 of the socket's context about every
+// CURVE handshake, so there is one handler per context, shared by every CURVE server socket in
+// it; each socket registers its own domain and list. The reply admits a CURVE client only if its
+// key is on the list of the domain its socket names: a domain nobody registered, another
+// mechanism or an empty list (without allow_any_key) is refused before any message of the client
+// reaches the socket. Thread-safe; answers on its own thread.
+class ZapHandler {
+public:
+  using LogFn = std::function<void(const std::string&)>;
+  // The handler of `ctx`, started on first use; it stops when the last holder lets go. Holders
+  // close their sockets first.
+  [[nodiscard]] static std::shared_ptr<ZapHandler> of(zmq::context_t& ctx);
+  ~ZapHandler();
+  ZapHandler(const ZapHandler&) = delete;
+  ZapHandler& operator=(const ZapHandler&) = delete;
+
+  // Starts answering for `domain` with these keys (checked to be Z85); refusals go to `log`.
+  // Throws if the domain is already served in this context (one socket per domain).
+  void serve(const std::string& domain, const CurveSettings& settings, LogFn log);
+  // Adds keys to a served domain's list (keys accumulate).
+  void allow(const std::string& domain, const std::vector<std::string>& keys);
+  // Stops answering for `domain`: its clients are refused from now on.
+  void forget(const std::string& domain);
+
+private:
+  struct Domain {
+    std::vector<std::string> keys; // 32-byte binary keys
+    bool any_key = false;
+    LogFn log;
+  };
+  explicit ZapHandler(zmq::context_t& ctx);
+  void run();
+  [[nodiscard]] bool admits(const std::string& domain, const std::string& key, LogFn& log);
+
+  zmq::socket_t socket_;
+  std::mutex mutex_;
+  std::map<std::string, Domain> domains_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
 };
 
 // The client side of a CURVE connection: `own` key pair and the server's public key, each
@@ -87,8 +139,6 @@ struct CoordinatorEvent {
 // (non-CURVE) sockets anywhere else are refused by the commands.
 [[nodiscard]] bool is_loopback(const std::string& endpoint);
 
-class ZapHandler; // transport.cpp: the CURVE allow-list, answering ZAP requests on its own thread
-
 class Coordinator {
 public:
   // Binds `endpoint` (loopback with a free port by default) and reads back the bound endpoint.
@@ -116,7 +166,7 @@ private:
   void log(const std::string& line) const;
 
   TransportOptions options_;
-  std::unique_ptr<ZapHandler> zap_; // before socket_: outlives it
+  std::shared_ptr<ZapHandler> zap_; // before socket_: outlives it
   zmq::socket_t socket_;
   std::string endpoint_;
   std::vector<NodeInfo> nodes_;
@@ -127,9 +177,9 @@ private:
 // endpoint goes to the coordinator in HELLO and to the other nodes in each WORK's plan), and one
 // PUSH socket per peer it sends to, kept across frames. Security as for the coordinator socket:
 // plain TCP only on loopback (the commands refuse anything else); with options.curve the PULL
-// socket is a CURVE server with this node's own key pair, and the same ZAP handler as the
-// coordinator's admits only the public keys handed to allow() (the coordinator's plans name the
-// nodes it let in), and each PUSH authenticates with this node's key pair against the peer's
+// socket is a CURVE server with this node's own key pair, and the ZAP handler admits in its domain
+// (kZapPeers) only the public keys handed to allow() (the coordinator's plans name the nodes it
+// let in), and each PUSH authenticates with this node's key pair against the peer's
 // public key. Pieces are never answered (PUSH/PULL is one-way): a malformed one is logged and
 // dropped, and the exchange deadline deals with a piece that never comes.
 class PeerLink {
@@ -152,7 +202,7 @@ public:
 private:
   void log(const std::string& line) const;
   TransportOptions options_;
-  std::unique_ptr<ZapHandler> zap_; // before the sockets: outlives them
+  std::shared_ptr<ZapHandler> zap_; // before the sockets: outlives them
   zmq::context_t& ctx_;
   zmq::socket_t pull_;
   std::map<std::string, zmq::socket_t> push_;

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include <atomic>
+#include <optional>
 #include <string>
 
 namespace amrvr::app {
@@ -21,17 +22,27 @@ struct SessionCli {
 void add_session_options(CLI::App& cmd, SessionCli& o);
 [[nodiscard]] cluster::SessionOptions session_options(const SessionCli& o);
 
-// CURVE key files (cluster/keys.hpp). Coordinator: --curve-key (its .key) and optionally
-// --allow (a file of client public keys). Node: --curve-key (its own .key) and --server-key
-// (the coordinator's .pub).
+// CURVE key files (cluster/keys.hpp). Coordinator: --curve-key (its .key), --allow-nodes and
+// --allow-viewers (files of client public keys, one list per socket), --allow-any-key (admit every
+// key holder on a socket without a list), --allow (deprecated: one file for both lists). Node and
+// viewer: --curve-key (its own .key) and --server-key (the coordinator's .pub).
 struct CurveCli {
-  std::string key, server_key, allow;
+  std::string key, server_key;
+  std::string allow_nodes, allow_viewers, allow;
+  bool allow_any_key = false;
 };
 void add_coordinator_curve_options(CLI::App& cmd, CurveCli& o);
 void add_node_curve_options(CLI::App& cmd, CurveCli& o);
-// Throws DataError for incomplete key options and for a plain non-loopback --listen.
-void apply_coordinator_curve(const CurveCli& o, const std::string& listen,
-                             cluster::TransportOptions& t);
+// The coordinator's two server sockets, each with its own allow-list (none: plain TCP).
+struct CoordinatorCurve {
+  std::optional<cluster::CurveSettings> nodes;   // --listen
+  std::optional<cluster::CurveSettings> viewers; // --serve
+};
+// Fails closed, before any socket exists: plain TCP only on loopback; with --curve-key every
+// socket needs its allow-list or --allow-any-key (which warns on stderr), loopback included.
+// `serve` empty: no viewer socket. Throws DataError naming the option.
+[[nodiscard]] CoordinatorCurve coordinator_curve(const CurveCli& o, const std::string& listen,
+                                                 const std::string& serve);
 void apply_node_curve(const CurveCli& o, cluster::TransportOptions& t);
 
 // Renders the frame on the session's nodes, writes --out/--raw, prints a summary unless --quiet

@@ -14,6 +14,7 @@
 
 #include <cstdio>
 #include <stdexcept>
+#include <utility>
 
 namespace amrvr::app {
 
@@ -40,7 +41,14 @@ cluster::SessionOptions session_options(const SessionCli& o) {
 
 void add_coordinator_curve_options(CLI::App& cmd, CurveCli& o) {
   cmd.add_option("--curve-key", o.key, "CURVE: the coordinator's key file (PREFIX.key from amrvr keygen)");
-  cmd.add_option("--allow", o.allow, "CURVE: file of node public keys let in (one per line; default: any node that knows the server key)");
+  cmd.add_option("--allow-nodes", o.allow_nodes,
+                 "CURVE: file of render-node public keys let in on --listen (one per line)");
+  cmd.add_option("--allow-viewers", o.allow_viewers,
+                 "CURVE: file of viewer public keys let in on --serve (one per line)");
+  cmd.add_flag("--allow-any-key", o.allow_any_key,
+               "CURVE: on a socket without its allow-list, admit every client that knows the "
+               "coordinator's public key (public by design: anyone may join; warns)");
+  cmd.add_option("--allow", o.allow, "deprecated: one key file for both --allow-nodes and --allow-viewers");
 }
 
 void add_node_curve_options(CLI::App& cmd, CurveCli& o) {
@@ -48,22 +56,56 @@ void add_node_curve_options(CLI::App& cmd, CurveCli& o) {
   cmd.add_option("--server-key", o.server_key, "CURVE: the coordinator's public key file (PREFIX.pub)");
 }
 
-void apply_coordinator_curve(const CurveCli& o, const std::string& listen,
-                             cluster::TransportOptions& t) {
-  if (o.key.empty()) {
-    if (!o.allow.empty()) throw DataError("--allow needs --curve-key (CURVE)");
-    if (!cluster::is_loopback(listen))
-      throw DataError("--listen " + listen +
-                      ": not a loopback endpoint; other interfaces need CURVE (--curve-key FILE.key, "
-                      "from amrvr keygen)");
-    return;
-  }
-  const cluster::KeyPair kp = cluster::read_secret_key_file(o.key);
+namespace {
+
+// One socket's side of coordinator_curve: its keys from `file` (and the deprecated --allow), or
+// every key holder with --allow-any-key; neither is an error naming `option`.
+cluster::CurveSettings server_curve(const cluster::KeyPair& kp, const CurveCli& o, const std::string& file,
+                                    const char* option, const std::string& socket, const char* clients) {
   cluster::CurveSettings c;
   c.public_key = kp.public_key;
   c.secret_key = kp.secret_key;
-  if (!o.allow.empty()) c.allowed_clients = cluster::read_allowed_keys(o.allow);
-  t.curve = c;
+  for (const std::string& f : {file, o.allow}) {
+    if (f.empty()) continue;
+    const auto keys = cluster::read_allowed_keys(f); // a file without keys is an error naming it
+    c.allowed_clients.insert(c.allowed_clients.end(), keys.begin(), keys.end());
+  }
+  if (!c.allowed_clients.empty()) return c;
+  if (!o.allow_any_key)
+    throw DataError(socket + ": a CURVE socket needs an allow-list: " + option + " FILE (the " +
+                    clients + "' public keys), or --allow-any-key to admit anyone who knows the coordinator's "
+                    "public key");
+  std::fprintf(stderr, "amrvr coordinator: warning: --allow-any-key: %s admits every client that knows the "
+               "coordinator's public key, which is public by design\n", socket.c_str());
+  c.allow_any_key = true;
+  return c;
+}
+
+} // namespace
+
+CoordinatorCurve coordinator_curve(const CurveCli& o, const std::string& listen, const std::string& serve) {
+  if (o.key.empty()) {
+    for (const auto& [given, name] : {std::pair{!o.allow_nodes.empty(), "--allow-nodes"},
+                                      std::pair{!o.allow_viewers.empty(), "--allow-viewers"},
+                                      std::pair{!o.allow.empty(), "--allow"}, std::pair{o.allow_any_key, "--allow-any-key"}})
+      if (given) throw DataError(std::string(name) + " needs --curve-key (CURVE)");
+    for (const auto& [what, endpoint] : {std::pair{"--listen ", listen}, std::pair{"--serve ", serve}})
+      if (!endpoint.empty() && !cluster::is_loopback(endpoint))
+        throw DataError(what + endpoint +
+                        ": not a loopback endpoint; other interfaces need CURVE (--curve-key FILE.key, from amrvr "
+                        "keygen, and an allow-list)");
+    return {};
+  }
+  if (serve.empty() && !o.allow_viewers.empty()) throw DataError("--allow-viewers needs --serve");
+  if (!o.allow.empty())
+    std::fprintf(stderr, "amrvr coordinator: warning: --allow is deprecated and lets its keys in as nodes and as "
+                 "viewers; use --allow-nodes and --allow-viewers\n");
+  const cluster::KeyPair kp = cluster::read_secret_key_file(o.key);
+  CoordinatorCurve out;
+  out.nodes = server_curve(kp, o, o.allow_nodes, "--allow-nodes", "--listen " + listen, "render nodes");
+  if (!serve.empty())
+    out.viewers = server_curve(kp, o, o.allow_viewers, "--allow-viewers", "--serve " + serve, "viewers");
+  return out;
 }
 
 void apply_node_curve(const CurveCli& o, cluster::TransportOptions& t) {
@@ -129,18 +171,19 @@ struct CoordinatorCli {
 };
 
 // Serves remote viewers until a stop signal: between frames the node socket is tended (heartbeats,
-// joins, deaths), so nodes stay alive while no viewer asks for anything.
+// joins, deaths), so nodes stay alive while no viewer asks for anything; the viewers' socket is
+// tended by the RemoteServer's own thread, also during a frame.
 void serve_viewers(const CoordinatorCli& o, const FrameOptions& frame, zmq::context_t& ctx,
                    cluster::Coordinator& coordinator, cluster::Session& session,
-                   const cluster::TransportOptions& t, const std::atomic<bool>& stop) {
+                   const std::optional<cluster::CurveSettings>& curve, const std::atomic<bool>& stop) {
   cluster::RemoteServerOptions ro;
-  ro.curve = t.curve; // the Coordinator's ZAP handler (same context) applies the --allow list
+  ro.curve = curve;
   ro.dataset = scene_from_command_line(frame).dataset;
   ro.default_jpeg_quality = o.jpeg_quality;
   const bool stats = output_options(frame).stats;
   cluster::RemoteServer server(ctx, o.serve, cluster::session_renderer(session), ro);
   std::fprintf(stderr, "amrvr coordinator: serving %s to viewers on %s%s\n", ro.dataset.c_str(),
-               server.endpoint().c_str(), t.curve ? " (CURVE)" : "");
+               server.endpoint().c_str(), curve ? " (CURVE)" : "");
   std::uint64_t frames = 0;
   while (!stop) {
     (void)coordinator.poll(std::chrono::milliseconds{0});
@@ -156,16 +199,11 @@ void serve_viewers(const CoordinatorCli& o, const FrameOptions& frame, zmq::cont
 void run_coordinator(const CoordinatorCli& o, const FrameOptions& frame) {
   if (o.nodes < 1) throw DataError("--nodes: expected at least 1");
   const cluster::SessionOptions so = session_options(o.session);
+  if (!o.serve.empty() && !(o.jpeg_quality >= 1 && o.jpeg_quality <= 100))
+    throw DataError("--jpeg-quality " + std::to_string(o.jpeg_quality) + ": expected 1..100");
+  const CoordinatorCurve curve = coordinator_curve(o.curve, o.listen, o.serve);
   cluster::TransportOptions t;
-  apply_coordinator_curve(o.curve, o.listen, t);
-  if (!o.serve.empty()) {
-    if (!t.curve && !cluster::is_loopback(o.serve))
-      throw DataError("--serve " + o.serve +
-                      ": not a loopback endpoint; other interfaces need CURVE (--curve-key "
-                      "FILE.key, from amrvr keygen; viewers' public keys go in the --allow file)");
-    if (!(o.jpeg_quality >= 1 && o.jpeg_quality <= 100))
-      throw DataError("--jpeg-quality " + std::to_string(o.jpeg_quality) + ": expected 1..100");
-  }
+  t.curve = curve.nodes;
   const std::atomic<bool>& stop = cluster::install_stop_signals();
   zmq::context_t ctx;
   cluster::Coordinator coordinator(ctx, o.listen, t);
@@ -183,7 +221,7 @@ void run_coordinator(const CoordinatorCli& o, const FrameOptions& frame) {
   }
   const OutputOptions out = output_options(frame);
   if (!out.out.empty() || !out.raw.empty()) render_and_write(session, frame, so);
-  serve_viewers(o, frame, ctx, coordinator, session, t, stop);
+  serve_viewers(o, frame, ctx, coordinator, session, curve.viewers, stop);
 }
 
 } // namespace

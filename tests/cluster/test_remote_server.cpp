@@ -3,8 +3,9 @@
 // render converted for display in this process (lossless frames must equal it exactly; JPEG frames
 // within a stated PSNR). Also: stale requests dropped (20 fast requests, fewer renders, the last
 // one answered), a viewer that stops reading or vanishes, malformed messages and bad scenes
-// answered with ERROR without disturbing other viewers, a dead server noticed by the client, and
-// CURVE refusing a viewer without an allowed key.
+// answered with ERROR without disturbing other viewers, a dead server noticed by the client, a
+// frame slower than the client's timeout that keeps the client (heartbeats answered meanwhile),
+// and CURVE refusing a viewer without an allowed key.
 #include "support/image_compare.hpp"
 #include "cluster/keys.hpp"
 #include "cluster/remote_client.hpp"
@@ -373,13 +374,8 @@ TEST_CASE("remote: CURVE admits a viewer with an allowed key and refuses a stran
   const KeyPair viewer = generate_keypair();
   const KeyPair stranger = generate_keypair();
   zmq::context_t ctx;
-  // The Coordinator's ZAP handler in the same context carries the allow-list for both sockets.
-  TransportOptions t;
-  t.curve = CurveSettings{server.public_key, server.secret_key, {}, {viewer.public_key}};
-  t.log = [](std::string_view) {};
-  Coordinator coordinator(ctx, "tcp://127.0.0.1:*", t);
   RemoteServerOptions o = quiet_server();
-  o.curve = t.curve;
+  o.curve = CurveSettings{server.public_key, server.secret_key, {}, {viewer.public_key}};
   RemoteServer rs(ctx, "tcp://127.0.0.1:*", cpu_fn(), o);
   auto serve_until = [&](RemoteClient& c, std::uint64_t id, std::chrono::milliseconds within) {
     const auto end = Clock::now() + within;
@@ -406,4 +402,25 @@ TEST_CASE("remote: CURVE admits a viewer with an allowed key and refuses a stran
   }
   CHECK(refused);
   CHECK(rs.stats().frames == 1);
+}
+
+TEST_CASE("remote: a frame slower than the viewer's timeout keeps the viewer, which gets the frame") {
+  // The render sleeps for several client timeouts. Only heartbeats answered by the server's
+  // socket thread while the caller's thread renders keep the client from giving up.
+  constexpr auto timeout = 400ms;
+  std::atomic<int> slow_renders{0};
+  ServerThread st(quiet_server(), image_renderer([&](const render::Scene& s) {
+                    std::this_thread::sleep_for(4 * timeout);
+                    ++slow_renders;
+                    return backend().render(s);
+                  }));
+  RemoteClient client(st.server.endpoint(), client_options(timeout));
+  const render::Scene s = scene();
+  const std::uint64_t id = client.request(s, false);
+  std::optional<RemoteFrame> f;
+  CHECK_NOTHROW(f = frame_for(client, id, 30s));
+  REQUIRE(f);
+  CHECK(slow_renders == 1);
+  CHECK(f->render_seconds >= 4 * std::chrono::duration<double>(timeout).count());
+  CHECK(f->rgba == oracle_rgba8(s));
 }
