@@ -3,8 +3,11 @@
 // the same scene through `amrvr cluster --local 2 --out` (same decomposition and compositing: the
 // lossless frame must equal its PNG pixel for pixel) and through the single-process `amrvr render`
 // (within 2/255 per channel: float16 partial images on the cluster side). Moving frames are JPEG
-// within a stated PSNR (28 dB at quality 80). Without Vulkan nothing here is built.
+// within a stated PSNR (28 dB at quality 80). Also a whole CURVE session of real processes on
+// loopback: each key is let in only on the socket whose allow-list names it. Without Vulkan
+// nothing here is built.
 #include "support/image_compare.hpp"
+#include "cluster/keys.hpp"
 #include "cluster/local_nodes.hpp"
 #include "cluster/remote_client.hpp"
 #include "io/image.hpp"
@@ -18,6 +21,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstring>
+#include <fcntl.h>
 #include "support/xvfb.hpp"
 
 #include <fstream>
@@ -36,14 +40,20 @@ using amrvr::test::max_channel_diff;
 
 namespace {
 
-// One child process, SIGTERMed (then SIGKILLed) and reaped by the destructor.
+// One child process, SIGTERMed (then SIGKILLed) and reaped by the destructor. With `stderr_path`
+// its stderr goes to that file.
 class Child {
 public:
-  explicit Child(std::vector<std::string> args) {
+  explicit Child(std::vector<std::string> args, const std::string& stderr_path = {}) {
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
-    const int rc = posix_spawn(&pid_, AMRVR_BINARY, nullptr, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    if (!stderr_path.empty())
+      posix_spawn_file_actions_addopen(&actions, 2, stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int rc = posix_spawn(&pid_, AMRVR_BINARY, &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
     REQUIRE_MESSAGE(rc == 0, "posix_spawn: ", std::strerror(rc));
   }
   ~Child() {
@@ -79,6 +89,26 @@ std::optional<cluster::RemoteFrame> frame_for(cluster::RemoteClient& c, std::uin
   while (cluster::Clock::now() < end)
     if (auto f = c.poll(100ms); f && f->request_id == id) return f;
   return std::nullopt;
+}
+
+// Waits (at most `within`, against hangs) until the file holds `text`.
+bool file_shows(const std::filesystem::path& file, const std::string& text, std::chrono::milliseconds within) {
+  const auto end = cluster::Clock::now() + within;
+  while (cluster::Clock::now() < end) {
+    std::ifstream in(file);
+    const std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (all.find(text) != std::string::npos) return true;
+    std::this_thread::sleep_for(100ms);
+  }
+  return false;
+}
+
+cluster::CurveSettings viewer_keys(const cluster::KeyPair& own, const std::string& server_key) {
+  cluster::CurveSettings c;
+  c.public_key = own.public_key;
+  c.secret_key = own.secret_key;
+  c.server_public_key = server_key;
+  return c;
 }
 
 } // namespace
@@ -216,6 +246,54 @@ TEST_CASE("remote e2e: amrvr view --remote shows the coordinator's frames, reduc
   // The resting frame is lossless: the cluster's render of the view, within 2/255 of one process.
   CHECK(max_channel_diff(got.rgba, want.rgba) <= 2);
   MESSAGE("view --remote: final frame within ", max_channel_diff(got.rgba, want.rgba), "/255 of the single-process render");
+  CHECK(coordinator.stop() == 0);
+}
+
+TEST_CASE("remote e2e: a CURVE session of real processes admits each key only on the socket that lists it") {
+  test::TempDir dir("amrvr-curve-e2e");
+  const cluster::KeyPair coord = cluster::generate_keypair(), node = cluster::generate_keypair(),
+                         viewer = cluster::generate_keypair();
+  cluster::write_keypair(dir / "coord", coord);
+  cluster::write_keypair(dir / "node", node);
+  cluster::write_keypair(dir / "viewer", viewer);
+  const std::string nodes_ep = "ipc://" + (dir / "nodes").string();
+  const std::string view_ep = "ipc://" + (dir / "view").string();
+  const std::filesystem::path log = dir / "coordinator.log";
+  Child coordinator({"amrvr", "coordinator", "--listen", nodes_ep, "--nodes", "1", "--wait", "120", "--serve",
+                     view_ep, "--curve-key", (dir / "coord.key").string(), "--allow-nodes",
+                     (dir / "node.pub").string(), "--allow-viewers", (dir / "viewer.pub").string(), "preset:small"},
+                    log.string());
+  cluster::LocalNodes nodes;
+  cluster::LocalNodeOptions no;
+  no.executable = AMRVR_BINARY;
+  // A viewer's key is refused on the node socket: the coordinator says so, and goes on waiting.
+  no.extra_args = {"--curve-key", (dir / "viewer.key").string(), "--server-key", (dir / "coord.pub").string()};
+  nodes.start(nodes_ep, "viewer-as-node", no);
+  CHECK(file_shows(log, "refused on amrvr-nodes", 90s));
+  no.extra_args = {"--curve-key", (dir / "node.key").string(), "--server-key", (dir / "coord.pub").string()};
+  nodes.start(nodes_ep, "node", no);
+
+  render::Scene scene;
+  scene.dataset = "preset:small";
+  scene.frame.width = 32;
+  scene.frame.height = 32;
+  scene.renderer.name = "vulkan";
+  cluster::RemoteClientOptions co;
+  co.timeout = 90s; // the coordinator serves once the node has joined
+  co.curve = viewer_keys(viewer, coord.public_key);
+  {
+    cluster::RemoteClient client(view_ep, co);
+    const auto f = frame_for(client, client.request(scene, false), 120s);
+    REQUIRE(f);
+    CHECK(f->width == 32);
+  }
+  // A node's key is refused on the viewer socket: no frame, and the coordinator names the socket.
+  co.timeout = 2s;
+  co.curve = viewer_keys(node, coord.public_key);
+  cluster::RemoteClient node_as_viewer(view_ep, co);
+  const std::uint64_t id = node_as_viewer.request(scene, false);
+  CHECK_THROWS_AS((void)frame_for(node_as_viewer, id, 10s), cluster::RemoteError);
+  CHECK(file_shows(log, "refused on amrvr-viewers", 10s));
   CHECK(coordinator.stop() == 0);
 }
 #endif
