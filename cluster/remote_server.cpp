@@ -79,8 +79,7 @@ RemoteServer::RemoteServer(zmq::context_t& ctx, const std::string& endpoint, Rem
     const CurveSettings& c = *options_.curve;
     if (c.public_key.size() != 40 || c.secret_key.size() != 40)
       throw std::runtime_error("remote server CURVE: expected 40-character Z85 keys");
-    zap_ = ZapHandler::of(ctx);
-    zap_->serve(kZapViewers, c, [this](const std::string& line) { log(line); });
+    zap_.emplace(ctx, kZapViewers, c, [this](const std::string& line) { log(line); });
   }
   socket_ = zmq::socket_t(ctx, zmq::socket_type::router);
   socket_.set(zmq::sockopt::linger, 0);
@@ -97,7 +96,6 @@ RemoteServer::RemoteServer(zmq::context_t& ctx, const std::string& endpoint, Rem
   try {
     socket_.bind(endpoint);
   } catch (const zmq::error_t& e) {
-    if (zap_) zap_->forget(kZapViewers);
     throw std::runtime_error("remote server: cannot bind " + endpoint + ": " + e.what());
   }
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
@@ -118,7 +116,6 @@ RemoteServer::~RemoteServer() {
   outbox_.close();
   outbox_in_.close();
   socket_.close(); // before the ZAP handler goes
-  if (zap_) zap_->forget(kZapViewers);
 }
 
 void RemoteServer::log(const std::string& line) const {

@@ -121,7 +121,7 @@ private:
 
   RemoteRenderFn render_;
   RemoteServerOptions options_;
-  std::shared_ptr<ZapHandler> zap_; // before the sockets: outlives them
+  std::optional<ZapDomain> zap_; // before the sockets: outlives them
   zmq::socket_t socket_;            // the ROUTER: socket thread only
   zmq::socket_t outbox_;            // PAIR, caller's end: frames to send
   zmq::socket_t outbox_in_;         // PAIR, socket thread's end

@@ -173,6 +173,15 @@ void ZapHandler::forget(const std::string& domain) {
   domains_.erase(domain);
 }
 
+ZapDomain::ZapDomain(zmq::context_t& ctx, std::string domain, const CurveSettings& settings, ZapHandler::LogFn log)
+    : handler_(ZapHandler::of(ctx)), domain_(std::move(domain)) {
+  handler_->serve(domain_, settings, std::move(log));
+}
+
+ZapDomain::~ZapDomain() {
+  handler_->forget(domain_);
+}
+
 bool ZapHandler::admits(const std::string& domain, const std::string& key, LogFn& log) {
   const std::lock_guard lock(mutex_);
   const auto it = domains_.find(domain);
@@ -232,8 +241,7 @@ Coordinator::Coordinator(zmq::context_t& ctx, const std::string& endpoint, Trans
     const CurveSettings& c = *options_.curve;
     check_key(c.public_key, "server public key");
     check_key(c.secret_key, "server secret key");
-    zap_ = ZapHandler::of(ctx);
-    zap_->serve(kZapNodes, c, [this](const std::string& line) { log(line); });
+    zap_.emplace(ctx, kZapNodes, c, [this](const std::string& line) { log(line); });
   }
   socket_ = zmq::socket_t(ctx, zmq::socket_type::router);
   configure(socket_, options_);
@@ -254,7 +262,6 @@ Coordinator::Coordinator(zmq::context_t& ctx, const std::string& endpoint, Trans
 
 Coordinator::~Coordinator() {
   socket_.close(); // before the ZAP handler goes
-  if (zap_) zap_->forget(kZapNodes);
 }
 
 void Coordinator::log(const std::string& line) const {
@@ -403,8 +410,7 @@ PeerLink::PeerLink(zmq::context_t& ctx, const std::string& bind_endpoint, Transp
     check_key(options_.curve->public_key, "node public key");
     check_key(options_.curve->secret_key, "node secret key");
     // Nobody at first: allow() names the nodes of each plan.
-    zap_ = ZapHandler::of(ctx);
-    zap_->serve(kZapPeers, CurveSettings{}, [this](const std::string& line) { log(line); });
+    zap_.emplace(ctx, kZapPeers, CurveSettings{}, [this](const std::string& line) { log(line); });
   }
   pull_ = zmq::socket_t(ctx, zmq::socket_type::pull);
   configure(pull_, options_);
@@ -431,7 +437,6 @@ PeerLink::PeerLink(zmq::context_t& ctx, const std::string& bind_endpoint, Transp
 PeerLink::~PeerLink() {
   push_.clear();
   pull_.close(); // before the ZAP handler goes
-  if (zap_) zap_->forget(kZapPeers);
 }
 
 void PeerLink::log(const std::string& line) const {
@@ -446,7 +451,7 @@ std::string PeerLink::public_key() const {
 }
 
 void PeerLink::allow(const std::vector<std::string>& keys) {
-  if (zap_) zap_->allow(kZapPeers, keys);
+  if (zap_) zap_->allow(keys);
 }
 
 bool PeerLink::send(const PeerAddress& to, const Message& m) {

@@ -63,28 +63,25 @@ inline constexpr const char* kZapPeers = "amrvr-peers";     // a node's peer soc
 class ZapHandler {
 public:
   using LogFn = std::function<void(const std::string&)>;
-  // The handler of `ctx`, started on first use; it stops when the last holder lets go. Holders
-  // close their sockets first.
-  [[nodiscard]] static std::shared_ptr<ZapHandler> of(zmq::context_t& ctx);
   ~ZapHandler();
   ZapHandler(const ZapHandler&) = delete;
   ZapHandler& operator=(const ZapHandler&) = delete;
 
-  // Starts answering for `domain` with these keys (checked to be Z85); refusals go to `log`.
-  // Throws if the domain is already served in this context (one socket per domain).
-  void serve(const std::string& domain, const CurveSettings& settings, LogFn log);
-  // Adds keys to a served domain's list (keys accumulate).
-  void allow(const std::string& domain, const std::vector<std::string>& keys);
-  // Stops answering for `domain`: its clients are refused from now on.
-  void forget(const std::string& domain);
-
 private:
+  friend class ZapDomain; // the only way in: one registration per socket
   struct Domain {
     std::vector<std::string> keys; // 32-byte binary keys
     bool any_key = false;
     LogFn log;
   };
+  // The handler of `ctx`, started on first use; it stops when the last holder lets go.
+  [[nodiscard]] static std::shared_ptr<ZapHandler> of(zmq::context_t& ctx);
   explicit ZapHandler(zmq::context_t& ctx);
+  // Starts answering for `domain` with these keys (checked to be Z85); refusals go to `log`.
+  // Throws if the domain is already served in this context (one socket per domain).
+  void serve(const std::string& domain, const CurveSettings& settings, LogFn log);
+  void allow(const std::string& domain, const std::vector<std::string>& keys); // keys accumulate
+  void forget(const std::string& domain); // its clients are refused from now on
   void run();
   [[nodiscard]] bool admits(const std::string& domain, const std::string& key, LogFn& log);
 
@@ -93,6 +90,23 @@ private:
   std::map<std::string, Domain> domains_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
+};
+
+// One CURVE server socket's registration with its context's ZapHandler: serves `domain` from
+// construction and forgets it on destruction. Declare it before the socket it guards, so the
+// socket closes first (also when a constructor throws after it).
+class ZapDomain {
+public:
+  ZapDomain(zmq::context_t& ctx, std::string domain, const CurveSettings& settings, ZapHandler::LogFn log);
+  ~ZapDomain();
+  ZapDomain(const ZapDomain&) = delete;
+  ZapDomain& operator=(const ZapDomain&) = delete;
+  // Adds keys to this domain's list (keys accumulate).
+  void allow(const std::vector<std::string>& keys) { handler_->allow(domain_, keys); }
+
+private:
+  std::shared_ptr<ZapHandler> handler_;
+  std::string domain_;
 };
 
 // The client side of a CURVE connection: `own` key pair and the server's public key, each
@@ -166,7 +180,7 @@ private:
   void log(const std::string& line) const;
 
   TransportOptions options_;
-  std::shared_ptr<ZapHandler> zap_; // before socket_: outlives it
+  std::optional<ZapDomain> zap_; // before socket_: outlives it
   zmq::socket_t socket_;
   std::string endpoint_;
   std::vector<NodeInfo> nodes_;
@@ -202,7 +216,7 @@ public:
 private:
   void log(const std::string& line) const;
   TransportOptions options_;
-  std::shared_ptr<ZapHandler> zap_; // before the sockets: outlives them
+  std::optional<ZapDomain> zap_; // before the sockets: outlives them
   zmq::context_t& ctx_;
   zmq::socket_t pull_;
   std::map<std::string, zmq::socket_t> push_;
