@@ -100,7 +100,8 @@ RemoteServer::RemoteServer(zmq::context_t& ctx, const std::string& endpoint, Rem
   }
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
   // The outbox: this object's address names it, unique in the context while the object lives.
-  const std::string outbox = "inproc://amrvr-remote-outbox-" + std::to_string(reinterpret_cast<std::uintptr_t>(this));
+  const std::string outbox =
+      "inproc://amrvr-remote-outbox-" + std::to_string(reinterpret_cast<std::uintptr_t>(this));
   outbox_in_ = zmq::socket_t(ctx, zmq::socket_type::pair);
   outbox_in_.set(zmq::sockopt::linger, 0);
   outbox_in_.bind(outbox);
@@ -199,7 +200,7 @@ void RemoteServer::handle(std::vector<std::string> parts) {
   case remote::Command::Error:
     log("viewer " + printable_id(id) + " reported: " + std::get<remote::Error>(m).message);
     return;
-  case remote::Command::Frame:
+  case remote::Command::Frame: {
     {
       const std::lock_guard lock(mutex_);
       ++stats_.rejected;
@@ -207,13 +208,15 @@ void RemoteServer::handle(std::vector<std::string> parts) {
     reply(id, remote::Error{remote::ErrorCode::Unexpected, 0, "FRAME sent to the server"});
     return;
   }
+  }
 }
 
 void RemoteServer::tend() {
   std::vector<std::string> parts;
   while (!stop_) {
     try {
-      zmq_pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}, {outbox_in_.handle(), 0, ZMQ_POLLIN, 0}};
+      zmq_pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0},
+                                {outbox_in_.handle(), 0, ZMQ_POLLIN, 0}};
       // The timeout only bounds how long the destructor waits for this thread.
       try {
         (void)zmq::poll(items, 2, std::chrono::milliseconds{50});
@@ -225,7 +228,9 @@ void RemoteServer::tend() {
         handle(std::move(parts));
       while (recv_parts(outbox_in_, parts)) {
         const std::string id = std::move(parts.front());
-        send_to(socket_, id, Frames(std::make_move_iterator(parts.begin() + 1), std::make_move_iterator(parts.end())));
+        send_to(socket_, id,
+                Frames(std::make_move_iterator(parts.begin() + 1),
+                       std::make_move_iterator(parts.end())));
       }
       const auto now = Clock::now();
       const std::lock_guard lock(mutex_);

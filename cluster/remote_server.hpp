@@ -122,9 +122,9 @@ private:
   RemoteRenderFn render_;
   RemoteServerOptions options_;
   std::optional<ZapDomain> zap_; // before the sockets: outlives them
-  zmq::socket_t socket_;            // the ROUTER: socket thread only
-  zmq::socket_t outbox_;            // PAIR, caller's end: frames to send
-  zmq::socket_t outbox_in_;         // PAIR, socket thread's end
+  zmq::socket_t socket_;         // the ROUTER: socket thread only
+  zmq::socket_t outbox_;         // PAIR, caller's end: frames to send
+  zmq::socket_t outbox_in_;      // PAIR, socket thread's end
   std::string endpoint_;
   mutable std::mutex mutex_; // guards clients_ and stats_
   std::condition_variable requested_;

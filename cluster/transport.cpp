@@ -155,7 +155,8 @@ void ZapHandler::serve(const std::string& domain, const CurveSettings& settings,
     if (std::find(d.keys.begin(), d.keys.end(), b) == d.keys.end()) d.keys.push_back(std::move(b));
   const std::lock_guard lock(mutex_);
   if (!domains_.emplace(domain, std::move(d)).second)
-    throw std::runtime_error("CURVE: ZAP domain " + domain + " is already served in this ZeroMQ context");
+    throw std::runtime_error("CURVE: ZAP domain " + domain +
+                             " is already served in this ZeroMQ context");
 }
 
 void ZapHandler::allow(const std::string& domain, const std::vector<std::string>& keys) {
@@ -173,7 +174,8 @@ void ZapHandler::forget(const std::string& domain) {
   domains_.erase(domain);
 }
 
-ZapDomain::ZapDomain(zmq::context_t& ctx, std::string domain, const CurveSettings& settings, ZapHandler::LogFn log)
+ZapDomain::ZapDomain(zmq::context_t& ctx, std::string domain, const CurveSettings& settings,
+                     ZapHandler::LogFn log)
     : handler_(ZapHandler::of(ctx)), domain_(std::move(domain)) {
   handler_->serve(domain_, settings, std::move(log));
 }
@@ -208,9 +210,10 @@ void ZapHandler::run() {
     LogFn log;
     if (well_formed && req[5] == "CURVE" && req.size() >= 7) ok = admits(req[2], req[6], log);
     if (!ok && well_formed) {
-      const std::string line = "CURVE client from " + req[3] + " refused on " +
-                               (req[2].empty() ? std::string("a socket without a ZAP domain") : req[2]) +
-                               ": key not allowed there";
+      const std::string line =
+          "CURVE client from " + req[3] + " refused on " +
+          (req[2].empty() ? std::string("a socket without a ZAP domain") : req[2]) +
+          ": key not allowed there";
       if (log)
         log(line);
       else

@@ -97,7 +97,8 @@ private:
 // socket closes first (also when a constructor throws after it).
 class ZapDomain {
 public:
-  ZapDomain(zmq::context_t& ctx, std::string domain, const CurveSettings& settings, ZapHandler::LogFn log);
+  ZapDomain(zmq::context_t& ctx, std::string domain, const CurveSettings& settings,
+            ZapHandler::LogFn log);
   ~ZapDomain();
   ZapDomain(const ZapDomain&) = delete;
   ZapDomain& operator=(const ZapDomain&) = delete;

@@ -48,7 +48,8 @@ void add_coordinator_curve_options(CLI::App& cmd, CurveCli& o) {
   cmd.add_flag("--allow-any-key", o.allow_any_key,
                "CURVE: on a socket without its allow-list, admit every client that knows the "
                "coordinator's public key (public by design: anyone may join; warns)");
-  cmd.add_option("--allow", o.allow, "deprecated: one key file for both --allow-nodes and --allow-viewers");
+  cmd.add_option("--allow", o.allow,
+                 "deprecated: one key file for both --allow-nodes and --allow-viewers");
 }
 
 void add_node_curve_options(CLI::App& cmd, CurveCli& o) {
@@ -60,8 +61,9 @@ namespace {
 
 // One socket's side of coordinator_curve: its keys from `file` (and the deprecated --allow), or
 // every key holder with --allow-any-key; neither is an error naming `option`.
-cluster::CurveSettings server_curve(const cluster::KeyPair& kp, const CurveCli& o, const std::string& file,
-                                    const char* option, const std::string& socket, const char* clients) {
+cluster::CurveSettings server_curve(const cluster::KeyPair& kp, const CurveCli& o,
+                                    const std::string& file, const char* option,
+                                    const std::string& socket, const char* clients) {
   cluster::CurveSettings c;
   c.public_key = kp.public_key;
   c.secret_key = kp.secret_key;
@@ -72,39 +74,49 @@ cluster::CurveSettings server_curve(const cluster::KeyPair& kp, const CurveCli& 
   }
   if (!c.allowed_clients.empty()) return c;
   if (!o.allow_any_key)
-    throw DataError(socket + ": a CURVE socket needs an allow-list: " + option + " FILE (the " +
-                    clients + "' public keys), or --allow-any-key to admit anyone who knows the coordinator's "
-                    "public key");
-  std::fprintf(stderr, "amrvr coordinator: warning: --allow-any-key: %s admits every client that knows the "
-               "coordinator's public key, which is public by design\n", socket.c_str());
+    throw DataError(
+        socket + ": a CURVE socket needs an allow-list: " + option + " FILE (the " + clients +
+        "' public keys), or --allow-any-key to admit anyone who knows the coordinator's "
+        "public key");
+  std::fprintf(stderr,
+               "amrvr coordinator: warning: --allow-any-key: %s admits every client that knows the "
+               "coordinator's public key, which is public by design\n",
+               socket.c_str());
   c.allow_any_key = true;
   return c;
 }
 
 } // namespace
 
-CoordinatorCurve coordinator_curve(const CurveCli& o, const std::string& listen, const std::string& serve) {
+CoordinatorCurve coordinator_curve(const CurveCli& o, const std::string& listen,
+                                   const std::string& serve) {
   if (o.key.empty()) {
-    for (const auto& [given, name] : {std::pair{!o.allow_nodes.empty(), "--allow-nodes"},
-                                      std::pair{!o.allow_viewers.empty(), "--allow-viewers"},
-                                      std::pair{!o.allow.empty(), "--allow"}, std::pair{o.allow_any_key, "--allow-any-key"}})
+    for (const auto& [given, name] :
+         {std::pair{!o.allow_nodes.empty(), "--allow-nodes"},
+          std::pair{!o.allow_viewers.empty(), "--allow-viewers"},
+          std::pair{!o.allow.empty(), "--allow"}, std::pair{o.allow_any_key, "--allow-any-key"}})
       if (given) throw DataError(std::string(name) + " needs --curve-key (CURVE)");
-    for (const auto& [what, endpoint] : {std::pair{"--listen ", listen}, std::pair{"--serve ", serve}})
+    for (const auto& [what, endpoint] :
+         {std::pair{"--listen ", listen}, std::pair{"--serve ", serve}})
       if (!endpoint.empty() && !cluster::is_loopback(endpoint))
         throw DataError(what + endpoint +
-                        ": not a loopback endpoint; other interfaces need CURVE (--curve-key FILE.key, from amrvr "
-                        "keygen, and an allow-list)");
+                        ": not a loopback endpoint; other interfaces need CURVE (--curve-key "
+                        "FILE.key, from amrvr keygen, and an allow-list)");
     return {};
   }
   if (serve.empty() && !o.allow_viewers.empty()) throw DataError("--allow-viewers needs --serve");
   if (!o.allow.empty())
-    std::fprintf(stderr, "amrvr coordinator: warning: --allow is deprecated and lets its keys in as nodes and as "
-                 "viewers; use --allow-nodes and --allow-viewers\n");
+    std::fprintf(
+        stderr,
+        "amrvr coordinator: warning: --allow is deprecated and lets its keys in as nodes and as "
+        "viewers; use --allow-nodes and --allow-viewers\n");
   const cluster::KeyPair kp = cluster::read_secret_key_file(o.key);
   CoordinatorCurve out;
-  out.nodes = server_curve(kp, o, o.allow_nodes, "--allow-nodes", "--listen " + listen, "render nodes");
+  out.nodes =
+      server_curve(kp, o, o.allow_nodes, "--allow-nodes", "--listen " + listen, "render nodes");
   if (!serve.empty())
-    out.viewers = server_curve(kp, o, o.allow_viewers, "--allow-viewers", "--serve " + serve, "viewers");
+    out.viewers =
+        server_curve(kp, o, o.allow_viewers, "--allow-viewers", "--serve " + serve, "viewers");
   return out;
 }
 
@@ -175,7 +187,8 @@ struct CoordinatorCli {
 // tended by the RemoteServer's own thread, also during a frame.
 void serve_viewers(const CoordinatorCli& o, const FrameOptions& frame, zmq::context_t& ctx,
                    cluster::Coordinator& coordinator, cluster::Session& session,
-                   const std::optional<cluster::CurveSettings>& curve, const std::atomic<bool>& stop) {
+                   const std::optional<cluster::CurveSettings>& curve,
+                   const std::atomic<bool>& stop) {
   cluster::RemoteServerOptions ro;
   ro.curve = curve;
   ro.dataset = scene_from_command_line(frame).dataset;

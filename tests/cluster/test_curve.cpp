@@ -56,7 +56,8 @@ RemoteRenderFn blank_frames() {
     render::Image img;
     img.width = s.frame.width;
     img.height = s.frame.height;
-    img.rgba.assign(static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height) * 4, 0.0);
+    img.rgba.assign(static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height) * 4,
+                    0.0);
     return img;
   });
 }
@@ -88,7 +89,8 @@ bool viewer_served(RemoteServer& rs, const CurveSettings& keys, std::chrono::mil
 
 // A CURVE ROUTER bound in `ctx` with zap_domain `domain`: does a client holding `client` get a
 // message through?
-bool raw_server_admits(zmq::context_t& ctx, const KeyPair& server, const char* domain, const KeyPair& client) {
+bool raw_server_admits(zmq::context_t& ctx, const KeyPair& server, const char* domain,
+                       const KeyPair& client) {
   zmq::socket_t s(ctx, zmq::socket_type::router);
   s.set(zmq::sockopt::linger, 0);
   s.set(zmq::sockopt::curve_server, true);
@@ -227,14 +229,16 @@ TEST_CASE("curve: fail closed: without an allow-list no node gets in, with allow
   zmq::context_t server_ctx, node_ctx;
   SUBCASE("an empty list admits nobody") {
     Coordinator c(server_ctx, "tcp://127.0.0.1:*", quiet(pair_of(server)));
-    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "someone", "", ""}, quiet(pair_of(node, server.public_key)));
+    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "someone", "", ""},
+                     quiet(pair_of(node, server.public_key)));
     CHECK_FALSE(joins(c, n, 700ms));
   }
   SUBCASE("allow_any_key admits a key nobody listed") {
     CurveSettings any = pair_of(server);
     any.allow_any_key = true;
     Coordinator c(server_ctx, "tcp://127.0.0.1:*", quiet(any));
-    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "someone", "", ""}, quiet(pair_of(node, server.public_key)));
+    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "someone", "", ""},
+                     quiet(pair_of(node, server.public_key)));
     CHECK(joins(c, n, 3000ms));
   }
 }
@@ -266,7 +270,8 @@ TEST_CASE("curve: each socket checks its own list: a viewer's key cannot join as
     CHECK(rs.stats().frames == 0);
   }
   SUBCASE("each key is admitted where it is listed") {
-    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "node", "", ""}, quiet(pair_of(node, server.public_key)));
+    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "node", "", ""},
+                     quiet(pair_of(node, server.public_key)));
     CHECK(joins(c, n, 3000ms));
     CHECK(viewer_served(rs, pair_of(viewer, server.public_key), 5000ms));
   }
@@ -282,8 +287,8 @@ TEST_CASE("curve: the ZAP handler refuses a CURVE socket whose domain nobody ser
   CHECK(raw_server_admits(ctx, server, kZapNodes, node)); // the control: the served domain
   CHECK_FALSE(raw_server_admits(ctx, server, "some-other-domain", node));
   // One socket per domain and context: a second would share the first one's list unawares.
-  CHECK_THROWS_WITH_AS(Coordinator(ctx, "tcp://127.0.0.1:*", quiet(nodes)), doctest::Contains("already served"),
-                       std::runtime_error);
+  CHECK_THROWS_WITH_AS(Coordinator(ctx, "tcp://127.0.0.1:*", quiet(nodes)),
+                       doctest::Contains("already served"), std::runtime_error);
 }
 
 TEST_CASE("curve: amrvr coordinator fails closed without allow-lists and warns on --allow-any-key") {
@@ -292,9 +297,12 @@ TEST_CASE("curve: amrvr coordinator fails closed without allow-lists and warns o
   write_keypair(dir / "node", generate_keypair());
   std::filesystem::copy_file(dir / "node.pub", dir / "nodes.txt");
   { std::ofstream(dir / "empty.txt") << "# nobody yet\n"; }
-  const std::string coordinator = std::string(AMRVR_BINARY) + " coordinator preset:small --nodes 1 --wait 0.2 --listen ipc://" +
-                                  (dir / "n").string() + " --curve-key " + (dir / "coord.key").string();
-  const auto run = [](const std::string& cmd, std::string& out) { return amrvr::test::run_command(cmd + " 2>&1", &out); };
+  const std::string coordinator =
+      std::string(AMRVR_BINARY) + " coordinator preset:small --nodes 1 --wait 0.2 --listen ipc://" +
+      (dir / "n").string() + " --curve-key " + (dir / "coord.key").string();
+  const auto run = [](const std::string& cmd, std::string& out) {
+    return amrvr::test::run_command(cmd + " 2>&1", &out);
+  };
   std::string out;
   SUBCASE("--curve-key without --allow-nodes") {
     CHECK(run(coordinator, out) == 1);
@@ -303,7 +311,8 @@ TEST_CASE("curve: amrvr coordinator fails closed without allow-lists and warns o
     CHECK(out.find("--allow-any-key") != std::string::npos);
   }
   SUBCASE("--serve without --allow-viewers") {
-    CHECK(run(coordinator + " --allow-nodes " + (dir / "nodes.txt").string() + " --serve ipc://" + (dir / "v").string(),
+    CHECK(run(coordinator + " --allow-nodes " + (dir / "nodes.txt").string() + " --serve ipc://" +
+                  (dir / "v").string(),
               out) == 1);
     CAPTURE(out);
     CHECK(out.find("--serve ipc://") != std::string::npos);

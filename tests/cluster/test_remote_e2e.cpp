@@ -51,7 +51,8 @@ public:
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     if (!stderr_path.empty())
-      posix_spawn_file_actions_addopen(&actions, 2, stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      posix_spawn_file_actions_addopen(&actions, 2, stderr_path.c_str(),
+                                       O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int rc = posix_spawn(&pid_, AMRVR_BINARY, &actions, nullptr, argv.data(), environ);
     posix_spawn_file_actions_destroy(&actions);
     REQUIRE_MESSAGE(rc == 0, "posix_spawn: ", std::strerror(rc));
@@ -92,7 +93,8 @@ std::optional<cluster::RemoteFrame> frame_for(cluster::RemoteClient& c, std::uin
 }
 
 // Waits (at most `within`, against hangs) until the file holds `text`.
-bool file_shows(const std::filesystem::path& file, const std::string& text, std::chrono::milliseconds within) {
+bool file_shows(const std::filesystem::path& file, const std::string& text,
+                std::chrono::milliseconds within) {
   const auto end = cluster::Clock::now() + within;
   while (cluster::Clock::now() < end) {
     std::ifstream in(file);
@@ -259,18 +261,21 @@ TEST_CASE("remote e2e: a CURVE session of real processes admits each key only on
   const std::string nodes_ep = "ipc://" + (dir / "nodes").string();
   const std::string view_ep = "ipc://" + (dir / "view").string();
   const std::filesystem::path log = dir / "coordinator.log";
-  Child coordinator({"amrvr", "coordinator", "--listen", nodes_ep, "--nodes", "1", "--wait", "120", "--serve",
-                     view_ep, "--curve-key", (dir / "coord.key").string(), "--allow-nodes",
-                     (dir / "node.pub").string(), "--allow-viewers", (dir / "viewer.pub").string(), "preset:small"},
+  Child coordinator({"amrvr", "coordinator", "--listen", nodes_ep, "--nodes", "1", "--wait", "120",
+                     "--serve", view_ep, "--curve-key", (dir / "coord.key").string(),
+                     "--allow-nodes", (dir / "node.pub").string(), "--allow-viewers",
+                     (dir / "viewer.pub").string(), "preset:small"},
                     log.string());
   cluster::LocalNodes nodes;
   cluster::LocalNodeOptions no;
   no.executable = AMRVR_BINARY;
   // A viewer's key is refused on the node socket: the coordinator says so, and goes on waiting.
-  no.extra_args = {"--curve-key", (dir / "viewer.key").string(), "--server-key", (dir / "coord.pub").string()};
+  no.extra_args = {"--curve-key", (dir / "viewer.key").string(), "--server-key",
+                   (dir / "coord.pub").string()};
   nodes.start(nodes_ep, "viewer-as-node", no);
   CHECK(file_shows(log, "refused on amrvr-nodes", 90s));
-  no.extra_args = {"--curve-key", (dir / "node.key").string(), "--server-key", (dir / "coord.pub").string()};
+  no.extra_args = {"--curve-key", (dir / "node.key").string(), "--server-key",
+                   (dir / "coord.pub").string()};
   nodes.start(nodes_ep, "node", no);
 
   render::Scene scene;
