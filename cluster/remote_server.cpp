@@ -35,9 +35,9 @@ void send_to(zmq::socket_t& s, const std::string& client, const Frames& frames) 
 
 RemoteRenderFn session_renderer(Session& session) {
   return [&session](const render::Scene& scene) {
-    if (scene.renderer.name != "vulkan")
-      throw DataError("renderer.name: the cluster's nodes draw with \"vulkan\", got \"" +
-                      scene.renderer.name + "\"");
+    if (scene.renderer.name != render::RendererKind::Vulkan)
+      throw DataError(std::string("renderer.name: the cluster's nodes draw with \"vulkan\", got \"") +
+                      render::to_string(scene.renderer.name) + "\"");
     FrameReport rep;
     RenderedImage out;
     out.image = session.render(scene, &rep);

@@ -76,9 +76,9 @@ PartialImage SceneRenderer::render(std::span<const std::uint32_t> patches,
                                    std::string_view settings) {
   Impl& m = *impl_;
   const render::Scene scene = render::scene_from_json(std::string(settings), "WORK settings");
-  if (scene.renderer.name != "vulkan")
-    throw DataError("WORK settings: renderer.name: render nodes draw with \"vulkan\", got \"" +
-                    scene.renderer.name + "\"");
+  if (scene.renderer.name != render::RendererKind::Vulkan)
+    throw DataError(std::string("WORK settings: renderer.name: render nodes draw with \"vulkan\", got \"") +
+                    render::to_string(scene.renderer.name) + "\"");
   if (!m.h || scene.dataset != m.dataset) {
     m.slicer.reset();
     m.tree.reset();

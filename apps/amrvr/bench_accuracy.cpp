@@ -424,7 +424,7 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
 #ifdef AMRVR_WITH_VULKAN
       if (!ctx) continue;
       vk::SliceRendererOptions so;
-      so.target = vk::parse_target_format(p.target);
+      so.target = render::parse_target_format(p.target, "bench accuracy: target");
       so.half_volume = p.half;
       so.float16_remedy = false; // each point measures the target it names
       set_segments(so, p.segments);

@@ -251,7 +251,7 @@ void bench_cluster(const BenchClusterOptions& o) {
   scene.dataset = o.dataset;
   scene.frame.width = scene.frame.height = o.size;
   scene.frame.max_level = o.max_level;
-  scene.renderer.name = "vulkan";
+  scene.renderer.name = render::RendererKind::Vulkan;
   const cluster::Rect screen{0, 0, o.size, o.size};
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   std::printf("bench cluster: %s, %dx%d dvr, %s; %u cores here, LP_NUM_THREADS=1 per node; "

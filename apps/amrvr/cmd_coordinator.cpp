@@ -136,8 +136,8 @@ void render_and_write(cluster::Session& session, const FrameOptions& frame,
   const OutputOptions out = output_options(frame);
   require_image_output(out);
   render::Scene scene = scene_from_command_line(frame);
-  if (scene.renderer.name != "vulkan")
-    throw DataError("--renderer " + scene.renderer.name + ": render nodes draw with the Vulkan slicer (--renderer vulkan)");
+  if (scene.renderer.name != render::RendererKind::Vulkan)
+    throw DataError(std::string("--renderer ") + render::to_string(scene.renderer.name) + ": render nodes draw with the Vulkan slicer (--renderer vulkan)");
   session.set_options(options);
   cluster::FrameReport rep;
   const render::Image image = session.render(scene, &rep);

@@ -65,7 +65,7 @@ void run_render(const FrameOptions& fo) {
 
 #ifdef AMRVR_WITH_VULKAN
   std::unique_ptr<vk::Context> ctx;
-  if (scene.renderer.name == "vulkan") {
+  if (scene.renderer.name == render::RendererKind::Vulkan) {
     const vk::ContextOptions co = vk::context_options(scene.renderer);
     try {
       ctx = std::make_unique<vk::Context>(co);
@@ -73,16 +73,16 @@ void run_render(const FrameOptions& fo) {
       if (required || std::string(e.what()).rfind("no Vulkan device", 0) != 0) throw;
       std::fprintf(stderr, "warning: %s; rendering with the CPU renderer (--renderer vulkan makes this an error)\n",
                    e.what());
-      scene.renderer.name = "cpu";
+      scene.renderer.name = render::RendererKind::Cpu;
     }
   }
 #else
-  if (scene.renderer.name == "vulkan") {
+  if (scene.renderer.name == render::RendererKind::Vulkan) {
     if (required)
       throw DataError("--renderer vulkan: amrvr was built without Vulkan (configure with -DAMRVR_WITH_VULKAN=ON)");
     std::fprintf(stderr, "warning: the scene names the Vulkan renderer but amrvr was built without Vulkan; "
                          "rendering with the CPU renderer\n");
-    scene.renderer.name = "cpu";
+    scene.renderer.name = render::RendererKind::Cpu;
   }
 #endif
 
@@ -98,7 +98,7 @@ void run_render(const FrameOptions& fo) {
                       "' (run `amrvr bench accuracy` on it)");
     render::apply(choice->point, scene);
 #ifdef AMRVR_WITH_VULKAN
-    if (scene.renderer.name == "cpu") ctx.reset();
+    if (scene.renderer.name == render::RendererKind::Cpu) ctx.reset();
 #endif
     if (!out.quiet)
       std::printf("budget %.0f ms: %s, %s, max level %d, %g samples per cell, %s volume; predicted %.0f ms, "
@@ -129,10 +129,10 @@ void run_render(const FrameOptions& fo) {
       std::fprintf(stderr,
                    "warning: --volume-precision %s: %llu of %llu values (%.3g %%) are beyond the format's range "
                    "(±%s) and were clamped to it\n",
-                   rs.volume_precision.c_str(), static_cast<unsigned long long>(st.values_clamped),
+                   render::to_string(rs.volume_precision), static_cast<unsigned long long>(st.values_clamped),
                    static_cast<unsigned long long>(st.values_uploaded),
                    100.0 * static_cast<double>(st.values_clamped) / static_cast<double>(st.values_uploaded),
-                   rs.volume_precision == "half" ? "65504" : "3.4e38");
+                   rs.volume_precision == render::VolumePrecision::Half ? "65504" : "3.4e38");
     write_outputs(out, scene, h, rf, image);
     if (out.quiet) return;
     std::printf("%s: %dx%d %s/%s/vulkan %s on %s, field %s, max level %d, %d patches drawn (%d skipped), "
@@ -170,17 +170,13 @@ void run_render(const FrameOptions& fo) {
     return;
   }
 #endif
-  render::CpuRenderOptions ro;
-  ro.threads = rs.threads;
-  ro.integration = render::parse_cpu_integration(rs.cpu_integration);
-  ro.linear_steps_per_cell = rs.linear_steps;
-  render::CpuRenderResult r = render::render_cpu(h, tree, rf, ro);
+  render::CpuRenderResult r = render::render_cpu(h, tree, rf, render::cpu_options(rs));
   write_outputs(out, scene, h, rf, r.image);
   if (out.quiet) return;
   std::printf("%s: %dx%d %s/%s/cpu %s, field %s, max level %d, %d patches (%d skipped), "
               "%lld segments, %lld non-finite\n",
               h.name.c_str(), r.image.width, r.image.height, render::to_string(rf.desc.mode),
-              render::to_string(rf.desc.sampling), rs.cpu_integration.c_str(), rf.desc.field.c_str(),
+              render::to_string(rf.desc.sampling), render::to_string(rs.cpu_integration), rf.desc.field.c_str(),
               rf.max_level, r.stats.patches, r.stats.patches_skipped,
               static_cast<long long>(r.stats.segments), static_cast<long long>(r.stats.nonfinite_samples));
   if (out.stats && r.stats.crossing_samples > 0)
@@ -191,7 +187,7 @@ void run_render(const FrameOptions& fo) {
               r.stats.patches, r.stats.patches_skipped);
   std::printf("stats: memory: host peak RSS %s\n", mib(peak_rss_bytes()).c_str());
   std::printf("stats: rays %lld, %s %lld, non-finite samples %lld\n", static_cast<long long>(r.stats.rays),
-              rs.cpu_integration == "slice" || rf.desc.sampling == render::Sampling::Linear ? "samples" : "cell segments",
+              rs.cpu_integration == render::CpuIntegration::Slice || rf.desc.sampling == render::Sampling::Linear ? "samples" : "cell segments",
               static_cast<long long>(r.stats.segments), static_cast<long long>(r.stats.nonfinite_samples));
   std::printf("stats: time open %.3f s, frame setup %.3f s, kd-tree %.3f s, data %.3f s, render %.3f s, "
               "total %.3f s\n",

@@ -137,15 +137,15 @@ double now_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-const char* kTargets[] = {"rgba16f", "rgba8", "rgba32f"};
+// The targets the T key cycles through, in order.
+constexpr render::TargetFormat kTargets[] = {render::TargetFormat::Rgba16f, render::TargetFormat::Rgba8,
+                                             render::TargetFormat::Rgba32f};
 
 class Viewer {
 public:
   Viewer(const ViewOptions& o, render::Scene scene)
       : o_(o), scene_(std::move(scene)), h_(io::open_dataset(scene_.dataset)), trees_(h_) {
     if (h_.num_levels() == 0 || h_.fields.empty()) throw DataError(h_.name + ": no levels or no fields");
-    if (scene_.renderer.name != "vulkan" && scene_.renderer.name != "cpu")
-      throw DataError("--renderer: expected vulkan or cpu, got '" + scene_.renderer.name + "'");
     if (!o.camera_path.empty()) path_ = view::CameraPath::read(o.camera_path);
     if (!o.input_script.empty()) script_ = view::read_input_script(o.input_script);
     if (o.frames < 0) throw DataError("--frames: expected a number >= 0");
@@ -194,7 +194,6 @@ public:
     target_ = 0;
     for (int i = 0; i < 3; ++i)
       if (scene_.renderer.target == kTargets[i]) target_ = i;
-    (void)vk::parse_target_format(scene_.renderer.target); // names a bad target before any window opens
     grid_ = o.grid;
 
     controller_ = std::make_unique<view::CameraController>(home_, h_.prob_lo, h_.prob_hi);
@@ -216,7 +215,7 @@ public:
       refinement_->set_available_level(-1);
     } else {
       // Remote: the cluster holds the cell data; here only the structure (domain, levels) is used.
-      if (scene_.renderer.name != "vulkan")
+      if (scene_.renderer.name != render::RendererKind::Vulkan)
         throw DataError("view --remote: the coordinator renders with its Vulkan nodes; --renderer cpu is local only");
       if (scene_.tf && !scene_.tf->file.empty())
         throw DataError("view --remote: transfer-function files stay local; use a TF preset (--tf NAME) or a scene "
@@ -376,11 +375,11 @@ private:
   }
 
   void make_renderer() {
-    if (scene_.renderer.name != "vulkan" || remote_) return;
+    if (scene_.renderer.name != render::RendererKind::Vulkan || remote_) return;
     renderer_.reset();
     ctx_->wait_idle();
     vk::SliceRendererOptions so = vk::slicer_options(scene_.renderer);
-    so.target = vk::parse_target_format(kTargets[target_]); // the T key cycles it
+    so.target = kTargets[target_]; // the T key cycles it
     renderer_ = std::make_unique<vk::SliceRenderer>(*ctx_, h_, so);
   }
 
@@ -424,11 +423,7 @@ private:
       last_patches_ = st.patches_drawn;
       last_resident_ = st.bytes_resident;
     } else {
-      render::CpuRenderOptions ro;
-      ro.threads = scene_.renderer.threads;
-      ro.integration = render::parse_cpu_integration(scene_.renderer.cpu_integration);
-      ro.linear_steps_per_cell = scene_.renderer.linear_steps;
-      auto r = render::render_cpu(h_, tree, rf, ro);
+      auto r = render::render_cpu(h_, tree, rf, render::cpu_options(scene_.renderer));
       image = std::move(r.image);
       last_patches_ = r.stats.patches;
       last_resident_ = 0;
@@ -571,7 +566,7 @@ private:
                   h_.name.c_str(), dt * 1000.0, req.max_level, h_.finest_level(), req.full_quality ? " (full)" : "",
                   static_cast<int>(std::lround(req.scale * 100)), fw, fh, last_patches_,
                   static_cast<double>(last_resident_) / 1048576.0, render::to_string(mode_),
-                  render::to_string(sampling_), renderer_ ? kTargets[target_] : (remote_ ? "remote" : "cpu"));
+                  render::to_string(sampling_), renderer_ ? render::to_string(kTargets[target_]) : (remote_ ? "remote" : "cpu"));
     if (remote_) {
       char more[160];
       std::snprintf(more, sizeof more, " | %s %zu KiB, render %.0f ms, round trip %.0f ms",
@@ -651,7 +646,7 @@ private:
       }
       target_ = (target_ + 1) % 3;
       make_renderer();
-      std::printf("target: %s\n", kTargets[target_]);
+      std::printf("target: %s\n", render::to_string(kTargets[target_]));
       settings_changed();
       return;
     case GLFW_KEY_L:
@@ -823,7 +818,6 @@ void run_view(const ViewOptions& o) {
   if (!out.out.empty() || !out.raw.empty())
     throw DataError("view: --out/--raw are for `render`; use --screenshot FILE (with --frames or --camera-path) or the S key");
   render::Scene scene = scene_from_command_line(*o.frame);
-  if (renderer_given(*o.frame) == false) scene.renderer.name = scene.renderer.name.empty() ? "vulkan" : scene.renderer.name;
   if (!o.screenshot.empty() && o.frames == 0 && o.camera_path.empty() && o.input_script.empty())
     throw DataError("--screenshot needs a scripted run that ends by itself: add --frames N or --camera-path FILE");
   std::shared_ptr<const vk::ValidationLog> log;

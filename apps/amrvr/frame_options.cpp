@@ -33,7 +33,8 @@ struct FrameOptions {
   double lod_pixels = 0.0;
   double samples_per_cell = 1.0, reference_length = 0.0;
   std::string background;
-  render::RendererSettings renderer;
+  render::RendererSettings renderer; // the numbers and the device; the choices are below
+  std::string renderer_name, target, volume_precision, cpu_integration, float16_remedy;
   bool grid_overlay = false;
 
   CLI::Option *o_grid_overlay = nullptr;
@@ -57,11 +58,11 @@ using render::operator*;
 bool given(const CLI::Option* o) { return o != nullptr && o->count() > 0; }
 
 // The renderer a command line without --renderer (and without a scene naming one) gets.
-std::string default_renderer() {
+render::RendererKind default_renderer() {
 #ifdef AMRVR_WITH_VULKAN
-  return "vulkan";
+  return render::RendererKind::Vulkan;
 #else
-  return "cpu";
+  return render::RendererKind::Cpu;
 #endif
 }
 
@@ -69,16 +70,6 @@ render::TfScale parse_scale(const std::string& s) {
   if (s == "linear") return render::TfScale::Linear;
   if (s == "log") return render::TfScale::Log;
   throw DataError("--tf-scale: expected linear or log, got '" + s + "'");
-}
-
-void check_one_of(const std::string& option, const std::string& value,
-                  std::initializer_list<const char*> allowed) {
-  std::string list;
-  for (const char* a : allowed) {
-    if (value == a) return;
-    list += std::string(list.empty() ? "" : " or ") + a;
-  }
-  throw DataError(option + ": expected " + list + ", got '" + value + "'");
 }
 
 bool is_preset_dataset(const std::string& d) { return d.rfind("preset:", 0) == 0; }
@@ -182,47 +173,21 @@ void apply_tf(const FrameOptions& o, render::Scene& s) {
 }
 
 void apply_renderer(const FrameOptions& o, render::RendererSettings& r) {
-  if (given(o.o_renderer)) {
-    check_one_of("--renderer", o.renderer.name, {"cpu", "vulkan"});
-    r.name = o.renderer.name;
-  }
-  if (given(o.o_target)) {
-    check_one_of("--target", o.renderer.target, {"rgba16f", "rgba8", "rgba32f"});
-    r.target = o.renderer.target;
-  }
+  // The same parsers and rules as a scene file's "renderer" (render/renderer_settings.hpp).
+  if (given(o.o_renderer)) r.name = render::parse_renderer_kind(o.renderer_name, "--renderer");
+  if (given(o.o_target)) r.target = render::parse_target_format(o.target, "--target");
   if (given(o.o_device)) r.device = o.renderer.device;
-  if (given(o.o_volume_precision)) {
-    check_one_of("--volume-precision", o.renderer.volume_precision, {"float", "half"});
-    r.volume_precision = o.renderer.volume_precision;
-  }
-  if (given(o.o_budget)) {
-    if (!(o.renderer.gpu_memory_budget_mib > 0.0))
-      throw DataError("--gpu-memory-budget: expected a positive number of MiB");
-    r.gpu_memory_budget_mib = o.renderer.gpu_memory_budget_mib;
-  }
-  if (given(o.o_gpu_timeout)) {
-    if (!(o.renderer.gpu_timeout_s >= 0.0) || !std::isfinite(o.renderer.gpu_timeout_s))
-      throw DataError("--gpu-timeout: expected a number of seconds >= 0 (0: no limit)");
-    r.gpu_timeout_s = o.renderer.gpu_timeout_s;
-  }
-  if (given(o.o_threads)) {
-    if (o.renderer.threads < 0 || o.renderer.threads > 1024)
-      throw DataError("--threads: thread count must be in 0..1024, got " + std::to_string(o.renderer.threads));
-    r.threads = o.renderer.threads;
-  }
-  if (given(o.o_cpu_integration)) {
-    (void)render::parse_cpu_integration(o.renderer.cpu_integration); // "expected exact or slice"
-    r.cpu_integration = o.renderer.cpu_integration;
-  }
-  if (given(o.o_linear_steps)) {
-    if (o.renderer.linear_steps < 1 || o.renderer.linear_steps > 1024)
-      throw DataError("--linear-steps: expected 1..1024, got " + std::to_string(o.renderer.linear_steps));
-    r.linear_steps = o.renderer.linear_steps;
-  }
-  if (given(o.o_float16_remedy)) {
-    check_one_of("--float16-remedy", o.renderer.float16_remedy, {"auto", "off"});
-    r.float16_remedy = o.renderer.float16_remedy;
-  }
+  if (given(o.o_volume_precision))
+    r.volume_precision = render::parse_volume_precision(o.volume_precision, "--volume-precision");
+  if (given(o.o_budget))
+    r.gpu_memory_budget_mib = render::check_gpu_memory_budget_mib(o.renderer.gpu_memory_budget_mib, "--gpu-memory-budget");
+  if (given(o.o_gpu_timeout)) r.gpu_timeout_s = render::check_gpu_timeout_s(o.renderer.gpu_timeout_s, "--gpu-timeout");
+  if (given(o.o_threads)) r.threads = render::check_threads(o.renderer.threads, "--threads");
+  if (given(o.o_cpu_integration))
+    r.cpu_integration = render::parse_cpu_integration(o.cpu_integration, "--cpu-integration");
+  if (given(o.o_linear_steps)) r.linear_steps = render::check_linear_steps(o.renderer.linear_steps, "--linear-steps");
+  if (given(o.o_float16_remedy))
+    r.float16_remedy = render::parse_float16_remedy(o.float16_remedy, "--float16-remedy");
 }
 
 } // namespace
@@ -271,15 +236,15 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
                             "path length TF opacities refer to, world units (default: a level-0 cell)");
   o->o_background = cmd.add_option("--background", o->background, "PNG background R,G,B in [0,1]")->default_str("0,0,0");
   o->renderer = defaults.renderer;
-  o->o_renderer = cmd.add_option("--renderer", o->renderer.name,
+  o->o_renderer = cmd.add_option("--renderer", o->renderer_name,
                                  "vulkan (the slicer) or cpu (the exact reference); default vulkan when a "
                                  "Vulkan device exists, else cpu with a warning")
-                      ->default_str(default_renderer());
-  o->o_target = cmd.add_option("--target", o->renderer.target, "Vulkan render target: rgba16f, rgba8 or rgba32f")
-                    ->capture_default_str();
+                      ->default_str(render::to_string(default_renderer()));
+  o->o_target = cmd.add_option("--target", o->target, "Vulkan render target: rgba16f, rgba8 or rgba32f")
+                    ->default_str(render::to_string(defaults.renderer.target));
   o->o_device = cmd.add_option("--device", o->renderer.device, "Vulkan device: index or name substring (default: the best one)");
-  o->o_volume_precision = cmd.add_option("--volume-precision", o->renderer.volume_precision, "Vulkan grid images: float or half")
-                              ->capture_default_str();
+  o->o_volume_precision = cmd.add_option("--volume-precision", o->volume_precision, "Vulkan grid images: float or half")
+                              ->default_str(render::to_string(defaults.renderer.volume_precision));
   o->o_budget = cmd.add_option("--gpu-memory-budget", o->renderer.gpu_memory_budget_mib, "Vulkan grid image budget, MiB")
                     ->capture_default_str();
   o->o_gpu_timeout = cmd.add_option("--gpu-timeout", o->renderer.gpu_timeout_s,
@@ -287,15 +252,15 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
                                      "once the device is idle (0: no limit)")
                          ->capture_default_str();
   o->o_threads = cmd.add_option("--threads", o->renderer.threads, "CPU renderer threads (0: all cores)")->capture_default_str();
-  o->o_cpu_integration = cmd.add_option("--cpu-integration", o->renderer.cpu_integration,
+  o->o_cpu_integration = cmd.add_option("--cpu-integration", o->cpu_integration,
                                         "exact (cell segments) or slice (the GPU slicer's samples)")
-                             ->capture_default_str();
+                             ->default_str(render::to_string(defaults.renderer.cpu_integration));
   o->o_linear_steps = cmd.add_option("--linear-steps", o->renderer.linear_steps, "exact + linear: sub-steps per cell")
                           ->capture_default_str();
-  o->o_float16_remedy = cmd.add_option("--float16-remedy", o->renderer.float16_remedy,
+  o->o_float16_remedy = cmd.add_option("--float16-remedy", o->float16_remedy,
                                        "auto: an rgba16f dvr frame predicted to stagnate (float16 accumulation off by "
                                        "more than 2e-3) is drawn into rgba32f, said by --stats; off: never")
-                            ->capture_default_str();
+                            ->default_str(render::to_string(defaults.renderer.float16_remedy));
   return o;
 }
 

@@ -96,15 +96,16 @@ std::optional<BudgetChoice> choose_for_budget(const std::vector<FrontPoint>& fro
 }
 
 void apply(const FrontPoint& p, Scene& scene) {
-  scene.renderer.name = p.renderer;
+  scene.renderer.name = parse_renderer_kind(p.renderer, "accuracy front: renderer");
   scene.frame.max_level = p.max_level;
   scene.frame.sampling = parse_sampling(p.sampling);
-  if (p.renderer == "vulkan") {
+  if (scene.renderer.name == RendererKind::Vulkan) {
     scene.frame.samples_per_cell = p.samples_per_cell;
-    scene.renderer.target = p.target;
-    scene.renderer.volume_precision = p.volume_precision == "float16" ? "half" : "float";
+    scene.renderer.target = parse_target_format(p.target, "accuracy front: target");
+    // The CSV names the grid images' format (float32 | float16), the scene its precision.
+    scene.renderer.volume_precision = p.volume_precision == "float16" ? VolumePrecision::Half : VolumePrecision::Float;
   } else {
-    scene.renderer.cpu_integration = "exact";
+    scene.renderer.cpu_integration = CpuIntegration::Exact;
   }
 }
 

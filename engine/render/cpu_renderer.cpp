@@ -17,10 +17,12 @@
 
 namespace amrvr::render {
 
-CpuIntegration parse_cpu_integration(const std::string& s) {
-  if (s == "exact") return CpuIntegration::Exact;
-  if (s == "slice") return CpuIntegration::Slice;
-  throw DataError("cpu integration: expected exact or slice, got '" + s + "'");
+CpuRenderOptions cpu_options(const RendererSettings& s) {
+  CpuRenderOptions o;
+  o.threads = s.threads;
+  o.integration = s.cpu_integration;
+  o.linear_steps_per_cell = s.linear_steps;
+  return o;
 }
 
 namespace {

@@ -23,12 +23,11 @@
 //          α' = -expm1(s·log1p(-α)/ref) for the sample's segment length s.
 #include "amr/hierarchy.hpp"
 #include "render/frame.hpp"
+#include "render/renderer_settings.hpp"
 #include "spatial/kd_tree.hpp"
 
 namespace amrvr::render {
 
-enum class CpuIntegration { Exact, Slice };
-[[nodiscard]] CpuIntegration parse_cpu_integration(const std::string& s);
 
 struct CpuRenderOptions {
   int threads = 0;                 // 0: std::thread::hardware_concurrency()
@@ -36,6 +35,10 @@ struct CpuRenderOptions {
   int linear_steps_per_cell = 8;   // exact integration with linear sampling
   int tile_size = 16;              // pixels per tile edge
 };
+
+// The one place a scene's renderer settings become CPU renderer options (threads, integration,
+// linear sub-steps); `render`, `view` and the benches call it.
+[[nodiscard]] CpuRenderOptions cpu_options(const RendererSettings& s);
 
 struct CpuRenderResult {
   Image image;

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
+#include <limits>
 #include <sstream>
 
 namespace amrvr::render {
@@ -197,33 +198,24 @@ TfSpec read_tf(const Reader& t, const std::filesystem::path& base_dir) {
 void read_renderer(const Reader& r, RendererSettings& s) {
   r.only({"name", "target", "volume_precision", "gpu_memory_budget_mib", "cpu_integration",
           "linear_steps", "threads", "device", "float16_remedy", "gpu_timeout_s"});
-  auto one_of = [&](const char* key, std::string& out, std::initializer_list<const char*> values) {
-    if (!r.has(key)) return;
-    out = r.string(key);
-    std::string list;
-    for (const char* v : values) {
-      if (out == v) return;
-      list += std::string(list.empty() ? "" : " or ") + v;
-    }
-    r.fail(key, "expected " + list + ", got \"" + out + "\"");
-  };
-  one_of("name", s.name, {"vulkan", "cpu"});
-  one_of("target", s.target, {"rgba16f", "rgba8", "rgba32f"});
-  one_of("volume_precision", s.volume_precision, {"float", "half"});
-  one_of("cpu_integration", s.cpu_integration, {"exact", "slice"});
-  one_of("float16_remedy", s.float16_remedy, {"auto", "off"});
-  if (r.has("gpu_memory_budget_mib")) {
-    s.gpu_memory_budget_mib = r.number("gpu_memory_budget_mib");
-    if (!(s.gpu_memory_budget_mib > 0.0))
-      r.fail("gpu_memory_budget_mib", "expected a positive number of MiB, got " + r.at("gpu_memory_budget_mib").dump());
-  }
-  if (r.has("gpu_timeout_s")) {
-    s.gpu_timeout_s = r.number("gpu_timeout_s");
-    if (!(s.gpu_timeout_s >= 0.0) || !std::isfinite(s.gpu_timeout_s))
-      r.fail("gpu_timeout_s", "expected a number of seconds >= 0 (0: no limit), got " + r.at("gpu_timeout_s").dump());
-  }
-  if (r.has("linear_steps")) s.linear_steps = r.integer("linear_steps", 1, 1024);
-  if (r.has("threads")) s.threads = r.integer("threads", 0, 1024);
+  // `where` for renderer_settings.hpp's parsers and checks: "scene.json: renderer.target".
+  auto where = [&](const char* key) { return r.origin() + ": " + r.key_path(key); };
+  if (r.has("name")) s.name = parse_renderer_kind(r.string("name"), where("name"));
+  if (r.has("target")) s.target = parse_target_format(r.string("target"), where("target"));
+  if (r.has("volume_precision"))
+    s.volume_precision = parse_volume_precision(r.string("volume_precision"), where("volume_precision"));
+  if (r.has("cpu_integration"))
+    s.cpu_integration = parse_cpu_integration(r.string("cpu_integration"), where("cpu_integration"));
+  if (r.has("float16_remedy"))
+    s.float16_remedy = parse_float16_remedy(r.string("float16_remedy"), where("float16_remedy"));
+  if (r.has("gpu_memory_budget_mib"))
+    s.gpu_memory_budget_mib = check_gpu_memory_budget_mib(r.number("gpu_memory_budget_mib"), where("gpu_memory_budget_mib"));
+  if (r.has("gpu_timeout_s")) s.gpu_timeout_s = check_gpu_timeout_s(r.number("gpu_timeout_s"), where("gpu_timeout_s"));
+  // Integers: the reader refuses a non-integer, the setting's rule its range.
+  constexpr long kIntLo = std::numeric_limits<int>::min(), kIntHi = std::numeric_limits<int>::max();
+  if (r.has("linear_steps"))
+    s.linear_steps = check_linear_steps(r.integer("linear_steps", kIntLo, kIntHi), where("linear_steps"));
+  if (r.has("threads")) s.threads = check_threads(r.integer("threads", kIntLo, kIntHi), where("threads"));
   if (r.has("device")) s.device = r.string("device");
 }
 
@@ -412,15 +404,15 @@ std::string scene_to_json(const Scene& s) {
   j["reference_length"] = s.frame.reference_length;
   j["background"] = vec_json(s.frame.background);
   const RendererSettings& r = s.renderer;
-  j["renderer"] = {{"name", r.name},
-                   {"target", r.target},
-                   {"volume_precision", r.volume_precision},
+  j["renderer"] = {{"name", to_string(r.name)},
+                   {"target", to_string(r.target)},
+                   {"volume_precision", to_string(r.volume_precision)},
                    {"gpu_memory_budget_mib", r.gpu_memory_budget_mib},
-                   {"cpu_integration", r.cpu_integration},
+                   {"cpu_integration", to_string(r.cpu_integration)},
                    {"linear_steps", r.linear_steps},
                    {"threads", r.threads},
                    {"device", r.device},
-                   {"float16_remedy", r.float16_remedy},
+                   {"float16_remedy", to_string(r.float16_remedy)},
                    {"gpu_timeout_s", r.gpu_timeout_s}};
   j["effects"] = s.grid_overlay ? Json::array({"grid_overlay"}) : Json::array();
   std::string text;

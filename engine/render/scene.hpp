@@ -36,6 +36,7 @@
 //   }
 #include "amr/hierarchy.hpp"
 #include "render/frame.hpp"
+#include "render/renderer_settings.hpp"
 
 #include <array>
 #include <filesystem>
@@ -52,19 +53,6 @@ struct TfSpec {
   std::optional<std::array<double, 2>> range;  // none: the field range (preset) / the TF's own
   std::optional<TfScale> scale;
   double opacity = 0.2;      // presets only
-};
-
-struct RendererSettings {
-  std::string name = "vulkan";          // "vulkan" or "cpu"
-  std::string target = "rgba16f";       // Vulkan target format
-  std::string volume_precision = "float";
-  double gpu_memory_budget_mib = 1024.0;
-  std::string cpu_integration = "exact";
-  int linear_steps = 8;
-  int threads = 0;
-  std::string device;                   // Vulkan device: "" the best one, an index or a name part
-  std::string float16_remedy = "auto";  // "auto" or "off" (vk::SliceRendererOptions::float16_remedy)
-  double gpu_timeout_s = 600.0;         // vk::ContextOptions::gpu_timeout_s; 0: no limit
 };
 
 // Camera parts that follow the data set, filled in by frame_of(): the look-at point (perspective)

@@ -35,22 +35,6 @@ using render::operator+;
 using render::operator*;
 using Clock = std::chrono::steady_clock;
 
-TargetFormat parse_target_format(const std::string& s) {
-  if (s == "rgba16f") return TargetFormat::Rgba16f;
-  if (s == "rgba8") return TargetFormat::Rgba8;
-  if (s == "rgba32f") return TargetFormat::Rgba32f;
-  throw DataError("--target: unknown target format '" + s + "' (expected rgba16f, rgba8 or rgba32f)");
-}
-
-const char* to_string(TargetFormat f) {
-  switch (f) {
-  case TargetFormat::Rgba16f: return "rgba16f";
-  case TargetFormat::Rgba8: return "rgba8";
-  case TargetFormat::Rgba32f: return "rgba32f";
-  }
-  return "?";
-}
-
 namespace {
 
 ::vk::Format vk_format(TargetFormat f) {

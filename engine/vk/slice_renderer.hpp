@@ -13,6 +13,7 @@
 // row 0 at the top). Cheap to include: no Vulkan headers.
 #include "amr/hierarchy.hpp"
 #include "render/frame.hpp"
+#include "render/renderer_settings.hpp"
 #include "spatial/kd_tree.hpp"
 #include "vk/context.hpp"
 
@@ -23,14 +24,12 @@
 
 namespace amrvr::vk {
 
-enum class TargetFormat { Rgba16f, Rgba8, Rgba32f };
+using render::TargetFormat; // render/renderer_settings.hpp, with its names
+using render::to_string;
 // What ray length a slice fragment stands for (issue 7). Exact: the pixel's own segment to the
 // next plane, clipped to the patch (the CPU slice integration). Classic: the level's plane
 // spacing Δ_L, the classic slicer's approximation. A specialization constant: Exact pays nothing.
 enum class SliceSegments { Exact, Classic };
-// "rgba16f", "rgba8", "rgba32f"; DataError otherwise.
-[[nodiscard]] TargetFormat parse_target_format(const std::string& s);
-[[nodiscard]] const char* to_string(TargetFormat f);
 
 struct SliceRendererOptions {
   TargetFormat target = TargetFormat::Rgba16f;

@@ -84,7 +84,7 @@ struct Reference {
     const render::ResolvedFrame rf = render::resolve(render::frame_of(scene, h), h);
     const spatial::KdTree tree = render::frame_tree(h, rf);
     vk::SliceRendererOptions so;
-    so.target = vk::parse_target_format(scene.renderer.target);
+    so.target = scene.renderer.target;
     vk::SliceRenderer slicer(*ctx, h, so);
     return slicer.render(tree, rf);
   }
@@ -102,12 +102,12 @@ render::Scene scene_of(const std::string& dataset, render::RenderMode mode, int 
   s.frame.height = 96;
   s.frame.mode = mode;
   s.frame.max_level = max_level;
-  s.renderer.name = "vulkan";
+  s.renderer.name = amrvr::render::RendererKind::Vulkan;
   // A float32 target on both sides: then the difference is the cluster's own doing (float16
   // partial images on the wire and float16 compositing). With the default float16 target each
   // side also rounds every one of its hundreds of slice blends to float16, along different paths
   // (a node starts its partial image from transparent): on bubble that alone reaches 7e-3.
-  s.renderer.target = "rgba32f";
+  s.renderer.target = amrvr::render::TargetFormat::Rgba32f;
   if (mode != render::RenderMode::Dvr) {
     render::TfSpec tf;
     tf.preset = "viridis";
@@ -187,7 +187,7 @@ TEST_CASE("cluster: small on 3 nodes equals the single-process slicer in dvr and
 TEST_CASE("cluster: small with float16 targets on the nodes and the oracle is within 5e-3 too") {
   LocalCluster& c = shared_cluster();
   render::Scene s = scene_of("preset:small", render::RenderMode::Dvr);
-  s.renderer.target = "rgba16f";
+  s.renderer.target = amrvr::render::TargetFormat::Rgba16f;
   const render::Image ref = reference().render(c.session.wire_scene(s));
   c.session.set_options({});
   CHECK(max_abs_diff(c.session.render(s, nullptr), ref) < 5e-3);

@@ -74,7 +74,7 @@ bool viewer_served(RemoteServer& rs, const CurveSettings& keys, std::chrono::mil
   scene.dataset = "preset:small";
   scene.frame.width = 8;
   scene.frame.height = 8;
-  scene.renderer.name = "cpu";
+  scene.renderer.name = amrvr::render::RendererKind::Cpu;
   const std::uint64_t id = client.request(scene, false);
   const auto end = Clock::now() + within;
   try {

@@ -124,8 +124,8 @@ TEST_CASE("remote e2e: coordinator --serve with 2 nodes answers a viewer, JPEG m
   scene.dataset = "preset:small";
   scene.frame.width = 64;
   scene.frame.height = 64;
-  scene.renderer.name = "vulkan";
-  scene.renderer.target = "rgba32f";
+  scene.renderer.name = amrvr::render::RendererKind::Vulkan;
+  scene.renderer.target = amrvr::render::TargetFormat::Rgba32f;
   render::Camera cam;
   cam.eye = {1.7, 1.3, 1.4};
   cam.center = {0.5, 0.5, 0.5};
@@ -282,7 +282,7 @@ TEST_CASE("remote e2e: a CURVE session of real processes admits each key only on
   scene.dataset = "preset:small";
   scene.frame.width = 32;
   scene.frame.height = 32;
-  scene.renderer.name = "vulkan";
+  scene.renderer.name = amrvr::render::RendererKind::Vulkan;
   cluster::RemoteClientOptions co;
   co.timeout = 90s; // the coordinator serves once the node has joined
   co.curve = viewer_keys(viewer, coord.public_key);

@@ -73,7 +73,7 @@ render::Scene scene(double azimuth = 0.0, int size = 48) {
   s.dataset = "preset:small";
   s.frame.width = size;
   s.frame.height = size;
-  s.renderer.name = "cpu";
+  s.renderer.name = amrvr::render::RendererKind::Cpu;
   render::Camera cam;
   cam.eye = {0.5 + 1.5 * std::cos(azimuth), 0.5 + 1.5 * std::sin(azimuth), 1.4};
   cam.center = {0.5, 0.5, 0.5};

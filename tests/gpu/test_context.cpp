@@ -3,6 +3,7 @@
 #include "gpu_fixture.hpp"
 
 #include "support/temp_dir.hpp"
+#include "vk/renderer_settings.hpp"
 #include "vk/resources.hpp"
 
 #include <nlohmann/json.hpp>
@@ -114,4 +115,29 @@ TEST_CASE("gpu: no Vulkan driver at all is a clear error, not a crash") {
   INFO(out);
   CHECK(rc == 1);
   CHECK(out.find("error: no Vulkan device") != std::string::npos);
+}
+
+// vk::slicer_options and vk::context_options, the one function `render`, `view` and the cluster
+// nodes call: each renderer setting of a scene reaches the Vulkan options (no device needed).
+TEST_CASE("renderer options: each Vulkan setting of a scene reaches the slicer's and the context's options") {
+  amrvr::render::RendererSettings s;
+  const avk::SliceRendererOptions d = avk::slicer_options(s);
+  CHECK(d.target == amrvr::render::TargetFormat::Rgba16f);
+  CHECK_FALSE(d.half_volume);
+  CHECK(d.float16_remedy);
+  CHECK(d.gpu_memory_budget == 1024ULL << 20);
+  s.target = amrvr::render::TargetFormat::Rgba32f;
+  s.volume_precision = amrvr::render::VolumePrecision::Half;
+  s.gpu_memory_budget_mib = 64.0;
+  s.float16_remedy = amrvr::render::Float16Remedy::Off;
+  s.device = "llvmpipe";
+  s.gpu_timeout_s = 7.5;
+  const avk::SliceRendererOptions o = avk::slicer_options(s);
+  CHECK(o.target == amrvr::render::TargetFormat::Rgba32f);
+  CHECK(o.half_volume);
+  CHECK(o.gpu_memory_budget == 64ULL << 20);
+  CHECK_FALSE(o.float16_remedy);
+  const avk::ContextOptions c = avk::context_options(s);
+  CHECK(c.device == "llvmpipe");
+  CHECK(c.gpu_timeout_s == 7.5);
 }

@@ -64,12 +64,12 @@ TEST_CASE("budget: the front's Pareto rows, the most accurate that fits, scaled 
 
   render::Scene scene;
   render::apply(front[1], scene);
-  CHECK(scene.renderer.name == "vulkan");
-  CHECK(scene.renderer.target == "rgba32f");
+  CHECK(scene.renderer.name == render::RendererKind::Vulkan);
+  CHECK(scene.renderer.target == render::TargetFormat::Rgba32f);
   CHECK(scene.frame.samples_per_cell == 1.0);
   CHECK(scene.frame.sampling == render::Sampling::Linear);
   CHECK(scene.frame.max_level == 1);
-  CHECK(scene.renderer.volume_precision == "float");
+  CHECK(scene.renderer.volume_precision == render::VolumePrecision::Float);
 }
 
 TEST_CASE("budget: a malformed front names the file, line and column") {

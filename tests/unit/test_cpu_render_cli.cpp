@@ -66,7 +66,7 @@ TEST_CASE("amrvr render: bad options are clear errors") {
     std::string args, message;
   };
   const std::vector<Bad> bad = {
-      {"render preset:small" + png + " --renderer opengl", "expected cpu or vulkan"},
+      {"render preset:small" + png + " --renderer opengl", "--renderer: expected vulkan or cpu, got 'opengl'"},
       {"render preset:small" + png + " --mode xray", "mode"},
       {"render preset:small" + png + " --sampling cubic", "sampling"},
       {"render preset:small" + png + " --eye 1,2", "--eye"},
@@ -80,7 +80,7 @@ TEST_CASE("amrvr render: bad options are clear errors") {
       {"render preset:small" + png + " --cpu-integration fast", "exact or slice"},
       {"render preset:small" + png + " --eye 1e200,1e200,1e200", "too large to normalize"},
       {"render preset:small" + png + " --dir 0,0,-1", "--dir needs --ortho"},
-      {"render preset:small" + png + " --threads 5000", "thread count must be in 0..1024"},
+      {"render preset:small" + png + " --threads 5000", "--threads: expected a thread count in 0..1024"},
       {"render preset:small" + png + " --size 20000x20000", "exceeds 2^28 pixels"},
       {"patches preset:small --max-level 9", "--max-level: 9 is not a level"},
       {"render preset:small", "--out"},

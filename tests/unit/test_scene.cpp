@@ -45,9 +45,15 @@ Scene full_scene() {
   s.frame.samples_per_cell = 2.0;
   s.frame.reference_length = 0.0625;
   s.frame.background = {0.1, 0.2, 0.3};
-  s.renderer = {.name = "cpu", .target = "rgba32f", .volume_precision = "half",
-                .gpu_memory_budget_mib = 333.5, .cpu_integration = "slice", .linear_steps = 5,
-                .threads = 3, .device = "llvm", .float16_remedy = "off"};
+  s.renderer = {.name = render::RendererKind::Cpu,
+                .target = render::TargetFormat::Rgba32f,
+                .volume_precision = render::VolumePrecision::Half,
+                .gpu_memory_budget_mib = 333.5,
+                .cpu_integration = render::CpuIntegration::Slice,
+                .linear_steps = 5,
+                .threads = 3,
+                .device = "llvm",
+                .float16_remedy = render::Float16Remedy::Off};
   return s;
 }
 
@@ -203,14 +209,14 @@ TEST_CASE("scene: every bad key is an error naming the file and the key path") {
       {"{" + d + R"(, "samples_per_cell": 0})", "samples_per_cell: expected a number in (0, 1024]"},
       {"{" + d + R"(, "reference_length": -1})", "reference_length: expected a positive length"},
       {"{" + d + R"(, "background": [0, 0]})", "background: expected 3 numbers"},
-      {"{" + d + R"(, "renderer": {"name": "opengl"}})", "renderer.name: expected vulkan or cpu"},
-      {"{" + d + R"(, "renderer": {"target": "rgb565"}})", "renderer.target: expected rgba16f or rgba8 or rgba32f"},
+      {"{" + d + R"(, "renderer": {"name": "opengl"}})", "renderer.name: expected vulkan or cpu, got 'opengl'"},
+      {"{" + d + R"(, "renderer": {"target": "rgb565"}})", "renderer.target: expected rgba16f, rgba8 or rgba32f"},
       {"{" + d + R"(, "renderer": {"volume_precision": "double"}})", "renderer.volume_precision"},
       {"{" + d + R"(, "renderer": {"gpu_memory_budget_mib": 0}})", "renderer.gpu_memory_budget_mib: expected a positive"},
       {"{" + d + R"(, "renderer": {"cpu_integration": "fast"}})", "renderer.cpu_integration: expected exact or slice"},
       {"{" + d + R"(, "renderer": {"float16_remedy": "sometimes"}})", "renderer.float16_remedy: expected auto or off"},
-      {"{" + d + R"(, "renderer": {"linear_steps": 0}})", "renderer.linear_steps: expected an integer in 1..1024"},
-      {"{" + d + R"(, "renderer": {"threads": 5000}})", "renderer.threads: expected an integer in 0..1024"},
+      {"{" + d + R"(, "renderer": {"linear_steps": 0}})", "renderer.linear_steps: expected 1..1024 sub-steps per cell, got 0"},
+      {"{" + d + R"(, "renderer": {"threads": 5000}})", "renderer.threads: expected a thread count in 0..1024 (0: all cores), got 5000"},
       {"{" + d + R"(, "renderer": {"device": 1}})", "renderer.device: expected a string"},
       {"{" + d + R"(, "renderer": {"gpu": 1}})", "renderer.gpu: unknown key"},
       {"{" + d + R"(, "effects": {}})", "effects: expected an array"},
