@@ -25,6 +25,8 @@
 #include <optional>
 #include <span>
 #include <stdexcept>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 namespace amrvr::vk {
@@ -85,6 +87,11 @@ void put_int(std::int32_t (&dst)[4], const amr::IntVect& v) {
   dst[1] = v[1];
   dst[2] = v[2];
   dst[3] = 0;
+}
+
+// Corner c of the box [lo, hi]: bit a of c picks hi on axis a.
+render::Vec3 corner(const render::Vec3& lo, const render::Vec3& hi, int c) {
+  return {(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1], (c & 4) != 0 ? hi[2] : lo[2]};
 }
 
 ::vk::raii::ShaderModule make_module(const ContextImpl& c, std::span<const std::uint32_t> spirv) {
@@ -165,8 +172,7 @@ bool covers_no_pixel_centre(const render::CameraFrame& cam, bool ortho, int widt
   double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin, ymin = xmin, ymax = -xmin;
   const render::Vec3& f = cam.forward();
   for (int c = 0; c < 8; ++c) {
-    const render::Vec3 p{(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1], (c & 4) != 0 ? hi[2] : lo[2]};
-    const render::Vec3 q = p - eye_rel;
+    const render::Vec3 q = corner(lo, hi, c) - eye_rel;
     double z = 1.0;
     if (!ortho) {
       z = render::dot(q, f);
@@ -186,6 +192,400 @@ bool covers_no_pixel_centre(const render::CameraFrame& cam, bool ortho, int widt
   const double iy0 = std::max(0.0, std::ceil(ymin - slack_px - 0.5));
   const double iy1 = std::min(height - 1.0, std::floor(ymax + slack_px - 0.5));
   return ix0 > ix1 || iy0 > iy1;
+}
+
+// Near and far distances along the view from the domain's corners (no depth buffer: they only
+// bound clipping).
+std::pair<double, double> depth_range(const amr::Hierarchy& h, const render::CameraFrame& cam,
+                                      const render::Vec3& f, bool ortho) {
+  const render::Vec3 lo = h.prob_lo, hi = h.prob_hi;
+  double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
+  const render::Vec3 o = cam.origin();
+  for (int c = 0; c < 8; ++c) {
+    const double d = render::dot(corner(lo, hi, c) - o, f);
+    dmin = std::min(dmin, d);
+    dmax = std::max(dmax, d);
+  }
+  const double extent = std::max(dmax - dmin, 1e-30);
+  if (ortho) return {dmin - 0.01 * extent, dmax + 0.01 * extent};
+  const double far_d = std::max(dmax, 0.0) + 0.01 * extent + 1e-30;
+  return {far_d * 1e-6, far_d};
+}
+
+// The frame's view in coordinates relative to the slice planes' reference point (float32 keeps
+// its precision there): what the uniforms, the patch records and the geometry push share.
+struct FrameView {
+  FrameView(const amr::Hierarchy& h, int fine_level, const render::ResolvedFrame& frame);
+
+  render::CameraFrame cam;
+  bool ortho;
+  int width, height;
+  int fine;                // the tree's finest level
+  render::Vec3 centre{};   // the planes' reference point, in world coordinates
+  render::Vec3 f{};        // the planes' normal
+  double fine_delta = 0.0; // the finest level's plane spacing
+  render::Vec3 fine_dx{}, fine_origin{}, eye_rel{};
+  double ulp_margin = 0.0; // 16 float32 ulps of the largest coordinate the shaders handle
+  double near_d = 0.0, far_d = 0.0;
+};
+
+FrameView::FrameView(const amr::Hierarchy& h, int fine_level, const render::ResolvedFrame& frame)
+    : cam(*frame.desc.camera, frame.desc.width, frame.desc.height),
+      ortho(frame.desc.camera->projection == render::Projection::Orthographic),
+      width(frame.desc.width), height(frame.desc.height), fine(fine_level) {
+  const render::SlicePlanes planes = render::slice_planes(h, cam, frame.desc.samples_per_cell);
+  AMRVR_ASSERT(fine <= frame.max_level && fine < static_cast<int>(planes.spacing.size()));
+  centre = planes.reference_point;
+  f = planes.normal;
+  fine_delta = planes.spacing[static_cast<std::size_t>(fine)];
+  fine_dx = h.cell_size(fine);
+  fine_origin = h.prob_lo - centre;
+  eye_rel = cam.origin() - centre;
+  // The domain and the eye bound the coordinates the shaders handle.
+  ulp_margin = 16.0 * std::ldexp(1.0, -23) *
+               std::max({h.prob_hi[0] - h.prob_lo[0], h.prob_hi[1] - h.prob_lo[1],
+                         h.prob_hi[2] - h.prob_lo[2], std::sqrt(render::dot(eye_rel, eye_rel))});
+  std::tie(near_d, far_d) = depth_range(h, cam, f, ortho);
+}
+
+// Whether the TF maps log10 of the field.
+bool log_scale(const render::TransferFunction* tf) {
+  return tf != nullptr && tf->scale() == render::TfScale::Log;
+}
+
+// The frame's uniforms (sh::SliceFrame): clip transform, view, finest grid and the TF's range;
+// `tf` is null for a raw-field frame.
+sh::SliceFrame frame_uniforms(const FrameView& v, bool cull_subpixel, double reference_length,
+                              const render::TransferFunction* tf) {
+  sh::SliceFrame fr{};
+  const render::Mat4 translate{1, 0, 0, 0, 0,           1,           0,           0,
+                               0, 0, 1, 0, v.centre[0], v.centre[1], v.centre[2], 1};
+  const render::Mat4 clip = render::multiply(v.cam.world_to_clip(v.near_d, v.far_d), translate);
+  // Constant NDC depth 0.5: with no depth buffer, depth only decides clipping, and a far plane
+  // at 1 - near/w from 1 would clip distant slices by rounding. The compute shader already
+  // clipped every polygon to the frustum (near plane included), so nothing is clipped here.
+  render::Mat4 flat = clip;
+  for (std::size_t col = 0; col < 4; ++col)
+    flat[col * 4 + 2] = 0.5 * clip[col * 4 + 3];
+  for (std::size_t i = 0; i < 16; ++i)
+    fr.clip[i] = static_cast<float>(flat[i]);
+  put(fr.origin, v.eye_rel, v.ortho ? 1.0 : 0.0);
+  put(fr.forward, v.f, v.fine_delta);
+  put(fr.right, v.cam.right(), v.cam.half_w());
+  put(fr.up, v.cam.true_up(), v.cam.half_h());
+  put(fr.fine_origin, v.fine_origin, 0.0);
+  put(fr.fine_inv_dx, render::Vec3{1.0 / v.fine_dx[0], 1.0 / v.fine_dx[1], 1.0 / v.fine_dx[2]},
+      cull_subpixel ? 1.0 : 0.0);
+  fr.target[0] = static_cast<float>(v.width);
+  fr.target[1] = static_cast<float>(v.height);
+  fr.target[2] = static_cast<float>(reference_length);
+  fr.target[3] = tf != nullptr ? static_cast<float>(tf->entries()) : 1.0F;
+  if (tf != nullptr) {
+    const bool tf_log = log_scale(tf);
+    const double lmin = tf_log ? std::log10(tf->vmin()) : tf->vmin();
+    const double lmax = tf_log ? std::log10(tf->vmax()) : tf->vmax();
+    fr.tf_range[0] = static_cast<float>(lmin);
+    fr.tf_range[1] = static_cast<float>(lmax);
+    fr.tf_range[2] = static_cast<float>(tf->vmin());
+    fr.tf_range[3] = static_cast<float>(tf->vmax());
+  }
+  return fr;
+}
+
+// The shader's mode: the coverage debug, else the frame's render mode.
+sh::uint slice_mode(bool coverage, render::RenderMode mode) {
+  return coverage                               ? sh::kSliceModeCoverage
+         : mode == render::RenderMode::Dvr      ? sh::kSliceModeDvr
+         : mode == render::RenderMode::Emission ? sh::kSliceModeEmission
+                                                : sh::kSliceModeMip;
+}
+
+// A box in the frame's coordinates (world, relative to the planes' reference point).
+struct WorldBox {
+  render::Vec3 lo{}, hi{};
+};
+
+// The finest-level index box `fine_box` in the frame's coordinates.
+WorldBox world_box(const FrameView& v, const amr::Box& fine_box) {
+  WorldBox b;
+  for (int a = 0; a < 3; ++a) {
+    const auto ua = static_cast<std::size_t>(a);
+    b.lo[ua] = v.fine_origin[ua] + fine_box.lo[ua] * v.fine_dx[ua];
+    b.hi[ua] = v.fine_origin[ua] + (fine_box.hi[ua] + 1) * v.fine_dx[ua];
+  }
+  return b;
+}
+
+// The pixel footprint at a box's far side, for the polygon margins.
+double pixel_at_far_side(const FrameView& v, const WorldBox& b) {
+  double far_dist = 0.0;
+  for (int c = 0; c < 8; ++c)
+    far_dist = std::max(far_dist, std::abs(render::dot(corner(b.lo, b.hi, c) - v.eye_rel, v.f)));
+  return v.ortho ? 2.0 * v.cam.half_h() / v.height : 2.0 * far_dist * v.cam.half_h() / v.height;
+}
+
+// A patch as this frame draws it.
+struct PlacedPatch {
+  const spatial::Patch* patch;
+  const amr::Grid* grid;
+  int step;           // its level's refinement ratio to the finest level
+  render::Vec3 dx;    // its level's cell size
+  WorldBox box;       // the whole patch
+  double cell_margin; // the least margin its polygons get
+};
+
+PlacedPatch place_patch(const FrameView& v, const amr::Hierarchy& h, const spatial::Patch& patch,
+                        const amr::Grid& grid) {
+  const int level = patch.grid.level;
+  PlacedPatch p{&patch, &grid, h.ratio_between(level, v.fine), h.cell_size(level), {}, 0.0};
+  // The whole patch: ray segments are clipped to it and cut at the planes it owns, whichever
+  // piece of a split grid draws the sample, so a split grid draws exactly the unsplit image.
+  p.box = world_box(v, patch.fine_box);
+  p.cell_margin = std::max(0.01 * std::min({p.dx[0], p.dx[1], p.dx[2]}), v.ulp_margin);
+  return p;
+}
+
+// True when the patch, grown by the least margin any of its pieces' polygons get, covers no
+// pixel centre: it draws nothing and its grid need not be uploaded.
+bool covers_no_pixel(const FrameView& v, const PlacedPatch& p) {
+  const double pm = std::max(p.cell_margin, 0.05 * pixel_at_far_side(v, p.box));
+  const render::Vec3 clo{p.box.lo[0] - pm, p.box.lo[1] - pm, p.box.lo[2] - pm};
+  const render::Vec3 chi{p.box.hi[0] + pm, p.box.hi[1] + pm, p.box.hi[2] + pm};
+  return covers_no_pixel_centre(v.cam, v.ortho, v.width, v.height, v.eye_rel, clo, chi);
+}
+
+// The part of a patch one resident piece of its grid draws.
+struct DrawnPiece {
+  amr::Box box; // patch ∩ piece.owned, level index space
+  const ResidentPiece* piece;
+  render::Vec3 key;
+};
+
+// A split grid's pieces (their owned boxes tile the grid, so patch ∩ owned tile the patch)
+// back to front: lexicographically by (z, y, x) slab, farthest first, the kd-tree order of
+// the pieces' regular grid.
+std::vector<DrawnPiece> pieces_back_to_front(const FrameView& v, const PlacedPatch& p,
+                                             const std::vector<ResidentPiece>& pieces) {
+  std::vector<DrawnPiece> drawn;
+  for (const ResidentPiece& rp : pieces) {
+    const amr::Box b = p.patch->box.intersect(rp.piece.owned);
+    if (b.empty()) continue;
+    const WorldBox wb = world_box(v, b.refine(p.step));
+    render::Vec3 key{};
+    for (std::size_t a = 0; a < 3; ++a) {
+      if (v.ortho)
+        key[a] = v.f[a] * (v.f[a] >= 0 ? wb.lo[a] : wb.hi[a]);
+      else
+        key[a] = std::max({0.0, wb.lo[a] - v.eye_rel[a], v.eye_rel[a] - wb.hi[a]});
+    }
+    drawn.push_back({b, &rp, key});
+  }
+  if (drawn.size() > 1)
+    std::stable_sort(drawn.begin(), drawn.end(), [](const DrawnPiece& a, const DrawnPiece& b) {
+      if (a.key[2] != b.key[2]) return a.key[2] > b.key[2];
+      if (a.key[1] != b.key[1]) return a.key[1] > b.key[1];
+      return a.key[0] > b.key[0];
+    });
+  return drawn;
+}
+
+// A piece's record for the shaders and how many planes cross it.
+struct PieceRecord {
+  sh::SlicePatch patch{};
+  std::uint32_t planes = 0;
+};
+
+// Index corner `v` + `add` as doubles (an upper corner is one past its last cell).
+render::Vec3 to_vec3(const amr::IntVect& v, int add) {
+  return {double(v[0] + add), double(v[1] + add), double(v[2] + add)};
+}
+
+// The sh::SlicePatch of one drawn piece, its planes taking slots from `first_slot` on.
+PieceRecord piece_record(const FrameView& v, const PlacedPatch& p, const DrawnPiece& dp,
+                         std::uint32_t first_slot) {
+  const amr::Box dfine = dp.box.refine(p.step);
+  const WorldBox wb = world_box(v, dfine);
+  const render::Vec3 &wlo = wb.lo, &whi = wb.hi;
+  // Polygons grow by a margin larger than any rasterization or float error (a twentieth of a
+  // pixel's footprint at the patch's far side, ~13 units of the usual 8-bit subpixel grid; at
+  // least 16 float32 ulps of the frame's coordinates and a hundredth of a cell), so every pixel
+  // centre the patch owns is covered; slice.frag throws away what it does not own. More margin
+  // is overdraw: every extra fragment is discarded (a tenth of a cell here cost 8 % of a
+  // `bubble` frame's fragments on lavapipe).
+  const double pixel = pixel_at_far_side(v, wb);
+  // Near the eye, vertices close to w = 0 would leave the rasterizer's guard band: the margin
+  // never brings the box closer to the eye than half its distance.
+  double eye_gap = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const auto ua = static_cast<std::size_t>(a);
+    eye_gap = std::max({eye_gap, wlo[ua] - v.eye_rel[ua], v.eye_rel[ua] - whi[ua]});
+  }
+  double margin = std::max(p.cell_margin, 0.05 * pixel);
+  if (!v.ortho) margin = std::max(p.cell_margin, std::min(margin, 0.5 * eye_gap));
+  const render::Vec3 glo{wlo[0] - margin, wlo[1] - margin, wlo[2] - margin};
+  const render::Vec3 ghi{whi[0] + margin, whi[1] + margin, whi[2] + margin};
+  double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
+  for (int c = 0; c < 8; ++c) {
+    const render::Vec3 q = corner(glo, ghi, c);
+    dmin = std::min(dmin, render::dot(q, v.f));
+    dmax = std::max(dmax, render::dot(q, v.f));
+  }
+  const double delta_level = v.fine_delta * p.step;
+  const double k_lo = std::ceil(dmin / delta_level), k_hi = std::floor(dmax / delta_level);
+  PieceRecord r;
+  r.planes = static_cast<std::uint32_t>(std::max(0.0, k_hi - k_lo + 1.0));
+  sh::SlicePatch& sp = r.patch;
+  put(sp.geom_lo, glo, 0.0);
+  put(sp.geom_hi, ghi, 0.0);
+  put(sp.world_lo, p.box.lo, 0.0);
+  put(sp.world_hi, p.box.hi, 0.0);
+  put(sp.own_lo, to_vec3(dfine.lo, 0), 0.0);
+  put(sp.own_hi, to_vec3(dfine.hi, 1), 0.0);
+  put(sp.seg_lo, to_vec3(p.patch->fine_box.lo, 0), 0.0);
+  put(sp.seg_hi, to_vec3(p.patch->fine_box.hi, 1), 0.0);
+  put(sp.level_inv_dx, render::Vec3{1.0 / p.dx[0], 1.0 / p.dx[1], 1.0 / p.dx[2]}, 0.0);
+  // Nearest clamps into the patch as unsplit, within the piece's stored cells (its one-cell
+  // overlap holds the neighbour a rounding-off floor can reach); linear clamps to the grid.
+  const amr::Box near_box = p.patch->box.intersect(dp.piece->piece.stored);
+  put_int(sp.patch_lo, near_box.lo);
+  put_int(sp.patch_hi, near_box.hi);
+  put_int(sp.grid_lo, p.grid->box.lo);
+  put_int(sp.grid_hi, p.grid->box.hi);
+  put_int(sp.stored_lo, dp.piece->piece.stored.lo);
+  sp.planes[0] = static_cast<std::int32_t>(k_lo) * p.step;
+  sp.planes[1] = static_cast<std::int32_t>(r.planes);
+  sp.planes[2] = static_cast<std::int32_t>(first_slot);
+  sp.planes[3] = p.step;
+  return r;
+}
+
+// One pass's patch records: the pieces one submission draws, back to front, with their grid
+// images and the plane slots their geometry takes (each piece's planes, then its cover quad).
+struct PassRecords {
+  std::vector<sh::SlicePatch> patches;
+  std::vector<const Image3D*> images;
+  std::uint32_t slots = 0;
+
+  void add(const PieceRecord& r, const Image3D& image) {
+    // The planes, then the cover quad (slice.frag draws plane-less crossings on it).
+    slots += r.planes + sh::kSliceCoverSlots;
+    patches.push_back(r.patch);
+    images.push_back(&image);
+  }
+};
+
+// What every pass of a frame draws with.
+struct FrameResources {
+  const FrameView& view;
+  const render::ResolvedFrame& frame;
+  Buffer& frame_buf; // the frame's uniforms
+  RenderTarget& target;
+  Buffer& readback;
+  const Image3D& tf; // the TF table, or the empty one
+  ::vk::Pipeline pipe;
+};
+
+// A pass's buffers, grown to what its records need.
+struct PassBuffers {
+  Buffer& patches;
+  Buffer& vertices;
+  Buffer& indices;
+  Buffer& draws;
+};
+
+// The geometry shader's push constants: the view and the frustum it clips polygons to.
+sh::SliceGeometryPush geometry_push(const FrameView& v, std::size_t n_patches, std::uint32_t slots,
+                                    std::uint32_t group) {
+  sh::SliceGeometryPush gp{};
+  const render::Vec3& f = v.f;
+  const render::Vec3& eye_rel = v.eye_rel;
+  const render::CameraFrame& cam = v.cam;
+  put(gp.forward, f, v.fine_delta);
+  gp.patch_count = static_cast<std::uint32_t>(n_patches);
+  put(gp.eye, eye_rel, v.ortho ? 1.0 : 0.0);
+  // Frustum widened by 4 pixels on every side.
+  const double mw = 1.0 + 8.0 / v.width, mh = 1.0 + 8.0 / v.height;
+  const render::Vec3 r = cam.right(), u = cam.true_up();
+  std::vector<std::pair<render::Vec3, double>> clips;
+  if (!v.ortho) {
+    for (const auto& nrm : {r + (mw * cam.half_w()) * f, (mw * cam.half_w()) * f - r,
+                            u + (mh * cam.half_h()) * f, (mh * cam.half_h()) * f - u})
+      clips.emplace_back(nrm, -render::dot(eye_rel, nrm));
+    clips.emplace_back(f, -render::dot(eye_rel, f) - 2.0 * v.near_d);
+  } else {
+    clips.emplace_back(r, -render::dot(eye_rel, r) + mw * cam.half_w());
+    clips.emplace_back(-1.0 * r, render::dot(eye_rel, r) + mw * cam.half_w());
+    clips.emplace_back(u, -render::dot(eye_rel, u) + mh * cam.half_h());
+    clips.emplace_back(-1.0 * u, render::dot(eye_rel, u) + mh * cam.half_h());
+  }
+  for (std::size_t i = 0; i < clips.size(); ++i)
+    put(gp.clip[i], clips[i].first, clips[i].second);
+  gp.clip_count = static_cast<std::uint32_t>(clips.size());
+  gp.group = group;
+  gp.slot_count = slots;
+  return gp;
+}
+
+// The target ready to draw on: cleared by the first pass; a later pass blends onto what the
+// earlier ones drew (their submissions have finished).
+void record_target_ready(::vk::CommandBuffer cmd, ::vk::Image image, bool first_pass) {
+  if (first_pass)
+    transition(cmd, image, ::vk::ImageLayout::eUndefined,
+               ::vk::ImageLayout::eColorAttachmentOptimal, ::vk::PipelineStageFlagBits2::eTopOfPipe,
+               {}, ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+               ::vk::AccessFlagBits2::eColorAttachmentWrite |
+                   ::vk::AccessFlagBits2::eColorAttachmentRead);
+  else
+    transition(cmd, image, ::vk::ImageLayout::eColorAttachmentOptimal,
+               ::vk::ImageLayout::eColorAttachmentOptimal,
+               ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+               ::vk::AccessFlagBits2::eColorAttachmentWrite,
+               ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+               ::vk::AccessFlagBits2::eColorAttachmentWrite |
+                   ::vk::AccessFlagBits2::eColorAttachmentRead);
+}
+
+// The finished target copied into the readback buffer, visible to the host.
+void record_readback(::vk::CommandBuffer cmd, const RenderTarget& target, const Buffer& readback) {
+  transition(cmd, *target.image, ::vk::ImageLayout::eColorAttachmentOptimal,
+             ::vk::ImageLayout::eTransferSrcOptimal,
+             ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
+             ::vk::AccessFlagBits2::eColorAttachmentWrite, ::vk::PipelineStageFlagBits2::eCopy,
+             ::vk::AccessFlagBits2::eTransferRead);
+  const ::vk::BufferImageCopy region{0,         0,
+                                     0,         {::vk::ImageAspectFlagBits::eColor, 0, 0, 1},
+                                     {0, 0, 0}, {target.width, target.height, 1}};
+  cmd.copyImageToBuffer(*target.image, ::vk::ImageLayout::eTransferSrcOptimal, readback.handle(),
+                        region);
+  const ::vk::MemoryBarrier2 hb{
+      ::vk::PipelineStageFlagBits2::eCopy, ::vk::AccessFlagBits2::eTransferWrite,
+      ::vk::PipelineStageFlagBits2::eHost, ::vk::AccessFlagBits2::eHostRead};
+  cmd.pipelineBarrier2(::vk::DependencyInfo{{}, hb});
+}
+
+// The read-back target as a render::Image (premultiplied RGBA as doubles).
+render::Image to_image(const Buffer& readback, TargetFormat format, int width, int height) {
+  render::Image out;
+  out.width = width;
+  out.height = height;
+  const std::size_t n = std::size_t(width) * std::size_t(height) * 4;
+  out.rgba.resize(n);
+  const std::byte* src = readback.mapped();
+  if (format == TargetFormat::Rgba32f) {
+    std::vector<float> v(n);
+    std::memcpy(v.data(), src, n * 4);
+    for (std::size_t i = 0; i < n; ++i)
+      out.rgba[i] = v[i];
+  } else if (format == TargetFormat::Rgba16f) {
+    std::vector<std::uint16_t> v(n);
+    std::memcpy(v.data(), src, n * 2);
+    for (std::size_t i = 0; i < n; ++i)
+      out.rgba[i] = half_to_float(v[i]);
+  } else {
+    for (std::size_t i = 0; i < n; ++i)
+      out.rgba[i] = static_cast<double>(std::to_integer<unsigned>(src[i])) / 255.0;
+  }
+  return out;
 }
 
 } // namespace
@@ -342,6 +742,34 @@ struct SliceRenderer::Impl {
   std::vector<float> tf_texels;
   ::vk::raii::DescriptorPool pool{nullptr};
   std::uint32_t pool_sets = 0;
+
+  // The grids' residency, remade when the frame shows another component.
+  void ensure_residency(int component);
+  // The frame's target format: as asked, or rgba32f where rgba16f is predicted to stagnate.
+  TargetFormat frame_target(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
+                            bool has_tf, SliceRenderStats& stats);
+  // The target, remade where the frame's size or format differs.
+  RenderTarget& ensure_target(TargetFormat format, std::uint32_t width, std::uint32_t height);
+  // The TF table to bind (uploaded when it changed), or the empty one for a raw-field frame.
+  const Image3D& bind_tf(const render::TransferFunction* tf);
+  // The patch records of `order`, drawn in as many passes as the GPU memory budget needs.
+  void draw_patches(const FrameResources& fr, const spatial::KdTree& tree,
+                    std::span<const int> order, SliceRenderStats& stats);
+  // One pass: its records' geometry and draws blended onto the target; the last also reads it back.
+  void draw_pass(const FrameResources& fr, const PassRecords& pass, bool first_pass, bool last_pass,
+                 SliceRenderStats& stats);
+  PassBuffers pass_buffers(const PassRecords& pass);
+  std::vector<::vk::DescriptorSet> descriptor_sets(const FrameResources& fr,
+                                                   const PassRecords& pass, const PassBuffers& b);
+  void record_geometry(::vk::CommandBuffer cmd, const FrameResources& fr, const PassRecords& pass,
+                       const PassBuffers& b);
+  void record_draws(::vk::CommandBuffer cmd, const FrameResources& fr, const PassRecords& pass,
+                    const PassBuffers& b, const std::vector<::vk::DescriptorSet>& sets,
+                    bool first_pass, SliceRenderStats& stats);
+  // Draw groups for `n_patches` patches.
+  [[nodiscard]] std::uint32_t group_count(std::size_t n_patches) const {
+    return static_cast<std::uint32_t>((n_patches + group - 1) / group);
+  }
 };
 
 SliceRenderer::SliceRenderer(Context& ctx, const amr::Hierarchy& h, SliceRendererOptions options)
@@ -362,506 +790,312 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   return render(tree, frame, std::span<const int>(order), stats_out);
 }
 
-render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
-                                    std::span<const int> order, SliceRenderStats* stats_out) {
-  Impl& m = *impl_;
-  auto& ci = m.ctx.impl();
-  const auto t_start = Clock::now();
-  SliceRenderStats stats;
-  const auto& desc = frame.desc;
-  const render::CameraFrame cam(*desc.camera, desc.width, desc.height);
-  const render::SlicePlanes planes = render::slice_planes(m.h, cam, desc.samples_per_cell);
-  const int fine = tree.max_level();
-  AMRVR_ASSERT(fine <= frame.max_level && fine < static_cast<int>(planes.spacing.size()));
-  const render::Vec3 centre = planes.reference_point;
-  const render::Vec3 f = planes.normal;
-  const double fine_delta = planes.spacing[static_cast<std::size_t>(fine)];
-  const render::TransferFunction* tf = desc.tf ? &*desc.tf : nullptr;
-  const bool has_tf = tf != nullptr && !tf->empty();
+void SliceRenderer::Impl::ensure_residency(int component) {
+  if (residency && residency_component == component) return;
+  residency.reset();
+  residency = std::make_unique<GridResidency>(
+      ctx, h, component, opt.half_volume ? VolumePrecision::Float16 : VolumePrecision::Float32,
+      opt.gpu_memory_budget, 1, opt.max_image_dim);
+  residency_component = component;
+}
 
-  if (!m.residency || m.residency_component != frame.component) {
-    m.residency.reset();
-    m.residency = std::make_unique<GridResidency>(
-        m.ctx, m.h, frame.component, m.opt.half_volume ? VolumePrecision::Float16 : VolumePrecision::Float32,
-        m.opt.gpu_memory_budget, 1, m.opt.max_image_dim);
-    m.residency_component = frame.component;
+TargetFormat SliceRenderer::Impl::frame_target(const spatial::KdTree& tree,
+                                               const render::ResolvedFrame& frame, bool has_tf,
+                                               SliceRenderStats& stats) {
+  if (opt.target != TargetFormat::Rgba16f || !opt.float16_remedy || opt.coverage ||
+      frame.desc.mode != render::RenderMode::Dvr || !has_tf)
+    return opt.target;
+  const auto t_check = Clock::now();
+  const auto st = render::predict_frame_float16_stagnation(h, tree, frame);
+  stats.float16_checked = true;
+  stats.float16_stagnates = st.stagnates;
+  stats.float16_deficit = st.worst_deficit;
+  stats.seconds_float16_check = std::chrono::duration<double>(Clock::now() - t_check).count();
+  return st.stagnates ? TargetFormat::Rgba32f : opt.target;
+}
+
+RenderTarget& SliceRenderer::Impl::ensure_target(TargetFormat format, std::uint32_t width,
+                                                 std::uint32_t height) {
+  if (!target || target->width != width || target->height != height || target->format != format) {
+    target.reset();
+    target = std::make_unique<RenderTarget>(ctx, format, width, height);
   }
+  return *target;
+}
 
-  // Patches in the given order, invisible ones skipped the same way as the CPU renderer does.
+// The table as an N x 1 x 1 RGBA32F image.
+const Image3D& SliceRenderer::Impl::bind_tf(const render::TransferFunction* tf) {
+  if (tf == nullptr) return dummy_tf;
+  const auto& table = tf->table();
+  std::vector<float> texels;
+  texels.reserve(table.size() * 4);
+  for (const auto& e : table)
+    for (const double c : e)
+      texels.push_back(static_cast<float>(c));
+  if (texels != tf_texels) {
+    tf_image = Image3D(ctx, Image3DDesc{.width = static_cast<std::uint32_t>(table.size()),
+                                        .format = ::vk::Format::eR32G32B32A32Sfloat,
+                                        .name = "transfer function"});
+    StagingUploader up(ctx, std::max<std::uint64_t>(1U << 16U, texels.size() * 4 + 256));
+    up.upload(tf_image, std::as_bytes(std::span(texels)));
+    up.flush();
+    tf_texels = std::move(texels);
+  }
+  return tf_image;
+}
+
+// A frame whose grids do not fit the GPU memory budget is drawn in several passes in draw order,
+// each pass's grids evictable once it has finished. Invisible patches are skipped the same way as
+// the CPU renderer skips them.
+void SliceRenderer::Impl::draw_patches(const FrameResources& fr, const spatial::KdTree& tree,
+                                       std::span<const int> order, SliceRenderStats& stats) {
   const auto& patches = tree.patches();
-  const render::Vec3 fine_dx = m.h.cell_size(fine);
-  const render::Vec3 fine_origin = m.h.prob_lo - centre;
-  const render::Vec3 eye_rel = cam.origin() - centre;
-  // 16 float32 ulps of the largest coordinate the shaders handle (the domain, the eye).
-  const double ulp_margin =
-      16.0 * std::ldexp(1.0, -23) *
-      std::max({m.h.prob_hi[0] - m.h.prob_lo[0], m.h.prob_hi[1] - m.h.prob_lo[1], m.h.prob_hi[2] - m.h.prob_lo[2],
-                std::sqrt(render::dot(eye_rel, eye_rel))});
-  const bool ortho = desc.camera->projection == render::Projection::Orthographic;
-  // Frame uniforms.
-  sh::SliceFrame fr{};
-  double near_d = 0.0, far_d = 0.0;
-  {
-    // Near/far from the domain corners along forward (no depth buffer: they only bound clipping).
-    const render::Vec3 lo = m.h.prob_lo, hi = m.h.prob_hi;
-    double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
-    const render::Vec3 o = cam.origin();
-    for (int c = 0; c < 8; ++c) {
-      const render::Vec3 p{(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1], (c & 4) != 0 ? hi[2] : lo[2]};
-      const double d = render::dot(p - o, f);
-      dmin = std::min(dmin, d);
-      dmax = std::max(dmax, d);
-    }
-    const double extent = std::max(dmax - dmin, 1e-30);
-    if (desc.camera->projection == render::Projection::Perspective) {
-      far_d = std::max(dmax, 0.0) + 0.01 * extent + 1e-30;
-      near_d = far_d * 1e-6;
-    } else {
-      near_d = dmin - 0.01 * extent;
-      far_d = dmax + 0.01 * extent;
-    }
-    render::Mat4 translate{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, centre[0], centre[1], centre[2], 1};
-    const render::Mat4 clip = render::multiply(cam.world_to_clip(near_d, far_d), translate);
-    // Constant NDC depth 0.5: with no depth buffer, depth only decides clipping, and a far plane
-    // at 1 - near/w from 1 would clip distant slices by rounding. The compute shader already
-    // clipped every polygon to the frustum (near plane included), so nothing is clipped here.
-    render::Mat4 flat = clip;
-    for (std::size_t col = 0; col < 4; ++col) flat[col * 4 + 2] = 0.5 * clip[col * 4 + 3];
-    for (std::size_t i = 0; i < 16; ++i) fr.clip[i] = static_cast<float>(flat[i]);
-  }
-  put(fr.origin, cam.origin() - centre, ortho ? 1.0 : 0.0);
-  put(fr.forward, f, fine_delta);
-  put(fr.right, cam.right(), cam.half_w());
-  put(fr.up, cam.true_up(), cam.half_h());
-  put(fr.fine_origin, fine_origin, 0.0);
-  put(fr.fine_inv_dx, render::Vec3{1.0 / fine_dx[0], 1.0 / fine_dx[1], 1.0 / fine_dx[2]},
-      m.opt.cull_subpixel_patches ? 1.0 : 0.0);
-  fr.target[0] = static_cast<float>(desc.width);
-  fr.target[1] = static_cast<float>(desc.height);
-  fr.target[2] = static_cast<float>(desc.reference_length);
-  fr.target[3] = has_tf ? static_cast<float>(tf->entries()) : 1.0F;
-  bool tf_log = false;
-  if (has_tf) {
-    tf_log = tf->scale() == render::TfScale::Log;
-    const double lmin = tf_log ? std::log10(tf->vmin()) : tf->vmin();
-    const double lmax = tf_log ? std::log10(tf->vmax()) : tf->vmax();
-    fr.tf_range[0] = static_cast<float>(lmin);
-    fr.tf_range[1] = static_cast<float>(lmax);
-    fr.tf_range[2] = static_cast<float>(tf->vmin());
-    fr.tf_range[3] = static_cast<float>(tf->vmax());
-  }
-
-  // Buffers, target, readback and TF table are kept between frames (frames are synchronous) and
-  // only grow or change when the frame needs it.
-  using BU = ::vk::BufferUsageFlagBits;
-  Buffer& frame_buf = m.ensure(m.frame_buf, sizeof(sh::SliceFrame), BU::eUniformBuffer | BU::eStorageBuffer,
-                               MemoryUsage::Upload, "slice frame");
-  std::memcpy(frame_buf.mapped(), &fr, sizeof fr);
-  // The frame's target: as asked, or rgba32f where rgba16f is predicted to stagnate.
-  TargetFormat target_format = m.opt.target;
-  if (target_format == TargetFormat::Rgba16f && m.opt.float16_remedy && !m.opt.coverage &&
-      desc.mode == render::RenderMode::Dvr && has_tf) {
-    const auto t_check = Clock::now();
-    const auto st = render::predict_frame_float16_stagnation(m.h, tree, frame);
-    stats.float16_checked = true;
-    stats.float16_stagnates = st.stagnates;
-    stats.float16_deficit = st.worst_deficit;
-    stats.seconds_float16_check = std::chrono::duration<double>(Clock::now() - t_check).count();
-    if (st.stagnates) target_format = TargetFormat::Rgba32f;
-  }
-  stats.target = target_format;
-  const std::uint32_t w = static_cast<std::uint32_t>(desc.width), hgt = static_cast<std::uint32_t>(desc.height);
-  if (!m.target || m.target->width != w || m.target->height != hgt || m.target->format != target_format) {
-    m.target.reset();
-    m.target = std::make_unique<RenderTarget>(m.ctx, target_format, w, hgt);
-  }
-  RenderTarget& target = *m.target;
-  const std::uint32_t tb = texel_bytes(target_format);
-  Buffer& readback = m.ensure(m.readback, std::uint64_t{w} * hgt * tb, BU::eTransferDst, MemoryUsage::Readback,
-                              "slice readback");
-
-  // Transfer function table as an N x 1 x 1 RGBA32F image, uploaded when it changes.
-  if (has_tf) {
-    const auto& table = tf->table();
-    std::vector<float> texels;
-    texels.reserve(table.size() * 4);
-    for (const auto& e : table)
-      for (const double c : e) texels.push_back(static_cast<float>(c));
-    if (texels != m.tf_texels) {
-      m.tf_image = Image3D(m.ctx, Image3DDesc{.width = static_cast<std::uint32_t>(table.size()),
-                                              .format = ::vk::Format::eR32G32B32A32Sfloat,
-                                              .name = "transfer function"});
-      StagingUploader up(m.ctx, std::max<std::uint64_t>(1U << 16U, texels.size() * 4 + 256));
-      up.upload(m.tf_image, std::as_bytes(std::span(texels)));
-      up.flush();
-      m.tf_texels = std::move(texels);
-    }
-  }
-  const Image3D& tf_bound = has_tf ? m.tf_image : m.dummy_tf;
-
-  const sh::uint mode = m.opt.coverage                            ? sh::kSliceModeCoverage
-                        : desc.mode == render::RenderMode::Dvr      ? sh::kSliceModeDvr
-                        : desc.mode == render::RenderMode::Emission ? sh::kSliceModeEmission
-                                                                    : sh::kSliceModeMip;
-  const ::vk::Pipeline pipe = m.pipeline({target_format, mode, desc.sampling, has_tf, tf_log});
-
-  struct Pass {
-    std::vector<sh::SlicePatch> patches;
-    std::vector<const Image3D*> images;
-    std::uint32_t slots = 0;
-  };
-  // One pass: the geometry and draws of `pass`'s patches, blended onto the target (cleared by the
-  // first pass); the last pass also copies the target out. A frame whose grids do not fit the
-  // GPU memory budget is drawn in several passes in draw order, each pass's grids evictable once
-  // it has finished (see the patch loop).
-  const auto draw_pass = [&](const Pass& pass, bool first_pass, bool last_pass) {
-  const std::size_t n_patches = pass.patches.size();
-  Buffer& patch_buf = m.ensure(m.patch_buf, std::max<std::size_t>(1, n_patches) * sizeof(sh::SlicePatch),
-                               BU::eStorageBuffer, MemoryUsage::Upload, "slice patches");
-  if (n_patches > 0) std::memcpy(patch_buf.mapped(), pass.patches.data(), n_patches * sizeof(sh::SlicePatch));
-  Buffer& vertex_buf = m.ensure(m.vertex_buf, std::max<std::uint64_t>(1, pass.slots) * sh::kSliceCornersPerPlane * 16,
-                                BU::eStorageBuffer, MemoryUsage::GpuOnly, "slice vertices");
-  Buffer& index_buf = m.ensure(m.index_buf, std::max<std::uint64_t>(1, pass.slots) * sh::kSliceIndicesPerPlane * 4,
-                               BU::eStorageBuffer | BU::eIndexBuffer, MemoryUsage::GpuOnly, "slice indices");
-  Buffer& draw_buf = m.ensure(m.draw_buf, std::max<std::size_t>(1, n_patches) * sh::kSliceDrawWords * 4,
-                              BU::eStorageBuffer | BU::eIndirectBuffer, MemoryUsage::GpuOnly, "slice draws");
-  // One descriptor set per draw group (they differ in the grid images only); a group's unused
-  // array entries repeat its first image (every entry must be valid).
-  const std::uint32_t group = m.group;
-  const auto n_groups = static_cast<std::uint32_t>((n_patches + group - 1) / group);
-  const std::uint32_t n_sets = std::max<std::uint32_t>(1, n_groups);
-  if (n_sets > m.pool_sets) {
-    m.pool.clear();
-    m.pool_sets = std::max(n_sets, m.pool_sets + m.pool_sets / 2);
-    const std::array<::vk::DescriptorPoolSize, 5> cap{
-        ::vk::DescriptorPoolSize{::vk::DescriptorType::eUniformBuffer, m.pool_sets},
-        ::vk::DescriptorPoolSize{::vk::DescriptorType::eStorageBuffer, 2 * m.pool_sets},
-        ::vk::DescriptorPoolSize{::vk::DescriptorType::eCombinedImageSampler, m.pool_sets},
-        ::vk::DescriptorPoolSize{::vk::DescriptorType::eSampledImage, group * m.pool_sets},
-        ::vk::DescriptorPoolSize{::vk::DescriptorType::eSampler, m.pool_sets}};
-    m.pool = ::vk::raii::DescriptorPool(ci.device, ::vk::DescriptorPoolCreateInfo{{}, m.pool_sets, cap});
-  } else {
-    m.pool.reset();
-  }
-  const ::vk::raii::DescriptorPool& pool = m.pool;
-  std::vector<::vk::DescriptorSet> sets;
-  if (n_groups > 0) {
-    const std::vector<::vk::DescriptorSetLayout> layouts(n_groups, *m.set_layout);
-    const ::vk::DescriptorSetAllocateInfo ai{*pool, layouts};
-    sets = (*ci.device).allocateDescriptorSets(ai);
-    const ::vk::DescriptorBufferInfo fb{frame_buf.handle(), 0, VK_WHOLE_SIZE};
-    const ::vk::DescriptorBufferInfo pb{patch_buf.handle(), 0, VK_WHOLE_SIZE};
-    const ::vk::DescriptorBufferInfo vb{vertex_buf.handle(), 0, VK_WHOLE_SIZE};
-    const ::vk::DescriptorImageInfo ti{*m.sampler, tf_bound.view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
-    std::vector<::vk::DescriptorImageInfo> vis(std::size_t{n_groups} * group);
-    std::vector<::vk::WriteDescriptorSet> writes;
-    writes.reserve(std::size_t{n_groups} * 5);
-    for (std::uint32_t gi = 0; gi < n_groups; ++gi) {
-      const std::size_t first = std::size_t{gi} * group;
-      for (std::size_t k = 0; k < group; ++k) {
-        const std::size_t i = first + k < n_patches ? first + k : first;
-        vis[first + k] = ::vk::DescriptorImageInfo{{}, pass.images[i]->view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
-      }
-      writes.emplace_back(sets[gi], sh::kSliceFrameBinding, 0, 1, ::vk::DescriptorType::eUniformBuffer, nullptr, &fb);
-      writes.emplace_back(sets[gi], sh::kSlicePatchBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &pb);
-      writes.emplace_back(sets[gi], sh::kSliceVertexBinding, 0, 1, ::vk::DescriptorType::eStorageBuffer, nullptr, &vb);
-      writes.emplace_back(sets[gi], sh::kSliceTfBinding, 0, 1, ::vk::DescriptorType::eCombinedImageSampler, &ti);
-      writes.emplace_back(sets[gi], sh::kSliceVolumeBinding, 0, group, ::vk::DescriptorType::eSampledImage,
-                          &vis[first]);
-    }
-    ci.device.updateDescriptorSets(writes, {});
-  }
-  const auto t_gpu = Clock::now();
-  submit_one_shot(
-      m.ctx,
-      [&](::vk::CommandBuffer cmd) {
-        if (n_patches > 0) {
-          sh::SliceGeometryPush gp{};
-          put(gp.forward, f, fine_delta);
-          gp.patch_count = static_cast<std::uint32_t>(n_patches);
-          put(gp.eye, eye_rel, ortho ? 1.0 : 0.0);
-          // Frustum widened by 4 pixels on every side.
-          const double mw = 1.0 + 8.0 / desc.width, mh = 1.0 + 8.0 / desc.height;
-          const render::Vec3 r = cam.right(), u = cam.true_up();
-          std::vector<std::pair<render::Vec3, double>> clips;
-          if (!ortho) {
-            for (const auto& nrm : {r + (mw * cam.half_w()) * f, (mw * cam.half_w()) * f - r,
-                                    u + (mh * cam.half_h()) * f, (mh * cam.half_h()) * f - u})
-              clips.emplace_back(nrm, -render::dot(eye_rel, nrm));
-            clips.emplace_back(f, -render::dot(eye_rel, f) - 2.0 * near_d);
-          } else {
-            clips.emplace_back(r, -render::dot(eye_rel, r) + mw * cam.half_w());
-            clips.emplace_back(-1.0 * r, render::dot(eye_rel, r) + mw * cam.half_w());
-            clips.emplace_back(u, -render::dot(eye_rel, u) + mh * cam.half_h());
-            clips.emplace_back(-1.0 * u, render::dot(eye_rel, u) + mh * cam.half_h());
-          }
-          for (std::size_t i = 0; i < clips.size(); ++i) put(gp.clip[i], clips[i].first, clips[i].second);
-          gp.clip_count = static_cast<std::uint32_t>(clips.size());
-          gp.group = group;
-          gp.slot_count = pass.slots;
-          const std::uint32_t groups = std::max<std::uint32_t>(1, (pass.slots + sh::kSliceGeomLocalSize - 1) /
-                                                                      sh::kSliceGeomLocalSize);
-          const std::uint32_t gx = std::min<std::uint32_t>(groups, 65535U);
-          const std::uint32_t gy = (groups + gx - 1) / gx, gz = 1;
-          m.geometry.record(cmd, {&patch_buf, &vertex_buf, &draw_buf, &index_buf, &frame_buf}, push_bytes(gp),
-                            {gx, gy, gz});
-          const ::vk::MemoryBarrier2 mb{::vk::PipelineStageFlagBits2::eComputeShader,
-                                        ::vk::AccessFlagBits2::eShaderStorageWrite,
-                                        ::vk::PipelineStageFlagBits2::eDrawIndirect |
-                                            ::vk::PipelineStageFlagBits2::eIndexInput |
-                                            ::vk::PipelineStageFlagBits2::eVertexShader,
-                                        ::vk::AccessFlagBits2::eIndirectCommandRead |
-                                            ::vk::AccessFlagBits2::eIndexRead |
-                                            ::vk::AccessFlagBits2::eShaderStorageRead};
-          cmd.pipelineBarrier2(::vk::DependencyInfo{{}, mb});
-        }
-        // A later pass blends onto what the earlier ones drew (their submissions have finished).
-        if (first_pass)
-          transition(cmd, *target.image, ::vk::ImageLayout::eUndefined, ::vk::ImageLayout::eColorAttachmentOptimal,
-                     ::vk::PipelineStageFlagBits2::eTopOfPipe, {},
-                     ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
-                     ::vk::AccessFlagBits2::eColorAttachmentWrite | ::vk::AccessFlagBits2::eColorAttachmentRead);
-        else
-          transition(cmd, *target.image, ::vk::ImageLayout::eColorAttachmentOptimal,
-                     ::vk::ImageLayout::eColorAttachmentOptimal, ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
-                     ::vk::AccessFlagBits2::eColorAttachmentWrite,
-                     ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
-                     ::vk::AccessFlagBits2::eColorAttachmentWrite | ::vk::AccessFlagBits2::eColorAttachmentRead);
-        const ::vk::ClearValue clear{::vk::ClearColorValue{std::array<float, 4>{0, 0, 0, 0}}};
-        const ::vk::RenderingAttachmentInfo color{*target.view,
-                                                  ::vk::ImageLayout::eColorAttachmentOptimal,
-                                                  ::vk::ResolveModeFlagBits::eNone,
-                                                  {},
-                                                  ::vk::ImageLayout::eUndefined,
-                                                  first_pass ? ::vk::AttachmentLoadOp::eClear
-                                                             : ::vk::AttachmentLoadOp::eLoad,
-                                                  ::vk::AttachmentStoreOp::eStore,
-                                                  clear};
-        const ::vk::Rect2D area{{0, 0}, {w, hgt}};
-        if (*m.fragment_query) {
-          cmd.resetQueryPool(*m.fragment_query, 0, 1);
-          cmd.beginQuery(*m.fragment_query, 0, {});
-        }
-        cmd.beginRendering(::vk::RenderingInfo{{}, area, 1, 0, color});
-        if (n_patches > 0) {
-          cmd.bindPipeline(::vk::PipelineBindPoint::eGraphics, pipe);
-          cmd.setViewport(0, ::vk::Viewport{0, 0, static_cast<float>(w), static_cast<float>(hgt), 0, 1});
-          cmd.setScissor(0, area);
-          cmd.bindIndexBuffer(index_buf.handle(), 0, ::vk::IndexType::eUint32);
-          // Groups in order, each one multi-draw of its patches in order: back to front.
-          for (std::uint32_t gi = 0; gi < n_groups; ++gi) {
-            const std::uint32_t first = gi * group;
-            const auto count = static_cast<std::uint32_t>(std::min<std::size_t>(group, n_patches - first));
-            cmd.bindDescriptorSets(::vk::PipelineBindPoint::eGraphics, *m.layout, 0, sets[gi], {});
-            const sh::SliceDrawPush push{first};
-            cmd.pushConstants(*m.layout, ::vk::ShaderStageFlagBits::eVertex, 0, sizeof push, &push);
-            constexpr std::uint32_t stride = sh::kSliceDrawWords * 4;
-            cmd.drawIndexedIndirect(draw_buf.handle(), std::uint64_t{first} * stride, count, stride);
-          }
-          stats.draw_groups += static_cast<int>(n_groups);
-        }
-        cmd.endRendering();
-        if (*m.fragment_query) cmd.endQuery(*m.fragment_query, 0);
-        if (!last_pass) return;
-        transition(cmd, *target.image, ::vk::ImageLayout::eColorAttachmentOptimal,
-                   ::vk::ImageLayout::eTransferSrcOptimal, ::vk::PipelineStageFlagBits2::eColorAttachmentOutput,
-                   ::vk::AccessFlagBits2::eColorAttachmentWrite, ::vk::PipelineStageFlagBits2::eCopy,
-                   ::vk::AccessFlagBits2::eTransferRead);
-        const ::vk::BufferImageCopy region{0, 0, 0, {::vk::ImageAspectFlagBits::eColor, 0, 0, 1}, {0, 0, 0},
-                                           {w, hgt, 1}};
-        cmd.copyImageToBuffer(*target.image, ::vk::ImageLayout::eTransferSrcOptimal, readback.handle(), region);
-        const ::vk::MemoryBarrier2 hb{::vk::PipelineStageFlagBits2::eCopy, ::vk::AccessFlagBits2::eTransferWrite,
-                                      ::vk::PipelineStageFlagBits2::eHost, ::vk::AccessFlagBits2::eHostRead};
-        cmd.pipelineBarrier2(::vk::DependencyInfo{{}, hb});
-      },
-      "slice render");
-  stats.seconds_gpu += std::chrono::duration<double>(Clock::now() - t_gpu).count();
-  if (*m.fragment_query) {
-    const auto [res, count] = m.fragment_query.getResult<std::uint64_t>(
-        0, 1, sizeof(std::uint64_t), ::vk::QueryResultFlagBits::e64 | ::vk::QueryResultFlagBits::eWait);
-    if (res == ::vk::Result::eSuccess) stats.fragments += count;
-  }
-
-    ++stats.passes;
-  };
-
-  Pass pass;
+  PassRecords pass;
   std::uint64_t plane_slots = 0;
   double seconds_in_passes = 0.0;
-  m.residency->begin_frame();
+  residency->begin_frame();
   const auto t_upload = Clock::now();
   for (const int pi : order) {
     if (pi < 0 || static_cast<std::size_t>(pi) >= patches.size())
       throw DataError("slice renderer: patch order: index " + std::to_string(pi) + " out of range (the tree has " +
                       std::to_string(patches.size()) + " patches)");
     const spatial::Patch& patch = patches[static_cast<std::size_t>(pi)];
-    const amr::Grid& grid = m.h.grid(patch.grid);
-    if (render::invisible_under_tf(frame, grid)) {
+    const amr::Grid& grid = h.grid(patch.grid);
+    if (render::invisible_under_tf(fr.frame, grid)) {
       ++stats.patches_skipped;
       continue;
     }
-    const int level = patch.grid.level;
-    const int step = m.h.ratio_between(level, fine);
-    const render::Vec3 dx = m.h.cell_size(level);
-    const auto world_box = [&](const amr::Box& fine_box, render::Vec3& lo, render::Vec3& hi) {
-      for (int a = 0; a < 3; ++a) {
-        const auto ua = static_cast<std::size_t>(a);
-        lo[ua] = fine_origin[ua] + fine_box.lo[ua] * fine_dx[ua];
-        hi[ua] = fine_origin[ua] + (fine_box.hi[ua] + 1) * fine_dx[ua];
-      }
-    };
-    // The whole patch: ray segments are clipped to it and cut at the planes it owns, whichever
-    // piece of a split grid draws the sample, so a split grid draws exactly the unsplit image.
-    render::Vec3 plo{}, phi{};
-    world_box(patch.fine_box, plo, phi);
-    const double cell_margin = std::max(0.01 * std::min({dx[0], dx[1], dx[2]}), ulp_margin);
-    // The pixel footprint at a box's far side, for the polygon margin below.
-    const auto pixel_at_far_side = [&](const render::Vec3& lo, const render::Vec3& hi) {
-      double far_dist = 0.0;
-      for (int c = 0; c < 8; ++c) {
-        const render::Vec3 p{(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1], (c & 4) != 0 ? hi[2] : lo[2]};
-        far_dist = std::max(far_dist, std::abs(render::dot(p - eye_rel, f)));
-      }
-      return desc.camera->projection == render::Projection::Perspective ? 2.0 * far_dist * cam.half_h() / desc.height
-                                                                         : 2.0 * cam.half_h() / desc.height;
-    };
-    {
-      // The patch box with at least the margin any of its pieces' polygons get.
-      const double pm = std::max(cell_margin, 0.05 * pixel_at_far_side(plo, phi));
-      const render::Vec3 clo{plo[0] - pm, plo[1] - pm, plo[2] - pm}, chi{phi[0] + pm, phi[1] + pm, phi[2] + pm};
-      if (m.opt.cull_subpixel_patches && covers_no_pixel_centre(cam, ortho, desc.width, desc.height, eye_rel, clo, chi)) {
-        ++stats.patches_culled;
-        continue;
-      }
+    const PlacedPatch placed = place_patch(fr.view, h, patch, grid);
+    if (opt.cull_subpixel_patches && covers_no_pixel(fr.view, placed)) {
+      ++stats.patches_culled;
+      continue;
     }
-    const std::vector<ResidentPiece>* acquired = &m.residency->acquire(patch.grid);
-    if (m.residency->over_budget() && !pass.patches.empty()) {
+    const std::vector<ResidentPiece>* acquired = &residency->acquire(patch.grid);
+    if (residency->over_budget() && !pass.patches.empty()) {
       // This frame's grids exceed the budget: draw what is gathered, then let the next pass
       // evict those grids (least recently used first); this patch's grid stays (a hit, touched).
-      m.residency->flush();
+      residency->flush();
       const auto t_pass = Clock::now();
-      draw_pass(pass, stats.passes == 0, false);
+      draw_pass(fr, pass, stats.passes == 0, false, stats);
       seconds_in_passes += std::chrono::duration<double>(Clock::now() - t_pass).count();
-      pass = Pass{};
-      m.residency->begin_frame();
-      acquired = &m.residency->acquire(patch.grid);
+      pass = PassRecords{};
+      residency->begin_frame();
+      acquired = &residency->acquire(patch.grid);
     }
-    const std::vector<ResidentPiece>& pieces = *acquired;
-    // A split grid's pieces (their owned boxes tile the grid, so patch ∩ owned tile the patch)
-    // back to front: lexicographically by (z, y, x) slab, farthest first, the kd-tree order of
-    // the pieces' regular grid.
-    struct Drawn {
-      amr::Box box; // patch ∩ piece.owned, level index space
-      const ResidentPiece* piece;
-      render::Vec3 key;
-    };
-    std::vector<Drawn> drawn;
-    for (const ResidentPiece& rp : pieces) {
-      const amr::Box b = patch.box.intersect(rp.piece.owned);
-      if (b.empty()) continue;
-      render::Vec3 lo{}, hi{};
-      world_box(b.refine(step), lo, hi);
-      render::Vec3 key{};
-      for (std::size_t a = 0; a < 3; ++a) {
-        if (ortho) key[a] = f[a] * (f[a] >= 0 ? lo[a] : hi[a]);
-        else key[a] = std::max({0.0, lo[a] - eye_rel[a], eye_rel[a] - hi[a]});
-      }
-      drawn.push_back({b, &rp, key});
-    }
-    if (drawn.size() > 1)
-      std::stable_sort(drawn.begin(), drawn.end(), [](const Drawn& a, const Drawn& b) {
-        if (a.key[2] != b.key[2]) return a.key[2] > b.key[2];
-        if (a.key[1] != b.key[1]) return a.key[1] > b.key[1];
-        return a.key[0] > b.key[0];
-      });
     ++stats.patches_drawn;
-    for (const Drawn& dp : drawn) {
-    const amr::Box dfine = dp.box.refine(step);
-    sh::SlicePatch sp{};
-    render::Vec3 wlo{}, whi{};
-    world_box(dfine, wlo, whi);
-    // Polygons grow by a margin larger than any rasterization or float error (a twentieth of a
-    // pixel's footprint at the patch's far side, ~13 units of the usual 8-bit subpixel grid; at
-    // least 16 float32 ulps of the frame's coordinates and a hundredth of a cell), so every pixel
-    // centre the patch owns is covered; slice.frag throws away what it does not own. More margin
-    // is overdraw: every extra fragment is discarded (a tenth of a cell here cost 8 % of a
-    // `bubble` frame's fragments on lavapipe).
-    const double pixel = pixel_at_far_side(wlo, whi);
-    // Near the eye, vertices close to w = 0 would leave the rasterizer's guard band: the margin
-    // never brings the box closer to the eye than half its distance.
-    double eye_gap = 0.0;
-    for (int a = 0; a < 3; ++a) {
-      const auto ua = static_cast<std::size_t>(a);
-      eye_gap = std::max({eye_gap, wlo[ua] - eye_rel[ua], eye_rel[ua] - whi[ua]});
-    }
-    double margin = std::max(cell_margin, 0.05 * pixel);
-    if (desc.camera->projection == render::Projection::Perspective)
-      margin = std::max(cell_margin, std::min(margin, 0.5 * eye_gap));
-    const render::Vec3 glo{wlo[0] - margin, wlo[1] - margin, wlo[2] - margin};
-    const render::Vec3 ghi{whi[0] + margin, whi[1] + margin, whi[2] + margin};
-    double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
-    for (int c = 0; c < 8; ++c) {
-      const render::Vec3 p{(c & 1) != 0 ? ghi[0] : glo[0], (c & 2) != 0 ? ghi[1] : glo[1],
-                           (c & 4) != 0 ? ghi[2] : glo[2]};
-      dmin = std::min(dmin, render::dot(p, f));
-      dmax = std::max(dmax, render::dot(p, f));
-    }
-    const double delta_level = fine_delta * step;
-    const double k_lo = std::ceil(dmin / delta_level), k_hi = std::floor(dmax / delta_level);
-    const auto count = static_cast<std::uint32_t>(std::max(0.0, k_hi - k_lo + 1.0));
-    put(sp.geom_lo, glo, 0.0);
-    put(sp.geom_hi, ghi, 0.0);
-    put(sp.world_lo, plo, 0.0);
-    put(sp.world_hi, phi, 0.0);
-    put(sp.own_lo, render::Vec3{double(dfine.lo[0]), double(dfine.lo[1]), double(dfine.lo[2])}, 0.0);
-    put(sp.own_hi, render::Vec3{double(dfine.hi[0] + 1), double(dfine.hi[1] + 1), double(dfine.hi[2] + 1)}, 0.0);
-    const amr::IntVect& flo = patch.fine_box.lo;
-    const amr::IntVect& fhi = patch.fine_box.hi;
-    put(sp.seg_lo, render::Vec3{double(flo[0]), double(flo[1]), double(flo[2])}, 0.0);
-    put(sp.seg_hi, render::Vec3{double(fhi[0] + 1), double(fhi[1] + 1), double(fhi[2] + 1)}, 0.0);
-    put(sp.level_inv_dx, render::Vec3{1.0 / dx[0], 1.0 / dx[1], 1.0 / dx[2]}, 0.0);
-    // Nearest clamps into the patch as unsplit, within the piece's stored cells (its one-cell
-    // overlap holds the neighbour a rounding-off floor can reach); linear clamps to the grid.
-    const amr::Box near_box = patch.box.intersect(dp.piece->piece.stored);
-    put_int(sp.patch_lo, near_box.lo);
-    put_int(sp.patch_hi, near_box.hi);
-    put_int(sp.grid_lo, grid.box.lo);
-    put_int(sp.grid_hi, grid.box.hi);
-    put_int(sp.stored_lo, dp.piece->piece.stored.lo);
-    sp.planes[0] = static_cast<std::int32_t>(k_lo) * step;
-    sp.planes[1] = static_cast<std::int32_t>(count);
-    sp.planes[2] = static_cast<std::int32_t>(pass.slots);
-    sp.planes[3] = step;
-    // The planes, then the cover quad (slice.frag draws plane-less crossings on it).
-    pass.slots += count + sh::kSliceCoverSlots;
-    plane_slots += count;
-    ++stats.pieces_drawn;
-    pass.patches.push_back(sp);
-    pass.images.push_back(&dp.piece->image);
+    for (const DrawnPiece& dp : pieces_back_to_front(fr.view, placed, *acquired)) {
+      const PieceRecord r = piece_record(fr.view, placed, dp, pass.slots);
+      pass.add(r, dp.piece->image);
+      plane_slots += r.planes;
+      ++stats.pieces_drawn;
     }
   }
-  m.residency->flush();
+  residency->flush();
   stats.seconds_upload = std::chrono::duration<double>(Clock::now() - t_upload).count() - seconds_in_passes;
   stats.slices = plane_slots;
-  draw_pass(pass, stats.passes == 0, true);
+  draw_pass(fr, pass, stats.passes == 0, true, stats);
+}
 
-  render::Image out;
-  out.width = desc.width;
-  out.height = desc.height;
-  const std::size_t n = std::size_t{w} * hgt * 4;
-  out.rgba.resize(n);
-  const std::byte* src = readback.mapped();
-  if (target_format == TargetFormat::Rgba32f) {
-    std::vector<float> v(n);
-    std::memcpy(v.data(), src, n * 4);
-    for (std::size_t i = 0; i < n; ++i) out.rgba[i] = v[i];
-  } else if (target_format == TargetFormat::Rgba16f) {
-    std::vector<std::uint16_t> v(n);
-    std::memcpy(v.data(), src, n * 2);
-    for (std::size_t i = 0; i < n; ++i) out.rgba[i] = half_to_float(v[i]);
-  } else {
-    for (std::size_t i = 0; i < n; ++i) out.rgba[i] = static_cast<double>(std::to_integer<unsigned>(src[i])) / 255.0;
+void SliceRenderer::Impl::draw_pass(const FrameResources& fr, const PassRecords& pass,
+                                    bool first_pass, bool last_pass, SliceRenderStats& stats) {
+  const PassBuffers b = pass_buffers(pass);
+  const std::vector<::vk::DescriptorSet> sets = descriptor_sets(fr, pass, b);
+  const auto t_gpu = Clock::now();
+  submit_one_shot(
+      ctx,
+      [&](::vk::CommandBuffer cmd) {
+        if (!pass.patches.empty()) record_geometry(cmd, fr, pass, b);
+        record_draws(cmd, fr, pass, b, sets, first_pass, stats);
+        if (last_pass) record_readback(cmd, fr.target, fr.readback);
+      },
+      "slice render");
+  stats.seconds_gpu += std::chrono::duration<double>(Clock::now() - t_gpu).count();
+  if (*fragment_query) {
+    const auto [res, count] = fragment_query.getResult<std::uint64_t>(
+        0, 1, sizeof(std::uint64_t),
+        ::vk::QueryResultFlagBits::e64 | ::vk::QueryResultFlagBits::eWait);
+    if (res == ::vk::Result::eSuccess) stats.fragments += count;
   }
+  ++stats.passes;
+}
+
+// Kept between frames, grown when a pass needs more; the records are copied in.
+PassBuffers SliceRenderer::Impl::pass_buffers(const PassRecords& pass) {
+  using BU = ::vk::BufferUsageFlagBits;
+  const std::size_t n_patches = pass.patches.size();
+  Buffer& patches = ensure(patch_buf, std::max<std::size_t>(1, n_patches) * sizeof(sh::SlicePatch),
+                           BU::eStorageBuffer, MemoryUsage::Upload, "slice patches");
+  if (n_patches > 0)
+    std::memcpy(patches.mapped(), pass.patches.data(), n_patches * sizeof(sh::SlicePatch));
+  Buffer& vertices =
+      ensure(vertex_buf, std::max<std::uint64_t>(1, pass.slots) * sh::kSliceCornersPerPlane * 16,
+             BU::eStorageBuffer, MemoryUsage::GpuOnly, "slice vertices");
+  Buffer& indices =
+      ensure(index_buf, std::max<std::uint64_t>(1, pass.slots) * sh::kSliceIndicesPerPlane * 4,
+             BU::eStorageBuffer | BU::eIndexBuffer, MemoryUsage::GpuOnly, "slice indices");
+  Buffer& draws =
+      ensure(draw_buf, std::max<std::size_t>(1, n_patches) * sh::kSliceDrawWords * 4,
+             BU::eStorageBuffer | BU::eIndirectBuffer, MemoryUsage::GpuOnly, "slice draws");
+  return {patches, vertices, indices, draws};
+}
+
+// One descriptor set per draw group (they differ in the grid images only); a group's unused
+// array entries repeat its first image (every entry must be valid). The pool grows when a pass
+// needs more sets, else it is reset.
+std::vector<::vk::DescriptorSet> SliceRenderer::Impl::descriptor_sets(const FrameResources& fr,
+                                                                      const PassRecords& pass,
+                                                                      const PassBuffers& b) {
+  auto& ci = ctx.impl();
+  const std::size_t n_patches = pass.patches.size();
+  const std::uint32_t n_groups = group_count(n_patches);
+  const std::uint32_t n_sets = std::max<std::uint32_t>(1, n_groups);
+  if (n_sets > pool_sets) {
+    pool.clear();
+    pool_sets = std::max(n_sets, pool_sets + pool_sets / 2);
+    const std::array<::vk::DescriptorPoolSize, 5> cap{
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eUniformBuffer, pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eStorageBuffer, 2 * pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eCombinedImageSampler, pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eSampledImage, group * pool_sets},
+        ::vk::DescriptorPoolSize{::vk::DescriptorType::eSampler, pool_sets}};
+    pool =
+        ::vk::raii::DescriptorPool(ci.device, ::vk::DescriptorPoolCreateInfo{{}, pool_sets, cap});
+  } else {
+    pool.reset();
+  }
+  if (n_groups == 0) return {};
+  const std::vector<::vk::DescriptorSetLayout> layouts(n_groups, *set_layout);
+  const ::vk::DescriptorSetAllocateInfo ai{*pool, layouts};
+  std::vector<::vk::DescriptorSet> sets = (*ci.device).allocateDescriptorSets(ai);
+  const ::vk::DescriptorBufferInfo fb{fr.frame_buf.handle(), 0, VK_WHOLE_SIZE};
+  const ::vk::DescriptorBufferInfo pb{b.patches.handle(), 0, VK_WHOLE_SIZE};
+  const ::vk::DescriptorBufferInfo vb{b.vertices.handle(), 0, VK_WHOLE_SIZE};
+  const ::vk::DescriptorImageInfo ti{*sampler, fr.tf.view(),
+                                     ::vk::ImageLayout::eShaderReadOnlyOptimal};
+  std::vector<::vk::DescriptorImageInfo> vis(std::size_t{n_groups} * group);
+  std::vector<::vk::WriteDescriptorSet> writes;
+  writes.reserve(std::size_t{n_groups} * 5);
+  for (std::uint32_t gi = 0; gi < n_groups; ++gi) {
+    const std::size_t first = std::size_t{gi} * group;
+    for (std::size_t k = 0; k < group; ++k) {
+      const std::size_t i = first + k < n_patches ? first + k : first;
+      vis[first + k] = ::vk::DescriptorImageInfo{
+          {}, pass.images[i]->view(), ::vk::ImageLayout::eShaderReadOnlyOptimal};
+    }
+    writes.emplace_back(sets[gi], sh::kSliceFrameBinding, 0, 1,
+                        ::vk::DescriptorType::eUniformBuffer, nullptr, &fb);
+    writes.emplace_back(sets[gi], sh::kSlicePatchBinding, 0, 1,
+                        ::vk::DescriptorType::eStorageBuffer, nullptr, &pb);
+    writes.emplace_back(sets[gi], sh::kSliceVertexBinding, 0, 1,
+                        ::vk::DescriptorType::eStorageBuffer, nullptr, &vb);
+    writes.emplace_back(sets[gi], sh::kSliceTfBinding, 0, 1,
+                        ::vk::DescriptorType::eCombinedImageSampler, &ti);
+    writes.emplace_back(sets[gi], sh::kSliceVolumeBinding, 0, group,
+                        ::vk::DescriptorType::eSampledImage, &vis[first]);
+  }
+  ci.device.updateDescriptorSets(writes, {});
+  return sets;
+}
+
+// The compute shader writes the pass's slice polygons and indirect draws, then the draws wait.
+void SliceRenderer::Impl::record_geometry(::vk::CommandBuffer cmd, const FrameResources& fr,
+                                          const PassRecords& pass, const PassBuffers& b) {
+  const sh::SliceGeometryPush gp = geometry_push(fr.view, pass.patches.size(), pass.slots, group);
+  const std::uint32_t groups = std::max<std::uint32_t>(
+      1, (pass.slots + sh::kSliceGeomLocalSize - 1) / sh::kSliceGeomLocalSize);
+  const std::uint32_t gx = std::min<std::uint32_t>(groups, 65535U);
+  const std::uint32_t gy = (groups + gx - 1) / gx, gz = 1;
+  geometry.record(cmd, {&b.patches, &b.vertices, &b.draws, &b.indices, &fr.frame_buf},
+                  push_bytes(gp), {gx, gy, gz});
+  const ::vk::MemoryBarrier2 mb{
+      ::vk::PipelineStageFlagBits2::eComputeShader, ::vk::AccessFlagBits2::eShaderStorageWrite,
+      ::vk::PipelineStageFlagBits2::eDrawIndirect | ::vk::PipelineStageFlagBits2::eIndexInput |
+          ::vk::PipelineStageFlagBits2::eVertexShader,
+      ::vk::AccessFlagBits2::eIndirectCommandRead | ::vk::AccessFlagBits2::eIndexRead |
+          ::vk::AccessFlagBits2::eShaderStorageRead};
+  cmd.pipelineBarrier2(::vk::DependencyInfo{{}, mb});
+}
+
+// The pass's draw groups in order, each one multi-draw of its patches in order: back to front.
+void SliceRenderer::Impl::record_draws(::vk::CommandBuffer cmd, const FrameResources& fr,
+                                       const PassRecords& pass, const PassBuffers& b,
+                                       const std::vector<::vk::DescriptorSet>& sets,
+                                       bool first_pass, SliceRenderStats& stats) {
+  const RenderTarget& t = fr.target;
+  record_target_ready(cmd, *t.image, first_pass);
+  const ::vk::ClearValue clear{::vk::ClearColorValue{std::array<float, 4>{0, 0, 0, 0}}};
+  const ::vk::RenderingAttachmentInfo color{*t.view,
+                                            ::vk::ImageLayout::eColorAttachmentOptimal,
+                                            ::vk::ResolveModeFlagBits::eNone,
+                                            {},
+                                            ::vk::ImageLayout::eUndefined,
+                                            first_pass ? ::vk::AttachmentLoadOp::eClear
+                                                       : ::vk::AttachmentLoadOp::eLoad,
+                                            ::vk::AttachmentStoreOp::eStore,
+                                            clear};
+  const ::vk::Rect2D area{{0, 0}, {t.width, t.height}};
+  if (*fragment_query) {
+    cmd.resetQueryPool(*fragment_query, 0, 1);
+    cmd.beginQuery(*fragment_query, 0, {});
+  }
+  cmd.beginRendering(::vk::RenderingInfo{{}, area, 1, 0, color});
+  const std::size_t n_patches = pass.patches.size();
+  if (n_patches > 0) {
+    const std::uint32_t n_groups = group_count(n_patches);
+    cmd.bindPipeline(::vk::PipelineBindPoint::eGraphics, fr.pipe);
+    cmd.setViewport(
+        0, ::vk::Viewport{0, 0, static_cast<float>(t.width), static_cast<float>(t.height), 0, 1});
+    cmd.setScissor(0, area);
+    cmd.bindIndexBuffer(b.indices.handle(), 0, ::vk::IndexType::eUint32);
+    for (std::uint32_t gi = 0; gi < n_groups; ++gi) {
+      const std::uint32_t first = gi * group;
+      const auto count =
+          static_cast<std::uint32_t>(std::min<std::size_t>(group, n_patches - first));
+      cmd.bindDescriptorSets(::vk::PipelineBindPoint::eGraphics, *layout, 0, sets[gi], {});
+      const sh::SliceDrawPush push{first};
+      cmd.pushConstants(*layout, ::vk::ShaderStageFlagBits::eVertex, 0, sizeof push, &push);
+      constexpr std::uint32_t stride = sh::kSliceDrawWords * 4;
+      cmd.drawIndexedIndirect(b.draws.handle(), std::uint64_t{first} * stride, count, stride);
+    }
+    stats.draw_groups += static_cast<int>(n_groups);
+  }
+  cmd.endRendering();
+  if (*fragment_query) cmd.endQuery(*fragment_query, 0);
+}
+
+render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
+                                    std::span<const int> order, SliceRenderStats* stats_out) {
+  Impl& m = *impl_;
+  const auto t_start = Clock::now();
+  SliceRenderStats stats;
+  const auto& desc = frame.desc;
+  const FrameView view(m.h, tree.max_level(), frame);
+  const render::TransferFunction* tf = desc.tf && !desc.tf->empty() ? &*desc.tf : nullptr;
+  m.ensure_residency(frame.component);
+
+  // Buffers, target, readback and TF table are kept between frames (frames are synchronous) and
+  // only grow or change when the frame needs it.
+  using BU = ::vk::BufferUsageFlagBits;
+  Buffer& frame_buf =
+      m.ensure(m.frame_buf, sizeof(sh::SliceFrame), BU::eUniformBuffer | BU::eStorageBuffer,
+               MemoryUsage::Upload, "slice frame");
+  const sh::SliceFrame uniforms =
+      frame_uniforms(view, m.opt.cull_subpixel_patches, desc.reference_length, tf);
+  std::memcpy(frame_buf.mapped(), &uniforms, sizeof uniforms);
+  const TargetFormat target_format = m.frame_target(tree, frame, tf != nullptr, stats);
+  stats.target = target_format;
+  const auto w = static_cast<std::uint32_t>(desc.width),
+             hgt = static_cast<std::uint32_t>(desc.height);
+  RenderTarget& target = m.ensure_target(target_format, w, hgt);
+  Buffer& readback = m.ensure(m.readback, std::uint64_t{w} * hgt * texel_bytes(target_format),
+                              BU::eTransferDst, MemoryUsage::Readback, "slice readback");
+  const Image3D& tf_bound = m.bind_tf(tf);
+  const ::vk::Pipeline pipe = m.pipeline({target_format, slice_mode(m.opt.coverage, desc.mode),
+                                          desc.sampling, tf != nullptr, log_scale(tf)});
+
+  m.draw_patches({view, frame, frame_buf, target, readback, tf_bound, pipe}, tree, order, stats);
+
+  render::Image out = to_image(readback, target_format, desc.width, desc.height);
   const auto rs = m.residency->stats();
   stats.bytes_uploaded = rs.bytes_uploaded;
   stats.bytes_resident = rs.resident_bytes;
