@@ -98,6 +98,12 @@ render::Vec3 corner(const render::Vec3& lo, const render::Vec3& hi, int c) {
   return ::vk::raii::ShaderModule(c.device, ::vk::ShaderModuleCreateInfo{{}, spirv.size_bytes(), spirv.data()});
 }
 
+} // namespace
+
+// Outside the anonymous namespace: Impl, which has linkage, holds one (-Wsubobject-linkage where a
+// unity build includes this file).
+namespace slice_detail {
+
 // A 2D colour attachment that can be copied out.
 struct RenderTarget {
   RenderTarget(Context& ctx, TargetFormat fmt, std::uint32_t w, std::uint32_t h)
@@ -142,6 +148,12 @@ struct RenderTarget {
   Allocation allocation;
   ::vk::raii::ImageView view{nullptr};
 };
+
+} // namespace slice_detail
+
+using slice_detail::RenderTarget;
+
+namespace {
 
 // Patches per draw group: one multi-draw indirect and one descriptor set draw up to this many
 // patches, each draw's firstInstance selecting its grid image in the set's array. Per-draw
