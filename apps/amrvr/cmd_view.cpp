@@ -244,15 +244,20 @@ public:
     make_renderer();
     GLFWwindow* w = window_->handle();
     glfwSetWindowUserPointer(w, this);
+    // GLFW's callbacks only queue what happened (handle_window_events runs it between frames):
+    // a handler may throw, which must not unwind through GLFW's C frames, and a key pressed while
+    // a remote frame is awaited must not change the frame being made.
     glfwSetKeyCallback(w, [](GLFWwindow* win, int key, int, int action, int mods) {
-      if (action != GLFW_RELEASE) self(win)->on_key(key, mods);
+      if (action != GLFW_RELEASE) self(win)->queue({WindowEvent::Key, key, mods});
     });
     glfwSetMouseButtonCallback(w, [](GLFWwindow* win, int button, int action, int mods) {
-      self(win)->on_mouse_button(button, action == GLFW_PRESS, mods);
+      self(win)->queue({WindowEvent::Button, button, mods, action == GLFW_PRESS ? 1.0 : 0.0});
     });
-    glfwSetCursorPosCallback(w, [](GLFWwindow* win, double x, double y) { self(win)->on_cursor(x, y); });
-    glfwSetScrollCallback(w, [](GLFWwindow* win, double, double dy) { self(win)->on_scroll(dy); });
-    glfwSetFramebufferSizeCallback(w, [](GLFWwindow* win, int, int) { self(win)->on_resize(); });
+    glfwSetCursorPosCallback(w, [](GLFWwindow* win, double x, double y) {
+      self(win)->queue({WindowEvent::Cursor, 0, 0, x, y});
+    });
+    glfwSetScrollCallback(w, [](GLFWwindow* win, double, double dy) { self(win)->queue({WindowEvent::Scroll, 0, 0, dy}); });
+    glfwSetFramebufferSizeCallback(w, [](GLFWwindow* win, int, int) { self(win)->queue({WindowEvent::Resize}); });
     apply_budget();
   }
 
@@ -269,11 +274,12 @@ public:
   // Runs until the window closes (or the script ends); returns the validation message count.
   void run() {
     if (!o_.hidden_help) print_keys();
-    std::FILE* times = nullptr;
+    // Closed however run() ends, an exception included.
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> times(nullptr, &std::fclose);
     if (!o_.frame_times.empty()) {
-      times = std::fopen(o_.frame_times.c_str(), "w");
+      times.reset(std::fopen(o_.frame_times.c_str(), "w"));
       if (times == nullptr) throw DataError(o_.frame_times + ": cannot write the frame-time file");
-      std::fprintf(times, "frame,t_s,seconds,stage,level,scale,width,height,patches,loaded_level\n");
+      std::fprintf(times.get(), "frame,t_s,seconds,stage,level,scale,width,height,patches,loaded_level\n");
     }
     const double t_start = now_seconds();
     std::size_t next_event = 0;
@@ -297,6 +303,7 @@ public:
         settled = false;
       }
       glfwPollEvents();
+      handle_window_events();
       if (glfwWindowShouldClose(w)) break;
       int fw = 0, fh = 0;
       window_->framebuffer_size(fw, fh);
@@ -314,6 +321,7 @@ public:
         if (loading) wait = wait >= 0 ? std::min(wait, 0.05) : 0.05; // look for new levels, update the progress
         if (scripted_) std::this_thread::sleep_for(std::chrono::duration<double>(wait > 0 ? std::min(wait, 0.05) : 0.01));
         else glfwWaitEventsTimeout(wait > 0 ? wait : 0.5);
+        handle_window_events();
         continue;
       }
       const double t0 = now_seconds();
@@ -330,11 +338,10 @@ public:
       last_h = image.height;
       update_title(dt, *req, fw, fh);
       if (times != nullptr)
-        std::fprintf(times, "%d,%.4f,%.4f,%s,%d,%.3f,%d,%d,%d,%d\n", presented - 1, t0 - t_start, dt,
+        std::fprintf(times.get(), "%d,%.4f,%.4f,%s,%d,%.3f,%d,%d,%d,%d\n", presented - 1, t0 - t_start, dt,
                      req->full_quality ? "full" : (req->scale < 1.0 ? "moving" : "refine"), req->max_level,
                      req->scale, image.width, image.height, last_patches_, refinement_->available_level());
     }
-    if (times != nullptr) std::fclose(times);
     if (remote_)
       std::printf("remote: %llu requests sent to %s, %llu superseded before sending\n",
                   static_cast<unsigned long long>(remote_->requests_sent()), remote_->endpoint().c_str(),
@@ -358,6 +365,43 @@ public:
 
 private:
   static Viewer* self(GLFWwindow* w) { return static_cast<Viewer*>(glfwGetWindowUserPointer(w)); }
+
+  // One input from GLFW, as its callback saw it; a = key or button, b = mods, x/y the cursor
+  // position, x the scroll offset or 1 for a button press.
+  struct WindowEvent {
+    enum Kind { Key, Button, Cursor, Scroll, Resize } kind;
+    int a = 0, b = 0;
+    double x = 0, y = 0;
+  };
+
+  // Called from GLFW's C frames: nothing may escape.
+  void queue(const WindowEvent& e) noexcept {
+    try {
+      window_events_.push_back(e);
+    } catch (...) { // out of memory: this input is lost, the viewer goes on
+    }
+  }
+
+  [[nodiscard]] bool quit_queued() const {
+    return std::any_of(window_events_.begin(), window_events_.end(), [](const WindowEvent& e) {
+      return e.kind == WindowEvent::Key && (e.a == GLFW_KEY_ESCAPE || e.a == GLFW_KEY_Q);
+    });
+  }
+
+  // The queued input, in order, by the same handlers the input script uses.
+  void handle_window_events() {
+    std::vector<WindowEvent> events;
+    events.swap(window_events_);
+    for (const WindowEvent& e : events) {
+      switch (e.kind) {
+      case WindowEvent::Key: on_key(e.a, e.b); break;
+      case WindowEvent::Button: on_mouse_button(e.a, e.x != 0.0, e.b); break;
+      case WindowEvent::Cursor: on_cursor(e.x, e.y); break;
+      case WindowEvent::Scroll: on_scroll(e.x); break;
+      case WindowEvent::Resize: on_resize(); break;
+      }
+    }
+  }
 
   // Presents the last full-quality frame once more and reads it back from the swapchain image, so
   // the screenshot is what the window showed, through the whole present path.
@@ -462,8 +506,11 @@ private:
     for (;;) {
       auto fr = remote_->poll(std::chrono::milliseconds(50));
       if (!fr || fr->request_id < id) {
-        glfwPollEvents(); // the window stays responsive while the cluster renders
-        if (glfwWindowShouldClose(window_->handle())) throw std::runtime_error("view: closed while waiting for a remote frame");
+        // The window stays responsive while the cluster renders; its input waits in the queue
+        // until this frame is shown, except a request to quit.
+        glfwPollEvents();
+        if (glfwWindowShouldClose(window_->handle()) || quit_queued())
+          throw std::runtime_error("view: closed while waiting for a remote frame");
         continue;
       }
       if (fr->width != f.width || fr->height != f.height)
@@ -811,6 +858,7 @@ private:
   int last_patches_ = 0;
   std::uint64_t last_resident_ = 0;
   int shots_ = 0;
+  std::vector<WindowEvent> window_events_; // queued by GLFW's callbacks, run between frames
 };
 
 void run_view(const ViewOptions& o) {
