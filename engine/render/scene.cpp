@@ -5,8 +5,7 @@
 #include "render/scene.hpp"
 
 #include "core/error.hpp"
-
-#include <nlohmann/json.hpp>
+#include "io/json_reader.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -19,88 +18,12 @@ namespace amrvr::render {
 
 namespace {
 
-using Json = nlohmann::ordered_json;
+using io::Json;
 
 constexpr int kFormatVersion = 1;
 
-// One JSON object being read: its key path for messages and the keys a caller may use.
-class Reader {
-public:
-  Reader(const Json& j, std::string origin, std::string path)
-      : j_(j), origin_(std::move(origin)), path_(std::move(path)) {}
-
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw DataError(origin_ + ": " + key_path(key) + ": " + what);
-  }
-  [[nodiscard]] std::string key_path(const std::string& key) const {
-    return path_.empty() ? key : key.empty() ? path_ : path_ + "." + key;
-  }
-
-  // Every key present must be one of `allowed`.
-  void only(std::initializer_list<const char*> allowed) const {
-    for (const auto& [key, value] : j_.items()) {
-      if (std::any_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; }))
-        continue;
-      std::string list;
-      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-      fail(key, "unknown key (expected one of: " + list + ")");
-    }
-  }
-
-  // Present and not null.
-  [[nodiscard]] bool has(const char* key) const { return j_.contains(key) && !j_.at(key).is_null(); }
-  [[nodiscard]] const Json& at(const char* key) const { return j_.at(key); }
-
-  [[nodiscard]] std::string string(const char* key) const {
-    const Json& v = at(key);
-    if (!v.is_string()) fail(key, "expected a string, got " + v.dump());
-    return v.get<std::string>();
-  }
-  [[nodiscard]] double number(const char* key) const {
-    const Json& v = at(key);
-    if (!v.is_number() || !std::isfinite(v.get<double>()))
-      fail(key, "expected a finite number, got " + v.dump());
-    return v.get<double>();
-  }
-  [[nodiscard]] int integer(const char* key, long lo, long hi) const {
-    const Json& v = at(key);
-    const bool integral = v.is_number_integer() ||
-                          (v.is_number_float() && std::isfinite(v.get<double>()) &&
-                           std::floor(v.get<double>()) == v.get<double>());
-    if (!integral || v.get<double>() < static_cast<double>(lo) || v.get<double>() > static_cast<double>(hi))
-      fail(key, "expected an integer in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " +
-                    v.dump());
-    return static_cast<int>(v.get<double>());
-  }
-  [[nodiscard]] std::vector<double> numbers(const char* key, std::size_t n) const {
-    const Json& v = at(key);
-    if (!v.is_array() || v.size() != n)
-      fail(key, "expected " + std::to_string(n) + " numbers, got " + v.dump());
-    std::vector<double> out;
-    for (const auto& x : v) {
-      if (!x.is_number() || !std::isfinite(x.get<double>()))
-        fail(key, "expected " + std::to_string(n) + " finite numbers, got " + v.dump());
-      out.push_back(x.get<double>());
-    }
-    return out;
-  }
-  [[nodiscard]] Vec3 vec3(const char* key) const {
-    const auto v = numbers(key, 3);
-    return {v[0], v[1], v[2]};
-  }
-  [[nodiscard]] Reader object(const char* key) const {
-    const Json& v = at(key);
-    if (!v.is_object()) fail(key, "expected an object, got " + v.dump());
-    return {v, origin_, key_path(key)};
-  }
-  [[nodiscard]] const Json& json() const { return j_; }
-  [[nodiscard]] const std::string& origin() const { return origin_; }
-
-private:
-  const Json& j_;
-  std::string origin_;
-  std::string path_;
-};
+// Key paths, unknown keys and error style shared with the other JSON files (io/json_reader.hpp).
+using Reader = io::JsonReader;
 
 std::string resolve_path(const std::string& p, const std::filesystem::path& base_dir) {
   if (p.empty() || base_dir.empty()) return p;
@@ -198,8 +121,8 @@ TfSpec read_tf(const Reader& t, const std::filesystem::path& base_dir) {
 void read_renderer(const Reader& r, RendererSettings& s) {
   r.only({"name", "target", "volume_precision", "gpu_memory_budget_mib", "cpu_integration",
           "linear_steps", "threads", "device", "float16_remedy", "gpu_timeout_s"});
-  // `where` for renderer_settings.hpp's parsers and checks: "scene.json: renderer.target".
-  auto where = [&](const char* key) { return r.origin() + ": " + r.key_path(key); };
+  // r.where(key) for renderer_settings.hpp's parsers and checks: "scene.json: renderer.target".
+  const auto where = [&](const char* key) { return r.where(key); };
   if (r.has("name")) s.name = parse_renderer_kind(r.string("name"), where("name"));
   if (r.has("target")) s.target = parse_target_format(r.string("target"), where("target"));
   if (r.has("volume_precision"))
@@ -280,12 +203,7 @@ void pretty(const Json& j, int indent, std::string& out) {
 
 Scene scene_from_json(const std::string& text, const std::string& origin,
                       const std::filesystem::path& base_dir) {
-  Json j;
-  try {
-    j = Json::parse(text);
-  } catch (const Json::parse_error& e) {
-    throw DataError(origin + ": not valid JSON: " + e.what());
-  }
+  const Json j = io::parse_json(text, origin);
   if (!j.is_object()) throw DataError(origin + ": expected a JSON object at the top level");
   const Reader r(j, origin, "");
   r.only({"format_version", "dataset", "field", "size", "camera", "transfer_function", "mode",

@@ -1,8 +1,7 @@
 #include "render/transfer_function.hpp"
 
 #include "core/error.hpp"
-
-#include <nlohmann/json.hpp>
+#include "io/json_reader.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -200,90 +199,45 @@ TransferFunction TransferFunction::preset(const std::string& name, double vmin, 
 }
 
 TransferFunction TransferFunction::from_json(const std::string& text, const std::string& source) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw DataError(source + ": not valid JSON: " + e.what());
-  }
-  if (!j.is_object()) throw DataError(source + ": expected a JSON object at the top level");
-  for (const auto& [key, value] : j.items())
-    if (key != "range" && key != "scale" && key != "entries" && key != "points")
-      throw DataError(source + ": unknown field '" + key +
-                      "' (expected range, scale, entries, points)");
-
-  auto number = [&](const nlohmann::json& v, const std::string& field) {
-    if (!v.is_number())
-      throw DataError(source + ": field '" + field + "': expected a number, got " + v.dump());
-    return v.get<double>();
-  };
+  const io::Json j = io::parse_json(text, source);
+  const io::JsonReader r(j, source);
+  if (!j.is_object()) r.fail("", "expected a JSON object at the top level");
+  r.only({"range", "scale", "entries", "points"});
 
   TfScale scale = TfScale::Linear;
-  if (j.contains("scale")) {
-    const auto& s = j["scale"];
-    if (s == "linear") {
-      scale = TfScale::Linear;
-    } else if (s == "log") {
-      scale = TfScale::Log;
-    } else {
-      throw DataError(source + ": field 'scale': expected \"linear\" or \"log\", got " + s.dump());
-    }
+  if (r.has("scale")) {
+    const std::string s = r.string("scale");
+    if (s == "linear") scale = TfScale::Linear;
+    else if (s == "log") scale = TfScale::Log;
+    else r.fail("scale", "expected \"linear\" or \"log\", got \"" + s + "\"");
   }
-  int entries = default_entries;
-  if (j.contains("entries")) {
-    const auto& e = j["entries"];
-    if (!e.is_number_integer() || e.get<long long>() < 2 || e.get<long long>() > 65536)
-      throw DataError(source + ": field 'entries': expected an integer in [2, 65536], got " +
-                      e.dump());
-    entries = e.get<int>();
-  }
-  if (!j.contains("points")) throw DataError(source + ": missing field 'points'");
-  const auto& jp = j["points"];
-  if (!jp.is_array() || jp.empty())
-    throw DataError(source + ": field 'points': expected a non-empty array, got " + jp.dump());
+  const int entries = r.has("entries") ? r.integer("entries", 2, 65536) : default_entries;
 
   std::vector<double> values;
   std::vector<Rgba> colors;
-  for (std::size_t k = 0; k < jp.size(); ++k) {
-    const std::string where = "points[" + std::to_string(k) + "]";
-    const auto& p = jp[k];
-    if (!p.is_object()) throw DataError(source + ": field '" + where + "': expected an object");
-    for (const auto& [key, value] : p.items())
-      if (key != "value" && key != "r" && key != "g" && key != "b" && key != "a")
-        throw DataError(source + ": field '" + where + "." + key +
-                        "': unknown (expected value, r, g, b, a)");
+  for (const io::JsonReader& p : r.array("points", true)) {
+    p.only({"value", "r", "g", "b", "a"});
     Rgba c{};
     for (int ch = 0; ch < 4; ++ch) {
-      const std::string key(1, "rgba"[ch]);
-      if (!p.contains(key)) throw DataError(source + ": field '" + where + "." + key + "' missing");
-      c[ch] = number(p[key], where + "." + key);
-      if (!(c[ch] >= 0.0 && c[ch] <= 1.0))
-        throw DataError(source + ": field '" + where + "." + key + "': expected a value in [0, 1], got " +
-                        num(c[ch]));
+      const char key[2] = {"rgba"[ch], '\0'};
+      c[ch] = p.number(key);
+      if (!(c[ch] >= 0.0 && c[ch] <= 1.0)) p.fail(key, "expected a value in [0, 1], got " + num(c[ch]));
     }
-    if (!p.contains("value")) throw DataError(source + ": field '" + where + ".value' missing");
-    const double v = number(p["value"], where + ".value");
-    if (!std::isfinite(v))
-      throw DataError(source + ": field '" + where + ".value': expected a finite number");
-    if (scale == TfScale::Log && v <= 0.0)
-      throw DataError(source + ": field '" + where + ".value': a log scale needs values > 0, got " +
-                      num(v));
+    const double v = p.number("value");
+    if (scale == TfScale::Log && v <= 0.0) p.fail("value", "a log scale needs values > 0, got " + num(v));
     if (!values.empty() && v < values.back())
-      throw DataError(source + ": field '" + where + ".value': values must not decrease, got " +
-                      num(v) + " after " + num(values.back()));
+      p.fail("value", "values must not decrease, got " + num(v) + " after " + num(values.back()));
     values.push_back(v);
     colors.push_back(c);
   }
 
   double vmin = values.front(), vmax = values.back();
-  if (j.contains("range")) {
-    const auto& r = j["range"];
-    if (!r.is_array() || r.size() != 2)
-      throw DataError(source + ": field 'range': expected [min, max], got " + r.dump());
-    vmin = number(r[0], "range[0]");
-    vmax = number(r[1], "range[1]");
+  if (r.has("range")) {
+    const auto range = r.numbers("range", 2);
+    vmin = range[0];
+    vmax = range[1];
   }
-  check_range(vmin, vmax, scale, source + ": field 'range'");
+  check_range(vmin, vmax, scale, r.where("range"));
   const double l0 = scaled(vmin, scale), l1 = scaled(vmax, scale);
   std::vector<TfPoint> pts;
   for (std::size_t k = 0; k < values.size(); ++k) {

@@ -1,12 +1,12 @@
 #include "view/camera_path.hpp"
 
 #include "core/error.hpp"
-
-#include <nlohmann/json.hpp>
+#include "io/json_reader.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace amrvr::view {
@@ -17,17 +17,6 @@ using render::operator+;
 using render::operator-;
 using render::operator*;
 using render::Vec3;
-
-Vec3 vec3_of(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_array() || j.size() != 3) throw DataError(where + ": expected 3 numbers");
-  Vec3 v{};
-  for (std::size_t i = 0; i < 3; ++i) {
-    if (!j[i].is_number()) throw DataError(where + ": expected 3 numbers");
-    v[i] = j[i].get<double>();
-    if (!std::isfinite(v[i])) throw DataError(where + ": expected finite numbers");
-  }
-  return v;
-}
 
 // Spherical interpolation of unit vectors; nearly opposite vectors fall back to linear+normalize
 // (an orbit key-framed half a turn apart is ambiguous anyway).
@@ -56,40 +45,21 @@ CameraPath::CameraPath(std::vector<KeyFrame> keys, const std::string& origin) : 
 }
 
 CameraPath CameraPath::from_json(const std::string& text, const std::string& origin) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw DataError(origin + ": not valid JSON: " + e.what());
-  }
-  if (!j.is_object()) throw DataError(origin + ": expected a JSON object");
-  for (const auto& [key, value] : j.items())
-    if (key != "format_version" && key != "keyframes") throw DataError(origin + ": unknown key '" + key + "'");
-  if (!j.contains("format_version") || j["format_version"] != 1)
-    throw DataError(origin + ": format_version: expected 1");
-  if (!j.contains("keyframes") || !j["keyframes"].is_array())
-    throw DataError(origin + ": keyframes: expected an array of key frames");
+  const io::Json j = io::parse_json(text, origin);
+  const io::JsonReader r(j, origin);
+  if (!j.is_object()) r.fail("", "expected a JSON object at the top level");
+  r.only({"format_version", "keyframes"});
+  if (r.integer("format_version", 0, 1 << 30) != 1)
+    r.fail("format_version", "expected 1, got " + r.at("format_version").dump());
   std::vector<KeyFrame> keys;
-  for (std::size_t i = 0; i < j["keyframes"].size(); ++i) {
-    const auto& kj = j["keyframes"][i];
-    const std::string where = origin + ": keyframes[" + std::to_string(i) + "]";
-    if (!kj.is_object()) throw DataError(where + ": expected an object");
-    for (const auto& [key, value] : kj.items())
-      if (key != "frame" && key != "eye" && key != "center" && key != "up" && key != "fov")
-        throw DataError(where + ": unknown key '" + key + "'");
+  for (const io::JsonReader& kr : r.array("keyframes")) {
+    kr.only({"frame", "eye", "center", "up", "fov"});
     KeyFrame k;
-    if (!kj.contains("frame") || !kj["frame"].is_number_integer())
-      throw DataError(where + ".frame: expected an integer frame number");
-    k.frame = kj["frame"].get<int>();
-    if (!kj.contains("eye")) throw DataError(where + ".eye: missing");
-    if (!kj.contains("center")) throw DataError(where + ".center: missing");
-    k.eye = vec3_of(kj["eye"], where + ".eye");
-    k.center = vec3_of(kj["center"], where + ".center");
-    if (kj.contains("up")) k.up = vec3_of(kj["up"], where + ".up");
-    if (kj.contains("fov")) {
-      if (!kj["fov"].is_number()) throw DataError(where + ".fov: expected a number of degrees");
-      k.fov_deg = kj["fov"].get<double>();
-    }
+    k.frame = kr.integer("frame", 0, std::numeric_limits<int>::max());
+    k.eye = kr.vec3("eye");
+    k.center = kr.vec3("center");
+    if (kr.has("up")) k.up = kr.vec3("up");
+    if (kr.has("fov")) k.fov_deg = kr.number("fov");
     keys.push_back(k);
   }
   return CameraPath(std::move(keys), origin);

@@ -104,20 +104,20 @@ TEST_CASE("Transfer function: JSON files parse, and errors name the file and the
   const std::vector<Bad> bad = {
       {"{", "not valid JSON"},
       {"[]", "JSON object"},
-      {R"({"range": [0, 1]})", "'points'"},
-      {R"({"points": []})", "'points'"},
+      {R"({"range": [0, 1]})", "points: missing"},
+      {R"({"points": []})", "points: expected a non-empty array"},
       {R"({"points": [{"value": 0, "r": 0, "g": 0, "b": 0}]})", "points[0].a"},
       {R"({"points": [{"value": 0, "r": 0, "g": 2, "b": 0, "a": 0}]})", "points[0].g"},
       {R"({"points": [{"value": "x", "r": 0, "g": 0, "b": 0, "a": 0}]})", "points[0].value"},
-      {R"({"points": [{"value": 0, "r": 0, "g": 0, "b": 0, "a": 0, "alpha": 1}]})", "points[0].alpha"},
+      {R"({"points": [{"value": 0, "r": 0, "g": 0, "b": 0, "a": 0, "alpha": 1}]})", "points[0].alpha: unknown key"},
       {R"({"points": [{"value": 2, "r": 0, "g": 0, "b": 0, "a": 0},
                       {"value": 1, "r": 0, "g": 0, "b": 0, "a": 0}]})", "points[1].value"},
-      {R"({"scale": "exp", )" + pts + "}", "'scale'"},
-      {R"({"entries": 1, )" + pts + "}", "'entries'"},
-      {R"({"range": [1], )" + pts + "}", "'range'"},
-      {R"({"range": [2, 1], )" + pts + "}", "'range'"},
+      {R"({"scale": "exp", )" + pts + "}", "scale: expected"},
+      {R"({"entries": 1, )" + pts + "}", "entries: expected an integer in 2..65536"},
+      {R"({"range": [1], )" + pts + "}", "range: expected 2 numbers"},
+      {R"({"range": [2, 1], )" + pts + "}", "range: range [2, 1] has max < min"},
       {R"({"scale": "log", "range": [0, 1], "points": [{"value": 1, "r": 0, "g": 0, "b": 0, "a": 0}]})", "range"},
-      {R"({"colour": 1, )" + pts + "}", "'colour'"},
+      {R"({"colour": 1, )" + pts + "}", "colour: unknown key"},
   };
   for (const auto& b : bad) {
     CAPTURE(b.json);

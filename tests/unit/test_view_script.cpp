@@ -72,7 +72,7 @@ TEST_CASE("camera path: bad files name the field") {
   CHECK(error_of(R"({"format_version": 1, "keyframes": [{"frame": 0, "eye": [1, 0], "center": [0, 0, 0]}]})")
             .find("keyframes[0].eye: expected 3 numbers") != std::string::npos);
   CHECK(error_of(R"({"format_version": 1, "keyframes": [{"frame": 0, "eye": [1, 0, 0], "center": [0, 0, 0], "zoom": 1}]})")
-            .find("unknown key 'zoom'") != std::string::npos);
+            .find("keyframes[0].zoom: unknown key") != std::string::npos);
   CHECK(error_of(R"({"format_version": 1, "keyframes": [{"frame": 3, "eye": [1, 0, 0], "center": [0, 0, 0]},
                     {"frame": 3, "eye": [2, 0, 0], "center": [0, 0, 0]}]})")
             .find("keyframes[1].frame: frames must increase") != std::string::npos);
