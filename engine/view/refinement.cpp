@@ -33,8 +33,9 @@ Refinement::Refinement(const RefinementSettings& s, int finest_level) : finest_(
 
 void Refinement::set_still_level(int level) {
   still_ = std::clamp(level, 0, finest_);
-  // Two levels down: with ratio 2 that is 1/64 of the cells (bubble's ratio 4 makes it 1/128), what
-  // keeps lavapipe above 5 frames/s on bubble at half resolution; one level down is about 3.
+  // Two levels down: with ratio 2 that is 1/64 of the cells (bubble's ratio 4 makes it 1/128); one
+  // level down leaves too much for interactive moving frames on a CPU device (the README's viewer
+  // table has the frame rates).
   if (transient_auto_) transient_ = std::max(0, still_ - 2);
   transient_ = std::min(transient_, still_);
   shown_.reset(); // levels changed: what is on screen is stale

@@ -1,5 +1,5 @@
 #pragma once
-// The only amrvr header that includes vulkan_raii.hpp (heavy: ~4 s per translation unit), so
+// The only amrvr header that includes vulkan_raii.hpp (seconds of compile time per translation unit), so
 // only engine/vk sources and the GPU tests that record commands pay for it. Holds the Vulkan-Hpp
 // side of Context and the small helpers every Vulkan source uses.
 #include "vk/context.hpp"

@@ -141,8 +141,8 @@ namespace {
 
 // Patches per draw group: one multi-draw indirect and one descriptor set draw up to this many
 // patches, each draw's firstInstance selecting its grid image in the set's array. Per-draw
-// descriptor and push-constant changes cost lavapipe ~40 us a draw (a fifth of a bubble frame
-// at 1,376 patches); within a multi-draw nothing changes. The array must fit the fragment
+// descriptor and push-constant changes cost a CPU device like lavapipe a large share of a frame
+// of many patches (`bench render --draw-group` measures it); within a multi-draw nothing changes. The array must fit the fragment
 // stage's limits next to its other resources (uniform, storage buffer, TF, colour attachment).
 // Without multiDrawIndirect or drawIndirectFirstInstance: one patch per group.
 std::uint32_t draw_group_size(const ContextImpl& ci, std::uint32_t asked) {
@@ -406,8 +406,8 @@ PieceRecord piece_record(const FrameView& v, const PlacedPatch& p, const DrawnPi
   // pixel's footprint at the patch's far side, ~13 units of the usual 8-bit subpixel grid; at
   // least 16 float32 ulps of the frame's coordinates and a hundredth of a cell), so every pixel
   // centre the patch owns is covered; slice.frag throws away what it does not own. More margin
-  // is overdraw: every extra fragment is discarded (a tenth of a cell here cost 8 % of a
-  // `bubble` frame's fragments on lavapipe).
+  // is overdraw: every extra fragment is discarded (a tenth of a cell here measurably raised a
+  // `bubble` frame's fragment count on lavapipe).
   const double pixel = pixel_at_far_side(v, wb);
   // Near the eye, vertices close to w = 0 would leave the rasterizer's guard band: the margin
   // never brings the box closer to the eye than half its distance.
