@@ -30,6 +30,7 @@
 #include "view/input_script.hpp"
 #include "view/progressive_loader.hpp"
 #include "view/refinement.hpp"
+#include "view/tf_state.hpp"
 #include "view/transient_budget.hpp"
 #include "vk/context.hpp"
 #include "vk/renderer_settings.hpp"
@@ -170,27 +171,11 @@ public:
     base_.reference_length = rf.desc.reference_length;
     component_ = rf.component;
     home_ = *rf.desc.camera;
-    if (base_.tf) {
-      tf_lo_ = base_.tf->vmin();
-      tf_hi_ = base_.tf->vmax();
-      tf_scale_ = base_.tf->scale();
-      const auto& names = render::TransferFunction::preset_names();
-      const auto it = std::find_if(names.begin(), names.end(),
-                                   [&](const std::string& n) { return "preset " + n == base_.tf->name(); });
-      // A preset, or the default a dvr frame gets (viridis, opacity 0.2): keys can rescale it and
-      // `C` names it with its range, so `render --scene` gets exactly this table.
-      if (it != names.end() && (!scene_.tf || !scene_.tf->preset.empty())) {
-        preset_ = static_cast<int>(it - names.begin());
-        opacity_ = scene_.tf ? scene_.tf->opacity : 0.2;
-      }
-    } else {
-      const auto r = render::field_range(h_, component_, base_.max_level);
-      tf_lo_ = r.min;
-      tf_hi_ = r.max;
-    }
+    // The field's range only where presets need it (scanning may read the data).
+    tf_.emplace(base_.tf, scene_.tf,
+                base_.tf ? amr::FieldRange{} : render::field_range(h_, component_, base_.max_level));
     mode_ = base_.mode;
     sampling_ = base_.sampling;
-    tf_ = base_.tf;
     target_ = 0;
     for (int i = 0; i < 3; ++i)
       if (scene_.renderer.target == kTargets[i]) target_ = i;
@@ -436,7 +421,7 @@ private:
     f.max_level = max_level;
     f.mode = mode_;
     f.sampling = sampling_;
-    f.tf = tf_;
+    f.tf = tf_->tf();
     return f;
   }
 
@@ -452,7 +437,7 @@ private:
       f.sampling = render::parse_sampling(budget_->point.sampling);
     }
     if (!req.full_quality && o_.moving_lod > 0.0) f.lod_pixels = o_.moving_lod;
-    if (f.mode == render::RenderMode::Dvr && !f.tf) f.tf = dvr_tf();
+    if (f.mode == render::RenderMode::Dvr && !f.tf) f.tf = tf_->dvr_tf();
     const render::ResolvedFrame rf = render::resolve(f, h_);
     *out_rf = rf;
     if (remote_) return remote_frame(f, !req.full_quality);
@@ -484,14 +469,7 @@ private:
     s.frame.tf.reset();
     s.camera_from_data = {};
     s.renderer.target = kTargets[target_];
-    if (preset_ >= 0) {
-      render::TfSpec spec;
-      spec.preset = render::TransferFunction::preset_names()[static_cast<std::size_t>(preset_)];
-      spec.range = std::array<double, 2>{tf_lo_, tf_hi_};
-      spec.scale = tf_scale_;
-      spec.opacity = opacity_;
-      s.tf = spec;
-    }
+    if (auto spec = tf_->spec()) s.tf = std::move(spec);
     return s;
   }
 
@@ -535,12 +513,6 @@ private:
   std::vector<std::uint8_t> display_of(const render::Image& image, const render::ResolvedFrame& rf) {
     if (remote_) return std::move(remote_display_);
     return render::to_display_rgba8(image, !rf.desc.tf.has_value(), rf.desc.background);
-  }
-
-  render::TransferFunction dvr_tf() const {
-    const auto& names = render::TransferFunction::preset_names();
-    return render::TransferFunction::preset(names[static_cast<std::size_t>(std::max(preset_, 0)) % names.size()],
-                                            tf_lo_, tf_hi_, tf_scale_, opacity_);
   }
 
   // New levels from the loader: the refinement may draw them; progress goes to stdout per level and
@@ -629,14 +601,6 @@ private:
   void settings_changed() { refinement_->changed(now_seconds(), false); }
   void camera_moved() { refinement_->changed(now_seconds(), true); }
 
-  void set_preset(int index) {
-    const auto& names = render::TransferFunction::preset_names();
-    const int n = static_cast<int>(names.size());
-    preset_ = ((index % n) + n) % n;
-    tf_ = dvr_tf();
-    std::printf("transfer function: %s, opacity %.3g\n", names[static_cast<std::size_t>(preset_)].c_str(), opacity_);
-  }
-
   void on_key(int key, int mods) {
     const bool shift = (mods & GLFW_MOD_SHIFT) != 0;
     const double step = 0.02; // fly: 2% of the domain diagonal per key event
@@ -667,16 +631,18 @@ private:
       std::printf("levels: still %d, transient %d\n", refinement_->still_level(), refinement_->transient_level());
       settings_changed();
       return;
-    case GLFW_KEY_T: set_preset(preset_ + (shift ? -1 : 1)); settings_changed(); return;
+    case GLFW_KEY_T:
+      tf_->cycle_preset(shift ? -1 : 1);
+      std::printf("%s\n", tf_->describe().c_str());
+      settings_changed();
+      return;
     case GLFW_KEY_RIGHT_BRACKET:
     case GLFW_KEY_LEFT_BRACKET:
-      if (preset_ < 0 && tf_) {
+      if (!tf_->scale_opacity(key == GLFW_KEY_RIGHT_BRACKET ? 1.25 : 1.0 / 1.25)) {
         std::printf("opacity scaling works on presets: press t to pick one\n");
         return;
       }
-      opacity_ = std::clamp(key == GLFW_KEY_RIGHT_BRACKET ? opacity_ * 1.25 : opacity_ / 1.25, 1e-4, 1.0);
-      if (preset_ < 0) preset_ = 0;
-      set_preset(preset_);
+      std::printf("%s\n", tf_->describe().c_str());
       settings_changed();
       return;
     case GLFW_KEY_M:
@@ -846,11 +812,7 @@ private:
 
   render::RenderMode mode_ = render::RenderMode::Dvr;
   render::Sampling sampling_ = render::Sampling::Nearest;
-  std::optional<render::TransferFunction> tf_;
-  double tf_lo_ = 0, tf_hi_ = 1;
-  render::TfScale tf_scale_ = render::TfScale::Linear;
-  double opacity_ = 0.2;
-  int preset_ = -1; // index into the presets, -1: the scene's own (file) TF
+  std::optional<view::TfState> tf_; // made once the frame's TF is resolved
   int target_ = 0;
   bool grid_ = false;
   Drag drag_ = Drag::None;
