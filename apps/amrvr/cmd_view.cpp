@@ -14,7 +14,7 @@
 #include "cluster_cli.hpp"
 #include "frame_options.hpp"
 
-#include "cluster/remote_client.hpp"
+#include "cluster/remote_frame_source.hpp"
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
@@ -29,12 +29,14 @@
 #include "view/camera_path.hpp"
 #include "view/input_script.hpp"
 #include "view/progressive_loader.hpp"
+#include "view/frame_source.hpp"
 #include "view/refinement.hpp"
 #include "view/tf_state.hpp"
 #include "view/transient_budget.hpp"
 #include "vk/context.hpp"
 #include "vk/renderer_settings.hpp"
 #include "vk/slice_renderer.hpp"
+#include "vk/slicer_frame_source.hpp"
 #include "vk/window.hpp"
 
 #define GLFW_INCLUDE_NONE
@@ -214,7 +216,15 @@ public:
         throw DataError("--remote " + o.remote +
                         ": not a loopback endpoint; other interfaces need CURVE (--curve-key and --server-key)");
       ro.curve = t.curve;
-      remote_ = std::make_unique<cluster::RemoteClient>(o.remote, ro);
+      // The window stays responsive while the cluster renders; its input waits in the queue until
+      // the frame is shown, except a request to quit.
+      auto remote = std::make_unique<cluster::RemoteFrameSource>(o.remote, ro, [this] {
+        glfwPollEvents();
+        if (glfwWindowShouldClose(window_->handle()) || quit_queued())
+          throw std::runtime_error("view: closed while waiting for a remote frame");
+      });
+      remote_ = remote.get();
+      source_ = std::move(remote);
       refinement_->set_available_level(h_.finest_level());
     }
 
@@ -226,7 +236,7 @@ public:
     log_ = ctx_->validation_log();
     window_ = std::make_unique<vk::Window>(
         *ctx_, vk::WindowOptions{base_.width, base_.height, "amrvr view: " + h_.name, !o.no_vsync});
-    make_renderer();
+    make_local_source();
     GLFWwindow* w = window_->handle();
     glfwSetWindowUserPointer(w, this);
     // GLFW's callbacks only queue what happened (handle_window_events runs it between frames):
@@ -248,8 +258,7 @@ public:
 
   ~Viewer() {
     if (loader_) loader_->stop();
-    remote_.reset();
-    renderer_.reset();
+    source_.reset();
     window_.reset();
   }
 
@@ -327,10 +336,7 @@ public:
                      req->full_quality ? "full" : (req->scale < 1.0 ? "moving" : "refine"), req->max_level,
                      req->scale, image.width, image.height, last_patches_, refinement_->available_level());
     }
-    if (remote_)
-      std::printf("remote: %llu requests sent to %s, %llu superseded before sending\n",
-                  static_cast<unsigned long long>(remote_->requests_sent()), remote_->endpoint().c_str(),
-                  static_cast<unsigned long long>(remote_->requests_superseded()));
+    if (remote_) std::printf("remote: %s\n", remote_->summary().c_str());
     // Closing mid-load: the loader stops between grids and is joined before the window goes.
     const view::LoadProgress p = loader_ ? loader_->progress() : view::LoadProgress{};
     if (loader_) loader_->stop();
@@ -343,7 +349,7 @@ public:
 
   [[nodiscard]] std::shared_ptr<const vk::ValidationLog> validation_log() const { return log_; }
   void close_gpu() {
-    renderer_.reset();
+    source_.reset();
     window_.reset();
     ctx_.reset();
   }
@@ -403,14 +409,22 @@ private:
                 window_->captured_height());
   }
 
-  void make_renderer() {
-    if (scene_.renderer.name != render::RendererKind::Vulkan || remote_) return;
-    renderer_.reset();
+  // The frame source when the data is here: the slicer (its target cycled by the F key) or the
+  // exact CPU renderer, with the scene's settings.
+  void make_local_source() {
+    if (remote_) return;
+    source_.reset();
+    if (scene_.renderer.name == render::RendererKind::Cpu) {
+      source_ = std::make_unique<view::CpuFrameSource>(h_, render::cpu_options(scene_.renderer));
+      return;
+    }
     ctx_->wait_idle();
     vk::SliceRendererOptions so = vk::slicer_options(scene_.renderer);
-    so.target = kTargets[target_]; // the T key cycles it
-    renderer_ = std::make_unique<vk::SliceRenderer>(*ctx_, h_, so);
+    so.target = kTargets[target_];
+    source_ = std::make_unique<vk::SlicerFrameSource>(*ctx_, h_, so);
   }
+
+  [[nodiscard]] bool on_slicer() const { return source_ && source_->name() == "vulkan"; }
 
   // The frame as it is now, at `w`×`h` pixels with the levels of `req`.
   render::FrameDescription current_frame(int max_level, int w, int h) const {
@@ -440,25 +454,19 @@ private:
     if (f.mode == render::RenderMode::Dvr && !f.tf) f.tf = tf_->dvr_tf();
     const render::ResolvedFrame rf = render::resolve(f, h_);
     *out_rf = rf;
-    if (remote_) return remote_frame(f, !req.full_quality);
     // Level of detail depends on the camera: that tree is built for this frame; the full
     // hierarchy's trees per level are cached.
-    if (rf.desc.lod_pixels > 0.0) lod_tree_.emplace(render::frame_tree(h_, rf));
-    const spatial::KdTree& tree = rf.desc.lod_pixels > 0.0 ? *lod_tree_ : trees_.tree(rf.max_level);
-    render::Image image;
-    if (renderer_) {
-      vk::SliceRenderStats st;
-      image = renderer_->render(tree, rf, &st);
-      last_patches_ = st.patches_drawn;
-      last_resident_ = st.bytes_resident;
-    } else {
-      auto r = render::render_cpu(h_, tree, rf, render::cpu_options(scene_.renderer));
-      image = std::move(r.image);
-      last_patches_ = r.stats.patches;
-      last_resident_ = 0;
-    }
-    if (grid_) render::draw_grid_overlay(image, h_, rf);
-    return image;
+    const auto tree = [&]() -> const spatial::KdTree& {
+      if (rf.desc.lod_pixels > 0.0) return lod_tree_.emplace(render::frame_tree(h_, rf));
+      return trees_.tree(rf.max_level);
+    };
+    const render::Scene scene = scene_of(f);
+    view::SourceFrame frame = source_->render({rf, tree, scene, !req.full_quality});
+    last_patches_ = frame.patches;
+    last_resident_ = frame.resident_bytes;
+    display_ = std::move(frame.display);
+    if (grid_ && !display_) render::draw_grid_overlay(frame.image, h_, rf);
+    return std::move(frame.image);
   }
 
   // The view as a scene (`C` prints it, --remote sends it): this frame, the TF named by its
@@ -473,45 +481,13 @@ private:
     return s;
   }
 
-  // --remote: asks the coordinator for this view (JPEG while moving, PNG at rest) and waits for
-  // that frame; cameras that changed meanwhile were never sent (one request in flight). The
-  // frame arrives for display (RGBA8 over the background): kept in remote_display_ for
-  // display_of, and returned as an opaque image of the same pixels.
-  render::Image remote_frame(const render::FrameDescription& f, bool moving) {
-    render::Scene s = scene_of(f);
-    s.grid_overlay = false; // not drawn remotely
-    const std::uint64_t id = remote_->request(s, moving);
-    for (;;) {
-      auto fr = remote_->poll(std::chrono::milliseconds(50));
-      if (!fr || fr->request_id < id) {
-        // The window stays responsive while the cluster renders; its input waits in the queue
-        // until this frame is shown, except a request to quit.
-        glfwPollEvents();
-        if (glfwWindowShouldClose(window_->handle()) || quit_queued())
-          throw std::runtime_error("view: closed while waiting for a remote frame");
-        continue;
-      }
-      if (fr->width != f.width || fr->height != f.height)
-        throw std::runtime_error("--remote " + remote_->endpoint() + ": frame of " + std::to_string(fr->width) + "x" +
-                                 std::to_string(fr->height) + " for a request of " + std::to_string(f.width) + "x" +
-                                 std::to_string(f.height));
-      render::Image image;
-      image.width = fr->width;
-      image.height = fr->height;
-      image.rgba.resize(fr->rgba.size());
-      for (std::size_t i = 0; i < fr->rgba.size(); ++i) image.rgba[i] = fr->rgba[i] / 255.0;
-      remote_display_ = std::move(fr->rgba);
-      last_patches_ = 0;
-      last_resident_ = 0;
-      last_remote_ = *fr;
-      last_remote_.rgba.clear();
-      return image;
-    }
-  }
-
   // What the window shows for a frame of render_frame.
   std::vector<std::uint8_t> display_of(const render::Image& image, const render::ResolvedFrame& rf) {
-    if (remote_) return std::move(remote_display_);
+    if (display_) {
+      std::vector<std::uint8_t> d = std::move(*display_);
+      display_.reset();
+      return d;
+    }
     return render::to_display_rgba8(image, !rf.desc.tf.has_value(), rf.desc.background);
   }
 
@@ -557,8 +533,8 @@ private:
     window_->framebuffer_size(fw, fh);
     if (fw <= 0 || fh <= 0) return; // minimized: keep the last choice
     view::TransientRequest r;
-    r.renderer = renderer_ ? "vulkan" : "cpu";
-    r.device = renderer_ ? ctx_->device().name : "cpu";
+    r.renderer = on_slicer() ? "vulkan" : "cpu";
+    r.device = on_slicer() ? ctx_->device().name : "cpu";
     r.width = fw;
     r.height = fh;
     r.still_level = refinement_->still_level();
@@ -585,15 +561,7 @@ private:
                   h_.name.c_str(), dt * 1000.0, req.max_level, h_.finest_level(), req.full_quality ? " (full)" : "",
                   static_cast<int>(std::lround(req.scale * 100)), fw, fh, last_patches_,
                   static_cast<double>(last_resident_) / 1048576.0, render::to_string(mode_),
-                  render::to_string(sampling_), renderer_ ? render::to_string(kTargets[target_]) : (remote_ ? "remote" : "cpu"));
-    if (remote_) {
-      char more[160];
-      std::snprintf(more, sizeof more, " | %s %zu KiB, render %.0f ms, round trip %.0f ms",
-                    last_remote_.encoding == cluster::remote::Encoding::Jpeg ? "JPEG" : "PNG",
-                    last_remote_.encoded_bytes / 1024, last_remote_.render_seconds * 1000.0,
-                    last_remote_.round_trip_seconds * 1000.0);
-      std::strncat(title, more, sizeof title - std::strlen(title) - 1);
-    }
+                  render::to_string(sampling_), source_->status().c_str());
     frame_title_ = title;
     set_title();
   }
@@ -653,12 +621,13 @@ private:
       settings_changed();
       return;
     case GLFW_KEY_F:
-      if (!renderer_) {
-        std::printf("target formats are a Vulkan renderer setting (this view uses the CPU renderer)\n");
+      if (!on_slicer()) {
+        std::printf("target formats are a Vulkan renderer setting (this view uses the %s renderer)\n",
+                    source_->name().c_str());
         return;
       }
       target_ = (target_ + 1) % 3;
-      make_renderer();
+      make_local_source();
       std::printf("target: %s\n", render::to_string(kTargets[target_]));
       settings_changed();
       return;
@@ -805,10 +774,9 @@ private:
   std::unique_ptr<vk::Context> ctx_;
   std::shared_ptr<const vk::ValidationLog> log_;
   std::unique_ptr<vk::Window> window_;
-  std::unique_ptr<vk::SliceRenderer> renderer_;
-  std::unique_ptr<cluster::RemoteClient> remote_;
-  std::vector<std::uint8_t> remote_display_;
-  cluster::RemoteFrame last_remote_;
+  std::unique_ptr<view::FrameSource> source_;
+  cluster::RemoteFrameSource* remote_ = nullptr; // source_ where it is remote
+  std::optional<std::vector<std::uint8_t>> display_; // the last frame's pixels where it came for display
 
   render::RenderMode mode_ = render::RenderMode::Dvr;
   render::Sampling sampling_ = render::Sampling::Nearest;
