@@ -29,7 +29,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-using namespace amrvr;
+// Aliases, not `using namespace amrvr`: in a unity batch a later file's Vulkan headers would find
+// amrvr::vk beside ::vk through the directive (this file includes no Vulkan header of its own).
+namespace io = amrvr::io;
+namespace test = amrvr::test;
 using amrvr::test::have_xvfb;
 using amrvr::test::Xvfb;
 
