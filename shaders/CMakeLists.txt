@@ -1,6 +1,7 @@
 amrvr_add_shaders(amrvr_shaders
   fill_ramp.comp
   sample_volume.comp
+  opacity_check.comp
   slice_geometry.comp
   slice.vert
   slice.frag

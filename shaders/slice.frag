@@ -6,6 +6,7 @@
 // cover. `precise` keeps the compiler from contracting these operations differently per pipeline.
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
+#include "opacity.glsl"
 // AMRVR_NONUNIFORM (a second build of this shader, used where the device has
 // shaderSampledImageArrayNonUniformIndexing): the image index is marked nonuniformEXT, so a
 // device that packs fragments of several draws into one subgroup still samples each one's own
@@ -35,24 +36,6 @@ layout(location = 0) out vec4 color;
 
 float value_at(ivec3 cell, SlicePatch P) {
   return texelFetch(sampler3D(volumes[AMRVR_IMAGE_INDEX(v_ids.y)], volume_sampler), cell - P.stored_lo.xyz, 0).r;
-}
-
-// log1p and expm1 accurate near 0 (GLSL has neither). Not Goldberg's log(u)·x/(u−1): Vulkan
-// only bounds log's ABSOLUTE error (2^-21) on [0.5, 2], so log(u) for u near 1 may be wrong in
-// every digit (an opacity of 1e-6 came out 40% off on lavapipe). Small arguments take a Taylor
-// series (relative error below 1e-8 for |x| < 1/16); larger ones log and exp directly, whose
-// results are then large enough for their error bounds.
-float log1p_(float x) {
-  if (abs(x) < 0.0625) {
-    return x * (1.0 + x * (-1.0 / 2.0 + x * (1.0 / 3.0 + x * (-1.0 / 4.0 + x * (1.0 / 5.0 + x * (-1.0 / 6.0 + x / 7.0))))));
-  }
-  return log(1.0 + x);
-}
-float expm1_(float x) {
-  if (abs(x) < 0.0625) {
-    return x * (1.0 + x * (1.0 / 2.0 + x * (1.0 / 6.0 + x * (1.0 / 24.0 + x * (1.0 / 120.0 + x / 720.0)))));
-  }
-  return exp(x) - 1.0;
 }
 
 vec4 tf_lookup(float v) {
@@ -234,7 +217,7 @@ void main() {
   }
   const vec4 c = tf_lookup(v);
   if (kMode == kSliceModeDvr) {
-    const float a = c.a >= 1.0 ? (s > 0.0 ? 1.0 : 0.0) : -expm1_(s * log1p_(-c.a) / ref);
+    const float a = slice_dvr_opacity(c.a, s, ref);
     color = vec4(c.rgb * a, a);
   } else if (kMode == kSliceModeEmission) {
     color = vec4(c.rgb * c.a, c.a) * (s / ref);

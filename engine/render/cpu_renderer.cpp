@@ -69,7 +69,9 @@ public:
     switch (mode_) {
     case RenderMode::Dvr: {
       // -expm1((s/ref)·log1p(-α)): relative-accurate for tiny segments and opacities
-      // (opacity.hpp; pow(1 - α, s/ref) would lose all digits for α near 1e-7).
+      // (opacity.hpp; pow(1 - α, s/ref) would lose all digits for α near 1e-7). In double with
+      // the library's log1p/expm1, not the slicer's float formula (slice_dvr_opacity_f32): this
+      // renderer is the reference the slicer's float arithmetic is measured against.
       const double w = (1.0 - rgba_[3]) * segment_opacity_stable(t[3], s, ref_);
       for (int c = 0; c < 3; ++c) rgba_[c] += w * t[c];
       rgba_[3] += w;

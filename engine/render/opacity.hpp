@@ -52,30 +52,42 @@ namespace amrvr::render {
   return -std::log1p(-alpha) / ref;
 }
 
-// ---- float32 forms, exactly as shaders/slice.frag writes them, for checking the GPU's formula on
-// the CPU (C++ float arithmetic with std:: functions; a GPU's log/exp may be less accurate:
-// Vulkan only requires an absolute error of 2^-21 for log on [0.5, 2], see docs/numerics.md).
+// ---- float32: shaders/include/opacity.glsl transcribed -------------------------------------
+// The slicer's dvr opacity in C++ float with the shader's branches and constants, so the CPU can
+// reason about (and tests can bound) what the GPU computes; tests/gpu/test_opacity_mirror.cpp
+// runs the shader's functions on the device and holds the two to 1 ulp where only the series
+// runs (where log or exp run, to what Vulkan allows those). Keep them in step: a change to
+// opacity.glsl is a change here. The constants are written as the GLSL writes them
+// (glslang folds 1.0 / 3.0 to the nearest float, as C++ folds 1.0F / 3.0F). The transcription
+// assumes float arithmetic without contraction into fused multiply-adds (x86-64's baseline has
+// none); std::log and std::exp are accurate to about 1 ulp, a GPU's need not be (Vulkan bounds
+// them loosely, docs/numerics.md).
 
-// Goldberg's log1p: exact when 1 + x rounds to 1, else log(u)·x/(u - 1), which cancels the
-// rounding of u = 1 + x to first order.
-[[nodiscard]] inline float log1p_goldberg_f32(float x) {
-  const volatile float u = 1.0F + x; // volatile: no excess precision, no contraction
-  const float uu = u;
-  return uu == 1.0F ? x : std::log(uu) * (x / (uu - 1.0F));
+// opacity.glsl's log1p_: a Taylor series for |x| < 1/16 (where log(1 + x) would inherit log's
+// absolute error bound near 1), log(1 + x) above.
+[[nodiscard]] inline float log1p_f32(float x) {
+  if (std::abs(x) < 0.0625F) {
+    return x * (1.0F +
+                x * (-1.0F / 2.0F +
+                     x * (1.0F / 3.0F +
+                          x * (-1.0F / 4.0F + x * (1.0F / 5.0F + x * (-1.0F / 6.0F + x / 7.0F))))));
+  }
+  return std::log(1.0F + x);
 }
-// Kahan's expm1 counterpart of the same trick.
-[[nodiscard]] inline float expm1_goldberg_f32(float x) {
-  const volatile float u = std::exp(x);
-  const float uu = u;
-  if (uu == 1.0F) return x;
-  const float um1 = uu - 1.0F;
-  if (um1 == -1.0F) return -1.0F;
-  return um1 * (x / std::log(uu));
+// opacity.glsl's expm1_: the same split.
+[[nodiscard]] inline float expm1_f32(float x) {
+  if (std::abs(x) < 0.0625F) {
+    return x *
+           (1.0F + x * (1.0F / 2.0F +
+                        x * (1.0F / 6.0F + x * (1.0F / 24.0F + x * (1.0F / 120.0F + x / 720.0F)))));
+  }
+  return std::exp(x) - 1.0F;
 }
-// slice.frag's dvr opacity: -expm1_(e·log1p_(-α)) with e = s / ref in float.
-[[nodiscard]] inline float corrected_opacity_glsl_f32(float alpha, float e) {
-  if (alpha >= 1.0F) return e > 0.0F ? 1.0F : 0.0F;
-  return -expm1_goldberg_f32(e * log1p_goldberg_f32(-alpha));
+// opacity.glsl's slice_dvr_opacity: a segment of length s for opacity α per reference length
+// ref, -expm1_(s · log1p_(-α) / ref) evaluated left to right as the shader does (s / ref is not
+// formed first).
+[[nodiscard]] inline float slice_dvr_opacity_f32(float alpha, float s, float ref) {
+  return alpha >= 1.0F ? (s > 0.0F ? 1.0F : 0.0F) : -expm1_f32(s * log1p_f32(-alpha) / ref);
 }
 // The naive form many slicers use, for comparison: 1 - pow(1 - α, e) in float.
 [[nodiscard]] inline float corrected_opacity_naive_f32(float alpha, float e) {

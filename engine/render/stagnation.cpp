@@ -23,6 +23,8 @@ std::vector<SliceRun> slice_runs_along(const amr::Hierarchy& h, const spatial::K
     if (!(alpha > 0.0)) continue;
     const double step = planes.spacing[static_cast<std::size_t>(patch.grid.level)] / g; // along the ray
     const auto n = static_cast<std::int64_t>(std::floor((it->t1 - it->t0) / step + 0.5));
+    // The double opacity, not the slicer's float one: the two differ far less than the binary16
+    // ulps the prediction is about, and the simulation rounds it to float itself.
     if (n > 0) runs.push_back({corrected_opacity(alpha, step / rf.desc.reference_length), n});
   }
   return runs;

@@ -21,6 +21,11 @@ AMRVR_CONST kSampleVolumeImageBinding = 0;
 AMRVR_CONST kSampleVolumeOutBinding = 1;
 AMRVR_CONST kSampleVolumeLocalSize = 64;
 
+// opacity_check.comp: out[i] = the slicer's opacity functions (include/opacity.glsl) of in[i].
+AMRVR_CONST kOpacityCheckInBinding = 0;
+AMRVR_CONST kOpacityCheckOutBinding = 1;
+AMRVR_CONST kOpacityCheckLocalSize = 64;
+
 // Slicer (issue 4). slice_geometry.comp: one invocation per polygon slot (plane or cover quad of
 // a patch) writes the polygon's corners (up to kSliceCornersPerPlane) and kSliceIndicesPerPlane
 // indices: the corners as one triangle strip in zigzag order (0, 1, n-1, 2, n-2, ...), the rest
@@ -88,6 +93,13 @@ struct SampleVolumePush {
   uint pad_;
 };
 static_assert(sizeof(SampleVolumePush) == 16);
+struct OpacityCheckPush {
+  uint count;
+  uint pad0_;
+  uint pad1_;
+  uint pad2_;
+};
+static_assert(sizeof(OpacityCheckPush) == 16);
 // All positions are world coordinates minus the domain centre (float precision stays uniform
 // over the domain). Planes are indexed in FINEST-level units: plane K lies at distance
 // K * fine_delta along forward; a level-L patch draws every ratio(L -> finest)-th of them.
@@ -150,6 +162,12 @@ struct SampleVolumePush {
   uint ny;
   uint nz;
   uint pad_;
+};
+struct OpacityCheckPush {
+  uint count;
+  uint pad0_;
+  uint pad1_;
+  uint pad2_;
 };
 struct SliceFrame {
   mat4 clip;

@@ -201,7 +201,7 @@ namespace {
 
 // Worst relative alpha error of the slicer (rgba32f) against CPU slice over `constant`.
 void check_opacity_on_device(avk::Context& ctx, std::initializer_list<double> alphas) {
-  // Tests slice.frag's log1p_/expm1_ on the device's own log/exp (Vulkan allows log an absolute
+  // Tests opacity.glsl's log1p_/expm1_ on the device's own log/exp (Vulkan allows log an absolute
   // error of 2^-21 on [0.5, 2], which for log(1 - 1e-6) would be a 50 % error without care),
   // against the CPU slice integration (same samples and segments, double precision).
   amr::Hierarchy h = amrvr::gen::make_preset("constant");
@@ -241,7 +241,7 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 2 (GPU): opacities 0.5 and 1 - 1e-5 per
 TEST_CASE_FIXTURE(GpuFixture, "hard case 2 (GPU): opacities 1e-6 and 1e-4 per reference match CPU slice to 1e-3 relative") {
   // Failed on lavapipe with Goldberg's log(u)·x/(u - 1) for log1p (0.41 relative at 1e-6): that
   // is exact only with a correctly rounded log near 1, and Vulkan allows log an absolute error of
-  // 2^-21 on [0.5, 2]. slice.frag now uses series for small arguments.
+  // 2^-21 on [0.5, 2]. opacity.glsl now uses series for small arguments.
   check_opacity_on_device(ctx(), {1e-6, 1e-4});
 }
 

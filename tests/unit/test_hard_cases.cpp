@@ -95,31 +95,79 @@ TEST_CASE("hard case 2: corrected opacity -expm1(e log1p(-a)) matches long doubl
   CHECK(worst_naive > 1e-5);
 }
 
-TEST_CASE("hard case 2: slice.frag's float32 opacity formula evaluated in C++ float (bound 1e-5 relative)") {
-  // The GLSL expression -expm1_(e * log1p_(-a)) in float with std::log/std::exp (correctly rounded
-  // to ~1 ulp here; a GPU may differ, see docs/numerics.md), against long double at the SAME float
-  // inputs (rounding α to float is not the formula's fault), and the naive float form.
+TEST_CASE("hard case 2: the slicer's float32 log1p_ and expm1_ (opacity.glsl, mirrored in C++) are "
+          "within 2e-6 relative") {
+  // Against long double at the same float argument, on both sides of the series' boundary
+  // |x| = 1/16, ulp by ulp, and over the range the opacity reaches (log1p_ of -alpha in (-1, 0],
+  // expm1_ of any non-positive product) and beyond it. The series is good to 1e-8; what is left
+  // above the boundary is the rounding of 1 + x and of exp(x) - 1.
+  std::vector<float> xs;
+  for (int k = 0; k <= 200; ++k) {
+    const auto m = static_cast<float>(std::pow(10.0, -9.0 + 9.0 * k / 200.0)); // 1e-9 .. 1
+    xs.push_back(-m);
+    xs.push_back(m);
+  }
+  for (float lo = 0.0625F, hi = 0.0625F; hi < 0.0625F + 1e-6F;
+       lo = std::nextafter(lo, 0.0F), hi = std::nextafter(hi, 1.0F))
+    for (const float x : {lo, hi, -lo, -hi})
+      xs.push_back(x);
+  double worst_log = 0.0, worst_exp = 0.0;
+  for (const float x : xs) {
+    if (x > -1.0F) {
+      const long double want = std::log1pl(x);
+      worst_log =
+          std::max(worst_log, static_cast<double>(std::abs((render::log1p_f32(x) - want) / want)));
+    }
+    const long double want = std::expm1l(x);
+    worst_exp =
+        std::max(worst_exp, static_cast<double>(std::abs((render::expm1_f32(x) - want) / want)));
+  }
+  std::printf("hard case 2: float32 log1p_ worst relative error %.3g, expm1_ %.3g\n", worst_log,
+              worst_exp);
+  CHECK(worst_log <= 2e-6);
+  CHECK(worst_exp <= 2e-6);
+  // Both are exact at 0, and keep the sign and scale of tiny arguments (no flush to 0).
+  CHECK(render::log1p_f32(0.0F) == 0.0F);
+  CHECK(render::expm1_f32(0.0F) == 0.0F);
+  CHECK(render::log1p_f32(-1e-30F) == -1e-30F);
+  CHECK(render::expm1_f32(-1e-30F) == -1e-30F);
+}
+
+TEST_CASE("hard case 2: the slicer's float32 opacity slice_dvr_opacity_f32 (opacity.glsl in C++ "
+          "float) within 1e-5 relative") {
+  // -expm1_(s * log1p_(-a) / ref) in float, as slice.frag evaluates it (the GPU runs the same
+  // function, held to 1 ulp of this one by tests/gpu/test_opacity_mirror.cpp), against long
+  // double at the SAME float inputs (rounding α to float is not the formula's fault); and the
+  // naive float form, which fails.
   double worst = 0.0, worst_naive = 0.0, worst_a = 0.0, worst_e = 0.0;
   for (const double e : exponents())
-    for (const double a : opacities()) {
-      const float af = static_cast<float>(a), ef = static_cast<float>(e);
-      if (!(af < 1.0F)) continue;
-      const long double want = ref_opacity(af, ef);
-      const double got = render::corrected_opacity_glsl_f32(af, ef);
-      const double rel = static_cast<double>(std::abs((got - want) / want));
-      if (rel > worst) {
-        worst = rel;
-        worst_a = a;
-        worst_e = e;
+    for (const double a : opacities())
+      for (const float ref : {1.0F, 0.25F}) { // s = e · ref exactly: the same e for both
+        const float af = static_cast<float>(a), ef = static_cast<float>(e);
+        if (!(af < 1.0F)) continue;
+        const long double want = ref_opacity(af, ef);
+        const double got = render::slice_dvr_opacity_f32(af, ef * ref, ref);
+        const double rel = static_cast<double>(std::abs((got - want) / want));
+        if (rel > worst) {
+          worst = rel;
+          worst_a = a;
+          worst_e = e;
+        }
+        const double naive = render::corrected_opacity_naive_f32(af, ef);
+        worst_naive = std::max(worst_naive, static_cast<double>(std::abs((naive - want) / want)));
       }
-      const double naive = render::corrected_opacity_naive_f32(af, ef);
-      worst_naive = std::max(worst_naive, static_cast<double>(std::abs((naive - want) / want)));
-    }
-  std::printf("hard case 2: float32 GLSL form worst relative error %.3g (at a = %.3g, e = %.3g); "
-              "naive 1 - pow(1 - a, e) in float %.3g\n",
-              worst, worst_a, worst_e, worst_naive);
+  std::printf(
+      "hard case 2: float32 slice_dvr_opacity worst relative error %.3g (at a = %.3g, e = %.3g); "
+      "naive 1 - pow(1 - a, e) in float %.3g\n",
+      worst, worst_a, worst_e, worst_naive);
   CHECK(worst <= 1e-5);
   CHECK(worst_naive > 1e-2); // the naive form is useless there (1.0 at worst)
+  // The limits slice.frag relies on: opaque stays opaque on any segment with length, nothing
+  // without length or without opacity.
+  CHECK(render::slice_dvr_opacity_f32(1.0F, 1e-30F, 1.0F) == 1.0F);
+  CHECK(render::slice_dvr_opacity_f32(1.0F, 0.0F, 1.0F) == 0.0F);
+  CHECK(render::slice_dvr_opacity_f32(0.5F, 0.0F, 1.0F) == 0.0F);
+  CHECK(render::slice_dvr_opacity_f32(0.0F, 2.0F, 1.0F) == 0.0F);
 }
 
 // ---- hard case 1 (engine part): float16 stagnation prediction --------------------------------
