@@ -4,7 +4,7 @@
 // warm-up, on the named device) and compared with the exact CPU renderer at the same max level and
 // with the exact full-hierarchy image (RMSE, max abs, PSNR on premultiplied RGBA, peak 1). The
 // exact CPU renderer itself is a point of each max level too. Writes accuracy.csv, accuracy.md
-// and accuracy.png (error against time, log-log, Pareto front in red) into --out-dir.
+// and accuracy.svg (error against time, log-log, Pareto front in red) into --out-dir.
 //
 // Not the full cross product: on lavapipe that is hours; the one-axis sweeps and the small grid
 // answer "which setting is worth its cost" in minutes.
@@ -13,7 +13,7 @@
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
-#include "io/image.hpp"
+#include "io/svg_plot.hpp"
 #include "render/cpu_renderer.hpp"
 #include "render/level_of_detail.hpp"
 #include "spatial/kd_tree.hpp"
@@ -23,7 +23,6 @@
 #endif
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -93,132 +92,36 @@ void set_segments(vk::SliceRendererOptions& o, const std::string& s) {
 }
 #endif
 
-// ---- a small raster plot ---------------------------------------------------------------------
-
-class Canvas {
-public:
-  Canvas(int w, int h) : w_(w), h_(h), px_(static_cast<std::size_t>(w) * h * 4, 255) {}
-  void set(int x, int y, std::array<std::uint8_t, 3> c) {
-    if (x < 0 || y < 0 || x >= w_ || y >= h_) return;
-    auto* p = &px_[(static_cast<std::size_t>(y) * w_ + x) * 4];
-    p[0] = c[0];
-    p[1] = c[1];
-    p[2] = c[2];
-  }
-  void line(int x0, int y0, int x1, int y1, std::array<std::uint8_t, 3> c) {
-    const int n = std::max({std::abs(x1 - x0), std::abs(y1 - y0), 1});
-    for (int i = 0; i <= n; ++i)
-      set(x0 + (x1 - x0) * i / n, y0 + (y1 - y0) * i / n, c);
-  }
-  void disc(int x, int y, int r, std::array<std::uint8_t, 3> c) {
-    for (int dy = -r; dy <= r; ++dy)
-      for (int dx = -r; dx <= r; ++dx)
-        if (dx * dx + dy * dy <= r * r) set(x + dx, y + dy, c);
-  }
-  // 3x5 digits, '.', '-', 'e' and a few letters, scaled by 2.
-  void text(int x, int y, const std::string& s, std::array<std::uint8_t, 3> c) {
-    static const std::map<char, std::array<const char*, 5>> glyphs = {
-        {'0', {"111", "101", "101", "101", "111"}}, {'1', {"010", "110", "010", "010", "111"}},
-        {'2', {"111", "001", "111", "100", "111"}}, {'3', {"111", "001", "111", "001", "111"}},
-        {'4', {"101", "101", "111", "001", "001"}}, {'5', {"111", "100", "111", "001", "111"}},
-        {'6', {"111", "100", "111", "101", "111"}}, {'7', {"111", "001", "001", "010", "010"}},
-        {'8', {"111", "101", "111", "101", "111"}}, {'9', {"111", "101", "111", "001", "111"}},
-        {'.', {"000", "000", "000", "000", "010"}}, {'-', {"000", "000", "111", "000", "000"}},
-        {'e', {"000", "111", "111", "100", "111"}}, {'m', {"000", "110", "111", "101", "101"}},
-        {'s', {"000", "011", "110", "011", "110"}}, {'R', {"110", "101", "110", "101", "101"}},
-        {'M', {"101", "111", "111", "101", "101"}}, {'S', {"011", "100", "010", "001", "110"}},
-        {'E', {"111", "100", "110", "100", "111"}}, {'t', {"010", "111", "010", "010", "011"}},
-        {'i', {"010", "000", "010", "010", "010"}}, {' ', {"000", "000", "000", "000", "000"}},
-        {'v', {"000", "101", "101", "101", "010"}}, {'f', {"011", "010", "111", "010", "010"}},
-        {'u', {"000", "101", "101", "101", "111"}}, {'l', {"010", "010", "010", "010", "011"}},
-        {'(', {"001", "010", "010", "010", "001"}}, {')', {"100", "010", "010", "010", "100"}},
-        {'r', {"000", "011", "100", "100", "100"}}, {'a', {"000", "011", "101", "101", "011"}},
-        {'o', {"000", "111", "101", "101", "111"}}, {'p', {"000", "111", "101", "111", "100"}},
-        {'b', {"100", "100", "111", "101", "111"}}, {'c', {"000", "111", "100", "100", "111"}},
-        {'d', {"001", "001", "111", "101", "111"}}, {'g', {"000", "111", "101", "111", "011"}},
-        {'h', {"100", "100", "111", "101", "101"}}, {'n', {"000", "110", "101", "101", "101"}},
-        {'x', {"000", "101", "010", "010", "101"}}, {'k', {"100", "101", "110", "110", "101"}},
-        {'w', {"000", "101", "101", "111", "111"}}, {'y', {"000", "101", "111", "001", "111"}},
-        {'L', {"100", "100", "100", "100", "111"}}, {':', {"000", "010", "000", "010", "000"}},
-    };
-    for (const char ch : s) {
-      const auto it = glyphs.find(ch);
-      if (it != glyphs.end())
-        for (int r = 0; r < 5; ++r)
-          for (int q = 0; q < 3; ++q)
-            if (it->second[static_cast<std::size_t>(r)][q] == '1')
-              for (int sy = 0; sy < 2; ++sy)
-                for (int sx = 0; sx < 2; ++sx) set(x + 2 * q + sx, y + 2 * r + sy, c);
-      x += 8;
-    }
-  }
-  [[nodiscard]] const std::vector<std::uint8_t>& pixels() const { return px_; }
-
-private:
-  int w_, h_;
-  std::vector<std::uint8_t> px_;
-};
-
 std::string tick_label(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%g", v);
   return b;
 }
 
-// Error (RMSE vs the full-hierarchy exact image) against frame time, both log10.
-void write_plot(const std::filesystem::path& path, const std::vector<Point>& pts) {
-  const int W = 800, H = 560, L = 90, R = 30, T = 30, B = 70;
-  Canvas c(W, H);
-  double tmin = 1e300, tmax = 0, emin = 1e300, emax = 0;
+// Error (RMSE vs the full-hierarchy exact image) against frame time, log-log, the Pareto front
+// joined in red.
+void write_plot(const std::filesystem::path& path, const std::vector<Point>& pts,
+                const std::string& title) {
+  io::LogLogPlot plot;
+  plot.title = title;
+  plot.x_label = "frame time (ms)";
+  plot.y_label = "RMSE vs full-hierarchy exact image (0 plotted at 1e-7)";
+  plot.y_floor = 1e-7;
+  io::PlotSeries vulkan{.name = "Vulkan slicer", .color = "#2858c8", .points = {}};
+  io::PlotSeries cpu{.name = "exact CPU renderer", .color = "#149638", .points = {}};
+  io::PlotSeries front{.name = "Pareto front",
+                       .color = "#dc1e1e",
+                       .points = {},
+                       .radius = 7.0,
+                       .ring = true,
+                       .line = true};
   for (const auto& p : pts) {
     if (!(p.ms > 0)) continue;
-    tmin = std::min(tmin, p.ms);
-    tmax = std::max(tmax, p.ms);
-    const double e = std::max(p.vs_full.rmse, 1e-7);
-    emin = std::min(emin, e);
-    emax = std::max(emax, e);
+    (p.renderer == "cpu" ? cpu : vulkan).points.emplace_back(p.ms, p.vs_full.rmse);
+    if (p.pareto) front.points.emplace_back(p.ms, p.vs_full.rmse);
   }
-  if (tmax <= 0) return;
-  const double lt0 = std::floor(std::log10(tmin)), lt1 = std::ceil(std::log10(tmax) + 1e-9);
-  const double le0 = std::floor(std::log10(emin)), le1 = std::ceil(std::log10(emax) + 1e-9);
-  auto X = [&](double ms) { return L + static_cast<int>((std::log10(ms) - lt0) / std::max(lt1 - lt0, 1.0) * (W - L - R)); };
-  auto Y = [&](double e) {
-    return H - B - static_cast<int>((std::log10(std::max(e, 1e-7)) - le0) / std::max(le1 - le0, 1.0) * (H - T - B));
-  };
-  const std::array<std::uint8_t, 3> black{0, 0, 0}, grey{200, 200, 200}, blue{40, 90, 200}, red{220, 30, 30},
-      green{20, 150, 60};
-  for (double k = lt0; k <= lt1 + 1e-9; k += 1) {
-    const int x = X(std::pow(10.0, k));
-    c.line(x, T, x, H - B, grey);
-    c.line(x, H - B, x, H - B + 6, black);
-    c.text(x - 12, H - B + 12, tick_label(std::pow(10.0, k)), black);
-  }
-  for (double k = le0; k <= le1 + 1e-9; k += 1) {
-    const int y = Y(std::pow(10.0, k));
-    c.line(L, y, W - R, y, grey);
-    c.line(L - 6, y, L, y, black);
-    c.text(8, y - 5, tick_label(std::pow(10.0, k)), black);
-  }
-  c.line(L, H - B, W - R, H - B, black);
-  c.line(L, T, L, H - B, black);
-  c.text(W / 2 - 80, H - 28, "frame time (ms)", black);
-  c.text(8, 8, "RMSE vs full-hierarchy exact image (0 plotted at 1e-7)", black);
-  std::vector<const Point*> front;
-  for (const auto& p : pts) {
-    if (!(p.ms > 0)) continue;
-    if (p.pareto) front.push_back(&p);
-    c.disc(X(p.ms), Y(p.vs_full.rmse), 4, p.renderer == "cpu" ? green : blue);
-  }
-  std::sort(front.begin(), front.end(), [](auto* a, auto* b) { return a->ms < b->ms; });
-  for (std::size_t i = 0; i + 1 < front.size(); ++i)
-    c.line(X(front[i]->ms), Y(front[i]->vs_full.rmse), X(front[i + 1]->ms), Y(front[i + 1]->vs_full.rmse), red);
-  for (const auto* p : front) {
-    c.disc(X(p->ms), Y(p->vs_full.rmse), 6, red);
-    c.disc(X(p->ms), Y(p->vs_full.rmse), 3, p->renderer == "cpu" ? green : blue);
-  }
-  c.text(W - 300, T + 6, "blue vulkan  green cpu", black);
-  c.text(W - 300, T + 22, "red pareto front", red);
-  io::write_png(path, W, H, c.pixels());
+  plot.series = {std::move(vulkan), std::move(cpu), std::move(front)};
+  io::write_svg(path, plot);
 }
 
 void mark_pareto(std::vector<Point>& pts) {
@@ -502,9 +405,10 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
       md << b;
     }
   }
-  write_plot(o.out_dir / "accuracy.png", pts);
+  write_plot(o.out_dir / "accuracy.svg", pts,
+             "amrvr bench accuracy: " + o.dataset + " on " + device);
   std::printf("wrote %s, %s, %s in %.0f s\n", csv_path.c_str(), md_path.c_str(),
-              (o.out_dir / "accuracy.png").c_str(),
+              (o.out_dir / "accuracy.svg").c_str(),
               std::chrono::duration<double>(Clock::now() - t_start).count());
 }
 
@@ -515,10 +419,11 @@ namespace amrvr::app {
 void add_bench_accuracy_command(CLI::App& bench) {
   auto o = std::make_shared<BenchAccuracyOptions>();
   auto* cmd = bench.add_subcommand(
-      "accuracy", "Accuracy against time of the Vulkan slicer's settings, vs the exact CPU renderer "
-                  "(CSV, Markdown table, PNG plot with the Pareto front)");
+      "accuracy",
+      "Accuracy against time of the Vulkan slicer's settings, vs the exact CPU renderer "
+      "(CSV, Markdown table, SVG plot with the Pareto front)");
   cmd->add_option("--dataset", o->dataset, "plotfile directory or preset:NAME[:SEED]")->capture_default_str();
-  cmd->add_option("--out-dir", o->out_dir, "where accuracy.csv, accuracy.md and accuracy.png go")
+  cmd->add_option("--out-dir", o->out_dir, "where accuracy.csv, accuracy.md and accuracy.svg go")
       ->capture_default_str();
   cmd->add_flag("--quick", o->quick, "small images (64..256), spc 0.5..2, one repeat: a smoke run");
   cmd->add_option("--repeats", o->repeats, "timed frames per point after a warm-up (median)")
