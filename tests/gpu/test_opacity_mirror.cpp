@@ -110,7 +110,8 @@ std::vector<Input> inputs() {
 
 TEST_CASE_FIXTURE(
     GpuFixture,
-    "gpu: opacity.glsl's slice_dvr_opacity, log1p_ and expm1_ match the C++ mirror to 1 ulp") {
+    "gpu: opacity.glsl's functions match their C++ mirror, to 1 ulp on the series and within "
+    "Vulkan's log and exp bounds elsewhere") {
   const auto in = inputs();
   const auto count = static_cast<std::uint32_t>(in.size());
   constexpr auto usage = ::vk::BufferUsageFlagBits::eStorageBuffer |
