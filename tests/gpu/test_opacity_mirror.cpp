@@ -141,10 +141,10 @@ TEST_CASE_FIXTURE(
   // 1 ulp. Where log or exp run, the device's own precision decides, and the mirror's std::log
   // and std::exp cannot know it: there each result is held to what Vulkan allows (log: 2^-21
   // absolute on [0.5, 2], 3 ulp elsewhere; exp: 3 + 2|x| ulp), plus 1 ulp for the mirror's own
-  // rounding, and the opacity to 2e-5 relative. That follows from those bounds: log1p_'s log
-  // branch has |log(1 - alpha)| >= 0.0645, so 2^-21 is at most 7.4e-6 of it, which carries into
-  // the opacity at most 1:1 (y e^y / (e^y - 1) <= 1 for y < 0); exp adds at most 3e-6 where
-  // -expm1_ >= 0.06; then the roundings.
+  // rounding (and one for exp(x) - 1's), and the opacity to 2e-5 relative. That follows from those
+  // bounds: log1p_'s log branch has |log(1 - alpha)| >= 0.0645, so 2^-21 is at most 7.4e-6 of it,
+  // which carries into the opacity at most 1:1 (y e^y / (e^y - 1) <= 1 for y < 0); exp adds at most
+  // 3e-6 where -expm1_ >= 0.06; then the roundings.
   struct Worst {
     double err = 0.0; // ulps (exact checks) or relative error (device-precision checks)
     Input at{};
@@ -202,7 +202,9 @@ TEST_CASE_FIXTURE(
       const auto d = static_cast<double>(ulp_distance(gpu[2], cpu[2]));
       note(2, d, d <= 1, i, gpu[2], cpu[2]);
     } else {
-      const double bound = (4.0 + 2.0 * std::abs(x)) * ulp_of(std::exp(x));
+      // Vulkan's exp bound and the mirror's ulp, on exp(x); then the rounding of exp(x) - 1,
+      // which both sides do but may round apart once their exp differs.
+      const double bound = (4.0 + 2.0 * std::abs(x)) * ulp_of(std::exp(x)) + ulp_of(cpu[2]);
       const double err = std::abs(static_cast<double>(gpu[2]) - cpu[2]);
       note(5, err / bound, err <= bound, i, gpu[2], cpu[2]);
     }
