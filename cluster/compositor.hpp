@@ -43,8 +43,8 @@ struct Round {
 struct Schedule {
   Strategy strategy = Strategy::Gather;
   int ranks = 1;
-  Rect region;               // the screen region being composited
-  std::vector<Round> rounds; // after the last, rank 0 holds the whole image
+  Rect region;                   // the screen region being composited
+  std::vector<Round> rounds;     // after the last, rank 0 holds the whole image
   bool ends_with_gather = false; // the last round gathers owned regions at rank 0 (swap, radix-k)
 };
 

@@ -75,8 +75,10 @@ KeyPair read_secret_key_file(const std::filesystem::path& path) {
     std::istringstream ls(lines[i]);
     std::string tag, key;
     ls >> tag >> key;
-    if (tag == "public") kp.public_key = checked(key, path, i + 1);
-    else if (tag == "secret") kp.secret_key = checked(key, path, i + 1);
+    if (tag == "public")
+      kp.public_key = checked(key, path, i + 1);
+    else if (tag == "secret")
+      kp.secret_key = checked(key, path, i + 1);
     else if (!tag.empty() && tag[0] != '#')
       throw DataError(path.string() + " line " + std::to_string(i + 1) +
                       ": expected 'public KEY' or 'secret KEY' (a .key file from amrvr keygen)");
@@ -103,7 +105,8 @@ std::vector<std::string> read_allowed_keys(const std::filesystem::path& path) {
   const auto lines = read_lines(path);
   for (std::size_t i = 0; i < lines.size(); ++i)
     if (!lines[i].empty() && lines[i][0] != '#') keys.push_back(checked(lines[i], path, i + 1));
-  if (keys.empty()) throw DataError(path.string() + ": no keys (an allow-list must name at least one)");
+  if (keys.empty())
+    throw DataError(path.string() + ": no keys (an allow-list must name at least one)");
   return keys;
 }
 

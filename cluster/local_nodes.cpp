@@ -22,7 +22,8 @@ extern "C" void on_stop_signal(int) {
 
 std::string describe(int status) {
   if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
-  if (WIFSIGNALED(status)) return std::string("killed by signal ") + std::to_string(WTERMSIG(status));
+  if (WIFSIGNALED(status))
+    return std::string("killed by signal ") + std::to_string(WTERMSIG(status));
   return "stopped";
 }
 
@@ -44,8 +45,8 @@ LocalNodes::~LocalNodes() {
 
 pid_t LocalNodes::start(const std::string& endpoint, const std::string& name,
                         const LocalNodeOptions& options) {
-  std::vector<std::string> args{"amrvr", "node", "--connect", endpoint, "--name", name,
-                                "--exit-with-parent"};
+  std::vector<std::string> args{"amrvr",  "node", "--connect",         endpoint,
+                                "--name", name,   "--exit-with-parent"};
   args.insert(args.end(), options.extra_args.begin(), options.extra_args.end());
   std::vector<std::string> env;
   const std::string lp = "LP_NUM_THREADS=" + std::to_string(options.lp_num_threads);
@@ -74,7 +75,8 @@ pid_t LocalNodes::start(const std::string& endpoint, const std::string& name,
   posix_spawnattr_setsigmask(&attr, &none);
   posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
   pid_t pid = 0;
-  const int rc = posix_spawn(&pid, options.executable.c_str(), nullptr, &attr, argv.data(), envp.data());
+  const int rc =
+      posix_spawn(&pid, options.executable.c_str(), nullptr, &attr, argv.data(), envp.data());
   posix_spawnattr_destroy(&attr);
   if (rc != 0)
     throw std::runtime_error("cannot start render node '" + name + "' (" + options.executable +

@@ -20,7 +20,9 @@ constexpr std::size_t kPlanFixed = 24;
 
 constexpr std::string_view kMalformed = "malformed message: ";
 
-[[noreturn]] void fail(std::string_view what) { wire::fail(kMalformed, what); }
+[[noreturn]] void fail(std::string_view what) {
+  wire::fail(kMalformed, what);
+}
 void expect_size(std::string_view frame, std::size_t actual, std::uint64_t expected) {
   wire::expect_size(kMalformed, frame, actual, expected);
 }
@@ -171,8 +173,8 @@ ExchangePlan decode_plan(std::string_view bytes, const Limits& limits) {
   if (p.ranks < 1) fail(c.name() + " ranks: expected at least 1, got 0");
   expect_at_most(c.name() + " ranks", p.ranks, limits.max_ranks);
   if (p.rank >= p.ranks)
-    fail(c.name() + " rank: " + std::to_string(p.rank) + " is not below ranks = " +
-         std::to_string(p.ranks));
+    fail(c.name() + " rank: " + std::to_string(p.rank) +
+         " is not below ranks = " + std::to_string(p.ranks));
   if (op < static_cast<std::uint8_t>(BlendOp::Over) || op > static_cast<std::uint8_t>(BlendOp::Max))
     fail(c.name() + " op: unknown blend op " + std::to_string(op) + ", expected 1..3");
   p.op = static_cast<BlendOp>(op);
@@ -227,8 +229,8 @@ struct PixelBlock {
   Rect rect;
   PixelFormat format;
 };
-PixelBlock read_pixel_block(Reader& h, std::string_view body, const std::string& header, const std::string& body_field,
-                            const Limits& limits) {
+PixelBlock read_pixel_block(Reader& h, std::string_view body, const std::string& header,
+                            const std::string& body_field, const Limits& limits) {
   const std::int32_t x = h.i32();
   const std::int32_t y = h.i32();
   const std::uint32_t w = h.u32();
@@ -243,8 +245,9 @@ PixelBlock read_pixel_block(Reader& h, std::string_view body, const std::string&
   const std::uint64_t expected_pixels =
       std::uint64_t{w} * hh * bytes_per_pixel(p.format); // <= 2^28 * 16: no overflow
   if (pixel_bytes != expected_pixels)
-    fail(header + " pixel_bytes: expected " + std::to_string(expected_pixels) + " (" + std::to_string(w) + "x" +
-         std::to_string(hh) + " pixels), got " + std::to_string(pixel_bytes));
+    fail(header + " pixel_bytes: expected " + std::to_string(expected_pixels) + " (" +
+         std::to_string(w) + "x" + std::to_string(hh) + " pixels), got " +
+         std::to_string(pixel_bytes));
   expect_size(body_field, body.size(), pixel_bytes);
   return p;
 }
@@ -411,7 +414,8 @@ Message decode(const Frames& frames, const Limits& limits) {
     expect_at_most(header_name(cmd) + " name_bytes", name_bytes, limits.max_text_bytes);
     expect_at_most(header_name(cmd) + " endpoint_bytes", endpoint_bytes, limits.max_text_bytes);
     expect_at_most(header_name(cmd) + " key_bytes", key_bytes, limits.max_text_bytes);
-    expect_size(body_name(cmd), body.size(), std::uint64_t{name_bytes} + endpoint_bytes + key_bytes);
+    expect_size(body_name(cmd), body.size(),
+                std::uint64_t{name_bytes} + endpoint_bytes + key_bytes);
     m.name = std::string(body.substr(0, name_bytes));
     m.peer_endpoint = std::string(body.substr(name_bytes, endpoint_bytes));
     m.peer_public_key = std::string(body.substr(std::size_t{name_bytes} + endpoint_bytes));

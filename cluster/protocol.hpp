@@ -11,9 +11,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
-#include <optional>
 #include <variant>
 #include <vector>
 
@@ -125,9 +125,9 @@ struct ExchangePlan {
 };
 struct Work {
   std::uint64_t frame_id = 0;
-  std::uint32_t part = 0;             // which piece of the frame's work, in back-to-front order
-  std::vector<std::uint32_t> patches; // patch indices, in the node's back-to-front order
-  std::string settings;               // camera and render settings, opaque to the codec
+  std::uint32_t part = 0;               // which piece of the frame's work, in back-to-front order
+  std::vector<std::uint32_t> patches;   // patch indices, in the node's back-to-front order
+  std::string settings;                 // camera and render settings, opaque to the codec
   std::optional<ExchangePlan> exchange; // none: return the partial image itself (gather)
   friend bool operator==(const Work&, const Work&) = default;
 };

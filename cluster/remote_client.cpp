@@ -91,7 +91,8 @@ std::uint64_t RemoteClient::request(const render::Scene& scene, bool moving) {
   r.scene = render::scene_to_json(scene);
   if (r.scene.size() > options_.limits.max_scene_bytes)
     throw DataError("remote request: scene JSON of " + std::to_string(r.scene.size()) +
-                    " bytes exceeds the limit of " + std::to_string(options_.limits.max_scene_bytes));
+                    " bytes exceeds the limit of " +
+                    std::to_string(options_.limits.max_scene_bytes));
   const std::uint64_t id = r.request_id;
   if (in_flight_) {
     if (pending_) ++superseded_;
@@ -140,7 +141,8 @@ std::optional<RemoteFrame> RemoteClient::poll(std::chrono::milliseconds timeout)
     if (!error.empty()) throw RemoteError("remote viewer (" + endpoint_ + "): " + error);
     if (newest) {
       RemoteFrame out;
-      const std::string origin = "frame " + std::to_string(newest->request_id) + " from " + endpoint_;
+      const std::string origin =
+          "frame " + std::to_string(newest->request_id) + " from " + endpoint_;
       const std::size_t max_pixels =
           std::size_t{options_.limits.max_image_dim} * options_.limits.max_image_dim;
       io::Rgba8Image img;
@@ -180,9 +182,11 @@ std::optional<RemoteFrame> RemoteClient::poll(std::chrono::milliseconds timeout)
     }
     const bool waiting = in_flight_.has_value() || heartbeat_outstanding_;
     if (waiting && now - waiting_since_ >= options_.timeout)
-      fail("no answer from the server for " +
-           std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(now - waiting_since_).count()) +
-           " ms (is `amrvr coordinator --serve` running there?)");
+      fail(
+          "no answer from the server for " +
+          std::to_string(
+              std::chrono::duration_cast<std::chrono::milliseconds>(now - waiting_since_).count()) +
+          " ms (is `amrvr coordinator --serve` running there?)");
     if (now >= deadline) return std::nullopt;
     auto wake = std::min(deadline, waiting ? waiting_since_ + options_.timeout : deadline);
     if (!heartbeat_outstanding_) wake = std::min(wake, next_heartbeat_);

@@ -53,10 +53,10 @@ struct RemoteFrame {
   std::vector<std::uint8_t> rgba; // width·height·4, row 0 at the top, alpha 255
   remote::Encoding encoding = remote::Encoding::Png; // Jpeg: a moving frame; Png: lossless
   std::size_t encoded_bytes = 0;
-  std::uint32_t superseded = 0; // requests the server dropped unrendered before this one
-  double render_seconds = 0.0;  // at the server
-  double encode_seconds = 0.0;  // at the server
-  double queued_seconds = 0.0;  // at the server, waiting for an earlier frame
+  std::uint32_t superseded = 0;    // requests the server dropped unrendered before this one
+  double render_seconds = 0.0;     // at the server
+  double encode_seconds = 0.0;     // at the server
+  double queued_seconds = 0.0;     // at the server, waiting for an earlier frame
   double round_trip_seconds = 0.0; // here: request sent to frame decoded
 };
 

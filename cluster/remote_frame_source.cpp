@@ -7,7 +7,8 @@
 
 namespace amrvr::cluster {
 
-RemoteFrameSource::RemoteFrameSource(const std::string& endpoint, const RemoteClientOptions& options,
+RemoteFrameSource::RemoteFrameSource(const std::string& endpoint,
+                                     const RemoteClientOptions& options,
                                      std::function<void()> while_waiting)
     : client_(endpoint, options), while_waiting_(std::move(while_waiting)) {}
 
@@ -23,15 +24,16 @@ view::SourceFrame RemoteFrameSource::render(const view::FrameInput& in) {
       continue;
     }
     if (fr->width != w || fr->height != h)
-      throw std::runtime_error("--remote " + client_.endpoint() + ": frame of " + std::to_string(fr->width) + "x" +
-                               std::to_string(fr->height) + " for a request of " + std::to_string(w) + "x" +
-                               std::to_string(h));
+      throw std::runtime_error("--remote " + client_.endpoint() + ": frame of " +
+                               std::to_string(fr->width) + "x" + std::to_string(fr->height) +
+                               " for a request of " + std::to_string(w) + "x" + std::to_string(h));
     // The frame arrives for display; the image is the same pixels, opaque.
     view::SourceFrame f;
     f.image.width = fr->width;
     f.image.height = fr->height;
     f.image.rgba.resize(fr->rgba.size());
-    for (std::size_t i = 0; i < fr->rgba.size(); ++i) f.image.rgba[i] = fr->rgba[i] / 255.0;
+    for (std::size_t i = 0; i < fr->rgba.size(); ++i)
+      f.image.rgba[i] = fr->rgba[i] / 255.0;
     f.display = std::move(fr->rgba);
     last_ = *fr;
     last_.rgba.clear();
@@ -42,14 +44,15 @@ view::SourceFrame RemoteFrameSource::render(const view::FrameInput& in) {
 std::string RemoteFrameSource::status() const {
   char s[160];
   std::snprintf(s, sizeof s, "remote | %s %zu KiB, render %.0f ms, round trip %.0f ms",
-                last_.encoding == remote::Encoding::Jpeg ? "JPEG" : "PNG", last_.encoded_bytes / 1024,
-                last_.render_seconds * 1000.0, last_.round_trip_seconds * 1000.0);
+                last_.encoding == remote::Encoding::Jpeg ? "JPEG" : "PNG",
+                last_.encoded_bytes / 1024, last_.render_seconds * 1000.0,
+                last_.round_trip_seconds * 1000.0);
   return s;
 }
 
 std::string RemoteFrameSource::summary() const {
-  return std::to_string(client_.requests_sent()) + " requests sent to " + client_.endpoint() + ", " +
-         std::to_string(client_.requests_superseded()) + " superseded before sending";
+  return std::to_string(client_.requests_sent()) + " requests sent to " + client_.endpoint() +
+         ", " + std::to_string(client_.requests_superseded()) + " superseded before sending";
 }
 
 } // namespace amrvr::cluster

@@ -16,7 +16,9 @@ constexpr std::uint8_t kFlagMoving = 1;
 
 constexpr std::string_view kMalformed = "malformed viewer message: ";
 
-[[noreturn]] void fail(std::string_view what) { wire::fail(kMalformed, what); }
+[[noreturn]] void fail(std::string_view what) {
+  wire::fail(kMalformed, what);
+}
 void expect_size(std::string_view frame, std::size_t actual, std::uint64_t expected) {
   wire::expect_size(kMalformed, frame, actual, expected);
 }

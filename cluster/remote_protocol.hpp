@@ -33,10 +33,10 @@ enum class Command : std::uint8_t {
 [[nodiscard]] std::string_view to_string(Command c);
 
 struct Limits {
-  std::uint32_t max_image_dim = 8192;        // per axis of a requested/returned image
-  std::uint32_t max_scene_bytes = 1u << 20;  // scene JSON of a REQUEST
+  std::uint32_t max_image_dim = 8192;         // per axis of a requested/returned image
+  std::uint32_t max_scene_bytes = 1u << 20;   // scene JSON of a REQUEST
   std::uint32_t max_image_bytes = 256u << 20; // encoded image of a FRAME
-  std::uint32_t max_text_bytes = 4096;       // error message
+  std::uint32_t max_text_bytes = 4096;        // error message
 };
 
 enum class Encoding : std::uint8_t {
@@ -57,9 +57,9 @@ struct Request {
   std::uint64_t request_id = 0; // increasing per client; FRAME/ERROR echo it
   std::uint32_t width = 0;      // image size: overrides the scene's "size"
   std::uint32_t height = 0;
-  bool moving = false;          // true: JPEG; false: lossless PNG
+  bool moving = false;           // true: JPEG; false: lossless PNG
   std::uint8_t jpeg_quality = 0; // 1..100; 0: the server's default
-  std::string scene;            // scene JSON (render/scene.hpp)
+  std::string scene;             // scene JSON (render/scene.hpp)
   friend bool operator==(const Request&, const Request&) = default;
 };
 
@@ -68,11 +68,11 @@ struct Frame {
   std::uint32_t width = 0;
   std::uint32_t height = 0;
   Encoding encoding = Encoding::Png;
-  std::uint32_t superseded = 0;  // this client's requests dropped unrendered since its last FRAME
-  std::uint64_t render_us = 0;   // server: rendering (on the nodes, composited)
-  std::uint64_t encode_us = 0;   // server: JPEG/PNG encoding
-  std::uint64_t queued_us = 0;   // server: from the request's arrival to the start of its render
-  std::string image;             // the encoded image (JPEG or PNG bytes)
+  std::uint32_t superseded = 0; // this client's requests dropped unrendered since its last FRAME
+  std::uint64_t render_us = 0;  // server: rendering (on the nodes, composited)
+  std::uint64_t encode_us = 0;  // server: JPEG/PNG encoding
+  std::uint64_t queued_us = 0;  // server: from the request's arrival to the start of its render
+  std::string image;            // the encoded image (JPEG or PNG bytes)
   friend bool operator==(const Frame&, const Frame&) = default;
 };
 

@@ -36,8 +36,9 @@ void send_to(zmq::socket_t& s, const std::string& client, const Frames& frames) 
 RemoteRenderFn session_renderer(Session& session) {
   return [&session](const render::Scene& scene) {
     if (scene.renderer.name != render::RendererKind::Vulkan)
-      throw DataError(std::string("renderer.name: the cluster's nodes draw with \"vulkan\", got \"") +
-                      render::to_string(scene.renderer.name) + "\"");
+      throw DataError(
+          std::string("renderer.name: the cluster's nodes draw with \"vulkan\", got \"") +
+          render::to_string(scene.renderer.name) + "\"");
     FrameReport rep;
     RenderedImage out;
     out.image = session.render(scene, &rep);
@@ -161,9 +162,9 @@ void RemoteServer::handle(std::vector<std::string> parts) {
     log("rejected a message from viewer " + printable_id(id) + ": " + e.what());
     // Never answer what looks like an ERROR: two peers of different versions would bounce
     // ERRORs forever.
-    const bool looks_like_error =
-        frames.size() >= 2 && frames[1].size() == 1 &&
-        static_cast<std::uint8_t>(frames[1][0]) == static_cast<std::uint8_t>(remote::Command::Error);
+    const bool looks_like_error = frames.size() >= 2 && frames[1].size() == 1 &&
+                                  static_cast<std::uint8_t>(frames[1][0]) ==
+                                      static_cast<std::uint8_t>(remote::Command::Error);
     if (!looks_like_error) reply(id, remote::error_reply(e));
     return;
   }
@@ -292,14 +293,15 @@ bool RemoteServer::render_one(std::unique_lock<std::mutex>& lock) {
       frame.image = io::encode_jpeg(r.image.width, r.image.height, 3, rgb, q);
     } else {
       frame.encoding = remote::Encoding::Png;
-      frame.image = io::encode_png(r.image.width, r.image.height, 3, rgb,
-                                   options_.png_compression_level);
+      frame.image =
+          io::encode_png(r.image.width, r.image.height, 3, rgb, options_.png_compression_level);
     }
     frame.render_us = micros(rendered - start);
     frame.encode_us = micros(Clock::now() - rendered);
     frame.queued_us = queued_us;
   } catch (const DataError& e) {
-    log("viewer " + printable_id(id) + " request " + std::to_string(req.request_id) + ": " + e.what());
+    log("viewer " + printable_id(id) + " request " + std::to_string(req.request_id) + ": " +
+        e.what());
     fail(remote::ErrorCode::BadRequest, e.what());
     return true;
   } catch (const std::exception& e) {

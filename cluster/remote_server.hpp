@@ -70,9 +70,9 @@ struct RemoteServerOptions {
   // make the coordinator open other paths. Requests naming a transfer-function *file* are refused
   // for the same reason (send the TF inline: "points").
   std::string dataset;
-  int default_jpeg_quality = 80;  // when a REQUEST says 0
-  int png_compression_level = 3;  // zlib level of lossless frames (speed over size)
-  int send_hwm = 2;               // frames queued per viewer before newer ones are dropped
+  int default_jpeg_quality = 80; // when a REQUEST says 0
+  int png_compression_level = 3; // zlib level of lossless frames (speed over size)
+  int send_hwm = 2;              // frames queued per viewer before newer ones are dropped
   std::chrono::milliseconds client_expiry{60000}; // viewers silent this long are forgotten
   std::function<void(std::string_view)> log;      // stderr when empty; called from both threads
 };
@@ -106,7 +106,7 @@ public:
 private:
   struct Client {
     std::optional<remote::Request> pending;
-    Clock::time_point arrived;   // of the pending request
+    Clock::time_point arrived; // of the pending request
     Clock::time_point last_seen;
     std::uint32_t superseded = 0; // since the last FRAME to this client
   };

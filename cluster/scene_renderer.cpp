@@ -2,8 +2,8 @@
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
-#include "render/scene.hpp"
 #include "render/level_of_detail.hpp"
+#include "render/scene.hpp"
 #include "spatial/kd_tree.hpp"
 #ifdef AMRVR_WITH_VULKAN
 #include "vk/context.hpp"
@@ -33,9 +33,9 @@ render::Image image_from_partial(const PartialImage& img, int width, int height)
   for (int y = r.y; y < r.y + r.h; ++y)
     for (int x = r.x; x < r.x + r.w; ++x) {
       const float* p = img.pixel(x, y);
-      double* q = out.rgba.data() +
-                  (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
-                   static_cast<std::size_t>(x)) * 4;
+      double* q = out.rgba.data() + (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                                     static_cast<std::size_t>(x)) *
+                                        4;
       for (int c = 0; c < 4; ++c)
         q[c] = p[c];
     }
@@ -54,11 +54,12 @@ struct SceneRenderer::Impl {
   vk::SliceRendererOptions slicer_options;
   SceneRendererStats stats;
 
-  explicit Impl(const std::string& device) : ctx([&] {
-    vk::ContextOptions o;
-    o.device = device;
-    return o;
-  }()) {}
+  explicit Impl(const std::string& device)
+      : ctx([&] {
+          vk::ContextOptions o;
+          o.device = device;
+          return o;
+        }()) {}
 };
 
 SceneRenderer::SceneRenderer(const std::string& device) : impl_(std::make_unique<Impl>(device)) {}
@@ -77,8 +78,9 @@ PartialImage SceneRenderer::render(std::span<const std::uint32_t> patches,
   Impl& m = *impl_;
   const render::Scene scene = render::scene_from_json(std::string(settings), "WORK settings");
   if (scene.renderer.name != render::RendererKind::Vulkan)
-    throw DataError(std::string("WORK settings: renderer.name: render nodes draw with \"vulkan\", got \"") +
-                    render::to_string(scene.renderer.name) + "\"");
+    throw DataError(
+        std::string("WORK settings: renderer.name: render nodes draw with \"vulkan\", got \"") +
+        render::to_string(scene.renderer.name) + "\"");
   if (!m.h || scene.dataset != m.dataset) {
     m.slicer.reset();
     m.tree.reset();

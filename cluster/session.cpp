@@ -23,19 +23,26 @@ Strategy parse_strategy(const std::string& s) {
 
 std::string to_string(Strategy s) {
   switch (s) {
-  case Strategy::Gather: return "gather";
-  case Strategy::Tree: return "tree";
-  case Strategy::BinarySwap: return "swap";
-  case Strategy::RadixK: return "radix-k";
+  case Strategy::Gather:
+    return "gather";
+  case Strategy::Tree:
+    return "tree";
+  case Strategy::BinarySwap:
+    return "swap";
+  case Strategy::RadixK:
+    return "radix-k";
   }
   return "?";
 }
 
 BlendOp blend_op_of(render::RenderMode mode) {
   switch (mode) {
-  case render::RenderMode::Dvr: return BlendOp::Over;
-  case render::RenderMode::Emission: return BlendOp::Add;
-  case render::RenderMode::Mip: return BlendOp::Max;
+  case render::RenderMode::Dvr:
+    return BlendOp::Over;
+  case render::RenderMode::Emission:
+    return BlendOp::Add;
+  case render::RenderMode::Mip:
+    return BlendOp::Max;
   }
   return BlendOp::Over;
 }
@@ -80,8 +87,7 @@ struct Session::Impl {
   }
 };
 
-Session::Session(Coordinator& coordinator, SessionOptions options,
-                 const std::atomic<bool>* cancel)
+Session::Session(Coordinator& coordinator, SessionOptions options, const std::atomic<bool>* cancel)
     : coordinator_(coordinator), options_(options), cancel_(cancel),
       impl_(std::make_unique<Impl>()) {}
 
@@ -92,8 +98,9 @@ bool Session::wait_for_nodes(std::size_t n, std::chrono::milliseconds timeout) {
   while (coordinator_.live_nodes().size() < n) {
     const auto now = Clock::now();
     if (now >= end || (cancel_ != nullptr && *cancel_)) return false;
-    (void)coordinator_.poll(std::min(std::chrono::duration_cast<std::chrono::milliseconds>(end - now),
-                                     std::chrono::milliseconds{100}));
+    (void)coordinator_.poll(
+        std::min(std::chrono::duration_cast<std::chrono::milliseconds>(end - now),
+                 std::chrono::milliseconds{100}));
   }
   return true;
 }

@@ -48,9 +48,9 @@ struct SessionOptions {
 
 struct FrameReport {
   std::uint64_t frame_id = 0;
-  bool has_tf = false;    // the resolved frame has a transfer function (PNG display needs it)
-  int nodes = 0;          // live nodes the frame was decomposed over
-  int parts = 0;          // nodes that got patches
+  bool has_tf = false; // the resolved frame has a transfer function (PNG display needs it)
+  int nodes = 0;       // live nodes the frame was decomposed over
+  int parts = 0;       // nodes that got patches
   std::size_t reassigned = 0;
   std::size_t stale_dropped = 0;
   double seconds_prepare = 0.0;   // data set, kd-tree, resolve, decomposition

@@ -2,18 +2,17 @@
 
 #include <algorithm>
 #include <arpa/inet.h>
-#include <netinet/in.h>
 #include <array>
 #include <atomic>
 #include <cerrno>
 #include <iostream>
 #include <mutex>
-#include <unistd.h>
+#include <netinet/in.h>
 #include <thread>
+#include <unistd.h>
 
 namespace amrvr::cluster {
 namespace {
-
 
 // An ERROR is never answered, even an undecodable one: two peers of different versions would
 // otherwise bounce ERRORs forever.
@@ -54,7 +53,8 @@ void configure(zmq::socket_t& s, const TransportOptions& options) {
 
 void check_key(const std::string& key, const char* what) {
   if (key.size() != 40)
-    throw std::runtime_error(std::string("CURVE ") + what + ": expected a 40-character Z85 key, got " +
+    throw std::runtime_error(std::string("CURVE ") + what +
+                             ": expected a 40-character Z85 key, got " +
                              std::to_string(key.size()) + " characters");
 }
 
@@ -72,8 +72,8 @@ std::vector<std::string> binary_keys(const std::vector<std::string>& keys) {
 
 } // namespace
 
-void set_curve_client(zmq::socket_t& s, const CurveSettings& own, const std::string& server_key, const char* who,
-                      const char* server_what) {
+void set_curve_client(zmq::socket_t& s, const CurveSettings& own, const std::string& server_key,
+                      const char* who, const char* server_what) {
   check_key(own.public_key, (std::string(who) + " public key").c_str());
   check_key(own.secret_key, (std::string(who) + " secret key").c_str());
   check_key(server_key, server_what);
@@ -111,12 +111,14 @@ bool is_loopback(const std::string& endpoint) {
   if (colon == std::string::npos || colon + 1 >= rest.size()) return false;
   const std::string host = rest.substr(0, colon);
   const std::string port = rest.substr(colon + 1);
-  if (port != "*" && !std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; }))
+  if (port != "*" &&
+      !std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; }))
     return false;
   if (host == "localhost") return true;
   if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
     in6_addr a6{};
-    return inet_pton(AF_INET6, host.substr(1, host.size() - 2).c_str(), &a6) == 1 && IN6_IS_ADDR_LOOPBACK(&a6);
+    return inet_pton(AF_INET6, host.substr(1, host.size() - 2).c_str(), &a6) == 1 &&
+           IN6_IS_ADDR_LOOPBACK(&a6);
   }
   in_addr a4{};
   if (inet_pton(AF_INET, host.c_str(), &a4) != 1) return false;
@@ -219,8 +221,12 @@ void ZapHandler::run() {
       else
         std::cerr << "amrvr: " << line << '\n';
     }
-    const Frames reply{"1.0", req.size() > 1 ? req[1] : std::string(), ok ? "200" : "400",
-                       ok ? "OK" : "client key not allowed", "", ""};
+    const Frames reply{"1.0",
+                       req.size() > 1 ? req[1] : std::string(),
+                       ok ? "200" : "400",
+                       ok ? "OK" : "client key not allowed",
+                       "",
+                       ""};
     send_parts(socket_, nullptr, reply);
   }
 }
@@ -426,7 +432,8 @@ PeerLink::PeerLink(zmq::context_t& ctx, const std::string& bind_endpoint, Transp
   try {
     pull_.bind(bind_endpoint);
   } catch (const zmq::error_t& e) {
-    throw std::runtime_error("node: cannot bind the peer socket " + bind_endpoint + ": " + e.what());
+    throw std::runtime_error("node: cannot bind the peer socket " + bind_endpoint + ": " +
+                             e.what());
   }
   endpoint_ = pull_.get(zmq::sockopt::last_endpoint);
   const std::string wildcard = "tcp://0.0.0.0:";
@@ -465,7 +472,8 @@ bool PeerLink::send(const PeerAddress& to, const Message& m) {
     s.set(zmq::sockopt::sndtimeo, 1000);
     if (options_.curve) {
       if (to.public_key.empty())
-        throw std::runtime_error("peer " + to.endpoint + ": no CURVE key, and this node uses CURVE");
+        throw std::runtime_error("peer " + to.endpoint +
+                                 ": no CURVE key, and this node uses CURVE");
       set_curve_client(s, *options_.curve, to.public_key, "node", "peer public key");
     }
     try {
@@ -519,7 +527,8 @@ void NodeConnection::open() {
   socket_ = zmq::socket_t(ctx_, zmq::socket_type::dealer);
   configure(socket_, options_);
   if (options_.curve) {
-    set_curve_client(socket_, *options_.curve, options_.curve->server_public_key, "node", "coordinator public key");
+    set_curve_client(socket_, *options_.curve, options_.curve->server_public_key, "node",
+                     "coordinator public key");
   }
   try {
     socket_.connect(endpoint_);

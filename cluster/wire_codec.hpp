@@ -25,7 +25,8 @@ public:
 
 private:
   void put(std::uint64_t v, int n) {
-    for (int i = 0; i < n; ++i) out_.push_back(static_cast<char>((v >> (8 * i)) & 0xffu));
+    for (int i = 0; i < n; ++i)
+      out_.push_back(static_cast<char>((v >> (8 * i)) & 0xffu));
   }
   std::string out_;
 };
@@ -50,7 +51,9 @@ private:
     AMRVR_ASSERT(static_cast<std::size_t>(n) <= s_.size() - pos_);
     std::uint64_t v = 0;
     for (int i = 0; i < n; ++i)
-      v |= static_cast<std::uint64_t>(static_cast<unsigned char>(s_[pos_ + static_cast<std::size_t>(i)])) << (8 * i);
+      v |= static_cast<std::uint64_t>(
+               static_cast<unsigned char>(s_[pos_ + static_cast<std::size_t>(i)]))
+           << (8 * i);
     pos_ += static_cast<std::size_t>(n);
     return v;
   }
@@ -89,23 +92,26 @@ inline std::string id_frame(std::string_view protocol_id, std::uint16_t version)
 // Frames 0 and 1 of a 4-frame message: the id first (a stranger's traffic is "not our protocol",
 // not a version clash), then the version (VersionMismatch), then one command byte in
 // [first, last], which is returned.
-inline std::uint8_t decode_envelope(std::string_view prefix, const Frames& frames, std::string_view protocol_id,
-                                    std::uint16_t version, std::uint8_t first, std::uint8_t last) {
+inline std::uint8_t decode_envelope(std::string_view prefix, const Frames& frames,
+                                    std::string_view protocol_id, std::uint16_t version,
+                                    std::uint8_t first, std::uint8_t last) {
   if (frames.size() != 4)
-    fail(prefix, "expected 4 frames (id, command, header, body), got " + std::to_string(frames.size()));
+    fail(prefix,
+         "expected 4 frames (id, command, header, body), got " + std::to_string(frames.size()));
   const std::string_view id = frames[0];
   const std::size_t id_bytes = protocol_id.size() + 2;
   if (id.size() != id_bytes || id.substr(0, protocol_id.size()) != protocol_id)
-    fail(prefix, "frame 0 (protocol id): expected \"" + std::string(protocol_id) + "\" + u16 version (" +
-                     std::to_string(id_bytes) + " bytes), got " + std::to_string(id.size()) + " bytes" +
+    fail(prefix, "frame 0 (protocol id): expected \"" + std::string(protocol_id) +
+                     "\" + u16 version (" + std::to_string(id_bytes) + " bytes), got " +
+                     std::to_string(id.size()) + " bytes" +
                      (id.size() >= protocol_id.size() ? " with another id" : ""));
   const std::uint16_t got = Reader(id.substr(protocol_id.size())).u16();
   if (got != version) throw VersionMismatch(got, version);
   expect_size(prefix, "frame 1 (command)", frames[1].size(), 1);
   const auto raw = static_cast<std::uint8_t>(frames[1][0]);
   if (raw < first || raw > last)
-    fail(prefix, "frame 1 (command): unknown command " + std::to_string(raw) + ", expected " + std::to_string(first) +
-                     ".." + std::to_string(last));
+    fail(prefix, "frame 1 (command): unknown command " + std::to_string(raw) + ", expected " +
+                     std::to_string(first) + ".." + std::to_string(last));
   return raw;
 }
 

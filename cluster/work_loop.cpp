@@ -84,9 +84,9 @@ PartialImage run_exchange(PeerLink& peers, std::uint64_t frame_id, const Exchang
       piece.pixels = pack_pixels(part, plan.format);
       st.bytes_sent += piece.pixels.size();
       if (!peers.send(plan.peers[t.to], piece))
-        throw std::runtime_error("exchange of frame " + std::to_string(frame_id) + ": cannot send " +
-                                 "round " + std::to_string(k) + " to rank " + std::to_string(t.to) +
-                                 " at " + plan.peers[t.to].endpoint);
+        throw std::runtime_error("exchange of frame " + std::to_string(frame_id) +
+                                 ": cannot send " + "round " + std::to_string(k) + " to rank " +
+                                 std::to_string(t.to) + " at " + plan.peers[t.to].endpoint);
     }
     std::set<std::uint32_t> missing(round.receives.begin(), round.receives.end());
     std::vector<std::pair<int, PartialImage>> received;
@@ -108,9 +108,10 @@ PartialImage run_exchange(PeerLink& peers, std::uint64_t frame_id, const Exchang
       if (cancel != nullptr && *cancel) throw ExchangeCancelled();
       const auto now = Clock::now();
       if (now >= deadline)
-        throw std::runtime_error("exchange of frame " + std::to_string(frame_id) + ": no piece from rank " +
-                                 std::to_string(*missing.begin()) + " in round " + std::to_string(k) +
-                                 " by the deadline (" + std::to_string(plan.deadline_ms) + " ms)");
+        throw std::runtime_error("exchange of frame " + std::to_string(frame_id) +
+                                 ": no piece from rank " + std::to_string(*missing.begin()) +
+                                 " in round " + std::to_string(k) + " by the deadline (" +
+                                 std::to_string(plan.deadline_ms) + " ms)");
       const auto m = peers.receive(std::min(deadline, now + std::chrono::milliseconds{20}));
       const auto* p = m ? std::get_if<Piece>(&*m) : nullptr;
       if (p == nullptr) continue; // nothing, or not a piece: peers send only pieces
@@ -396,7 +397,8 @@ ExchangeOutcome WorkLoop::exchange_frame(const ExchangeRequest& request,
     if (now >= end) {
       std::string who;
       for (std::size_t r = 0; r < n; ++r)
-        if (!done[r]) who += (who.empty() ? "" : ", ") + names[r] + " (rank " + std::to_string(r) + ")";
+        if (!done[r])
+          who += (who.empty() ? "" : ", ") + names[r] + " (rank " + std::to_string(r) + ")";
       return fail("no final piece by the deadline from " + who);
     }
     const auto wait = std::min(std::chrono::duration_cast<std::chrono::milliseconds>(end - now),

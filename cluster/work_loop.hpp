@@ -72,11 +72,11 @@ struct FrameRequest {
 
 struct FrameOutcome {
   bool complete = false;
-  std::vector<PartialImage> partials; // one per part, back to front (empty where missing)
-  std::vector<double> part_seconds;   // per part: frame start until its result was in
+  std::vector<PartialImage> partials;  // one per part, back to front (empty where missing)
+  std::vector<double> part_seconds;    // per part: frame start until its result was in
   std::vector<std::size_t> part_bytes; // per part: pixel bytes of its result
   std::vector<double> render_seconds;  // per part: rendering, as the node measured
-  std::vector<std::string> missing;   // at the deadline: "node NAME (part i)" or "part i (no node)"
+  std::vector<std::string> missing; // at the deadline: "node NAME (part i)" or "part i (no node)"
   std::size_t parts = 0;
   std::size_t nodes_used = 0;    // live nodes when the frame started
   std::size_t reassigned = 0;    // parts moved off dead or failing nodes
@@ -94,9 +94,9 @@ struct ExchangeRequest {
 };
 struct ExchangeOutcome {
   bool complete = false;
-  std::string failure;              // why not: a node died, an ERROR, the deadline
-  std::vector<PartialImage> pieces; // per rank: its final piece
-  std::vector<double> rank_seconds; // per rank: WORK out until its RESULT was in
+  std::string failure;                  // why not: a node died, an ERROR, the deadline
+  std::vector<PartialImage> pieces;     // per rank: its final piece
+  std::vector<double> rank_seconds;     // per rank: WORK out until its RESULT was in
   std::vector<std::size_t> rank_bytes;  // per rank: pixel bytes of its RESULT
   std::vector<double> render_seconds;   // per rank, as the node measured
   std::vector<double> exchange_seconds; // per rank, as the node measured

@@ -14,7 +14,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const auto h = amrvr::io::parse_fab_header(bytes, "Cell_D_00000 offset 0");
     AMRVR_ASSERT(h.header_bytes <= size);
-    const std::size_t available = (size - h.header_bytes) / static_cast<std::size_t>(h.format.bytes());
+    const std::size_t available =
+        (size - h.header_bytes) / static_cast<std::size_t>(h.format.bytes());
     const std::size_t count = static_cast<std::size_t>(
         std::min<std::uint64_t>(available, static_cast<std::uint64_t>(h.box.num_cells()) *
                                                static_cast<std::uint64_t>(h.ncomp)));

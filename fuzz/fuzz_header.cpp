@@ -12,9 +12,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const auto h = amrvr::io::parse_plotfile_header(text, "Header");
     // What parses must format and parse again to the same structure.
-    const auto again = amrvr::io::parse_plotfile_header(amrvr::io::format_plotfile_header(h), "Header");
-    AMRVR_ASSERT(again.fields == h.fields && again.domains == h.domains && again.ratios == h.ratios &&
-                 again.levels.size() == h.levels.size());
+    const auto again =
+        amrvr::io::parse_plotfile_header(amrvr::io::format_plotfile_header(h), "Header");
+    AMRVR_ASSERT(again.fields == h.fields && again.domains == h.domains &&
+                 again.ratios == h.ratios && again.levels.size() == h.levels.size());
   } catch (const amrvr::DataError&) {
   }
   return 0;

@@ -61,7 +61,7 @@ ErrorStats compare(const render::Image& a, const render::Image& b) {
 
 // One measured setting.
 struct Point {
-  std::string group;            // which sweep it belongs to (default, spc, target, ...)
+  std::string group; // which sweep it belongs to (default, spc, target, ...)
   std::string renderer = "vulkan";
   double spc = 1.0;
   std::string target = "rgba16f";
@@ -69,8 +69,8 @@ struct Point {
   int max_level = 0;
   int size = 512;
   bool half = false;
-  std::string segments = "-";   // "exact" / "classic" where the slicer has the option
-  double lod = 0.0;             // level of detail, pixels (0: every level); never on the front
+  std::string segments = "-"; // "exact" / "classic" where the slicer has the option
+  double lod = 0.0;           // level of detail, pixels (0: every level); never on the front
   // results
   double ms = 0.0, gpu_ms = 0.0;
   ErrorStats vs_level, vs_full;
@@ -80,15 +80,17 @@ struct Point {
 
 std::string key(const Point& p) {
   std::ostringstream s;
-  s << p.renderer << '|' << p.spc << '|' << p.target << '|' << static_cast<int>(p.sampling) << '|' << p.max_level
-    << '|' << p.size << '|' << p.half << '|' << p.segments << '|' << p.lod;
+  s << p.renderer << '|' << p.spc << '|' << p.target << '|' << static_cast<int>(p.sampling) << '|'
+    << p.max_level << '|' << p.size << '|' << p.half << '|' << p.segments << '|' << p.lod;
   return s.str();
 }
 
 #ifdef AMRVR_WITH_VULKAN
 void set_segments(vk::SliceRendererOptions& o, const std::string& s) {
-  if (s == "classic") o.segments = vk::SliceSegments::Classic;
-  else if (s == "exact") o.segments = vk::SliceSegments::Exact;
+  if (s == "classic")
+    o.segments = vk::SliceSegments::Classic;
+  else if (s == "exact")
+    o.segments = vk::SliceSegments::Exact;
 }
 #endif
 
@@ -150,8 +152,10 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
   std::filesystem::create_directories(o.out_dir);
   const int repeats = o.quick ? 1 : o.repeats;
   const int default_size = o.quick ? 128 : 512;
-  const std::vector<int> sizes = o.quick ? std::vector<int>{64, 128, 256} : std::vector<int>{256, 512, 1024};
-  const std::vector<double> spcs = o.quick ? std::vector<double>{0.5, 1, 2} : std::vector<double>{0.25, 0.5, 1, 2, 4, 8};
+  const std::vector<int> sizes =
+      o.quick ? std::vector<int>{64, 128, 256} : std::vector<int>{256, 512, 1024};
+  const std::vector<double> spcs =
+      o.quick ? std::vector<double>{0.5, 1, 2} : std::vector<double>{0.25, 0.5, 1, 2, 4, 8};
 
   // The default point: what `amrvr render --renderer vulkan` does by default.
   Point def;
@@ -268,7 +272,8 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
     lod_tree = std::make_unique<spatial::KdTree>(render::frame_tree(h, resolved(p)));
     return *lod_tree;
   };
-  auto reference = [&](int level, int size, render::Sampling s) -> const std::pair<render::Image, double>& {
+  auto reference = [&](int level, int size,
+                       render::Sampling s) -> const std::pair<render::Image, double>& {
     const auto k = std::make_tuple(level, size, static_cast<int>(s));
     auto it = refs.find(k);
     if (it != refs.end()) return it->second;
@@ -300,7 +305,8 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
     std::fprintf(stderr, "warning: %s; measuring the CPU renderer only\n", e.what());
   }
 #endif
-  std::printf("bench accuracy: %s, %d levels, device %s, default %dx%d spc 1 rgba16f nearest float32 max level %d%s\n",
+  std::printf("bench accuracy: %s, %d levels, device %s, default %dx%d spc 1 rgba16f nearest "
+              "float32 max level %d%s\n",
               h.name.c_str(), finest + 1, device.c_str(), default_size, default_size, finest,
               with_slicer ? " exact segments" : " (built without Vulkan: CPU renderer only)");
   std::fflush(stdout);
@@ -352,10 +358,12 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
     }
     p.vs_level = compare(img, ref_level.first);
     p.vs_full = compare(img, ref_full.first);
-    std::printf("  %-16s %-6s spc %-4g %-7s %-7s L%d %4d² %-5s %-7s %9.1f ms  rmse %.2e / %.2e  max %.2e / %.2e\n",
-                p.group.c_str(), p.renderer.c_str(), p.spc, p.target.c_str(), render::to_string(p.sampling),
-                p.max_level, p.size, p.half ? "half" : "float", p.segments.c_str(), p.ms, p.vs_level.rmse,
-                p.vs_full.rmse, p.vs_level.max_abs, p.vs_full.max_abs);
+    std::printf("  %-16s %-6s spc %-4g %-7s %-7s L%d %4d² %-5s %-7s %9.1f ms  rmse %.2e / %.2e  "
+                "max %.2e / %.2e\n",
+                p.group.c_str(), p.renderer.c_str(), p.spc, p.target.c_str(),
+                render::to_string(p.sampling), p.max_level, p.size, p.half ? "half" : "float",
+                p.segments.c_str(), p.ms, p.vs_level.rmse, p.vs_full.rmse, p.vs_level.max_abs,
+                p.vs_full.max_abs);
     std::fflush(stdout);
   }
   std::erase_if(pts, [](const Point& p) { return !(p.ms > 0); });
@@ -372,36 +380,44 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
   const auto csv_path = o.out_dir / "accuracy.csv";
   {
     std::ofstream csv(csv_path);
-    csv << "group,renderer,device,samples_per_cell,target,sampling,max_level,size,volume_precision,segments,"
-           "frame_ms,gpu_ms,slices,rmse_vs_level,max_abs_vs_level,psnr_vs_level,rmse_vs_full,max_abs_vs_full,"
+    csv << "group,renderer,device,samples_per_cell,target,sampling,max_level,size,volume_precision,"
+           "segments,"
+           "frame_ms,gpu_ms,slices,rmse_vs_level,max_abs_vs_level,psnr_vs_level,rmse_vs_full,max_"
+           "abs_vs_full,"
            "psnr_vs_full,pareto\n";
     for (const auto& p : pts)
-      csv << p.group << ',' << p.renderer << ',' << '"' << (p.renderer == "cpu" ? "cpu" : device) << '"' << ','
-          << p.spc << ',' << p.target << ',' << render::to_string(p.sampling) << ',' << p.max_level << ','
-          << p.size << ',' << (p.half ? "float16" : "float32") << ',' << p.segments << ',' << p.ms << ','
-          << p.gpu_ms << ',' << p.slices << ',' << p.vs_level.rmse << ',' << p.vs_level.max_abs << ','
-          << p.vs_level.psnr << ',' << p.vs_full.rmse << ',' << p.vs_full.max_abs << ',' << p.vs_full.psnr << ','
+      csv << p.group << ',' << p.renderer << ',' << '"' << (p.renderer == "cpu" ? "cpu" : device)
+          << '"' << ',' << p.spc << ',' << p.target << ',' << render::to_string(p.sampling) << ','
+          << p.max_level << ',' << p.size << ',' << (p.half ? "float16" : "float32") << ','
+          << p.segments << ',' << p.ms << ',' << p.gpu_ms << ',' << p.slices << ','
+          << p.vs_level.rmse << ',' << p.vs_level.max_abs << ',' << p.vs_level.psnr << ','
+          << p.vs_full.rmse << ',' << p.vs_full.max_abs << ',' << p.vs_full.psnr << ','
           << (p.pareto ? 1 : 0) << '\n';
     if (!csv) throw std::runtime_error(csv_path.string() + ": cannot write");
   }
   const auto md_path = o.out_dir / "accuracy.md";
   {
     std::ofstream md(md_path);
-    md << "`amrvr bench accuracy --dataset " << o.dataset << (o.quick ? " --quick" : "") << "` on " << device
+    md << "`amrvr bench accuracy --dataset " << o.dataset << (o.quick ? " --quick" : "") << "` on "
+       << device
        << "; error vs the exact CPU renderer at the same max level / at the full hierarchy "
           "(premultiplied RGBA); frame = median of "
        << repeats << " after a warm-up; * = Pareto front (at " << default_size << "²)\n\n";
-    md << "| sweep | renderer | spc | target | sampling | max level | size | volume | segments | frame ms | "
+    md << "| sweep | renderer | spc | target | sampling | max level | size | volume | segments | "
+          "frame ms | "
           "RMSE (level) | max abs (level) | RMSE (full) | max abs (full) | PSNR full dB | |\n";
     md << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& p : pts) {
       char b[512];
       std::snprintf(b, sizeof b,
-                    "| %s | %s | %s | %s | %s | %d | %d² | %s | %s | %.0f | %.2e | %.2e | %.2e | %.2e | %.1f | %s |\n",
-                    p.group.c_str(), p.renderer.c_str(), p.renderer == "cpu" ? "exact" : tick_label(p.spc).c_str(),
-                    p.target.c_str(), render::to_string(p.sampling), p.max_level, p.size,
-                    p.half ? "float16" : "float32", p.segments.c_str(), p.ms, p.vs_level.rmse, p.vs_level.max_abs,
-                    p.vs_full.rmse, p.vs_full.max_abs, std::min(p.vs_full.psnr, 999.0), p.pareto ? "*" : "");
+                    "| %s | %s | %s | %s | %s | %d | %d² | %s | %s | %.0f | %.2e | %.2e | %.2e | "
+                    "%.2e | %.1f | %s |\n",
+                    p.group.c_str(), p.renderer.c_str(),
+                    p.renderer == "cpu" ? "exact" : tick_label(p.spc).c_str(), p.target.c_str(),
+                    render::to_string(p.sampling), p.max_level, p.size,
+                    p.half ? "float16" : "float32", p.segments.c_str(), p.ms, p.vs_level.rmse,
+                    p.vs_level.max_abs, p.vs_full.rmse, p.vs_full.max_abs,
+                    std::min(p.vs_full.psnr, 999.0), p.pareto ? "*" : "");
       md << b;
     }
   }
@@ -422,7 +438,8 @@ void add_bench_accuracy_command(CLI::App& bench) {
       "accuracy",
       "Accuracy against time of the Vulkan slicer's settings, vs the exact CPU renderer "
       "(CSV, Markdown table, SVG plot with the Pareto front)");
-  cmd->add_option("--dataset", o->dataset, "plotfile directory or preset:NAME[:SEED]")->capture_default_str();
+  cmd->add_option("--dataset", o->dataset, "plotfile directory or preset:NAME[:SEED]")
+      ->capture_default_str();
   cmd->add_option("--out-dir", o->out_dir, "where accuracy.csv, accuracy.md and accuracy.svg go")
       ->capture_default_str();
   cmd->add_flag("--quick", o->quick, "small images (64..256), spc 0.5..2, one repeat: a smoke run");

@@ -40,17 +40,17 @@
 #include "cluster/local_nodes.hpp"
 #include "core/error.hpp"
 #include "io/dataset.hpp"
-#include "spatial/kd_tree.hpp"
 #include "spatial/decomposition.hpp"
+#include "spatial/kd_tree.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <map>
-#include <tuple>
 #include <cstdio>
+#include <map>
 #include <numeric>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 namespace amrvr::app {
 namespace {
@@ -88,7 +88,8 @@ std::vector<int> parse_counts(const std::string& s) {
     } catch (const std::exception&) {
       v = 0;
     }
-    if (v < 1 || v > 64) throw DataError("--nodes: expected a list of counts in 1..64, got '" + s + "'");
+    if (v < 1 || v > 64)
+      throw DataError("--nodes: expected a list of counts in 1..64, got '" + s + "'");
     out.push_back(v);
   }
   return out;
@@ -99,12 +100,14 @@ std::vector<cluster::Strategy> parse_strategies(const std::string& s) {
   std::stringstream ss(s);
   for (std::string t; std::getline(ss, t, ',');)
     out.push_back(cluster::parse_strategy(t));
-  if (out.empty()) throw DataError("--compositing: expected a comma-separated list, got '" + s + "'");
+  if (out.empty())
+    throw DataError("--compositing: expected a comma-separated list, got '" + s + "'");
   return out;
 }
 
 // Sum over the schedule's rounds of the busiest receiver's bytes in (float16, whole regions).
-double schedule_critical_bytes(cluster::Strategy s, int n, const cluster::Rect& screen, int* rounds) {
+double schedule_critical_bytes(cluster::Strategy s, int n, const cluster::Rect& screen,
+                               int* rounds) {
   const cluster::Schedule sch = cluster::exchange_schedule(s, n, screen);
   double sum = 0;
   for (const auto& r : sch.rounds) {
@@ -138,8 +141,8 @@ std::vector<Measured> measure(int n, const BenchClusterOptions& o, const render:
   so.decomposition = spatial::parse_decomposition_method(o.decomposition);
   cluster::Session session(coordinator, so);
   if (!session.wait_for_nodes(static_cast<std::size_t>(n), std::chrono::seconds{120}))
-    throw std::runtime_error("bench cluster: only " + std::to_string(session.live_nodes()) + " of " +
-                             std::to_string(n) + " nodes joined");
+    throw std::runtime_error("bench cluster: only " + std::to_string(session.live_nodes()) +
+                             " of " + std::to_string(n) + " nodes joined");
   std::vector<Measured> out;
   for (const auto strategy : strategies) {
     if (n == 1 && strategy != cluster::Strategy::Gather) continue; // nothing to exchange
@@ -200,7 +203,10 @@ std::pair<double, double> power_fit(const std::vector<std::pair<double, double>>
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   for (const auto& [x, y] : xy) {
     const double lx = std::log(x), ly = std::log(std::max(1e-12, y));
-    sx += lx; sy += ly; sxx += lx * lx; sxy += lx * ly;
+    sx += lx;
+    sy += ly;
+    sxx += lx * lx;
+    sxy += lx * ly;
   }
   const double k = static_cast<double>(xy.size());
   const double den = k * sxx - sx * sx;
@@ -237,7 +243,8 @@ struct Model {
   double render(double max_cost) const { return t_fixed + t_cost * max_cost; }
   double cores_here = 1.0; // the cores the node processes got here (fitted: a shared machine)
   double render_here(const Measured& m) const {
-    return std::max(render(m.max_node_cost), (m.busy * t_fixed + t_cost * m.total_cost) / cores_here);
+    return std::max(render(m.max_node_cost),
+                    (m.busy * t_fixed + t_cost * m.total_cost) / cores_here);
   }
   double overhead(cluster::Strategy s) const {
     return s == cluster::Strategy::Gather ? overhead_gather : overhead_exchange;
@@ -258,17 +265,21 @@ void bench_cluster(const BenchClusterOptions& o) {
               "median of %d frames after a warm-up\n\n",
               o.dataset.c_str(), o.size, o.size, o.decomposition.c_str(), cores, o.repeats);
   std::vector<Measured> ms;
-  std::printf("| nodes | compositing | frame s | prepare s | render s (slowest node) | after the last render s | "
-              "exchange s (slowest node) | composite s | bytes node to node | bytes to coordinator | imbalance measured | imbalance cost | "
+  std::printf("| nodes | compositing | frame s | prepare s | render s (slowest node) | after the "
+              "last render s | "
+              "exchange s (slowest node) | composite s | bytes node to node | bytes to coordinator "
+              "| imbalance measured | imbalance cost | "
               "grids/node mean (max) of distinct |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const int n : counts) {
     for (const Measured& m : measure(n, o, scene, strategies)) {
       ms.push_back(m);
-      std::printf("| %d | %s%s | %.3f | %.3f | %.3f | %.3f | %.3f | %.4f | %.0f | %.0f | %.2f | %.2f | %.1f (%d) of %d |\n",
-                  m.n, cluster::to_string(m.strategy).c_str(), m.attempts > 1 ? " (rerun)" : "", m.total,
-                  m.prepare, m.render, std::max(0.0, m.nodes - m.render), m.exchange, m.composite, m.bytes_exchange, m.bytes,
-                  m.imbalance_measured, m.imbalance_cost, m.grids_mean, m.grids_max, m.distinct_grids);
+      std::printf("| %d | %s%s | %.3f | %.3f | %.3f | %.3f | %.3f | %.4f | %.0f | %.0f | %.2f | "
+                  "%.2f | %.1f (%d) of %d |\n",
+                  m.n, cluster::to_string(m.strategy).c_str(), m.attempts > 1 ? " (rerun)" : "",
+                  m.total, m.prepare, m.render, std::max(0.0, m.nodes - m.render), m.exchange,
+                  m.composite, m.bytes_exchange, m.bytes, m.imbalance_measured, m.imbalance_cost,
+                  m.grids_mean, m.grids_max, m.distinct_grids);
       std::fflush(stdout);
     }
   }
@@ -292,7 +303,8 @@ void bench_cluster(const BenchClusterOptions& o) {
       const double c = 1.0 + (static_cast<double>(cores) - 1.0) * j / 40.0;
       double err = 0;
       for (const auto& m : ms) {
-        const double r = std::max(t_fixed + t_cost * m.max_node_cost, (m.busy * t_fixed + t_cost * m.total_cost) / c);
+        const double r = std::max(t_fixed + t_cost * m.max_node_cost,
+                                  (m.busy * t_fixed + t_cost * m.total_cost) / c);
         err += std::pow((r - m.render) / m.render, 2);
       }
       if (best < 0 || err < best) {
@@ -312,7 +324,8 @@ void bench_cluster(const BenchClusterOptions& o) {
       t_sum += m.composite;
       gather_bytes.emplace_back(m.busy, std::max(1.0, m.bytes / m.busy));
     } else if (m.busy >= 2) {
-      cover[m.strategy].emplace_back(m.busy, m.bytes_exchange / schedule_total_bytes(m.strategy, m.busy, screen));
+      cover[m.strategy].emplace_back(m.busy, m.bytes_exchange /
+                                                 schedule_total_bytes(m.strategy, m.busy, screen));
     }
   }
   model.t_px = px_sum > 0 ? t_sum / px_sum : 0;
@@ -323,28 +336,38 @@ void bench_cluster(const BenchClusterOptions& o) {
   std::vector<double> left_gather, left_exchange;
   for (const auto& m : ms) {
     // The nodes' measured render, not the model's: the overhead must not absorb the render misfit.
-    const double left = m.total - m.prepare - m.render - model.comm(m.strategy, m.busy, screen, 0.0);
-    (m.strategy == cluster::Strategy::Gather || m.busy <= 1 ? left_gather : left_exchange).push_back(left);
+    const double left =
+        m.total - m.prepare - m.render - model.comm(m.strategy, m.busy, screen, 0.0);
+    (m.strategy == cluster::Strategy::Gather || m.busy <= 1 ? left_gather : left_exchange)
+        .push_back(left);
   }
   model.overhead_gather = std::max(0.0, median(left_gather));
-  model.overhead_exchange = left_exchange.empty() ? model.overhead_gather : std::max(0.0, median(left_exchange));
-  std::printf("\nmodel: render = %.4f s + %.3g s/cost x max node cost (here: %.2f of %u cores); gather bytes/node = "
-              "%.0f x n^-%.2f; composite = %.3g s/pixel; overhead per frame %.3f s (gather), %.3f s (between nodes)",
+  model.overhead_exchange =
+      left_exchange.empty() ? model.overhead_gather : std::max(0.0, median(left_exchange));
+  std::printf("\nmodel: render = %.4f s + %.3g s/cost x max node cost (here: %.2f of %u cores); "
+              "gather bytes/node = "
+              "%.0f x n^-%.2f; composite = %.3g s/pixel; overhead per frame %.3f s (gather), %.3f "
+              "s (between nodes)",
               model.t_fixed, model.t_cost, model.cores_here, cores, model.b1, model.p, model.t_px,
               model.overhead_gather, model.overhead_exchange);
   for (const auto& [s, c] : model.cov)
     std::printf("; %s coverage %.2f x n^%.2f", cluster::to_string(s).c_str(), c.first, -c.second);
   std::printf("\n\n");
 
-  std::printf("check against the measured runs (this machine: %u cores shared by the nodes, loopback link):\n\n", cores);
-  std::printf("| nodes | compositing | measured render s | model render s | measured frame s | model frame s | model - measured |\n"
+  std::printf("check against the measured runs (this machine: %u cores shared by the nodes, "
+              "loopback link):\n\n",
+              cores);
+  std::printf("| nodes | compositing | measured render s | model render s | measured frame s | "
+              "model frame s | model - measured |\n"
               "|---|---|---|---|---|---|---|\n");
   for (const auto& m : ms) {
     const double r = model.render_here(m);
-    const double f = m.prepare + model.overhead(m.busy <= 1 ? cluster::Strategy::Gather : m.strategy) + r +
+    const double f = m.prepare +
+                     model.overhead(m.busy <= 1 ? cluster::Strategy::Gather : m.strategy) + r +
                      model.comm(m.strategy, m.busy, screen, 0.0);
-    std::printf("| %d | %s | %.3f | %.3f | %.3f | %.3f | %+.0f%% |\n", m.n, cluster::to_string(m.strategy).c_str(),
-                m.render, r, m.total, f, m.total > 0 ? 100.0 * (f - m.total) / m.total : 0.0);
+    std::printf("| %d | %s | %.3f | %.3f | %.3f | %.3f | %+.0f%% |\n", m.n,
+                cluster::to_string(m.strategy).c_str(), m.render, r, m.total, f,
+                m.total > 0 ? 100.0 * (f - m.total) / m.total : 0.0);
   }
 
   // Predictions: max node cost from real decompositions of this tree for n nodes.
@@ -352,13 +375,17 @@ void bench_cluster(const BenchClusterOptions& o) {
   const render::ResolvedFrame rf = render::resolve(render::frame_of(scene, h), h);
   const spatial::KdTree tree = spatial::KdTree::build(h, rf.max_level);
   const render::Camera& cam = *rf.desc.camera;
-  const spatial::Viewpoint view = cam.projection == render::Projection::Perspective
-                                      ? spatial::Viewpoint::eye(cam.eye)
-                                      : spatial::Viewpoint::direction(render::CameraFrame(cam, o.size, o.size).forward());
+  const spatial::Viewpoint view =
+      cam.projection == render::Projection::Perspective
+          ? spatial::Viewpoint::eye(cam.eye)
+          : spatial::Viewpoint::direction(render::CameraFrame(cam, o.size, o.size).forward());
   const double prepare = ms.empty() ? 0.0 : ms.back().prepare;
-  const std::pair<const char*, double> links[] = {{"100 Mbit/s", 100e6 / 8}, {"10 Gbit/s", 10e9 / 8}, {"100 Gbit/s", 100e9 / 8}};
+  const std::pair<const char*, double> links[] = {
+      {"100 Mbit/s", 100e6 / 8}, {"10 Gbit/s", 10e9 / 8}, {"100 Gbit/s", 100e9 / 8}};
   for (const auto& [name, link] : links) {
-    std::printf("\npredicted frame time s, one GPU per node, %s links:\n\n| nodes | imbalance | render s |", name);
+    std::printf(
+        "\npredicted frame time s, one GPU per node, %s links:\n\n| nodes | imbalance | render s |",
+        name);
     for (const auto s : strategies)
       std::printf(" %s |", cluster::to_string(s).c_str());
     std::printf("\n|---|---|---|");
@@ -366,7 +393,8 @@ void bench_cluster(const BenchClusterOptions& o) {
       std::printf("---|");
     std::printf("\n");
     for (const int n : {1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024}) {
-      const spatial::Decomposition d = spatial::decompose(tree, spatial::parse_decomposition_method(o.decomposition), n, view);
+      const spatial::Decomposition d =
+          spatial::decompose(tree, spatial::parse_decomposition_method(o.decomposition), n, view);
       const double maxc = *std::max_element(d.node_cost.begin(), d.node_cost.end());
       const double render_s = model.render(maxc);
       int busy = 0;
@@ -374,26 +402,34 @@ void bench_cluster(const BenchClusterOptions& o) {
         busy += np.empty() ? 0 : 1;
       std::printf("| %d | %.2f | %.4f |", n, d.imbalance, render_s);
       for (const auto s : strategies)
-        std::printf(" %.4f |", prepare + model.overhead(busy <= 1 ? cluster::Strategy::Gather : s) + render_s +
-                                   model.comm(s, busy, screen, link));
+        std::printf(" %.4f |", prepare + model.overhead(busy <= 1 ? cluster::Strategy::Gather : s) +
+                                   render_s + model.comm(s, busy, screen, link));
       std::printf("\n");
     }
   }
-  std::printf("\n(%zu patches in the kd-tree: beyond that many nodes, nodes sit idle.)\n", tree.patches().size());
+  std::printf("\n(%zu patches in the kd-tree: beyond that many nodes, nodes sit idle.)\n",
+              tree.patches().size());
 }
 
 } // namespace
 
 void add_bench_cluster_command(CLI::App& bench) {
   auto o = std::make_shared<BenchClusterOptions>();
-  auto* cmd = bench.add_subcommand("cluster", "Cluster frames on 1..8 local nodes, and a model for 16..1024 nodes");
+  auto* cmd = bench.add_subcommand(
+      "cluster", "Cluster frames on 1..8 local nodes, and a model for 16..1024 nodes");
   cmd->add_option("--dataset", o->dataset, "data set")->capture_default_str();
-  cmd->add_option("--size", o->size, "image size N (NxN)")->capture_default_str()->check(CLI::Range(16, 4096));
+  cmd->add_option("--size", o->size, "image size N (NxN)")
+      ->capture_default_str()
+      ->check(CLI::Range(16, 4096));
   cmd->add_option("--max-level", o->max_level, "finest level used (default: all)");
   cmd->add_option("--nodes", o->nodes, "node counts, comma-separated")->capture_default_str();
-  cmd->add_option("--repeats", o->repeats, "timed frames per node count (median)")->capture_default_str()->check(CLI::Range(1, 100));
-  cmd->add_option("--decomposition", o->decomposition, "cost-range or domain-block")->capture_default_str();
-  cmd->add_option("--compositing", o->compositing, "strategies to measure, comma-separated")->capture_default_str();
+  cmd->add_option("--repeats", o->repeats, "timed frames per node count (median)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--decomposition", o->decomposition, "cost-range or domain-block")
+      ->capture_default_str();
+  cmd->add_option("--compositing", o->compositing, "strategies to measure, comma-separated")
+      ->capture_default_str();
   cmd->callback([o] { bench_cluster(*o); });
 }
 

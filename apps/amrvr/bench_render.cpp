@@ -66,11 +66,14 @@ using render::operator+;
 using render::operator-;
 using render::operator*;
 
-double secs(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
+double secs(Clock::time_point a) {
+  return std::chrono::duration<double>(Clock::now() - a).count();
+}
 
 // A plotfile of `preset` under data_dir, generated once: initial frames then read grids from
 // disk as they would for real data.
-std::filesystem::path plotfile_of(const std::filesystem::path& data_dir, const std::string& preset) {
+std::filesystem::path plotfile_of(const std::filesystem::path& data_dir,
+                                  const std::string& preset) {
   const auto dir = data_dir / preset;
   if (!std::filesystem::exists(dir / "Header")) {
     std::printf("generating %s into %s (once) ...\n", preset.c_str(), dir.c_str());
@@ -96,16 +99,21 @@ render::Camera orbit(const amr::Hierarchy& h, int w, int hgt, double degrees) {
   render::Camera c = render::Camera::default_view(h.prob_lo, h.prob_hi, w, hgt);
   const double a = degrees * std::numbers::pi / 180.0;
   const render::Vec3 d = c.eye - c.center;
-  c.eye = c.center + render::Vec3{d[0] * std::cos(a) - d[1] * std::sin(a), d[0] * std::sin(a) + d[1] * std::cos(a), d[2]};
+  c.eye = c.center + render::Vec3{d[0] * std::cos(a) - d[1] * std::sin(a),
+                                  d[0] * std::sin(a) + d[1] * std::cos(a), d[2]};
   return c;
 }
 
 std::string rate(double per_s) {
   char buf[32];
-  if (per_s >= 1e9) std::snprintf(buf, sizeof buf, "%.2f G", per_s / 1e9);
-  else if (per_s >= 1e6) std::snprintf(buf, sizeof buf, "%.1f M", per_s / 1e6);
-  else if (per_s >= 1e3) std::snprintf(buf, sizeof buf, "%.1f k", per_s / 1e3);
-  else std::snprintf(buf, sizeof buf, "%.0f", per_s);
+  if (per_s >= 1e9)
+    std::snprintf(buf, sizeof buf, "%.2f G", per_s / 1e9);
+  else if (per_s >= 1e6)
+    std::snprintf(buf, sizeof buf, "%.1f M", per_s / 1e6);
+  else if (per_s >= 1e3)
+    std::snprintf(buf, sizeof buf, "%.1f k", per_s / 1e3);
+  else
+    std::snprintf(buf, sizeof buf, "%.0f", per_s);
   return buf;
 }
 
@@ -121,7 +129,8 @@ void bench_render(const BenchRenderOptions& o) {
   co.device = o.device;
   vk::Context ctx(co);
   const vk::DeviceInfo& dev = ctx.device();
-  std::printf("device: %s (%s, %s)\n", dev.name.c_str(), vk::to_string(dev.kind), dev.driver_info.c_str());
+  std::printf("device: %s (%s, %s)\n", dev.name.c_str(), vk::to_string(dev.kind),
+              dev.driver_info.c_str());
   const bool cpu_device = dev.kind == vk::DeviceKind::Cpu;
 
   for (const auto& preset : split(o.presets)) {
@@ -130,12 +139,15 @@ void bench_render(const BenchRenderOptions& o) {
     const bool is_preset = std::find(names.begin(), names.end(), preset) != names.end();
     const auto dir = is_preset ? plotfile_of(o.data_dir, preset) : std::filesystem::path(preset);
     const amr::Hierarchy probe = io::open_dataset(dir.string());
-    std::printf("\n### `%s` (%d levels, %lld grids, %lld cells), dvr, nearest, rgba16f (with the default float16 remedy), default view orbiting, "
+    std::printf("\n### `%s` (%d levels, %lld grids, %lld cells), dvr, nearest, rgba16f (with the "
+                "default float16 remedy), default view orbiting, "
                 "on %s\n\n",
                 preset.c_str(), probe.num_levels(), static_cast<long long>(probe.num_grids()),
                 static_cast<long long>(probe.num_cells()), dev.name.c_str());
-    std::printf("| max level | size | patches drawn (skipped, culled) | multi-draws | slices | fragments | initial "
-                "frame (s) | transient median of %d (s) | transient frames/s | slices/s | fragments/s | exact CPU "
+    std::printf("| max level | size | patches drawn (skipped, culled) | multi-draws | slices | "
+                "fragments | initial "
+                "frame (s) | transient median of %d (s) | transient frames/s | slices/s | "
+                "fragments/s | exact CPU "
                 "renderer, render stage (s) | target |\n",
                 o.repeats);
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -177,7 +189,8 @@ void bench_render(const BenchRenderOptions& o) {
         }
         const double med = median(times);
         double total = 0.0;
-        for (double t : times) total += t;
+        for (double t : times)
+          total += t;
 
         std::string target;
         const bool full = level == probe.finest_level();
@@ -196,18 +209,23 @@ void bench_render(const BenchRenderOptions& o) {
                      (med <= r.stats.seconds_render ? "**met**" : "**missed**");
         }
         if (preset == "bubble" && level == 1 && size == 512 && size_h == 512)
-          target = std::string(cpu_device ? "lavapipe: " : "") + "≥ 5 frames/s: " + (1.0 / med >= 5.0 ? "**met**" : "**missed**");
+          target = std::string(cpu_device ? "lavapipe: " : "") +
+                   "≥ 5 frames/s: " + (1.0 / med >= 5.0 ? "**met**" : "**missed**");
         if (preset == "bubble" && full && cpu_device)
-          target = std::string("full-quality still frame < 2 s: ") + (med < 2.0 ? "**met**" : "**missed**") +
-                   " (initial " + (initial < 2.0 ? "< 2 s" : "≥ 2 s") + ")";
+          target = std::string("full-quality still frame < 2 s: ") +
+                   (med < 2.0 ? "**met**" : "**missed**") + " (initial " +
+                   (initial < 2.0 ? "< 2 s" : "≥ 2 s") + ")";
         if (preset == "bubble" && full && !cpu_device && size == 1024 && size_h == 1024)
-          target = std::string("GPU: ≥ 60 frames/s: ") + (1.0 / med >= 60.0 ? "**met**" : "**missed**");
-        std::printf("| %d | %dx%d | %d (%d, %d) | %d | %llu | %s | %.3f | %.4f | %.1f | %s | %s | %s | %s |\n", level,
-                    size, size_h, st.patches_drawn, st.patches_skipped, st.patches_culled, st.draw_groups,
-                    static_cast<unsigned long long>(st.slices),
-                    counted ? rate(fragments / static_cast<double>(times.size())).c_str() : "not counted", initial, med,
-                    1.0 / med, rate(slices / total).c_str(), counted ? rate(fragments / total).c_str() : "not counted",
-                    cpu.c_str(), target.c_str());
+          target =
+              std::string("GPU: ≥ 60 frames/s: ") + (1.0 / med >= 60.0 ? "**met**" : "**missed**");
+        std::printf(
+            "| %d | %dx%d | %d (%d, %d) | %d | %llu | %s | %.3f | %.4f | %.1f | %s | %s | %s | %s "
+            "|\n",
+            level, size, size_h, st.patches_drawn, st.patches_skipped, st.patches_culled,
+            st.draw_groups, static_cast<unsigned long long>(st.slices),
+            counted ? rate(fragments / static_cast<double>(times.size())).c_str() : "not counted",
+            initial, med, 1.0 / med, rate(slices / total).c_str(),
+            counted ? rate(fragments / total).c_str() : "not counted", cpu.c_str(), target.c_str());
         std::fflush(stdout);
       }
     }
@@ -220,17 +238,27 @@ void bench_render(const BenchRenderOptions& o) {
 
 void add_bench_render_command(CLI::App& bench) {
   auto o = std::make_shared<BenchRenderOptions>();
-  auto* cmd = bench.add_subcommand("render", "Vulkan slicer frame times per preset, max level and size");
-  cmd->add_option("--presets", o->presets, "comma-separated presets (small, bubble, cluster, deep, constant) or data set paths")->capture_default_str();
-  cmd->add_option("--sizes", o->sizes, "comma-separated image sizes, N (square) or WxH")->capture_default_str();
-  cmd->add_option("--repeats", o->repeats, "transient frames timed (median reported) after one warm-up")
+  auto* cmd =
+      bench.add_subcommand("render", "Vulkan slicer frame times per preset, max level and size");
+  cmd->add_option(
+         "--presets", o->presets,
+         "comma-separated presets (small, bubble, cluster, deep, constant) or data set paths")
+      ->capture_default_str();
+  cmd->add_option("--sizes", o->sizes, "comma-separated image sizes, N (square) or WxH")
+      ->capture_default_str();
+  cmd->add_option("--repeats", o->repeats,
+                  "transient frames timed (median reported) after one warm-up")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
-  cmd->add_option("--device", o->device, "Vulkan device: index or name substring (default: the best one)");
-  cmd->add_flag("!--no-cpu", o->cpu, "skip the exact CPU renderer's timing beside the full-quality rows");
-  cmd->add_option("--data-dir", o->data_dir, "where generated plotfiles are kept")->capture_default_str();
+  cmd->add_option("--device", o->device,
+                  "Vulkan device: index or name substring (default: the best one)");
+  cmd->add_flag("!--no-cpu", o->cpu,
+                "skip the exact CPU renderer's timing beside the full-quality rows");
+  cmd->add_option("--data-dir", o->data_dir, "where generated plotfiles are kept")
+      ->capture_default_str();
   cmd->add_option("--draw-group", o->draw_group,
-                  "patches per multi-draw (0: the renderer's default; 1: one draw per patch, to measure what "
+                  "patches per multi-draw (0: the renderer's default; 1: one draw per patch, to "
+                  "measure what "
                   "grouping saves)")
       ->capture_default_str();
   cmd->callback([o] {
@@ -238,7 +266,8 @@ void add_bench_render_command(CLI::App& bench) {
     bench_render(*o);
 #else
     (void)o;
-    throw DataError("bench render: amrvr was built without Vulkan (configure with -DAMRVR_WITH_VULKAN=ON)");
+    throw DataError(
+        "bench render: amrvr was built without Vulkan (configure with -DAMRVR_WITH_VULKAN=ON)");
 #endif
   });
 }

@@ -21,7 +21,8 @@ struct ClusterCli {
 };
 
 void run_cluster(const ClusterCli& o, const FrameOptions& frame) {
-  if (o.local < 1 || o.local > 64) throw DataError("--local: expected 1..64 nodes, got " + std::to_string(o.local));
+  if (o.local < 1 || o.local > 64)
+    throw DataError("--local: expected 1..64 nodes, got " + std::to_string(o.local));
   const cluster::SessionOptions so = session_options(o.session);
   (void)scene_from_command_line(frame); // bad frame options fail before any process starts
   const std::atomic<bool>& stop = cluster::install_stop_signals();
@@ -31,15 +32,19 @@ void run_cluster(const ClusterCli& o, const FrameOptions& frame) {
   for (int i = 0; i < o.local; ++i)
     nodes.start(coordinator.endpoint(), "local-" + std::to_string(i));
   cluster::Session session(coordinator, so, &stop);
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long long>(o.wait_s * 1000.0));
-  while (!session.wait_for_nodes(static_cast<std::size_t>(o.local), std::chrono::milliseconds{200})) {
+  const auto end = std::chrono::steady_clock::now() +
+                   std::chrono::milliseconds(static_cast<long long>(o.wait_s * 1000.0));
+  while (
+      !session.wait_for_nodes(static_cast<std::size_t>(o.local), std::chrono::milliseconds{200})) {
     if (stop) throw std::runtime_error("interrupted");
     // A node that cannot start (no Vulkan device, bad option) exits: say so instead of waiting.
     const auto exited = nodes.reap_exited();
-    if (!exited.empty()) throw std::runtime_error(exited.front() + " before joining (see its error above)");
+    if (!exited.empty())
+      throw std::runtime_error(exited.front() + " before joining (see its error above)");
     if (std::chrono::steady_clock::now() >= end)
-      throw std::runtime_error("only " + std::to_string(session.live_nodes()) + " of " + std::to_string(o.local) +
-                               " local nodes joined within " + std::to_string(o.wait_s) + " s");
+      throw std::runtime_error("only " + std::to_string(session.live_nodes()) + " of " +
+                               std::to_string(o.local) + " local nodes joined within " +
+                               std::to_string(o.wait_s) + " s");
   }
   render_and_write(session, frame, so);
   if (stop) throw std::runtime_error("interrupted");
@@ -49,9 +54,11 @@ void run_cluster(const ClusterCli& o, const FrameOptions& frame) {
 
 void add_cluster_command(CLI::App& app) {
   auto o = std::make_shared<ClusterCli>();
-  auto* cmd = app.add_subcommand("cluster", "Render one frame on N local render-node processes (a one-machine cluster)");
+  auto* cmd = app.add_subcommand(
+      "cluster", "Render one frame on N local render-node processes (a one-machine cluster)");
   cmd->add_option("--local", o->local, "number of local render nodes to start")->required();
-  cmd->add_option("--wait", o->wait_s, "seconds to wait for the nodes to join")->capture_default_str();
+  cmd->add_option("--wait", o->wait_s, "seconds to wait for the nodes to join")
+      ->capture_default_str();
   add_session_options(*cmd, o->session);
   auto frame = add_frame_options(*cmd);
   cmd->callback([o, frame] { run_cluster(*o, *frame); });

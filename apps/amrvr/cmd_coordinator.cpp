@@ -24,8 +24,9 @@ void add_session_options(CLI::App& cmd, SessionCli& o) {
                  "gather, tree, swap (binary swap) or radix-k (tree/swap/radix-k composite "
                  "between the nodes over their peer sockets)")
       ->capture_default_str();
-  cmd.add_option("--frame-timeout", o.frame_timeout_s, "seconds a frame may take before the "
-                                                       "missing nodes are reported")
+  cmd.add_option("--frame-timeout", o.frame_timeout_s,
+                 "seconds a frame may take before the "
+                 "missing nodes are reported")
       ->capture_default_str();
 }
 
@@ -33,13 +34,15 @@ cluster::SessionOptions session_options(const SessionCli& o) {
   cluster::SessionOptions s;
   s.decomposition = spatial::parse_decomposition_method(o.decomposition);
   s.compositing = cluster::parse_strategy(o.compositing);
-  if (!(o.frame_timeout_s > 0.0)) throw DataError("--frame-timeout: expected a positive number of seconds");
+  if (!(o.frame_timeout_s > 0.0))
+    throw DataError("--frame-timeout: expected a positive number of seconds");
   s.frame_deadline = std::chrono::milliseconds(static_cast<long long>(o.frame_timeout_s * 1000.0));
   return s;
 }
 
 void add_coordinator_curve_options(CLI::App& cmd, CurveCli& o) {
-  cmd.add_option("--curve-key", o.key, "CURVE: the coordinator's key file (PREFIX.key from amrvr keygen)");
+  cmd.add_option("--curve-key", o.key,
+                 "CURVE: the coordinator's key file (PREFIX.key from amrvr keygen)");
   cmd.add_option("--allow-nodes", o.allow_nodes,
                  "CURVE: file of render-node public keys let in on --listen (one per line)");
   cmd.add_option("--allow-viewers", o.allow_viewers,
@@ -52,8 +55,10 @@ void add_coordinator_curve_options(CLI::App& cmd, CurveCli& o) {
 }
 
 void add_node_curve_options(CLI::App& cmd, CurveCli& o) {
-  cmd.add_option("--curve-key", o.key, "CURVE: this node's key file (PREFIX.key from amrvr keygen)");
-  cmd.add_option("--server-key", o.server_key, "CURVE: the coordinator's public key file (PREFIX.pub)");
+  cmd.add_option("--curve-key", o.key,
+                 "CURVE: this node's key file (PREFIX.key from amrvr keygen)");
+  cmd.add_option("--server-key", o.server_key,
+                 "CURVE: the coordinator's public key file (PREFIX.pub)");
 }
 
 namespace {
@@ -122,7 +127,8 @@ CoordinatorCurve coordinator_curve(const CurveCli& o, const std::string& listen,
 void apply_node_curve(const CurveCli& o, cluster::TransportOptions& t) {
   if (o.key.empty() && o.server_key.empty()) return;
   if (o.key.empty() || o.server_key.empty())
-    throw DataError("CURVE needs both --curve-key (this node's .key) and --server-key (the coordinator's .pub)");
+    throw DataError("CURVE needs both --curve-key (this node's .key) and --server-key (the "
+                    "coordinator's .pub)");
   const cluster::KeyPair kp = cluster::read_secret_key_file(o.key);
   cluster::CurveSettings c;
   c.public_key = kp.public_key;
@@ -137,7 +143,8 @@ void render_and_write(cluster::Session& session, const FrameOptions& frame,
   require_image_output(out);
   render::Scene scene = scene_from_command_line(frame);
   if (scene.renderer.name != render::RendererKind::Vulkan)
-    throw DataError(std::string("--renderer ") + render::to_string(scene.renderer.name) + ": render nodes draw with the Vulkan slicer (--renderer vulkan)");
+    throw DataError(std::string("--renderer ") + render::to_string(scene.renderer.name) +
+                    ": render nodes draw with the Vulkan slicer (--renderer vulkan)");
   session.set_options(options);
   cluster::FrameReport rep;
   const render::Image image = session.render(scene, &rep);
@@ -149,13 +156,16 @@ void render_and_write(cluster::Session& session, const FrameOptions& frame,
               spatial::to_string(options.decomposition).c_str(),
               cluster::to_string(options.compositing).c_str(), rep.decomposition.imbalance,
               rep.decomposition.grid_loads, rep.decomposition.distinct_grids);
-  std::printf("time: prepare %.3f s, nodes (render + transfer) %.3f s, composite %.3f s, frame %.3f s; "
-              "%zu pixel bytes gathered%s\n",
-              rep.seconds_prepare, rep.seconds_nodes, rep.seconds_composite, rep.seconds_total,
-              rep.bytes_gathered, rep.reassigned > 0 ? " (parts reassigned)" : "");
+  std::printf(
+      "time: prepare %.3f s, nodes (render + transfer) %.3f s, composite %.3f s, frame %.3f s; "
+      "%zu pixel bytes gathered%s\n",
+      rep.seconds_prepare, rep.seconds_nodes, rep.seconds_composite, rep.seconds_total,
+      rep.bytes_gathered, rep.reassigned > 0 ? " (parts reassigned)" : "");
   if (rep.compositing != "gather")
-    std::printf("between nodes (%s): %zu pixel bytes, exchange %.3f s on the slowest node, %d final pieces\n",
-                rep.compositing.c_str(), rep.bytes_exchange, rep.seconds_exchange, rep.final_pieces);
+    std::printf("between nodes (%s): %zu pixel bytes, exchange %.3f s on the slowest node, %d "
+                "final pieces\n",
+                rep.compositing.c_str(), rep.bytes_exchange, rep.seconds_exchange,
+                rep.final_pieces);
   for (const auto& r : rep.retries)
     std::printf("rerun: %s\n", r.c_str());
   if (out.stats)
@@ -218,9 +228,10 @@ void run_coordinator(const CoordinatorCli& o, const FrameOptions& frame) {
   cluster::Session session(coordinator, so, &stop);
   if (!session.wait_for_nodes(static_cast<std::size_t>(o.nodes),
                               std::chrono::milliseconds(static_cast<long long>(o.wait_s * 1000.0))))
-    throw std::runtime_error(stop ? "interrupted" : "only " + std::to_string(session.live_nodes()) + " of " +
-                                                      std::to_string(o.nodes) + " nodes joined within " +
-                                                      std::to_string(o.wait_s) + " s");
+    throw std::runtime_error(stop ? "interrupted"
+                                  : "only " + std::to_string(session.live_nodes()) + " of " +
+                                        std::to_string(o.nodes) + " nodes joined within " +
+                                        std::to_string(o.wait_s) + " s");
   if (o.serve.empty()) {
     render_and_write(session, frame, so);
     return;
@@ -234,15 +245,18 @@ void run_coordinator(const CoordinatorCli& o, const FrameOptions& frame) {
 
 void add_coordinator_command(CLI::App& app) {
   auto o = std::make_shared<CoordinatorCli>();
-  auto* cmd = app.add_subcommand("coordinator", "Render one frame on render nodes that connect to "
-                                                "ENDPOINT, or serve frames to remote viewers (--serve)");
-  cmd->add_option("--listen", o->listen, "ZeroMQ endpoint to bind (tcp://HOST:PORT; non-loopback needs --curve-key)")
+  auto* cmd =
+      app.add_subcommand("coordinator", "Render one frame on render nodes that connect to "
+                                        "ENDPOINT, or serve frames to remote viewers (--serve)");
+  cmd->add_option("--listen", o->listen,
+                  "ZeroMQ endpoint to bind (tcp://HOST:PORT; non-loopback needs --curve-key)")
       ->capture_default_str();
   cmd->add_option("--nodes", o->nodes, "render nodes to wait for")->capture_default_str();
   cmd->add_option("--wait", o->wait_s, "seconds to wait for the nodes")->capture_default_str();
-  cmd->add_option("--serve", o->serve,
-                  "serve frames of DATASET to `amrvr view --remote` on this ZeroMQ endpoint until "
-                  "Ctrl-C (JPEG while the camera moves, PNG at rest; non-loopback needs --curve-key)");
+  cmd->add_option(
+      "--serve", o->serve,
+      "serve frames of DATASET to `amrvr view --remote` on this ZeroMQ endpoint until "
+      "Ctrl-C (JPEG while the camera moves, PNG at rest; non-loopback needs --curve-key)");
   cmd->add_option("--jpeg-quality", o->jpeg_quality,
                   "--serve: JPEG quality (1..100) of moving frames, unless the viewer asks for one")
       ->capture_default_str();

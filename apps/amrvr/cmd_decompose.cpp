@@ -19,7 +19,6 @@
 namespace amrvr::app {
 namespace {
 
-
 // "N" or "A..B" (inclusive), 1 <= A <= B <= 4096.
 std::pair<int, int> parse_nodes(const std::string& text) {
   std::istringstream in(text);
@@ -41,7 +40,8 @@ nlohmann::json to_json(const spatial::Decomposition& d) {
   for (int i = 0; i < d.num_nodes; ++i) {
     const auto k = static_cast<std::size_t>(i);
     nlohmann::json grids = nlohmann::json::array();
-    for (const auto& g : d.node_grids[k]) grids.push_back({g.level, g.index});
+    for (const auto& g : d.node_grids[k])
+      grids.push_back({g.level, g.index});
     nodes.push_back({{"node", i},
                      {"cost", d.node_cost[k]},
                      {"patches", d.node_patches[k].size()},
@@ -79,7 +79,8 @@ void add_decompose_command(CLI::App& app) {
   cmd->add_option("--max-level", opt->max_level, "ignore levels above L (default: all)");
   auto* eye = cmd->add_option("--eye", opt->eye, "perspective eye X,Y,Z (world coordinates)");
   cmd->add_option("--dir", opt->dir,
-                  "orthographic view direction X,Y,Z (default without --eye: " + default_view_dir_text() + ")")
+                  "orthographic view direction X,Y,Z (default without --eye: " +
+                      default_view_dir_text() + ")")
       ->excludes(eye);
   cmd->add_flag("--json", opt->json,
                 "JSON: dataset, view, results[] with method, nodes, imbalance (max/mean cost), "
@@ -88,7 +89,8 @@ void add_decompose_command(CLI::App& app) {
     const auto [n0, n1] = parse_nodes(opt->nodes);
     std::vector<spatial::DecompositionMethod> methods;
     if (opt->method == "both")
-      methods = {spatial::DecompositionMethod::CostRange, spatial::DecompositionMethod::DomainBlock};
+      methods = {spatial::DecompositionMethod::CostRange,
+                 spatial::DecompositionMethod::DomainBlock};
     else
       methods = {spatial::parse_decomposition_method(opt->method)};
     const amr::Hierarchy h = io::open_dataset(opt->dataset);
@@ -99,8 +101,8 @@ void add_decompose_command(CLI::App& app) {
     if (!opt->json) {
       std::printf("%s: %zu patches of %lld grids, kd-tree depth %d; %s (%g,%g,%g)\n",
                   h.name.c_str(), tree.patches().size(), static_cast<long long>(h.num_grids()),
-                  tree.depth(), view.orthographic ? "view direction" : "eye", view.v[0],
-                  view.v[1], view.v[2]);
+                  tree.depth(), view.orthographic ? "view direction" : "eye", view.v[0], view.v[1],
+                  view.v[2]);
       std::printf("%-13s %5s %10s %12s %22s\n", "method", "nodes", "imbalance", "replication",
                   "grids/node min/mean/max");
     }
@@ -117,8 +119,7 @@ void add_decompose_command(CLI::App& app) {
           gmax = std::max(gmax, g.size());
         }
         std::printf("%-13s %5d %10.3f %12.3f %8zu/%7.1f/%5zu\n", spatial::to_string(m).c_str(), n,
-                    d.imbalance, d.replication, gmin, static_cast<double>(d.grid_loads) / n,
-                    gmax);
+                    d.imbalance, d.replication, gmin, static_cast<double>(d.grid_loads) / n, gmax);
       }
     }
     if (opt->json) {

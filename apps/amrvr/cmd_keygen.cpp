@@ -10,7 +10,8 @@ namespace amrvr::app {
 
 void add_keygen_command(CLI::App& app) {
   auto prefix = std::make_shared<std::string>();
-  auto* cmd = app.add_subcommand("keygen", "Write a CURVE key pair PREFIX.pub / PREFIX.key for cluster mode");
+  auto* cmd = app.add_subcommand("keygen",
+                                 "Write a CURVE key pair PREFIX.pub / PREFIX.key for cluster mode");
   cmd->add_option("--out", *prefix, "file name prefix")->required();
   cmd->callback([prefix] {
     cluster::write_keypair(*prefix, cluster::generate_keypair());

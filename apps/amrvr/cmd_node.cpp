@@ -39,11 +39,13 @@ void run_node(const NodeCli& o) {
   apply_node_curve(o.curve, t);
   // Plain TCP only to an address this machine alone can reach (a name is looked up anywhere).
   if (!t.curve && !cluster::is_loopback(o.connect))
-    throw DataError("--connect " + o.connect +
-                    ": not a loopback endpoint (127.0.0.0/8, [::1] or localhost); other addresses need CURVE "
-                    "(--curve-key and --server-key)");
+    throw DataError(
+        "--connect " + o.connect +
+        ": not a loopback endpoint (127.0.0.0/8, [::1] or localhost); other addresses need CURVE "
+        "(--curve-key and --server-key)");
   const std::atomic<bool>& stop = cluster::install_stop_signals();
-  cluster::SceneRenderer renderer(o.device); // the Vulkan device first: its errors come before any traffic
+  cluster::SceneRenderer renderer(
+      o.device); // the Vulkan device first: its errors come before any traffic
   char host[256] = {};
   (void)gethostname(host, sizeof host - 1);
   cluster::Hello hello;
@@ -56,11 +58,13 @@ void run_node(const NodeCli& o) {
   // The peer socket: loopback when the coordinator is (a one-machine cluster); otherwise every
   // interface, which like the coordinator's socket needs CURVE.
   const std::string peer_listen =
-      !o.peer_listen.empty() ? o.peer_listen
-                             : (cluster::is_loopback(o.connect) ? "tcp://127.0.0.1:*" : "tcp://*:*");
+      !o.peer_listen.empty()
+          ? o.peer_listen
+          : (cluster::is_loopback(o.connect) ? "tcp://127.0.0.1:*" : "tcp://*:*");
   if (!t.curve && !cluster::is_loopback(peer_listen))
-    throw DataError("--peer-listen " + peer_listen +
-                    ": not a loopback endpoint; other interfaces need CURVE (--curve-key and --server-key)");
+    throw DataError(
+        "--peer-listen " + peer_listen +
+        ": not a loopback endpoint; other interfaces need CURVE (--curve-key and --server-key)");
   zmq::context_t ctx;
   cluster::PeerLink peers(ctx, peer_listen, t);
   hello.peer_endpoint = peers.endpoint();
@@ -77,12 +81,18 @@ void run_node(const NodeCli& o) {
 
 void add_node_command(CLI::App& app) {
   auto o = std::make_shared<NodeCli>();
-  auto* cmd = app.add_subcommand("node", "Serve as a render node of a coordinator (until Ctrl-C / SIGTERM)");
-  cmd->add_option("--connect", o->connect, "the coordinator's endpoint, e.g. tcp://HOST:5555")->required();
-  cmd->add_option("--device", o->device, "Vulkan device: index or name substring (default: the best one)");
+  auto* cmd = app.add_subcommand(
+      "node", "Serve as a render node of a coordinator (until Ctrl-C / SIGTERM)");
+  cmd->add_option("--connect", o->connect, "the coordinator's endpoint, e.g. tcp://HOST:5555")
+      ->required();
+  cmd->add_option("--device", o->device,
+                  "Vulkan device: index or name substring (default: the best one)");
   cmd->add_option("--name", o->name, "name in the coordinator's logs (default HOST:PID)");
-  cmd->add_option("--peer-listen", o->peer_listen, "endpoint other nodes send image pieces to (default: tcp://127.0.0.1:* when the coordinator is on loopback, else tcp://*:*, which needs CURVE)");
-  cmd->add_flag("--exit-with-parent", o->exit_with_parent, "exit when the parent process exits (local clusters)");
+  cmd->add_option("--peer-listen", o->peer_listen,
+                  "endpoint other nodes send image pieces to (default: tcp://127.0.0.1:* when the "
+                  "coordinator is on loopback, else tcp://*:*, which needs CURVE)");
+  cmd->add_flag("--exit-with-parent", o->exit_with_parent,
+                "exit when the parent process exits (local clusters)");
   add_node_curve_options(*cmd, o->curve);
   cmd->callback([o] { run_node(*o); });
 }

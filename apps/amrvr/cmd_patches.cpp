@@ -30,7 +30,8 @@ void add_patches_command(CLI::App& app) {
   auto* eye = cmd->add_option("--eye", opt->eye, "perspective eye X,Y,Z (world coordinates)");
   cmd->add_option("--dir", opt->dir,
                   "orthographic view direction X,Y,Z, from the viewer into the scene "
-                  "(default without --eye: " + default_view_dir_text() + ")")
+                  "(default without --eye: " +
+                      default_view_dir_text() + ")")
       ->excludes(eye);
   cmd->add_flag("--json", opt->json,
                 "JSON: dataset, max_level, depth, build_seconds, stats, view, and patches[] "
@@ -57,7 +58,8 @@ void add_patches_command(CLI::App& app) {
                       {"balance", s.balance},
                       {"top_balance", s.top_balance},
                       {"total_cost", tree.nodes()[0].cost}};
-      out["view"] = view.orthographic ? nlohmann::json{{"dir", view.v}} : nlohmann::json{{"eye", view.v}};
+      out["view"] =
+          view.orthographic ? nlohmann::json{{"dir", view.v}} : nlohmann::json{{"eye", view.v}};
       nlohmann::json patches = nlohmann::json::array();
       for (int i : order) {
         const spatial::Patch& p = tree.patches()[static_cast<std::size_t>(i)];
@@ -84,8 +86,8 @@ void add_patches_command(CLI::App& app) {
                 "cost");
     for (int i : order) {
       const spatial::Patch& p = tree.patches()[static_cast<std::size_t>(i)];
-      std::printf("%8d %5d %7d  %-32s %12.6g\n", i, p.grid.level, p.grid.index,
-                  p.box.str().c_str(), p.cost);
+      std::printf("%8d %5d %7d  %-32s %12.6g\n", i, p.grid.level, p.grid.index, p.box.str().c_str(),
+                  p.cost);
     }
   });
 }

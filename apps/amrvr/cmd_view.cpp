@@ -22,14 +22,14 @@
 #include "render/budget.hpp"
 #include "render/cpu_renderer.hpp"
 #include "render/grid_overlay.hpp"
-#include "render/scene.hpp"
 #include "render/level_of_detail.hpp"
+#include "render/scene.hpp"
 #include "spatial/kd_tree_cache.hpp"
 #include "view/camera_controller.hpp"
 #include "view/camera_path.hpp"
+#include "view/frame_source.hpp"
 #include "view/input_script.hpp"
 #include "view/progressive_loader.hpp"
-#include "view/frame_source.hpp"
 #include "view/refinement.hpp"
 #include "view/tf_state.hpp"
 #include "view/transient_budget.hpp"
@@ -109,7 +109,8 @@ constexpr KeyHelp kKeyHelp[] = {
 
 void print_keys() {
   std::printf("amrvr view keys:\n");
-  for (const auto& k : kKeyHelp) std::printf("  %-28s %s\n", k.keys, k.what);
+  for (const auto& k : kKeyHelp)
+    std::printf("  %-28s %s\n", k.keys, k.what);
   std::fflush(stdout);
 }
 
@@ -141,24 +142,27 @@ double now_seconds() {
 }
 
 // The targets the T key cycles through, in order.
-constexpr render::TargetFormat kTargets[] = {render::TargetFormat::Rgba16f, render::TargetFormat::Rgba8,
-                                             render::TargetFormat::Rgba32f};
+constexpr render::TargetFormat kTargets[] = {
+    render::TargetFormat::Rgba16f, render::TargetFormat::Rgba8, render::TargetFormat::Rgba32f};
 
 class Viewer {
 public:
   Viewer(const ViewOptions& o, render::Scene scene)
       : o_(o), scene_(std::move(scene)), h_(io::open_dataset(scene_.dataset)), trees_(h_) {
-    if (h_.num_levels() == 0 || h_.fields.empty()) throw DataError(h_.name + ": no levels or no fields");
+    if (h_.num_levels() == 0 || h_.fields.empty())
+      throw DataError(h_.name + ": no levels or no fields");
     if (!o.camera_path.empty()) path_ = view::CameraPath::read(o.camera_path);
     if (!o.input_script.empty()) script_ = view::read_input_script(o.input_script);
     if (o.frames < 0) throw DataError("--frames: expected a number >= 0");
     if (o.load_delay_ms < 0) throw DataError("--load-delay-ms: expected a number >= 0");
     const OutputOptions out = output_options(*o.frame);
     budget_ms_ = out.budget_ms;
-    if (budget_ms_ < 0.0) throw DataError("--budget-ms: expected a positive number of milliseconds");
+    if (budget_ms_ < 0.0)
+      throw DataError("--budget-ms: expected a positive number of milliseconds");
     if (budget_ms_ > 0.0) {
       front_file_ = out.accuracy_front;
-      front_ = render::read_accuracy_front(front_file_); // a missing file is named before any window opens
+      front_ = render::read_accuracy_front(
+          front_file_); // a missing file is named before any window opens
     }
     scripted_ = path_.has_value() || !script_.empty() || o.frames > 0;
     // Frame numbers to drive: at least the path's and the script's, then refine and end.
@@ -175,7 +179,8 @@ public:
     home_ = *rf.desc.camera;
     // The field's range only where presets need it (scanning may read the data).
     tf_.emplace(base_.tf, scene_.tf,
-                base_.tf ? amr::FieldRange{} : render::field_range(h_, component_, base_.max_level));
+                base_.tf ? amr::FieldRange{}
+                         : render::field_range(h_, component_, base_.max_level));
     mode_ = base_.mode;
     sampling_ = base_.sampling;
     target_ = 0;
@@ -203,9 +208,11 @@ public:
     } else {
       // Remote: the cluster holds the cell data; here only the structure (domain, levels) is used.
       if (scene_.renderer.name != render::RendererKind::Vulkan)
-        throw DataError("view --remote: the coordinator renders with its Vulkan nodes; --renderer cpu is local only");
+        throw DataError("view --remote: the coordinator renders with its Vulkan nodes; --renderer "
+                        "cpu is local only");
       if (scene_.tf && !scene_.tf->file.empty())
-        throw DataError("view --remote: transfer-function files stay local; use a TF preset (--tf NAME) or a scene "
+        throw DataError("view --remote: transfer-function files stay local; use a TF preset (--tf "
+                        "NAME) or a scene "
                         "with inline \"points\"");
       cluster::RemoteClientOptions ro;
       ro.jpeg_quality = o.jpeg_quality;
@@ -214,7 +221,8 @@ public:
       apply_node_curve(o.curve, t);
       if (!t.curve && !cluster::is_loopback(o.remote))
         throw DataError("--remote " + o.remote +
-                        ": not a loopback endpoint; other interfaces need CURVE (--curve-key and --server-key)");
+                        ": not a loopback endpoint; other interfaces need CURVE (--curve-key and "
+                        "--server-key)");
       ro.curve = t.curve;
       // The window stays responsive while the cluster renders; its input waits in the queue until
       // the frame is shown, except a request to quit.
@@ -251,8 +259,11 @@ public:
     glfwSetCursorPosCallback(w, [](GLFWwindow* win, double x, double y) {
       self(win)->queue({WindowEvent::Cursor, 0, 0, x, y});
     });
-    glfwSetScrollCallback(w, [](GLFWwindow* win, double, double dy) { self(win)->queue({WindowEvent::Scroll, 0, 0, dy}); });
-    glfwSetFramebufferSizeCallback(w, [](GLFWwindow* win, int, int) { self(win)->queue({WindowEvent::Resize}); });
+    glfwSetScrollCallback(w, [](GLFWwindow* win, double, double dy) {
+      self(win)->queue({WindowEvent::Scroll, 0, 0, dy});
+    });
+    glfwSetFramebufferSizeCallback(
+        w, [](GLFWwindow* win, int, int) { self(win)->queue({WindowEvent::Resize}); });
     apply_budget();
   }
 
@@ -273,13 +284,14 @@ public:
     if (!o_.frame_times.empty()) {
       times.reset(std::fopen(o_.frame_times.c_str(), "w"));
       if (times == nullptr) throw DataError(o_.frame_times + ": cannot write the frame-time file");
-      std::fprintf(times.get(), "frame,t_s,seconds,stage,level,scale,width,height,patches,loaded_level\n");
+      std::fprintf(times.get(),
+                   "frame,t_s,seconds,stage,level,scale,width,height,patches,loaded_level\n");
     }
     const double t_start = now_seconds();
     std::size_t next_event = 0;
     int presented = 0;
-    int driven = 0;       // script/path frame numbers delivered so far
-    bool settled = true;  // the last delivered frame number has been drawn (or needed nothing)
+    int driven = 0;      // script/path frame numbers delivered so far
+    bool settled = true; // the last delivered frame number has been drawn (or needed nothing)
     std::vector<std::uint8_t> last_rgba;
     int last_w = 0, last_h = 0;
     GLFWwindow* w = window_->handle();
@@ -307,14 +319,20 @@ public:
         // Nothing due: the frame number is done, unless nothing could be drawn yet (level 0 still
         // loading), so a script's frames are frames that were seen.
         settled = refinement_->available_level() >= 0;
-        if (scripted_ && driven >= frames_ && next_event >= script_.size() && refinement_->at_full_quality()) {
+        if (scripted_ && driven >= frames_ && next_event >= script_.size() &&
+            refinement_->at_full_quality()) {
           if (!o_.screenshot.empty()) capture(last_rgba, last_w, last_h);
           break;
         }
         double wait = refinement_->wait_seconds(now);
-        if (loading) wait = wait >= 0 ? std::min(wait, 0.05) : 0.05; // look for new levels, update the progress
-        if (scripted_) std::this_thread::sleep_for(std::chrono::duration<double>(wait > 0 ? std::min(wait, 0.05) : 0.01));
-        else glfwWaitEventsTimeout(wait > 0 ? wait : 0.5);
+        if (loading)
+          wait =
+              wait >= 0 ? std::min(wait, 0.05) : 0.05; // look for new levels, update the progress
+        if (scripted_)
+          std::this_thread::sleep_for(
+              std::chrono::duration<double>(wait > 0 ? std::min(wait, 0.05) : 0.01));
+        else
+          glfwWaitEventsTimeout(wait > 0 ? wait : 0.5);
         handle_window_events();
         continue;
       }
@@ -332,19 +350,24 @@ public:
       last_h = image.height;
       update_title(dt, *req, fw, fh);
       if (times != nullptr)
-        std::fprintf(times.get(), "%d,%.4f,%.4f,%s,%d,%.3f,%d,%d,%d,%d\n", presented - 1, t0 - t_start, dt,
-                     req->full_quality ? "full" : (req->scale < 1.0 ? "moving" : "refine"), req->max_level,
-                     req->scale, image.width, image.height, last_patches_, refinement_->available_level());
+        std::fprintf(
+            times.get(), "%d,%.4f,%.4f,%s,%d,%.3f,%d,%d,%d,%d\n", presented - 1, t0 - t_start, dt,
+            req->full_quality ? "full" : (req->scale < 1.0 ? "moving" : "refine"), req->max_level,
+            req->scale, image.width, image.height, last_patches_, refinement_->available_level());
     }
     if (remote_) std::printf("remote: %s\n", remote_->summary().c_str());
     // Closing mid-load: the loader stops between grids and is joined before the window goes.
     const view::LoadProgress p = loader_ ? loader_->progress() : view::LoadProgress{};
     if (loader_) loader_->stop();
     if (loader_ && !p.done && p.error.empty())
-      std::printf("loading: stopped at %s (%s of 0..%d complete, %lld of %lld grids)\n", p.describe().c_str(),
-                  p.usable_level() < 0 ? "no level" : ("levels 0.." + std::to_string(p.usable_level())).c_str(),
-                  h_.finest_level(), static_cast<long long>(p.grids_loaded), static_cast<long long>(p.grids_total));
-    std::printf("view: %d frames presented, %d swapchain builds\n", presented, window_->swapchain_builds());
+      std::printf("loading: stopped at %s (%s of 0..%d complete, %lld of %lld grids)\n",
+                  p.describe().c_str(),
+                  p.usable_level() < 0 ? "no level"
+                                       : ("levels 0.." + std::to_string(p.usable_level())).c_str(),
+                  h_.finest_level(), static_cast<long long>(p.grids_loaded),
+                  static_cast<long long>(p.grids_total));
+    std::printf("view: %d frames presented, %d swapchain builds\n", presented,
+                window_->swapchain_builds());
   }
 
   [[nodiscard]] std::shared_ptr<const vk::ValidationLog> validation_log() const { return log_; }
@@ -385,11 +408,21 @@ private:
     events.swap(window_events_);
     for (const WindowEvent& e : events) {
       switch (e.kind) {
-      case WindowEvent::Key: on_key(e.a, e.b); break;
-      case WindowEvent::Button: on_mouse_button(e.a, e.x != 0.0, e.b); break;
-      case WindowEvent::Cursor: on_cursor(e.x, e.y); break;
-      case WindowEvent::Scroll: on_scroll(e.x); break;
-      case WindowEvent::Resize: on_resize(); break;
+      case WindowEvent::Key:
+        on_key(e.a, e.b);
+        break;
+      case WindowEvent::Button:
+        on_mouse_button(e.a, e.x != 0.0, e.b);
+        break;
+      case WindowEvent::Cursor:
+        on_cursor(e.x, e.y);
+        break;
+      case WindowEvent::Scroll:
+        on_scroll(e.x);
+        break;
+      case WindowEvent::Resize:
+        on_resize();
+        break;
       }
     }
   }
@@ -397,16 +430,18 @@ private:
   // Presents the last full-quality frame once more and reads it back from the swapchain image, so
   // the screenshot is what the window showed, through the whole present path.
   void capture(const std::vector<std::uint8_t>& rgba, int w, int h) {
-    if (rgba.empty()) throw std::runtime_error("--screenshot: no frame was presented (window minimized?)");
+    if (rgba.empty())
+      throw std::runtime_error("--screenshot: no frame was presented (window minimized?)");
     bool done = false;
     for (int attempt = 0; attempt < 10 && !done; ++attempt) {
       done = window_->present(rgba.data(), w, h, true);
       if (!done) glfwWaitEventsTimeout(0.05);
     }
     if (!done) throw std::runtime_error("--screenshot: the window could not present (minimized?)");
-    io::write_png(o_.screenshot, window_->captured_width(), window_->captured_height(), window_->captured());
-    std::printf("screenshot: %s (%dx%d, as presented)\n", o_.screenshot.c_str(), window_->captured_width(),
-                window_->captured_height());
+    io::write_png(o_.screenshot, window_->captured_width(), window_->captured_height(),
+                  window_->captured());
+    std::printf("screenshot: %s (%dx%d, as presented)\n", o_.screenshot.c_str(),
+                window_->captured_width(), window_->captured_height());
   }
 
   // The frame source when the data is here: the slicer (its target cycled by the F key) or the
@@ -442,12 +477,14 @@ private:
   // The one place a frame is made (the window loop and `S` both come here): the view as it is now
   // at the request's level and a `req.scale` fraction of `fw`×`fh`. A remote frame source would
   // replace the body. Levels are at most the loaded ones (the refinement caps its requests).
-  render::Image render_frame(const view::RenderRequest& req, int fw, int fh, render::ResolvedFrame* out_rf) {
+  render::Image render_frame(const view::RenderRequest& req, int fw, int fh,
+                             render::ResolvedFrame* out_rf) {
     const int w = std::max(1, static_cast<int>(std::lround(fw * req.scale)));
     const int h = std::max(1, static_cast<int>(std::lround(fh * req.scale)));
     render::FrameDescription f = current_frame(req.max_level, w, h);
     if (budget_ && !req.full_quality) { // moving frames: the budget's setting
-      if (budget_->point.renderer == "vulkan") f.samples_per_cell = budget_->point.samples_per_cell; // CPU rows: n/a
+      if (budget_->point.renderer == "vulkan")
+        f.samples_per_cell = budget_->point.samples_per_cell; // CPU rows: n/a
       f.sampling = render::parse_sampling(budget_->point.sampling);
     }
     if (!req.full_quality && o_.moving_lod > 0.0) f.lod_pixels = o_.moving_lod;
@@ -482,7 +519,8 @@ private:
   }
 
   // What the window shows for a frame of render_frame.
-  std::vector<std::uint8_t> display_of(const render::Image& image, const render::ResolvedFrame& rf) {
+  std::vector<std::uint8_t> display_of(const render::Image& image,
+                                       const render::ResolvedFrame& rf) {
     if (display_) {
       std::vector<std::uint8_t> d = std::move(*display_);
       display_.reset();
@@ -502,12 +540,14 @@ private:
     if (usable != refinement_->available_level()) {
       refinement_->set_available_level(usable);
       if (p.done)
-        std::printf("loading: all %d levels loaded (%lld grids, %.1f MiB) in %.2f s\n", p.num_levels,
-                    static_cast<long long>(p.grids_total), static_cast<double>(p.bytes_loaded) / 1048576.0, p.seconds);
+        std::printf("loading: all %d levels loaded (%lld grids, %.1f MiB) in %.2f s\n",
+                    p.num_levels, static_cast<long long>(p.grids_total),
+                    static_cast<double>(p.bytes_loaded) / 1048576.0, p.seconds);
       else
-        std::printf("loading: level %d of 0..%d ready (%lld of %lld grids, %.0f %% of the cells, %.2f s)\n", usable,
-                    h_.finest_level(), static_cast<long long>(p.grids_loaded), static_cast<long long>(p.grids_total),
-                    p.fraction() * 100.0, p.seconds);
+        std::printf(
+            "loading: level %d of 0..%d ready (%lld of %lld grids, %.0f %% of the cells, %.2f s)\n",
+            usable, h_.finest_level(), static_cast<long long>(p.grids_loaded),
+            static_cast<long long>(p.grids_total), p.fraction() * 100.0, p.seconds);
       std::fflush(stdout);
     }
     const std::string text = p.done ? std::string() : p.describe();
@@ -521,7 +561,8 @@ private:
 
   // The last frame's line (or "structure only" before the first), then the loading progress.
   void set_title() {
-    std::string title = frame_title_.empty() ? "amrvr view: " + h_.name + " | structure only" : frame_title_;
+    std::string title =
+        frame_title_.empty() ? "amrvr view: " + h_.name + " | structure only" : frame_title_;
     if (!loading_text_.empty()) title += " | " + loading_text_;
     glfwSetWindowTitle(window_->handle(), title.c_str());
   }
@@ -542,8 +583,9 @@ private:
     r.preferred_scale = o_.moving_scale;
     const auto c = view::choose_transient(front_, r);
     if (!c)
-      throw DataError(front_file_ + ": no measured point for the " + r.renderer + " renderer on '" + r.device +
-                      "' at or below level " + std::to_string(r.still_level) + " (run `amrvr bench accuracy` on it)");
+      throw DataError(front_file_ + ": no measured point for the " + r.renderer + " renderer on '" +
+                      r.device + "' at or below level " + std::to_string(r.still_level) +
+                      " (run `amrvr bench accuracy` on it)");
     refinement_->set_transient(c->point.max_level, c->scale);
     const std::string text = view::describe(*c, budget_ms_);
     if (text != budget_text_) {
@@ -557,11 +599,13 @@ private:
   void update_title(double dt, const view::RenderRequest& req, int fw, int fh) {
     char title[512];
     std::snprintf(title, sizeof title,
-                  "amrvr view: %s | %.0f ms | level %d of %d%s | %d%% of %dx%d | %d patches | %.0f MiB resident | %s %s %s",
-                  h_.name.c_str(), dt * 1000.0, req.max_level, h_.finest_level(), req.full_quality ? " (full)" : "",
-                  static_cast<int>(std::lround(req.scale * 100)), fw, fh, last_patches_,
-                  static_cast<double>(last_resident_) / 1048576.0, render::to_string(mode_),
-                  render::to_string(sampling_), source_->status().c_str());
+                  "amrvr view: %s | %.0f ms | level %d of %d%s | %d%% of %dx%d | %d patches | %.0f "
+                  "MiB resident | %s %s %s",
+                  h_.name.c_str(), dt * 1000.0, req.max_level, h_.finest_level(),
+                  req.full_quality ? " (full)" : "", static_cast<int>(std::lround(req.scale * 100)),
+                  fw, fh, last_patches_, static_cast<double>(last_resident_) / 1048576.0,
+                  render::to_string(mode_), render::to_string(sampling_),
+                  source_->status().c_str());
     frame_title_ = title;
     set_title();
   }
@@ -573,30 +617,62 @@ private:
     const bool shift = (mods & GLFW_MOD_SHIFT) != 0;
     const double step = 0.02; // fly: 2% of the domain diagonal per key event
     switch (key) {
-    case GLFW_KEY_UP: controller_->fly(0, 0, step); camera_moved(); return;
-    case GLFW_KEY_DOWN: controller_->fly(0, 0, -step); camera_moved(); return;
-    case GLFW_KEY_LEFT: controller_->fly(-step, 0, 0); camera_moved(); return;
-    case GLFW_KEY_RIGHT: controller_->fly(step, 0, 0); camera_moved(); return;
-    case GLFW_KEY_PAGE_UP: controller_->fly(0, step, 0); camera_moved(); return;
-    case GLFW_KEY_PAGE_DOWN: controller_->fly(0, -step, 0); camera_moved(); return;
-    case GLFW_KEY_R: controller_->reset(); settings_changed(); return;
-    case GLFW_KEY_X: controller_->snap_to_axis(0, shift); settings_changed(); return;
-    case GLFW_KEY_Y: controller_->snap_to_axis(1, shift); settings_changed(); return;
-    case GLFW_KEY_Z: controller_->snap_to_axis(2, shift); settings_changed(); return;
+    case GLFW_KEY_UP:
+      controller_->fly(0, 0, step);
+      camera_moved();
+      return;
+    case GLFW_KEY_DOWN:
+      controller_->fly(0, 0, -step);
+      camera_moved();
+      return;
+    case GLFW_KEY_LEFT:
+      controller_->fly(-step, 0, 0);
+      camera_moved();
+      return;
+    case GLFW_KEY_RIGHT:
+      controller_->fly(step, 0, 0);
+      camera_moved();
+      return;
+    case GLFW_KEY_PAGE_UP:
+      controller_->fly(0, step, 0);
+      camera_moved();
+      return;
+    case GLFW_KEY_PAGE_DOWN:
+      controller_->fly(0, -step, 0);
+      camera_moved();
+      return;
+    case GLFW_KEY_R:
+      controller_->reset();
+      settings_changed();
+      return;
+    case GLFW_KEY_X:
+      controller_->snap_to_axis(0, shift);
+      settings_changed();
+      return;
+    case GLFW_KEY_Y:
+      controller_->snap_to_axis(1, shift);
+      settings_changed();
+      return;
+    case GLFW_KEY_Z:
+      controller_->snap_to_axis(2, shift);
+      settings_changed();
+      return;
     case GLFW_KEY_EQUAL:
       if (!shift) break;
       [[fallthrough]];
     case GLFW_KEY_KP_ADD:
       refinement_->set_still_level(refinement_->still_level() + 1);
       apply_budget();
-      std::printf("levels: still %d, transient %d\n", refinement_->still_level(), refinement_->transient_level());
+      std::printf("levels: still %d, transient %d\n", refinement_->still_level(),
+                  refinement_->transient_level());
       settings_changed();
       return;
     case GLFW_KEY_MINUS:
     case GLFW_KEY_KP_SUBTRACT:
       refinement_->set_still_level(refinement_->still_level() - 1);
       apply_budget();
-      std::printf("levels: still %d, transient %d\n", refinement_->still_level(), refinement_->transient_level());
+      std::printf("levels: still %d, transient %d\n", refinement_->still_level(),
+                  refinement_->transient_level());
       settings_changed();
       return;
     case GLFW_KEY_T:
@@ -614,7 +690,7 @@ private:
       settings_changed();
       return;
     case GLFW_KEY_M:
-      mode_ = mode_ == render::RenderMode::Dvr      ? render::RenderMode::Emission
+      mode_ = mode_ == render::RenderMode::Dvr        ? render::RenderMode::Emission
               : mode_ == render::RenderMode::Emission ? render::RenderMode::Mip
                                                       : render::RenderMode::Dvr;
       std::printf("mode: %s\n", render::to_string(mode_));
@@ -622,8 +698,9 @@ private:
       return;
     case GLFW_KEY_F:
       if (!on_slicer()) {
-        std::printf("target formats are a Vulkan renderer setting (this view uses the %s renderer)\n",
-                    source_->name().c_str());
+        std::printf(
+            "target formats are a Vulkan renderer setting (this view uses the %s renderer)\n",
+            source_->name().c_str());
         return;
       }
       target_ = (target_ + 1) % 3;
@@ -632,22 +709,35 @@ private:
       settings_changed();
       return;
     case GLFW_KEY_L:
-      sampling_ = sampling_ == render::Sampling::Nearest ? render::Sampling::Linear : render::Sampling::Nearest;
+      sampling_ = sampling_ == render::Sampling::Nearest ? render::Sampling::Linear
+                                                         : render::Sampling::Nearest;
       std::printf("sampling: %s\n", render::to_string(sampling_));
       settings_changed();
       return;
-    case GLFW_KEY_G: grid_ = !grid_; settings_changed(); return;
+    case GLFW_KEY_G:
+      grid_ = !grid_;
+      settings_changed();
+      return;
     case GLFW_KEY_V:
       window_->set_vsync(!window_->vsync());
       std::printf("vsync: %s\n", window_->vsync() ? "on" : "off");
       settings_changed();
       return;
-    case GLFW_KEY_S: save_png(); return;
-    case GLFW_KEY_C: print_scene(); return;
-    case GLFW_KEY_H: print_keys(); return;
+    case GLFW_KEY_S:
+      save_png();
+      return;
+    case GLFW_KEY_C:
+      print_scene();
+      return;
+    case GLFW_KEY_H:
+      print_keys();
+      return;
     case GLFW_KEY_Q:
-    case GLFW_KEY_ESCAPE: glfwSetWindowShouldClose(window_->handle(), GLFW_TRUE); return;
-    default: break;
+    case GLFW_KEY_ESCAPE:
+      glfwSetWindowShouldClose(window_->handle(), GLFW_TRUE);
+      return;
+    default:
+      break;
     }
   }
 
@@ -656,9 +746,12 @@ private:
       drag_ = Drag::None;
       return;
     }
-    if (button == GLFW_MOUSE_BUTTON_LEFT) drag_ = (mods & GLFW_MOD_SHIFT) ? Drag::Pan : Drag::Orbit;
-    else if (button == GLFW_MOUSE_BUTTON_RIGHT) drag_ = Drag::Pan;
-    else if (button == GLFW_MOUSE_BUTTON_MIDDLE) drag_ = Drag::Zoom;
+    if (button == GLFW_MOUSE_BUTTON_LEFT)
+      drag_ = (mods & GLFW_MOD_SHIFT) ? Drag::Pan : Drag::Orbit;
+    else if (button == GLFW_MOUSE_BUTTON_RIGHT)
+      drag_ = Drag::Pan;
+    else if (button == GLFW_MOUSE_BUTTON_MIDDLE)
+      drag_ = Drag::Zoom;
   }
 
   void on_cursor(double x, double y) {
@@ -668,9 +761,12 @@ private:
     if (drag_ == Drag::None) return;
     int ww = 0, wh = 0; // screen coordinates, like the cursor (not framebuffer pixels)
     glfwGetWindowSize(window_->handle(), &ww, &wh);
-    if (drag_ == Drag::Orbit) controller_->orbit(dx, dy, wh);
-    else if (drag_ == Drag::Pan) controller_->pan(dx, dy, ww, wh);
-    else controller_->zoom(-dy / 20.0);
+    if (drag_ == Drag::Orbit)
+      controller_->orbit(dx, dy, wh);
+    else if (drag_ == Drag::Pan)
+      controller_->pan(dx, dy, ww, wh);
+    else
+      controller_->zoom(-dy / 20.0);
     camera_moved();
   }
 
@@ -687,7 +783,9 @@ private:
   // Scripted events go through the same handlers as GLFW's callbacks.
   void deliver(const view::InputEvent& e) {
     switch (e.kind) {
-    case view::InputKind::Key: on_key(glfw_key_of(e.key), e.shift ? GLFW_MOD_SHIFT : 0); break;
+    case view::InputKind::Key:
+      on_key(glfw_key_of(e.key), e.shift ? GLFW_MOD_SHIFT : 0);
+      break;
     case view::InputKind::Drag: {
       const int button = e.button == view::MouseButton::Left    ? GLFW_MOUSE_BUTTON_LEFT
                          : e.button == view::MouseButton::Right ? GLFW_MOUSE_BUTTON_RIGHT
@@ -701,7 +799,9 @@ private:
       on_mouse_button(button, false, 0);
       break;
     }
-    case view::InputKind::Scroll: on_scroll(e.scroll); break;
+    case view::InputKind::Scroll:
+      on_scroll(e.scroll);
+      break;
     case view::InputKind::Resize: {
       glfwSetWindowSize(window_->handle(), e.width, e.height);
       // Wait (bounded) for the window system to apply it, so the next frame has the new size.
@@ -714,7 +814,9 @@ private:
       settings_changed();
       break;
     }
-    case view::InputKind::Quit: glfwSetWindowShouldClose(window_->handle(), GLFW_TRUE); break;
+    case view::InputKind::Quit:
+      glfwSetWindowShouldClose(window_->handle(), GLFW_TRUE);
+      break;
     }
   }
 
@@ -733,7 +835,8 @@ private:
     char name[64];
     std::snprintf(name, sizeof name, "view_%03d.png", ++shots_);
     io::write_png(name, image.width, image.height, display_of(image, rf));
-    std::printf("wrote %s (%dx%d, still level %d)\n", name, image.width, image.height, rf.max_level);
+    std::printf("wrote %s (%dx%d, still level %d)\n", name, image.width, image.height,
+                rf.max_level);
     std::fflush(stdout);
   }
 
@@ -765,7 +868,7 @@ private:
   std::unique_ptr<view::ProgressiveLoader> loader_;
   std::string loading_text_; // "loading level 2/3, 45 %" while loading, for the title
   double last_title_ = 0.0;
-  std::string frame_title_;  // the last frame's part of the title
+  std::string frame_title_; // the last frame's part of the title
   double budget_ms_ = 0.0;
   std::string front_file_;
   std::vector<render::FrontPoint> front_;
@@ -776,7 +879,8 @@ private:
   std::unique_ptr<vk::Window> window_;
   std::unique_ptr<view::FrameSource> source_;
   cluster::RemoteFrameSource* remote_ = nullptr; // source_ where it is remote
-  std::optional<std::vector<std::uint8_t>> display_; // the last frame's pixels where it came for display
+  std::optional<std::vector<std::uint8_t>>
+      display_; // the last frame's pixels where it came for display
 
   render::RenderMode mode_ = render::RenderMode::Dvr;
   render::Sampling sampling_ = render::Sampling::Nearest;
@@ -794,10 +898,12 @@ private:
 void run_view(const ViewOptions& o) {
   const OutputOptions out = output_options(*o.frame);
   if (!out.out.empty() || !out.raw.empty())
-    throw DataError("view: --out/--raw are for `render`; use --screenshot FILE (with --frames or --camera-path) or the S key");
+    throw DataError("view: --out/--raw are for `render`; use --screenshot FILE (with --frames or "
+                    "--camera-path) or the S key");
   render::Scene scene = scene_from_command_line(*o.frame);
   if (!o.screenshot.empty() && o.frames == 0 && o.camera_path.empty() && o.input_script.empty())
-    throw DataError("--screenshot needs a scripted run that ends by itself: add --frames N or --camera-path FILE");
+    throw DataError("--screenshot needs a scripted run that ends by itself: add --frames N or "
+                    "--camera-path FILE");
   std::shared_ptr<const vk::ValidationLog> log;
   {
     Viewer viewer(o, std::move(scene));
@@ -807,7 +913,8 @@ void run_view(const ViewOptions& o) {
   }
   // Messages raised while the context was destroyed (leaks) count too.
   if (log && log->count() > 0)
-    throw std::runtime_error("view: " + std::to_string(log->count()) + " validation message(s), first: " +
+    throw std::runtime_error("view: " + std::to_string(log->count()) +
+                             " validation message(s), first: " +
                              (log->kept().empty() ? std::string("?") : log->kept().front()));
 }
 
@@ -815,49 +922,71 @@ void run_view(const ViewOptions& o) {
 #endif
 
 void add_view_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("view", "Interactive viewer (GLFW window; multiresolution while moving)");
+  auto* cmd =
+      app.add_subcommand("view", "Interactive viewer (GLFW window; multiresolution while moving)");
 #ifdef AMRVR_WITH_VULKAN
   auto o = std::make_shared<ViewOptions>();
   o->frame = add_frame_options(*cmd);
   add_budget_options(*cmd, *o->frame);
   cmd->get_option("--budget-ms")
-      ->description("frame-time budget while the camera moves: picks the transient level, moving resolution, "
-                    "samples per cell and sampling from the measured front (--accuracy-front); still frames stay "
-                    "full quality");
-  cmd->add_option("--transient-level", o->transient_level,
-                  "max level while the camera moves (default: two below the still level --max-level)");
-  cmd->add_option("--moving-scale", o->moving_scale, "image resolution while moving, fraction of the window")
+      ->description(
+          "frame-time budget while the camera moves: picks the transient level, moving resolution, "
+          "samples per cell and sampling from the measured front (--accuracy-front); still frames "
+          "stay "
+          "full quality");
+  cmd->add_option(
+      "--transient-level", o->transient_level,
+      "max level while the camera moves (default: two below the still level --max-level)");
+  cmd->add_option("--moving-scale", o->moving_scale,
+                  "image resolution while moving, fraction of the window")
       ->capture_default_str();
   cmd->add_option("--moving-lod", o->moving_lod,
-                  "level of detail while the camera moves: each region at the coarsest level whose cells project "
+                  "level of detail while the camera moves: each region at the coarsest level whose "
+                  "cells project "
                   "to at most PIXELS pixels of the moving frame (0: as still frames, see --lod)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--rest-ms", o->rest_ms, "rest time before refining to full quality, ms")->capture_default_str();
+  cmd->add_option("--rest-ms", o->rest_ms, "rest time before refining to full quality, ms")
+      ->capture_default_str();
   cmd->add_flag("--intermediate-stage", o->intermediate,
                 "after a move, show the transient level at full resolution before the still level");
-  cmd->add_flag("--no-vsync", o->no_vsync, "present without waiting for vertical sync (mailbox/immediate)");
-  cmd->add_flag("--validation", o->validation, "Vulkan validation layer on; any message makes the exit status 1");
+  cmd->add_flag("--no-vsync", o->no_vsync,
+                "present without waiting for vertical sync (mailbox/immediate)");
+  cmd->add_flag("--validation", o->validation,
+                "Vulkan validation layer on; any message makes the exit status 1");
   cmd->add_flag("--grid-overlay", o->grid, "start with the AMR grid overlay on (key g)");
-  cmd->add_option("--camera-path", o->camera_path, "key-frame JSON file driving the camera, one frame per frame number");
-  cmd->add_option("--frames", o->frames, "scripted run over frame numbers 0..N-1 (at least the path's and script's), then refine to full quality and end");
-  cmd->add_option("--input-script", o->input_script, "scripted key/mouse/resize events (see engine/view/input_script.hpp)");
-  cmd->add_option("--screenshot", o->screenshot, "scripted runs: PNG of the final full-quality frame as presented");
-  cmd->add_option("--frame-times", o->frame_times, "CSV of every presented frame's time, stage, level, scale, size");
+  cmd->add_option("--camera-path", o->camera_path,
+                  "key-frame JSON file driving the camera, one frame per frame number");
+  cmd->add_option("--frames", o->frames,
+                  "scripted run over frame numbers 0..N-1 (at least the path's and script's), then "
+                  "refine to full quality and end");
+  cmd->add_option("--input-script", o->input_script,
+                  "scripted key/mouse/resize events (see engine/view/input_script.hpp)");
+  cmd->add_option("--screenshot", o->screenshot,
+                  "scripted runs: PNG of the final full-quality frame as presented");
+  cmd->add_option("--frame-times", o->frame_times,
+                  "CSV of every presented frame's time, stage, level, scale, size");
   cmd->add_flag("--no-key-list", o->hidden_help, "do not print the key list at start");
   cmd->add_option("--remote", o->remote,
-                  "thin client: frames from `amrvr coordinator --serve ENDPOINT` (JPEG while moving, PNG at rest); "
+                  "thin client: frames from `amrvr coordinator --serve ENDPOINT` (JPEG while "
+                  "moving, PNG at rest); "
                   "the data set argument only gives the structure the camera works in");
-  cmd->add_option("--jpeg-quality", o->jpeg_quality, "--remote: JPEG quality 1..100 of moving frames (0: the server's)")
+  cmd->add_option("--jpeg-quality", o->jpeg_quality,
+                  "--remote: JPEG quality 1..100 of moving frames (0: the server's)")
       ->check(CLI::Range(0, 100));
-  cmd->add_option("--remote-timeout", o->remote_timeout_s, "--remote: seconds without an answer before the server counts as gone")
+  cmd->add_option("--remote-timeout", o->remote_timeout_s,
+                  "--remote: seconds without an answer before the server counts as gone")
       ->capture_default_str();
   add_node_curve_options(*cmd, o->curve);
   // Hidden (no group): a deterministic slow disk for the tests of streamed loading.
-  cmd->add_option("--load-delay-ms", o->load_delay_ms, "wait this long before reading each grid")->group("");
+  cmd->add_option("--load-delay-ms", o->load_delay_ms, "wait this long before reading each grid")
+      ->group("");
   cmd->callback([o] { run_view(*o); });
 #else
-  cmd->callback([] { throw std::runtime_error("amrvr view needs the Vulkan build (configure with -DAMRVR_WITH_VULKAN=ON)"); });
+  cmd->callback([] {
+    throw std::runtime_error(
+        "amrvr view needs the Vulkan build (configure with -DAMRVR_WITH_VULKAN=ON)");
+  });
 #endif
 }
 

@@ -37,7 +37,7 @@ struct FrameOptions {
   std::string renderer_name, target, volume_precision, cpu_integration, float16_remedy;
   bool grid_overlay = false;
 
-  CLI::Option *o_grid_overlay = nullptr;
+  CLI::Option* o_grid_overlay = nullptr;
   CLI::Option *o_dataset = nullptr, *o_size = nullptr, *o_eye = nullptr, *o_center = nullptr,
               *o_up = nullptr, *o_dir = nullptr, *o_fov = nullptr, *o_ortho = nullptr,
               *o_width = nullptr, *o_height = nullptr, *o_mode = nullptr, *o_sampling = nullptr,
@@ -46,8 +46,7 @@ struct FrameOptions {
               *o_spc = nullptr, *o_ref = nullptr, *o_background = nullptr, *o_renderer = nullptr,
               *o_target = nullptr, *o_device = nullptr, *o_volume_precision = nullptr,
               *o_budget = nullptr, *o_threads = nullptr, *o_cpu_integration = nullptr,
-              *o_linear_steps = nullptr, *o_float16_remedy = nullptr,
-              *o_gpu_timeout = nullptr;
+              *o_linear_steps = nullptr, *o_float16_remedy = nullptr, *o_gpu_timeout = nullptr;
 };
 
 namespace {
@@ -55,7 +54,9 @@ namespace {
 using render::operator+;
 using render::operator*;
 
-bool given(const CLI::Option* o) { return o != nullptr && o->count() > 0; }
+bool given(const CLI::Option* o) {
+  return o != nullptr && o->count() > 0;
+}
 
 // The renderer a command line without --renderer (and without a scene naming one) gets.
 render::RendererKind default_renderer() {
@@ -72,7 +73,9 @@ render::TfScale parse_scale(const std::string& s) {
   throw DataError("--tf-scale: expected linear or log, got '" + s + "'");
 }
 
-bool is_preset_dataset(const std::string& d) { return d.rfind("preset:", 0) == 0; }
+bool is_preset_dataset(const std::string& d) {
+  return d.rfind("preset:", 0) == 0;
+}
 
 std::string absolute_path(const std::string& p) {
   if (p.empty()) return p;
@@ -165,9 +168,11 @@ void apply_tf(const FrameOptions& o, render::Scene& s) {
   if (given(o.o_tf_scale)) t.scale = parse_scale(o.tf_scale);
   if (given(o.o_tf_opacity)) {
     if (t.preset.empty())
-      throw DataError("--tf-opacity is for preset transfer functions (a file sets its own opacities)");
+      throw DataError(
+          "--tf-opacity is for preset transfer functions (a file sets its own opacities)");
     if (!(o.tf_opacity >= 0.0 && o.tf_opacity <= 1.0))
-      throw DataError("--tf-opacity: expected a value in [0, 1], got " + std::to_string(o.tf_opacity));
+      throw DataError("--tf-opacity: expected a value in [0, 1], got " +
+                      std::to_string(o.tf_opacity));
     t.opacity = o.tf_opacity;
   }
 }
@@ -180,12 +185,15 @@ void apply_renderer(const FrameOptions& o, render::RendererSettings& r) {
   if (given(o.o_volume_precision))
     r.volume_precision = render::parse_volume_precision(o.volume_precision, "--volume-precision");
   if (given(o.o_budget))
-    r.gpu_memory_budget_mib = render::check_gpu_memory_budget_mib(o.renderer.gpu_memory_budget_mib, "--gpu-memory-budget");
-  if (given(o.o_gpu_timeout)) r.gpu_timeout_s = render::check_gpu_timeout_s(o.renderer.gpu_timeout_s, "--gpu-timeout");
+    r.gpu_memory_budget_mib = render::check_gpu_memory_budget_mib(o.renderer.gpu_memory_budget_mib,
+                                                                  "--gpu-memory-budget");
+  if (given(o.o_gpu_timeout))
+    r.gpu_timeout_s = render::check_gpu_timeout_s(o.renderer.gpu_timeout_s, "--gpu-timeout");
   if (given(o.o_threads)) r.threads = render::check_threads(o.renderer.threads, "--threads");
   if (given(o.o_cpu_integration))
     r.cpu_integration = render::parse_cpu_integration(o.cpu_integration, "--cpu-integration");
-  if (given(o.o_linear_steps)) r.linear_steps = render::check_linear_steps(o.renderer.linear_steps, "--linear-steps");
+  if (given(o.o_linear_steps))
+    r.linear_steps = render::check_linear_steps(o.renderer.linear_steps, "--linear-steps");
   if (given(o.o_float16_remedy))
     r.float16_remedy = render::parse_float16_remedy(o.float16_remedy, "--float16-remedy");
 }
@@ -196,71 +204,105 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
   auto o = std::make_shared<FrameOptions>();
   const render::Scene defaults;
   const render::FrameDescription& fd = defaults.frame;
-  o->o_dataset = cmd.add_option("dataset", o->dataset,
-                                "plotfile directory or preset:NAME[:SEED] (default: the --scene file's)");
-  cmd.add_option("--scene", o->scene, "scene JSON file (docs/scenes/); options given here override it");
-  cmd.add_option("--save-scene", o->save_scene, "write the scene of this command line to a JSON file");
+  o->o_dataset =
+      cmd.add_option("dataset", o->dataset,
+                     "plotfile directory or preset:NAME[:SEED] (default: the --scene file's)");
+  cmd.add_option("--scene", o->scene,
+                 "scene JSON file (docs/scenes/); options given here override it");
+  cmd.add_option("--save-scene", o->save_scene,
+                 "write the scene of this command line to a JSON file");
   cmd.add_option("--out", o->output.out, "PNG to write (8-bit, background composited)");
-  cmd.add_option("--raw", o->output.raw, ".npy to write: float32 H×W×4 premultiplied RGBA, no background");
-  cmd.add_flag("--stats", o->output.stats, "print patches drawn and skipped, slices, fragments, bytes and time per stage");
+  cmd.add_option("--raw", o->output.raw,
+                 ".npy to write: float32 H×W×4 premultiplied RGBA, no background");
+  cmd.add_flag("--stats", o->output.stats,
+               "print patches drawn and skipped, slices, fragments, bytes and time per stage");
   cmd.add_flag("--quiet", o->output.quiet, "print nothing on success");
   o->o_size = cmd.add_option("--size", o->size, "image size WxH (or N for NxN)")
                   ->default_str(std::to_string(fd.width) + "x" + std::to_string(fd.height));
   o->o_eye = cmd.add_option("--eye", o->eye, "perspective eye X,Y,Z (world)");
-  o->o_center = cmd.add_option("--center", o->center, "look-at point / ortho plane centre X,Y,Z (default: domain centre)");
+  o->o_center = cmd.add_option("--center", o->center,
+                               "look-at point / ortho plane centre X,Y,Z (default: domain centre)");
   o->o_up = cmd.add_option("--up", o->up, "up vector X,Y,Z (default 0,0,1)");
-  o->o_fov = cmd.add_option("--fov", o->fov, "perspective vertical field of view, degrees")->capture_default_str();
-  o->o_ortho = cmd.add_flag("--ortho", o->ortho, "orthographic view (--center, --dir, --up, --width, --height)");
-  o->o_dir = cmd.add_option("--dir", o->dir, "ortho view direction X,Y,Z, from the viewer into the scene (default " + default_view_dir_text() + ")");
-  o->o_width = cmd.add_option("--width", o->width, "ortho view width, world units (default: domain diagonal)");
+  o->o_fov = cmd.add_option("--fov", o->fov, "perspective vertical field of view, degrees")
+                 ->capture_default_str();
+  o->o_ortho = cmd.add_flag("--ortho", o->ortho,
+                            "orthographic view (--center, --dir, --up, --width, --height)");
+  o->o_dir = cmd.add_option("--dir", o->dir,
+                            "ortho view direction X,Y,Z, from the viewer into the scene (default " +
+                                default_view_dir_text() + ")");
+  o->o_width = cmd.add_option("--width", o->width,
+                              "ortho view width, world units (default: domain diagonal)");
   o->o_height = cmd.add_option("--height", o->height, "ortho view height (default: width·H/W)");
-  o->o_mode = cmd.add_option("--mode", o->mode, "dvr, emission or mip")->default_str(render::to_string(fd.mode));
+  o->o_mode = cmd.add_option("--mode", o->mode, "dvr, emission or mip")
+                  ->default_str(render::to_string(fd.mode));
   o->o_sampling = cmd.add_option("--sampling", o->sampling, "nearest or linear")
                       ->default_str(render::to_string(fd.sampling));
   std::string presets;
-  for (const auto& n : render::TransferFunction::preset_names()) presets += (presets.empty() ? "" : ", ") + n;
-  o->o_tf = cmd.add_option("--tf", o->tf, "transfer function: a JSON file or a preset (" + presets +
-                                              "); none: raw field for emission/mip, viridis for dvr");
-  o->o_tf_range = cmd.add_option("--tf-range", o->tf_range, "transfer function value range MIN,MAX (default: the field range for presets, the file's own range for files, whose control points it stretches)");
-  o->o_tf_scale = cmd.add_option("--tf-scale", o->tf_scale, "linear or log (default: the file's, linear for presets)");
-  o->o_tf_opacity = cmd.add_option("--tf-opacity", o->tf_opacity, "preset opacity at the top of the range, per reference length")
+  for (const auto& n : render::TransferFunction::preset_names())
+    presets += (presets.empty() ? "" : ", ") + n;
+  o->o_tf = cmd.add_option("--tf", o->tf,
+                           "transfer function: a JSON file or a preset (" + presets +
+                               "); none: raw field for emission/mip, viridis for dvr");
+  o->o_tf_range =
+      cmd.add_option("--tf-range", o->tf_range,
+                     "transfer function value range MIN,MAX (default: the field range for presets, "
+                     "the file's own range for files, whose control points it stretches)");
+  o->o_tf_scale = cmd.add_option("--tf-scale", o->tf_scale,
+                                 "linear or log (default: the file's, linear for presets)");
+  o->o_tf_opacity = cmd.add_option("--tf-opacity", o->tf_opacity,
+                                   "preset opacity at the top of the range, per reference length")
                         ->capture_default_str();
   o->o_field = cmd.add_option("--field", o->field, "field to render (default: the first)");
   o->o_max_level = cmd.add_option("--max-level", o->max_level, "finest level used (default: all)");
-  o->o_lod = cmd.add_option("--lod", o->lod_pixels,
-                            "level of detail: each region at the coarsest level whose cells project to at most "
-                            "PIXELS pixels (0: every level, exact)");
-  o->o_spc = cmd.add_option("--samples-per-cell", o->samples_per_cell, "slice planes per cell of each level")
+  o->o_lod = cmd.add_option(
+      "--lod", o->lod_pixels,
+      "level of detail: each region at the coarsest level whose cells project to at most "
+      "PIXELS pixels (0: every level, exact)");
+  o->o_spc = cmd.add_option("--samples-per-cell", o->samples_per_cell,
+                            "slice planes per cell of each level")
                  ->capture_default_str();
-  o->o_ref = cmd.add_option("--reference-length", o->reference_length,
-                            "path length TF opacities refer to, world units (default: a level-0 cell)");
-  o->o_background = cmd.add_option("--background", o->background, "PNG background R,G,B in [0,1]")->default_str("0,0,0");
+  o->o_ref =
+      cmd.add_option("--reference-length", o->reference_length,
+                     "path length TF opacities refer to, world units (default: a level-0 cell)");
+  o->o_background = cmd.add_option("--background", o->background, "PNG background R,G,B in [0,1]")
+                        ->default_str("0,0,0");
   o->renderer = defaults.renderer;
-  o->o_renderer = cmd.add_option("--renderer", o->renderer_name,
-                                 "vulkan (the slicer) or cpu (the exact reference); default vulkan when a "
-                                 "Vulkan device exists, else cpu with a warning")
-                      ->default_str(render::to_string(default_renderer()));
-  o->o_target = cmd.add_option("--target", o->target, "Vulkan render target: rgba16f, rgba8 or rgba32f")
-                    ->default_str(render::to_string(defaults.renderer.target));
-  o->o_device = cmd.add_option("--device", o->renderer.device, "Vulkan device: index or name substring (default: the best one)");
-  o->o_volume_precision = cmd.add_option("--volume-precision", o->volume_precision, "Vulkan grid images: float or half")
-                              ->default_str(render::to_string(defaults.renderer.volume_precision));
-  o->o_budget = cmd.add_option("--gpu-memory-budget", o->renderer.gpu_memory_budget_mib, "Vulkan grid image budget, MiB")
+  o->o_renderer =
+      cmd.add_option("--renderer", o->renderer_name,
+                     "vulkan (the slicer) or cpu (the exact reference); default vulkan when a "
+                     "Vulkan device exists, else cpu with a warning")
+          ->default_str(render::to_string(default_renderer()));
+  o->o_target =
+      cmd.add_option("--target", o->target, "Vulkan render target: rgba16f, rgba8 or rgba32f")
+          ->default_str(render::to_string(defaults.renderer.target));
+  o->o_device = cmd.add_option("--device", o->renderer.device,
+                               "Vulkan device: index or name substring (default: the best one)");
+  o->o_volume_precision =
+      cmd.add_option("--volume-precision", o->volume_precision, "Vulkan grid images: float or half")
+          ->default_str(render::to_string(defaults.renderer.volume_precision));
+  o->o_budget = cmd.add_option("--gpu-memory-budget", o->renderer.gpu_memory_budget_mib,
+                               "Vulkan grid image budget, MiB")
                     ->capture_default_str();
-  o->o_gpu_timeout = cmd.add_option("--gpu-timeout", o->renderer.gpu_timeout_s,
-                                     "seconds one GPU submission may run before the frame ends with an error, "
-                                     "once the device is idle (0: no limit)")
-                         ->capture_default_str();
-  o->o_threads = cmd.add_option("--threads", o->renderer.threads, "CPU renderer threads (0: all cores)")->capture_default_str();
+  o->o_gpu_timeout =
+      cmd.add_option("--gpu-timeout", o->renderer.gpu_timeout_s,
+                     "seconds one GPU submission may run before the frame ends with an error, "
+                     "once the device is idle (0: no limit)")
+          ->capture_default_str();
+  o->o_threads =
+      cmd.add_option("--threads", o->renderer.threads, "CPU renderer threads (0: all cores)")
+          ->capture_default_str();
   o->o_cpu_integration = cmd.add_option("--cpu-integration", o->cpu_integration,
                                         "exact (cell segments) or slice (the GPU slicer's samples)")
                              ->default_str(render::to_string(defaults.renderer.cpu_integration));
-  o->o_linear_steps = cmd.add_option("--linear-steps", o->renderer.linear_steps, "exact + linear: sub-steps per cell")
+  o->o_linear_steps = cmd.add_option("--linear-steps", o->renderer.linear_steps,
+                                     "exact + linear: sub-steps per cell")
                           ->capture_default_str();
-  o->o_float16_remedy = cmd.add_option("--float16-remedy", o->float16_remedy,
-                                       "auto: an rgba16f dvr frame predicted to stagnate (float16 accumulation off by "
-                                       "more than 2e-3) is drawn into rgba32f, said by --stats; off: never")
-                            ->default_str(render::to_string(defaults.renderer.float16_remedy));
+  o->o_float16_remedy =
+      cmd.add_option(
+             "--float16-remedy", o->float16_remedy,
+             "auto: an rgba16f dvr frame predicted to stagnate (float16 accumulation off by "
+             "more than 2e-3) is drawn into rgba32f, said by --stats; off: never")
+          ->default_str(render::to_string(defaults.renderer.float16_remedy));
   return o;
 }
 
@@ -273,7 +315,8 @@ render::Scene scene_from_command_line(const FrameOptions& o) {
   }
   if (given(o.o_dataset)) s.dataset = o.dataset;
   if (s.dataset.empty())
-    throw DataError("give a DATASET (a plotfile directory or preset:NAME[:SEED]) or --scene FILE.json");
+    throw DataError(
+        "give a DATASET (a plotfile directory or preset:NAME[:SEED]) or --scene FILE.json");
 
   render::FrameDescription& f = s.frame;
   if (given(o.o_size)) parse_size(o.size, "--size", f.width, f.height);
@@ -305,35 +348,45 @@ render::Scene scene_from_command_line(const FrameOptions& o) {
   return s;
 }
 
-OutputOptions output_options(const FrameOptions& o) { return o.output; }
+OutputOptions output_options(const FrameOptions& o) {
+  return o.output;
+}
 
 void require_image_output(const OutputOptions& out) {
-  if (out.out.empty() && out.raw.empty()) throw DataError("give --out IMG.png and/or --raw IMG.npy");
+  if (out.out.empty() && out.raw.empty())
+    throw DataError("give --out IMG.png and/or --raw IMG.npy");
 }
 
 void write_image_outputs(const OutputOptions& out, const render::Image& image, bool has_tf,
                          const render::Vec3& background) {
   if (!out.raw.empty())
-    io::write_npy(out.raw, render::to_float32(image),
-                  {static_cast<std::size_t>(image.height), static_cast<std::size_t>(image.width), 4});
-  if (!out.out.empty()) io::write_png(out.out, image.width, image.height, render::to_display_rgba8(image, !has_tf, background));
+    io::write_npy(
+        out.raw, render::to_float32(image),
+        {static_cast<std::size_t>(image.height), static_cast<std::size_t>(image.width), 4});
+  if (!out.out.empty())
+    io::write_png(out.out, image.width, image.height,
+                  render::to_display_rgba8(image, !has_tf, background));
 }
 
 void add_grid_overlay_option(CLI::App& cmd, FrameOptions& o) {
-  o.o_grid_overlay = cmd.add_flag("--grid-overlay", o.grid_overlay,
-                                  "draw the AMR grid boxes over the image, coloured by level (scene effect \"grid_overlay\")");
+  o.o_grid_overlay = cmd.add_flag(
+      "--grid-overlay", o.grid_overlay,
+      "draw the AMR grid boxes over the image, coloured by level (scene effect \"grid_overlay\")");
 }
 
 void add_budget_options(CLI::App& cmd, FrameOptions& o) {
-  cmd.add_option("--budget-ms", o.output.budget_ms,
-                 "frame-time budget: use the most accurate setting of the measured front that fits it "
-                 "(renderer, samples per cell, target, sampling, max level, volume precision)")
+  cmd.add_option(
+         "--budget-ms", o.output.budget_ms,
+         "frame-time budget: use the most accurate setting of the measured front that fits it "
+         "(renderer, samples per cell, target, sampling, max level, volume precision)")
       ->check(CLI::NonNegativeNumber);
   cmd.add_option("--accuracy-front", o.output.accuracy_front,
                  "the front for --budget-ms: accuracy.csv of `amrvr bench accuracy`")
       ->capture_default_str();
 }
 
-bool renderer_given(const FrameOptions& o) { return given(o.o_renderer) || given(o.o_device); }
+bool renderer_given(const FrameOptions& o) {
+  return given(o.o_renderer) || given(o.o_device);
+}
 
 } // namespace amrvr::app

@@ -25,8 +25,8 @@ struct FrameOptions; // option storage, defined in frame_options.cpp
 
 // Output options, same meaning for every command.
 struct OutputOptions {
-  std::string out;   // PNG
-  std::string raw;   // .npy float32 H×W×4
+  std::string out; // PNG
+  std::string raw; // .npy float32 H×W×4
   bool stats = false;
   bool quiet = false;
   // --budget-ms: pick the most accurate setting of the measured front (render/budget.hpp) whose

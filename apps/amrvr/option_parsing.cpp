@@ -65,7 +65,8 @@ void check_max_level(const amr::Hierarchy& h, int max_level) {
 
 std::string default_view_dir_text() {
   std::ostringstream s;
-  s << render::kDefaultViewDir[0] << ',' << render::kDefaultViewDir[1] << ',' << render::kDefaultViewDir[2];
+  s << render::kDefaultViewDir[0] << ',' << render::kDefaultViewDir[1] << ','
+    << render::kDefaultViewDir[2];
   return s.str();
 }
 

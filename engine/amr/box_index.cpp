@@ -7,7 +7,8 @@ namespace amrvr::amr {
 
 BoxIndex::BoxIndex(const std::vector<Box>& boxes) : boxes_(boxes) {
   Box hull;
-  for (const auto& b : boxes_) hull = hull.hull(b);
+  for (const auto& b : boxes_)
+    hull = hull.hull(b);
   if (hull.empty()) return;
   origin_ = hull.lo;
   // Bin edge: the median box length per axis, so a typical box touches at most 8 bins, capped so
@@ -15,7 +16,8 @@ BoxIndex::BoxIndex(const std::vector<Box>& boxes) : boxes_(boxes) {
   for (int d = 0; d < 3; ++d) {
     std::vector<int> len;
     len.reserve(boxes_.size());
-    for (const auto& b : boxes_) len.push_back(b.length(d));
+    for (const auto& b : boxes_)
+      len.push_back(b.length(d));
     std::nth_element(len.begin(), len.begin() + static_cast<std::ptrdiff_t>(len.size() / 2),
                      len.end());
     bin_size_[d] = std::max(1, len[len.size() / 2]);
@@ -28,7 +30,8 @@ BoxIndex::BoxIndex(const std::vector<Box>& boxes) : boxes_(boxes) {
       total *= bins_[d];
     }
     if (total <= max_bins) break;
-    for (int d = 0; d < 3; ++d) bin_size_[d] *= 2;
+    for (int d = 0; d < 3; ++d)
+      bin_size_[d] *= 2;
   }
   bin_members_.resize(static_cast<std::size_t>(bins_[0]) * bins_[1] * bins_[2]);
   for (int i = 0; i < static_cast<int>(boxes_.size()); ++i) {
@@ -66,7 +69,8 @@ std::vector<int> BoxIndex::intersecting(const Box& query) const {
 
 std::int64_t BoxIndex::covered_cells(const Box& query) const {
   std::int64_t n = 0;
-  for (int i : intersecting(query)) n += boxes_[static_cast<std::size_t>(i)].intersect(query).num_cells();
+  for (int i : intersecting(query))
+    n += boxes_[static_cast<std::size_t>(i)].intersect(query).num_cells();
   return n;
 }
 

@@ -6,19 +6,22 @@ namespace amrvr::amr {
 
 std::int64_t Level::num_cells() const {
   std::int64_t n = 0;
-  for (const auto& g : grids) n += g.box.num_cells();
+  for (const auto& g : grids)
+    n += g.box.num_cells();
   return n;
 }
 
 std::int64_t Hierarchy::num_grids() const {
   std::int64_t n = 0;
-  for (const auto& l : levels) n += static_cast<std::int64_t>(l.grids.size());
+  for (const auto& l : levels)
+    n += static_cast<std::int64_t>(l.grids.size());
   return n;
 }
 
 std::int64_t Hierarchy::num_cells() const {
   std::int64_t n = 0;
-  for (const auto& l : levels) n += l.num_cells();
+  for (const auto& l : levels)
+    n += l.num_cells();
   return n;
 }
 
@@ -26,21 +29,24 @@ int Hierarchy::field_index(const std::string& field) const {
   for (std::size_t i = 0; i < fields.size(); ++i)
     if (fields[i] == field) return static_cast<int>(i);
   std::string names;
-  for (const auto& f : fields) names += (names.empty() ? "" : ", ") + f;
+  for (const auto& f : fields)
+    names += (names.empty() ? "" : ", ") + f;
   throw DataError(name + ": no field named '" + field + "' (fields: " + names + ")");
 }
 
 int Hierarchy::ratio_between(int from, int to) const {
   AMRVR_ASSERT(from >= 0 && to < num_levels() && from <= to);
   int r = 1;
-  for (int l = from; l < to; ++l) r *= levels[static_cast<std::size_t>(l)].ratio_to_next;
+  for (int l = from; l < to; ++l)
+    r *= levels[static_cast<std::size_t>(l)].ratio_to_next;
   return r;
 }
 
 Vec3d Hierarchy::cell_size(int level) const {
   const Box& d = levels.at(static_cast<std::size_t>(level)).domain;
   Vec3d dx{};
-  for (int i = 0; i < 3; ++i) dx[i] = (prob_hi[i] - prob_lo[i]) / d.length(i);
+  for (int i = 0; i < 3; ++i)
+    dx[i] = (prob_hi[i] - prob_lo[i]) / d.length(i);
   return dx;
 }
 

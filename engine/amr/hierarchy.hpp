@@ -21,13 +21,13 @@ struct FieldRange {
 };
 
 struct Grid {
-  Box box;                         // in its level's index space, inclusive
-  std::vector<FieldRange> ranges;  // per component; empty when the file has no min/max table
+  Box box;                        // in its level's index space, inclusive
+  std::vector<FieldRange> ranges; // per component; empty when the file has no min/max table
 };
 
 struct Level {
-  Box domain;                 // the level's whole index domain
-  int ratio_to_next = 0;      // refinement ratio to the next finer level; 0 on the finest
+  Box domain;            // the level's whole index domain
+  int ratio_to_next = 0; // refinement ratio to the next finer level; 0 on the finest
   std::vector<Grid> grids;
   [[nodiscard]] std::int64_t num_cells() const;
 };
@@ -43,8 +43,8 @@ class GridSource;
 
 class Hierarchy {
 public:
-  std::string name;                  // file or preset name, for messages
-  std::vector<std::string> fields;   // component names
+  std::string name;                // file or preset name, for messages
+  std::vector<std::string> fields; // component names
   double time = 0.0;
   Vec3d prob_lo{0, 0, 0};
   Vec3d prob_hi{1, 1, 1};

@@ -24,10 +24,12 @@ std::vector<std::int64_t> covered_cells_per_level(const Hierarchy& h) {
     // disjoint too and covered_cells counts each covered coarse cell once.
     std::vector<Box> coarsened;
     coarsened.reserve(fine.grids.size());
-    for (const auto& g : fine.grids) coarsened.push_back(g.box.coarsen(r));
+    for (const auto& g : fine.grids)
+      coarsened.push_back(g.box.coarsen(r));
     const BoxIndex index(coarsened);
     std::int64_t n = 0;
-    for (const auto& g : coarse.grids) n += index.covered_cells(g.box);
+    for (const auto& g : coarse.grids)
+      n += index.covered_cells(g.box);
     out[static_cast<std::size_t>(l)] = n;
   }
   return out;
@@ -100,8 +102,12 @@ Summary summarize(const Hierarchy& h, bool scan) {
 
 namespace {
 
-nlohmann::json vec(const Vec3d& v) { return nlohmann::json::array({v[0], v[1], v[2]}); }
-nlohmann::json ivec(const IntVect& v) { return nlohmann::json::array({v[0], v[1], v[2]}); }
+nlohmann::json vec(const Vec3d& v) {
+  return nlohmann::json::array({v[0], v[1], v[2]});
+}
+nlohmann::json ivec(const IntVect& v) {
+  return nlohmann::json::array({v[0], v[1], v[2]});
+}
 nlohmann::json opt(const std::optional<FieldRange>& r, bool max) {
   if (!r) return nullptr;
   return max ? r->max : r->min;
@@ -171,7 +177,8 @@ std::string to_text(const Summary& s) {
   for (const auto& l : s.levels) {
     char line[512];
     const std::string dom = l.domain.str();
-    const std::string dx = num(l.cell_size[0]) + " " + num(l.cell_size[1]) + " " + num(l.cell_size[2]);
+    const std::string dx =
+        num(l.cell_size[0]) + " " + num(l.cell_size[1]) + " " + num(l.cell_size[2]);
     std::snprintf(line, sizeof line, "  %5d  %5s  %-34s  %-30s  %7s  %11s  %11s\n", l.level,
                   l.ratio_to_next ? std::to_string(l.ratio_to_next).c_str() : "-", dom.c_str(),
                   dx.c_str(), group(l.num_grids).c_str(), group(l.num_cells).c_str(),
@@ -181,7 +188,8 @@ std::string to_text(const Summary& s) {
   o << "  fields:\n";
   for (const auto& f : s.fields) {
     o << "    " << f.name << ": ";
-    o << (f.range ? "range " + num(f.range->min) + " .. " + num(f.range->max) + " (from per-grid min/max tables)"
+    o << (f.range ? "range " + num(f.range->min) + " .. " + num(f.range->max) +
+                        " (from per-grid min/max tables)"
                   : std::string("range unknown (no min/max tables)"));
     if (f.scan) {
       o << "; scan: "

@@ -11,7 +11,8 @@ namespace {
 std::vector<Box> boxes_of(const Level& l) {
   std::vector<Box> b;
   b.reserve(l.grids.size());
-  for (const auto& g : l.grids) b.push_back(g.box);
+  for (const auto& g : l.grids)
+    b.push_back(g.box);
   return b;
 }
 
@@ -57,8 +58,8 @@ std::vector<std::string> find_violations(const Hierarchy& h, std::size_t max_mes
     for (std::size_t i = 0; i < boxes.size(); ++i)
       for (int j : index.intersecting(boxes[i]))
         if (static_cast<std::size_t>(j) > i)
-          add(L + ": grids " + std::to_string(i) + " and " + std::to_string(j) + " overlap: " +
-              boxes[i].str() + " and " + boxes[static_cast<std::size_t>(j)].str());
+          add(L + ": grids " + std::to_string(i) + " and " + std::to_string(j) +
+              " overlap: " + boxes[i].str() + " and " + boxes[static_cast<std::size_t>(j)].str());
     if (l == 0) continue;
     const Level& coarse = h.levels[static_cast<std::size_t>(l) - 1];
     const int r = coarse.ratio_to_next;
@@ -74,8 +75,8 @@ std::vector<std::string> find_violations(const Hierarchy& h, std::size_t max_mes
       const auto covered = coarse_index.covered_cells(c);
       if (covered != c.num_cells()) {
         std::ostringstream s;
-        s << L << " grid " << i << ": box " << boxes[i].str() << " is not nested in level "
-          << l - 1 << " (" << c.num_cells() - covered << " of " << c.num_cells()
+        s << L << " grid " << i << ": box " << boxes[i].str() << " is not nested in level " << l - 1
+          << " (" << c.num_cells() - covered << " of " << c.num_cells()
           << " underlying coarse cells have no level " << l - 1 << " grid)";
         add(s.str());
       }
@@ -88,7 +89,8 @@ void validate(const Hierarchy& h) {
   const auto v = find_violations(h);
   if (v.empty()) return;
   std::string msg = h.name + ": invalid AMR hierarchy:";
-  for (const auto& s : v) msg += "\n  " + s;
+  for (const auto& s : v)
+    msg += "\n  " + s;
   throw DataError(msg);
 }
 

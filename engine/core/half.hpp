@@ -13,10 +13,12 @@ inline std::uint16_t float_to_half(float value) {
   const std::uint32_t sign = (f >> 16U) & 0x8000U;
   const std::uint32_t abs = f & 0x7FFFFFFFU;
   if (abs > 0x7F800000U) return static_cast<std::uint16_t>(sign | 0x7E00U); // NaN (quiet)
-  if (abs >= 0x477FF000U) return static_cast<std::uint16_t>(sign | 0x7C00U); // rounds to >= 65520: inf
+  if (abs >= 0x477FF000U)
+    return static_cast<std::uint16_t>(sign | 0x7C00U); // rounds to >= 65520: inf
   if (abs < 0x38800000U) {
     // Subnormal half (or zero): value = m * 2^-24 with m rounded to nearest even.
-    if (abs < 0x33000000U) return static_cast<std::uint16_t>(sign); // below half the smallest subnormal
+    if (abs < 0x33000000U)
+      return static_cast<std::uint16_t>(sign); // below half the smallest subnormal
     const std::uint32_t exp = abs >> 23U;
     const std::uint32_t mant = (abs & 0x7FFFFFU) | 0x800000U;
     const std::uint32_t shift = 126U - exp; // 14 .. 24 for exp 112 .. 102

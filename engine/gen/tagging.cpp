@@ -48,7 +48,6 @@ void morph_axis(Flags& f, const amr::IntVect& size, int d, int n, Morph op) {
   }
 }
 
-
 Flags tag_by_value(const ScalarField& f, double threshold, const LevelGeometry& g,
                    const Box& region) {
   const std::vector<double> v = sample(f, g, region);

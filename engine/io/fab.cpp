@@ -33,7 +33,8 @@ std::vector<std::int64_t> parse_long_list(TextReader& in, const std::string& wha
   return v;
 }
 
-template <std::size_t N> bool equals(const std::vector<std::int64_t>& v, const std::array<int, N>& a) {
+template <std::size_t N>
+bool equals(const std::vector<std::int64_t>& v, const std::array<int, N>& a) {
   if (v.size() != N) return false;
   for (std::size_t i = 0; i < N; ++i)
     if (v[i] != a[i]) return false;
@@ -42,7 +43,8 @@ template <std::size_t N> bool equals(const std::vector<std::int64_t>& v, const s
 
 std::string list_str(const std::vector<std::int64_t>& v) {
   std::string s = "(";
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? " " : "") + std::to_string(v[i]);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    s += (i ? " " : "") + std::to_string(v[i]);
   return s + ")";
 }
 
@@ -61,7 +63,8 @@ RealFormat parse_real_descriptor(TextReader& in) {
   else if (equals(format, kFormat32))
     f.type = RealType::Float32;
   else
-    in.fail("real descriptor format", "IEEE float64 (64 11 52 0 1 12 0 1023) or float32 (32 8 23 0 1 9 0 127)",
+    in.fail("real descriptor format",
+            "IEEE float64 (64 11 52 0 1 12 0 1023) or float32 (32 8 23 0 1 9 0 127)",
             list_str(format));
   const std::size_t n = static_cast<std::size_t>(f.bytes());
   if (format_bytes != f.bytes() || order_bytes != f.bytes())
@@ -137,7 +140,8 @@ float to_float(double v) {
   return static_cast<float>(v);
 }
 constexpr bool kHostLittle = std::endian::native == std::endian::little;
-static_assert(std::endian::native == std::endian::little || std::endian::native == std::endian::big);
+static_assert(std::endian::native == std::endian::little ||
+              std::endian::native == std::endian::big);
 } // namespace
 
 void decode_reals(const char* bytes, std::size_t count, const RealFormat& f, double* out) {

@@ -35,7 +35,8 @@ inline constexpr int kMaxIndex = 1 << 24;
 [[nodiscard]] inline std::int64_t checked_num_cells(const amr::Box& b) {
   if (b.empty()) return 0;
   double n = 1;
-  for (int d = 0; d < 3; ++d) n *= static_cast<double>(b.hi[d]) - static_cast<double>(b.lo[d]) + 1.0;
+  for (int d = 0; d < 3; ++d)
+    n *= static_cast<double>(b.hi[d]) - static_cast<double>(b.lo[d]) + 1.0;
   return n > 4.6e18 ? -1 : b.num_cells();
 }
 

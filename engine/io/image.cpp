@@ -4,8 +4,8 @@
 #include "io/png_memory.hpp"
 
 #include <bit>
-#include <cstdio>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -19,7 +19,8 @@ static_assert(std::endian::native == std::endian::little, "the .npy writer assum
 void write_png(const std::filesystem::path& path, int width, int height,
                std::span<const std::uint8_t> rgba) {
   AMRVR_ASSERT(width > 0 && height > 0);
-  AMRVR_ASSERT(rgba.size() == static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 4);
+  AMRVR_ASSERT(rgba.size() ==
+               static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 4);
   std::string bytes;
   try {
     bytes = encode_png(width, height, 4, rgba);
@@ -27,7 +28,8 @@ void write_png(const std::filesystem::path& path, int width, int height,
     throw std::runtime_error(path.string() + ": writing PNG failed: " + e.what());
   }
   std::ofstream out(path, std::ios::binary);
-  if (!out) throw std::runtime_error(path.string() + ": cannot open for writing: " + std::strerror(errno));
+  if (!out)
+    throw std::runtime_error(path.string() + ": cannot open for writing: " + std::strerror(errno));
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   out.flush();
   if (!out) throw std::runtime_error(path.string() + ": write error");
@@ -88,7 +90,8 @@ NpyArray read_npy(const std::filesystem::path& path) {
   } else if (major == 2 || major == 3) {
     unsigned char b[4] = {};
     in.read(reinterpret_cast<char*>(b), 4);
-    header_len = b[0] | (std::size_t{b[1]} << 8) | (std::size_t{b[2]} << 16) | (std::size_t{b[3]} << 24);
+    header_len =
+        b[0] | (std::size_t{b[1]} << 8) | (std::size_t{b[2]} << 16) | (std::size_t{b[3]} << 24);
   } else {
     throw DataError(p + ": unsupported .npy version " + std::to_string(major));
   }
@@ -106,7 +109,8 @@ NpyArray read_npy(const std::filesystem::path& path) {
   };
   const auto dpos = header.find('\'', value_of("descr"));
   const auto dend = header.find('\'', dpos + 1);
-  if (dpos == std::string::npos || dend == std::string::npos) throw DataError(p + ": malformed descr");
+  if (dpos == std::string::npos || dend == std::string::npos)
+    throw DataError(p + ": malformed descr");
   const std::string descr = header.substr(dpos + 1, dend - dpos - 1);
   if (descr != "<f4" && descr != "<f8")
     throw DataError(p + ": .npy dtype '" + descr + "' not supported (expected '<f4' or '<f8')");
@@ -134,7 +138,8 @@ NpyArray read_npy(const std::filesystem::path& path) {
     constexpr std::size_t kMaxCount = std::size_t{1} << 32;
     const std::size_t extent = arr.shape.back();
     if (extent != 0 && count > kMaxCount / extent)
-      throw DataError(p + ": .npy array too large (shape entry " + tok + " makes more than 2^32 values)");
+      throw DataError(p + ": .npy array too large (shape entry " + tok +
+                      " makes more than 2^32 values)");
     count *= extent;
   }
   arr.data.resize(count);
@@ -143,7 +148,8 @@ NpyArray read_npy(const std::filesystem::path& path) {
   } else {
     std::vector<double> tmp(count);
     in.read(reinterpret_cast<char*>(tmp.data()), static_cast<std::streamsize>(count * 8));
-    for (std::size_t i = 0; i < count; ++i) arr.data[i] = static_cast<float>(tmp[i]);
+    for (std::size_t i = 0; i < count; ++i)
+      arr.data[i] = static_cast<float>(tmp[i]);
   }
   if (!in)
     throw DataError(p + ": .npy data truncated: expected " + std::to_string(count) + " values");

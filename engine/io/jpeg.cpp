@@ -3,8 +3,8 @@
 #include "core/error.hpp"
 
 // jpeglib.h needs size_t and FILE declared first.
-#include <cstdio>
 #include <csetjmp>
+#include <cstdio>
 #include <jpeglib.h>
 
 #include <cstdlib>
@@ -156,8 +156,8 @@ Rgba8Image decode_jpeg(std::string_view bytes, const std::string& origin, std::s
   const bool ok = decode_into(*s, bytes, max_pixels);
   jpeg_destroy_decompress(&s->cinfo);
   if (!ok)
-    throw DataError(origin + ": bad JPEG: " +
-                    (s->problem.empty() ? std::string(s->err.message) : s->problem));
+    throw DataError(
+        origin + ": bad JPEG: " + (s->problem.empty() ? std::string(s->err.message) : s->problem));
   if (s->err.warned) throw DataError(origin + ": corrupt JPEG: " + std::string(s->err.warning));
   return img;
 }

@@ -31,21 +31,27 @@ std::string JsonReader::key_path(const std::string& key) const {
 void JsonReader::only(std::initializer_list<const char*> allowed) const {
   if (!j_.is_object()) fail("", "expected an object, got " + j_.dump());
   for (const auto& [key, value] : j_.items()) {
-    if (std::any_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; })) continue;
+    if (std::any_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; }))
+      continue;
     std::string list;
-    for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+    for (const char* a : allowed)
+      list += std::string(list.empty() ? "" : ", ") + a;
     fail(key, "unknown key (expected one of: " + list + ")");
   }
 }
 
-bool JsonReader::has(const char* key) const { return j_.contains(key) && !j_.at(key).is_null(); }
+bool JsonReader::has(const char* key) const {
+  return j_.contains(key) && !j_.at(key).is_null();
+}
 
 const Json& JsonReader::at(const char* key) const {
   if (!has(key)) fail(key, "missing");
   return j_.at(key);
 }
 
-void JsonReader::require(const char* key) const { (void)at(key); }
+void JsonReader::require(const char* key) const {
+  (void)at(key);
+}
 
 std::string JsonReader::string(const char* key) const {
   const Json& v = at(key);
@@ -55,22 +61,27 @@ std::string JsonReader::string(const char* key) const {
 
 double JsonReader::number(const char* key) const {
   const Json& v = at(key);
-  if (!v.is_number() || !std::isfinite(v.get<double>())) fail(key, "expected a finite number, got " + v.dump());
+  if (!v.is_number() || !std::isfinite(v.get<double>()))
+    fail(key, "expected a finite number, got " + v.dump());
   return v.get<double>();
 }
 
 int JsonReader::integer(const char* key, long lo, long hi) const {
   const Json& v = at(key);
-  const bool integral = v.is_number_integer() || (v.is_number_float() && std::isfinite(v.get<double>()) &&
-                                                  std::floor(v.get<double>()) == v.get<double>());
-  if (!integral || v.get<double>() < static_cast<double>(lo) || v.get<double>() > static_cast<double>(hi))
-    fail(key, "expected an integer in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " + v.dump());
+  const bool integral =
+      v.is_number_integer() || (v.is_number_float() && std::isfinite(v.get<double>()) &&
+                                std::floor(v.get<double>()) == v.get<double>());
+  if (!integral || v.get<double>() < static_cast<double>(lo) ||
+      v.get<double>() > static_cast<double>(hi))
+    fail(key, "expected an integer in " + std::to_string(lo) + ".." + std::to_string(hi) +
+                  ", got " + v.dump());
   return static_cast<int>(v.get<double>());
 }
 
 std::vector<double> JsonReader::numbers(const char* key, std::size_t n) const {
   const Json& v = at(key);
-  if (!v.is_array() || v.size() != n) fail(key, "expected " + std::to_string(n) + " numbers, got " + v.dump());
+  if (!v.is_array() || v.size() != n)
+    fail(key, "expected " + std::to_string(n) + " numbers, got " + v.dump());
   std::vector<double> out;
   for (const auto& x : v) {
     if (!x.is_number() || !std::isfinite(x.get<double>()))
@@ -94,7 +105,8 @@ JsonReader JsonReader::object(const char* key) const {
 std::vector<JsonReader> JsonReader::array(const char* key, bool non_empty) const {
   const Json& v = at(key);
   if (!v.is_array() || (non_empty && v.empty()))
-    fail(key, std::string("expected ") + (non_empty ? "a non-empty array" : "an array") + ", got " + v.dump());
+    fail(key, std::string("expected ") + (non_empty ? "a non-empty array" : "an array") + ", got " +
+                  v.dump());
   std::vector<JsonReader> out;
   for (std::size_t i = 0; i < v.size(); ++i)
     out.emplace_back(v[i], origin_, key_path(key) + "[" + std::to_string(i) + "]");

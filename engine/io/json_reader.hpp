@@ -28,7 +28,9 @@ public:
   // "camera.eye" for key "eye" under "camera"; the reader's own path for "".
   [[nodiscard]] std::string key_path(const std::string& key) const;
   // "<origin>: <key path>", the place renderer_settings.hpp's parsers name.
-  [[nodiscard]] std::string where(const std::string& key) const { return origin_ + ": " + key_path(key); }
+  [[nodiscard]] std::string where(const std::string& key) const {
+    return origin_ + ": " + key_path(key);
+  }
 
   // This value must be an object whose keys are all in `allowed`.
   void only(std::initializer_list<const char*> allowed) const;

@@ -24,8 +24,7 @@ std::string read_text_file(const fs::path& p) {
   std::error_code ec;
   const auto status = fs::status(p, ec);
   if (!fs::exists(status)) throw DataError(p.string() + ": file not found");
-  if (fs::is_directory(status))
-    throw DataError(p.string() + ": is a directory, expected a file");
+  if (fs::is_directory(status)) throw DataError(p.string() + ": is a directory, expected a file");
   const std::uintmax_t size = fs::file_size(p, ec);
   if (ec) throw DataError(p.string() + ": cannot read (" + ec.message() + ")");
   if (size > kMaxTextFile)
@@ -45,8 +44,8 @@ amr::Box grow(const amr::Box& b, const amr::IntVect& n) {
 }
 
 struct LevelFiles {
-  fs::path folder;                 // dir/Level_N
-  std::string folder_name;         // "Level_N", for messages
+  fs::path folder;         // dir/Level_N
+  std::string folder_name; // "Level_N", for messages
   std::vector<CellHeader::FabOnDisk> fabs;
   std::vector<amr::Box> boxes;
   amr::IntVect ngrow{0, 0, 0};
@@ -86,7 +85,8 @@ public:
       fh.box = fab_box;
       fh.ncomp = lev.ncomp;
     } else {
-      std::string head(static_cast<std::size_t>(std::min<std::uintmax_t>(1024, size - fod.offset)), '\0');
+      std::string head(static_cast<std::size_t>(std::min<std::uintmax_t>(1024, size - fod.offset)),
+                       '\0');
       f.seekg(static_cast<std::streamoff>(fod.offset));
       f.read(head.data(), static_cast<std::streamsize>(head.size()));
       head.resize(static_cast<std::size_t>(f.gcount()));
@@ -98,8 +98,8 @@ public:
                         ", got " + fh.box.str() + ")");
       if (fh.ncomp != lev.ncomp)
         throw DataError(name + ": field FAB component count (expected " +
-                        std::to_string(lev.ncomp) + " from " + lev.folder_name +
-                        "/Cell_H, got " + std::to_string(fh.ncomp) + ")");
+                        std::to_string(lev.ncomp) + " from " + lev.folder_name + "/Cell_H, got " +
+                        std::to_string(fh.ncomp) + ")");
     }
     const std::uint64_t need = fh.header_bytes + fh.data_bytes();
     if (size - fod.offset < need)
@@ -113,8 +113,9 @@ public:
                                         static_cast<std::uint64_t>(component) * bytes));
     f.read(raw.data(), static_cast<std::streamsize>(bytes));
     if (static_cast<std::size_t>(f.gcount()) != bytes)
-      throw DataError(name + ": read of component " + std::to_string(component) + " failed (expected " +
-                      std::to_string(bytes) + " bytes, got " + std::to_string(f.gcount()) + ")");
+      throw DataError(name + ": read of component " + std::to_string(component) +
+                      " failed (expected " + std::to_string(bytes) + " bytes, got " +
+                      std::to_string(f.gcount()) + ")");
     std::vector<double> all(cells);
     decode_reals(raw.data(), cells, fh.format, all.data());
     if (fab_box == valid) return all;
@@ -144,7 +145,8 @@ amr::Hierarchy read_plotfile(const fs::path& dir) {
   if (!fs::is_directory(st))
     throw DataError(dname + ": not a directory (a plotfile is a directory holding a Header file)");
   const fs::path header_path = dir / "Header";
-  const PlotfileHeader ph = parse_plotfile_header(read_text_file(header_path), header_path.string());
+  const PlotfileHeader ph =
+      parse_plotfile_header(read_text_file(header_path), header_path.string());
 
   amr::Hierarchy h;
   h.name = dname;
@@ -218,7 +220,7 @@ void write_plotfile(const amr::Hierarchy& h, const fs::path& dir,
                     const PlotfileWriteOptions& options, const PlotfileGhostOptions& ghosts) {
   if (options.cell_h_version != 1 && options.cell_h_version != 3)
     throw DataError("write_plotfile: cell_h_version must be 1 or 3, got " +
-                                std::to_string(options.cell_h_version));
+                    std::to_string(options.cell_h_version));
   if (options.grids_per_data_file < 1)
     throw DataError("write_plotfile: grids_per_data_file must be >= 1");
   if (!h.source()) throw DataError("write_plotfile: " + h.name + " has no cell data");
@@ -241,7 +243,8 @@ void write_plotfile(const amr::Hierarchy& h, const fs::path& dir,
     e.level = l;
     e.time = h.time;
     e.cell_path = "Level_" + std::to_string(l) + "/Cell";
-    for (const auto& g : lev.grids) e.grid_bounds.push_back(h.world_bounds(l, g.box));
+    for (const auto& g : lev.grids)
+      e.grid_bounds.push_back(h.world_bounds(l, g.box));
     ph.levels.push_back(std::move(e));
 
     const fs::path folder = dir / ("Level_" + std::to_string(l));

@@ -17,10 +17,10 @@ enum class ByteOrder { Little, Big };
 [[nodiscard]] amr::Hierarchy read_plotfile(const std::filesystem::path& dir);
 
 struct PlotfileWriteOptions {
-  int cell_h_version = 1;                 // 1 (per-FAB headers + min/max tables) or 3
+  int cell_h_version = 1; // 1 (per-FAB headers + min/max tables) or 3
   RealType real_type = RealType::Float64;
   ByteOrder byte_order = ByteOrder::Little;
-  int grids_per_data_file = 64;           // FABs per Cell_D_NNNNN file
+  int grids_per_data_file = 64; // FABs per Cell_D_NNNNN file
 };
 
 // Writes every level and grid of `h`, reading cell data through h.source(), as AMReX would.
@@ -34,8 +34,8 @@ namespace amrvr::io {
 // What AMReX codes that keep ghost cells in their plotfiles write; for tests of the reader.
 struct PlotfileGhostOptions {
   amr::IntVect ngrow{0, 0, 0};
-  bool ngrow_as_vector = false;  // "(1,1,1)" rather than "1" in Cell_H
-  double ghost_value = 0.0;      // stored in every ghost cell
+  bool ngrow_as_vector = false; // "(1,1,1)" rather than "1" in Cell_H
+  double ghost_value = 0.0;     // stored in every ghost cell
 };
 void write_plotfile(const amr::Hierarchy& h, const std::filesystem::path& dir,
                     const PlotfileWriteOptions& options, const PlotfileGhostOptions& ghosts);

@@ -26,7 +26,8 @@ std::vector<std::vector<double>> parse_table(TextReader& in, const std::string& 
   for (std::size_t i = 0; i < rows; ++i) {
     t[i].reserve(static_cast<std::size_t>(cols));
     for (int j = 0; j < cols; ++j) {
-      t[i].push_back(in.real(what + " of box " + std::to_string(i) + " component " + std::to_string(j)));
+      t[i].push_back(
+          in.real(what + " of box " + std::to_string(i) + " component " + std::to_string(j)));
       in.expect(',', what + " table entry separator");
     }
   }
@@ -35,8 +36,8 @@ std::vector<std::vector<double>> parse_table(TextReader& in, const std::string& 
 
 std::string box_text(const amr::Box& b) {
   return "((" + std::to_string(b.lo[0]) + "," + std::to_string(b.lo[1]) + "," +
-         std::to_string(b.lo[2]) + ") (" + std::to_string(b.hi[0]) + "," +
-         std::to_string(b.hi[1]) + "," + std::to_string(b.hi[2]) + ") (0,0,0))";
+         std::to_string(b.lo[2]) + ") (" + std::to_string(b.hi[0]) + "," + std::to_string(b.hi[1]) +
+         "," + std::to_string(b.hi[2]) + ") (0,0,0))";
 }
 
 } // namespace
@@ -125,15 +126,18 @@ std::string format_cell_header(const CellHeader& h) {
   else
     s += std::to_string(h.ngrow[0]) + "\n";
   s += "(" + std::to_string(h.boxes.size()) + " 0\n";
-  for (const auto& b : h.boxes) s += box_text(b) + "\n";
+  for (const auto& b : h.boxes)
+    s += box_text(b) + "\n";
   s += ")\n" + std::to_string(h.fabs.size()) + "\n";
-  for (const auto& f : h.fabs) s += "FabOnDisk: " + f.file + " " + std::to_string(f.offset) + "\n";
+  for (const auto& f : h.fabs)
+    s += "FabOnDisk: " + f.file + " " + std::to_string(f.offset) + "\n";
   s += "\n";
   if (h.version == 1 || h.version == 3) {
     for (const auto* t : {&h.min, &h.max}) {
       s += std::to_string(t->size()) + "," + std::to_string(h.ncomp) + "\n";
       for (const auto& row : *t) {
-        for (double v : row) s += format_real(v) + ",";
+        for (double v : row)
+          s += format_real(v) + ",";
         s += "\n";
       }
       s += "\n";

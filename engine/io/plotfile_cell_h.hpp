@@ -16,18 +16,18 @@ namespace amrvr::io {
 
 struct CellHeader {
   struct FabOnDisk {
-    std::string file;        // "Cell_D_00000", relative to the Cell_H's folder
+    std::string file; // "Cell_D_00000", relative to the Cell_H's folder
     std::uint64_t offset = 0;
   };
   int version = 1;
   int how = 0;
   int ncomp = 0;
   amr::IntVect ngrow{0, 0, 0};
-  bool ngrow_as_vector = false;                // how ngrow is written
-  std::vector<amr::Box> boxes;                 // valid regions
+  bool ngrow_as_vector = false; // how ngrow is written
+  std::vector<amr::Box> boxes;  // valid regions
   std::vector<FabOnDisk> fabs;
-  std::vector<std::vector<double>> min, max;   // [box][comp]; empty when the version has none
-  std::optional<RealFormat> real_format;       // versions 2-4 only
+  std::vector<std::vector<double>> min, max; // [box][comp]; empty when the version has none
+  std::optional<RealFormat> real_format;     // versions 2-4 only
 };
 
 [[nodiscard]] CellHeader parse_cell_header(std::string_view text, const std::string& file);

@@ -28,8 +28,8 @@ PlotfileHeader parse_plotfile_header(std::string_view text, const std::string& f
   in.skip_line();
   for (int i = 0; i < nvars; ++i) {
     if (in.at_end())
-      in.fail("variable name " + std::to_string(i + 1) + " of " + std::to_string(nvars),
-              "a name", "end of file");
+      in.fail("variable name " + std::to_string(i + 1) + " of " + std::to_string(nvars), "a name",
+              "end of file");
     std::string name = in.rest_of_line("variable name");
     in.skip_line();
     if (name.empty()) in.fail("variable name " + std::to_string(i + 1), "a name", "an empty line");
@@ -43,15 +43,18 @@ PlotfileHeader parse_plotfile_header(std::string_view text, const std::string& f
   h.time = in.real("time");
   const int finest = in.int_in("finest level", 0, kMaxLevels - 1);
   const int nlev = finest + 1;
-  for (int d = 0; d < 3; ++d) h.prob_lo[static_cast<std::size_t>(d)] = in.real("prob_lo");
-  for (int d = 0; d < 3; ++d) h.prob_hi[static_cast<std::size_t>(d)] = in.real("prob_hi");
+  for (int d = 0; d < 3; ++d)
+    h.prob_lo[static_cast<std::size_t>(d)] = in.real("prob_lo");
+  for (int d = 0; d < 3; ++d)
+    h.prob_hi[static_cast<std::size_t>(d)] = in.real("prob_hi");
   for (int d = 0; d < 3; ++d)
     if (!std::isfinite(h.prob_lo[static_cast<std::size_t>(d)]) ||
         !std::isfinite(h.prob_hi[static_cast<std::size_t>(d)]) ||
         !(h.prob_hi[static_cast<std::size_t>(d)] > h.prob_lo[static_cast<std::size_t>(d)]))
       in.fail("prob_lo/prob_hi", "finite prob_hi > prob_lo in every dimension",
-              "dimension " + std::to_string(d) + ": " + format_real(h.prob_lo[static_cast<std::size_t>(d)]) +
-                  " .. " + format_real(h.prob_hi[static_cast<std::size_t>(d)]));
+              "dimension " + std::to_string(d) + ": " +
+                  format_real(h.prob_lo[static_cast<std::size_t>(d)]) + " .. " +
+                  format_real(h.prob_hi[static_cast<std::size_t>(d)]));
   for (int l = 0; l < finest; ++l) {
     const std::string what = "refinement ratio of level " + std::to_string(l);
     if (in.next_is('(')) {
@@ -69,7 +72,8 @@ PlotfileHeader parse_plotfile_header(std::string_view text, const std::string& f
     h.steps.push_back(in.int_in("step of level " + std::to_string(l), 0, INT32_MAX));
   for (int l = 0; l < nlev; ++l) {
     amr::Vec3d dx{};
-    for (int d = 0; d < 3; ++d) dx[static_cast<std::size_t>(d)] = in.real("cell size of level " + std::to_string(l));
+    for (int d = 0; d < 3; ++d)
+      dx[static_cast<std::size_t>(d)] = in.real("cell size of level " + std::to_string(l));
     h.dx.push_back(dx);
   }
   h.coord_sys = in.int_in("coordinate system", 0, 2);
@@ -77,7 +81,8 @@ PlotfileHeader parse_plotfile_header(std::string_view text, const std::string& f
   for (int l = 0; l < nlev; ++l) {
     PlotfileHeader::LevelEntry e;
     const std::string L = "level " + std::to_string(l);
-    if (in.at_end()) in.fail(L + " grid list", "'" + std::to_string(l) + " ngrids time'", "end of file");
+    if (in.at_end())
+      in.fail(L + " grid list", "'" + std::to_string(l) + " ngrids time'", "end of file");
     e.line = in.line();
     e.level = in.int_in(L + " number", l, l);
     const std::int64_t ngrids = in.integer(L + " grid count", 1, kMaxGridsPerLevel);
@@ -109,23 +114,29 @@ PlotfileHeader parse_plotfile_header(std::string_view text, const std::string& f
 
 std::string format_plotfile_header(const PlotfileHeader& h) {
   std::string s = h.version + "\n" + std::to_string(h.fields.size()) + "\n";
-  for (const auto& f : h.fields) s += f + "\n";
+  for (const auto& f : h.fields)
+    s += f + "\n";
   s += "3\n" + format_real(h.time) + "\n" + std::to_string(h.levels.size() - 1) + "\n";
-  for (double v : h.prob_lo) s += format_real(v) + " ";
+  for (double v : h.prob_lo)
+    s += format_real(v) + " ";
   s += "\n";
-  for (double v : h.prob_hi) s += format_real(v) + " ";
+  for (double v : h.prob_hi)
+    s += format_real(v) + " ";
   s += "\n";
-  for (int r : h.ratios) s += std::to_string(r) + " ";
+  for (int r : h.ratios)
+    s += std::to_string(r) + " ";
   s += "\n";
   for (const auto& b : h.domains)
     s += "((" + std::to_string(b.lo[0]) + "," + std::to_string(b.lo[1]) + "," +
-         std::to_string(b.lo[2]) + ") (" + std::to_string(b.hi[0]) + "," +
-         std::to_string(b.hi[1]) + "," + std::to_string(b.hi[2]) + ") (0,0,0)) ";
+         std::to_string(b.lo[2]) + ") (" + std::to_string(b.hi[0]) + "," + std::to_string(b.hi[1]) +
+         "," + std::to_string(b.hi[2]) + ") (0,0,0)) ";
   s += "\n";
-  for (int st : h.steps) s += std::to_string(st) + " ";
+  for (int st : h.steps)
+    s += std::to_string(st) + " ";
   s += "\n";
   for (const auto& dx : h.dx) {
-    for (double v : dx) s += format_real(v) + " ";
+    for (double v : dx)
+      s += format_real(v) + " ";
     s += "\n";
   }
   s += std::to_string(h.coord_sys) + "\n0\n";

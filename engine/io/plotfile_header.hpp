@@ -24,8 +24,8 @@ struct PlotfileHeader {
     double time = 0.0;
     int step = 0;
     std::vector<std::pair<amr::Vec3d, amr::Vec3d>> grid_bounds; // physical lo, hi per grid
-    std::string cell_path;                                       // "Level_0/Cell"
-    int line = 0;                                                // of the "lev ngrids time" line
+    std::string cell_path;                                      // "Level_0/Cell"
+    int line = 0;                                               // of the "lev ngrids time" line
   };
   std::string version = "HyperCLaw-V1.1";
   std::vector<std::string> fields;

@@ -75,8 +75,7 @@ std::string encode_png(int width, int height, int channels, std::span<const std:
 }
 
 Rgba8Image decode_png(std::string_view bytes, const std::string& origin, std::size_t max_pixels) {
-  if (bytes.size() < 8 ||
-      png_sig_cmp(reinterpret_cast<png_const_bytep>(bytes.data()), 0, 8) != 0)
+  if (bytes.size() < 8 || png_sig_cmp(reinterpret_cast<png_const_bytep>(bytes.data()), 0, 8) != 0)
     throw DataError(origin + ": not a PNG image (bad signature)");
   PngError err;
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &err, error_fn, warning_fn);
@@ -99,10 +98,13 @@ Rgba8Image decode_png(std::string_view bytes, const std::string& origin, std::si
     if (color == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
     if (color == PNG_COLOR_TYPE_GRAY && bit_depth < 8) png_set_expand_gray_1_2_4_to_8(png);
     if (png_get_valid(png, info, PNG_INFO_tRNS) != 0) png_set_tRNS_to_alpha(png);
-    if (color == PNG_COLOR_TYPE_GRAY || color == PNG_COLOR_TYPE_GRAY_ALPHA) png_set_gray_to_rgb(png);
-    if (color == PNG_COLOR_TYPE_RGB || color == PNG_COLOR_TYPE_GRAY || color == PNG_COLOR_TYPE_PALETTE)
+    if (color == PNG_COLOR_TYPE_GRAY || color == PNG_COLOR_TYPE_GRAY_ALPHA)
+      png_set_gray_to_rgb(png);
+    if (color == PNG_COLOR_TYPE_RGB || color == PNG_COLOR_TYPE_GRAY ||
+        color == PNG_COLOR_TYPE_PALETTE)
       png_set_filler(png, 0xff, PNG_FILLER_AFTER);
-    if (png_get_interlace_type(png, info) != PNG_INTERLACE_NONE) (void)png_set_interlace_handling(png);
+    if (png_get_interlace_type(png, info) != PNG_INTERLACE_NONE)
+      (void)png_set_interlace_handling(png);
     png_read_update_info(png, info);
     if (w == 0 || h == 0 || std::size_t{w} * h > max_pixels) {
       err.message = std::to_string(w) + "x" + std::to_string(h) + " pixels exceeds the limit of " +

@@ -8,8 +8,12 @@
 namespace amrvr::io {
 namespace {
 
-bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
-bool is_delim(char c) { return is_blank(c) || c == '\n' || c == ',' || c == '(' || c == ')'; }
+bool is_blank(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
+}
+bool is_delim(char c) {
+  return is_blank(c) || c == '\n' || c == ',' || c == '(' || c == ')';
+}
 
 } // namespace
 
@@ -40,7 +44,8 @@ void TextReader::fail(const std::string& what, const std::string& expected,
 }
 
 void TextReader::skip_blanks() {
-  while (pos_ < text_.size() && is_blank(text_[pos_])) ++pos_;
+  while (pos_ < text_.size() && is_blank(text_[pos_]))
+    ++pos_;
 }
 
 void TextReader::skip_space() {
@@ -59,7 +64,8 @@ std::string TextReader::describe_next() {
   skip_space();
   if (pos_ >= text_.size()) return "end of file";
   std::size_t end = pos_;
-  while (end < text_.size() && !is_delim(text_[end])) ++end;
+  while (end < text_.size() && !is_delim(text_[end]))
+    ++end;
   if (end == pos_) end = pos_ + 1;
   return quote_for_message(text_.substr(pos_, end - pos_));
 }
@@ -67,7 +73,8 @@ std::string TextReader::describe_next() {
 std::string_view TextReader::token() {
   skip_space();
   const std::size_t start = pos_;
-  while (pos_ < text_.size() && !is_delim(text_[pos_])) ++pos_;
+  while (pos_ < text_.size() && !is_delim(text_[pos_]))
+    ++pos_;
   return text_.substr(start, pos_ - start);
 }
 
@@ -109,9 +116,11 @@ std::string TextReader::rest_of_line(const std::string& what) {
   skip_blanks();
   if (pos_ >= text_.size()) fail(what, "a line", "end of file");
   std::size_t end = pos_;
-  while (end < text_.size() && text_[end] != '\n') ++end;
+  while (end < text_.size() && text_[end] != '\n')
+    ++end;
   std::size_t last = end;
-  while (last > pos_ && is_blank(text_[last - 1])) --last;
+  while (last > pos_ && is_blank(text_[last - 1]))
+    --last;
   std::string s(text_.substr(pos_, last - pos_));
   pos_ = end;
   return s;
@@ -163,7 +172,8 @@ amr::Box TextReader::box(const std::string& what, int max_coord) {
 }
 
 void TextReader::skip_line() {
-  while (pos_ < text_.size() && text_[pos_] != '\n') ++pos_;
+  while (pos_ < text_.size() && text_[pos_] != '\n')
+    ++pos_;
   if (pos_ < text_.size()) {
     ++pos_;
     ++line_;

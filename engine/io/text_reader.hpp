@@ -47,9 +47,9 @@ public:
                          const std::string& got) const;
 
 private:
-  void skip_space();          // blanks and newlines
-  void skip_blanks();         // blanks only
-  std::string_view token();   // may be empty
+  void skip_space();        // blanks and newlines
+  void skip_blanks();       // blanks only
+  std::string_view token(); // may be empty
 
   std::string_view text_;
   std::string file_;

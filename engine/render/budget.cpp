@@ -16,9 +16,12 @@ std::vector<std::string> split_csv(const std::string& line) {
   std::vector<std::string> out(1);
   bool quoted = false;
   for (const char c : line) {
-    if (c == '"') quoted = !quoted;
-    else if (c == ',' && !quoted) out.emplace_back();
-    else if (c != '\r') out.back() += c;
+    if (c == '"')
+      quoted = !quoted;
+    else if (c == ',' && !quoted)
+      out.emplace_back();
+    else if (c != '\r')
+      out.back() += c;
   }
   return out;
 }
@@ -27,14 +30,18 @@ std::vector<std::string> split_csv(const std::string& line) {
 
 std::vector<FrontPoint> read_accuracy_front(const std::filesystem::path& csv) {
   std::ifstream in(csv);
-  if (!in) throw DataError(csv.string() + ": cannot open (run `amrvr bench accuracy` to measure the front)");
+  if (!in)
+    throw DataError(csv.string() +
+                    ": cannot open (run `amrvr bench accuracy` to measure the front)");
   std::string line;
   if (!std::getline(in, line)) throw DataError(csv.string() + ": empty, expected a header line");
   const auto header = split_csv(line);
   std::map<std::string, std::size_t> col;
-  for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
-  for (const char* name : {"renderer", "device", "samples_per_cell", "target", "sampling", "max_level", "size",
-                           "volume_precision", "frame_ms", "rmse_vs_full", "pareto"})
+  for (std::size_t i = 0; i < header.size(); ++i)
+    col[header[i]] = i;
+  for (const char* name :
+       {"renderer", "device", "samples_per_cell", "target", "sampling", "max_level", "size",
+        "volume_precision", "frame_ms", "rmse_vs_full", "pareto"})
     if (!col.contains(name)) throw DataError(csv.string() + ": line 1: no column '" + name + "'");
 
   std::vector<FrontPoint> front;
@@ -44,7 +51,8 @@ std::vector<FrontPoint> read_accuracy_front(const std::filesystem::path& csv) {
     const auto field = [&](const char* name) -> const std::string& {
       const std::size_t i = col.at(name);
       if (i >= f.size())
-        throw DataError(csv.string() + ": line " + std::to_string(line_no) + ": no value for column '" + name + "'");
+        throw DataError(csv.string() + ": line " + std::to_string(line_no) +
+                        ": no value for column '" + name + "'");
       return f[i];
     };
     const auto number = [&](const char* name) {
@@ -74,22 +82,26 @@ std::vector<FrontPoint> read_accuracy_front(const std::filesystem::path& csv) {
     p.frame_ms = number("frame_ms");
     p.rmse_vs_full = number("rmse_vs_full");
     if (p.size <= 0 || !(p.frame_ms >= 0.0))
-      throw DataError(csv.string() + ": line " + std::to_string(line_no) + ": size and frame_ms must be positive");
+      throw DataError(csv.string() + ": line " + std::to_string(line_no) +
+                      ": size and frame_ms must be positive");
     front.push_back(std::move(p));
   }
   return front;
 }
 
-std::optional<BudgetChoice> choose_for_budget(const std::vector<FrontPoint>& front, const std::string& device,
-                                              int width, int height, double budget_ms) {
+std::optional<BudgetChoice> choose_for_budget(const std::vector<FrontPoint>& front,
+                                              const std::string& device, int width, int height,
+                                              double budget_ms) {
   std::optional<BudgetChoice> best, fastest;
   for (const FrontPoint& p : front) {
     if (p.renderer != "cpu" && p.device != device) continue;
     const double pixels = static_cast<double>(width) * static_cast<double>(height);
-    const double ms = p.frame_ms * pixels / (static_cast<double>(p.size) * static_cast<double>(p.size));
+    const double ms =
+        p.frame_ms * pixels / (static_cast<double>(p.size) * static_cast<double>(p.size));
     if (!fastest || ms < fastest->predicted_ms) fastest = BudgetChoice{p, ms, false};
-    if (ms <= budget_ms && (!best || p.rmse_vs_full < best->point.rmse_vs_full ||
-                            (p.rmse_vs_full == best->point.rmse_vs_full && ms < best->predicted_ms)))
+    if (ms <= budget_ms &&
+        (!best || p.rmse_vs_full < best->point.rmse_vs_full ||
+         (p.rmse_vs_full == best->point.rmse_vs_full && ms < best->predicted_ms)))
       best = BudgetChoice{p, ms, true};
   }
   return best ? best : fastest;
@@ -103,7 +115,8 @@ void apply(const FrontPoint& p, Scene& scene) {
     scene.frame.samples_per_cell = p.samples_per_cell;
     scene.renderer.target = parse_target_format(p.target, "accuracy front: target");
     // The CSV names the grid images' format (float32 | float16), the scene its precision.
-    scene.renderer.volume_precision = p.volume_precision == "float16" ? VolumePrecision::Half : VolumePrecision::Float;
+    scene.renderer.volume_precision =
+        p.volume_precision == "float16" ? VolumePrecision::Half : VolumePrecision::Float;
   } else {
     scene.renderer.cpu_integration = CpuIntegration::Exact;
   }

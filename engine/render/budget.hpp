@@ -15,11 +15,11 @@
 namespace amrvr::render {
 
 struct FrontPoint {
-  std::string renderer;         // "vulkan" or "cpu"
-  std::string device;           // device name as `bench accuracy` printed it; "cpu" for CPU rows
+  std::string renderer; // "vulkan" or "cpu"
+  std::string device;   // device name as `bench accuracy` printed it; "cpu" for CPU rows
   double samples_per_cell = 1.0;
-  std::string target;           // rgba16f | rgba8 | rgba32f; "-" for CPU rows
-  std::string sampling;         // nearest | linear
+  std::string target;   // rgba16f | rgba8 | rgba32f; "-" for CPU rows
+  std::string sampling; // nearest | linear
   int max_level = 0;
   int size = 0;                 // measured at size × size pixels
   std::string volume_precision; // float32 | float16

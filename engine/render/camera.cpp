@@ -23,11 +23,15 @@ std::string str(const Vec3& v) {
   return s.str();
 }
 
-double deg_to_rad(double d) { return d * std::numbers::pi / 180.0; }
+double deg_to_rad(double d) {
+  return d * std::numbers::pi / 180.0;
+}
 
 } // namespace
 
-double length(const Vec3& a) { return std::sqrt(dot(a, a)); }
+double length(const Vec3& a) {
+  return std::sqrt(dot(a, a));
+}
 
 Vec3 normalize(const Vec3& a) {
   const double l = length(a);
@@ -45,8 +49,8 @@ Camera Camera::perspective(const Vec3& eye, const Vec3& center, const Vec3& up, 
   return c;
 }
 
-Camera Camera::orthographic(const Vec3& center, const Vec3& view_dir, const Vec3& up,
-                            double width, double height) {
+Camera Camera::orthographic(const Vec3& center, const Vec3& view_dir, const Vec3& up, double width,
+                            double height) {
   Camera c;
   c.projection = Projection::Orthographic;
   c.center = center;
@@ -183,7 +187,8 @@ Mat4 multiply(const Mat4& a, const Mat4& b) {
   for (int c = 0; c < 4; ++c)
     for (int r = 0; r < 4; ++r) {
       double s = 0.0;
-      for (int k = 0; k < 4; ++k) s += a[k * 4 + r] * b[c * 4 + k];
+      for (int k = 0; k < 4; ++k)
+        s += a[k * 4 + r] * b[c * 4 + k];
       m[c * 4 + r] = s;
     }
   return m;
@@ -192,7 +197,8 @@ Mat4 multiply(const Mat4& a, const Mat4& b) {
 std::array<double, 4> transform(const Mat4& m, const std::array<double, 4>& v) {
   std::array<double, 4> out{};
   for (int r = 0; r < 4; ++r)
-    for (int k = 0; k < 4; ++k) out[r] += m[k * 4 + r] * v[k];
+    for (int k = 0; k < 4; ++k)
+      out[r] += m[k * 4 + r] * v[k];
   return out;
 }
 

@@ -58,14 +58,14 @@ inline constexpr Vec3 kDefaultUp{0.0, 0.0, 1.0};
 
 struct Ray {
   Vec3 origin{};
-  Vec3 dir{};                                              // unit length
-  double t_min = 0.0;                                      // 0 perspective, -inf orthographic
+  Vec3 dir{};         // unit length
+  double t_min = 0.0; // 0 perspective, -inf orthographic
 };
 
 struct Camera {
   Projection projection = Projection::Perspective;
-  Vec3 eye{0, 0, 0};      // perspective only
-  Vec3 center{0, 0, 0};   // look-at point (perspective) or centre of the view plane (ortho)
+  Vec3 eye{0, 0, 0};    // perspective only
+  Vec3 center{0, 0, 0}; // look-at point (perspective) or centre of the view plane (ortho)
   Vec3 up{0, 0, 1};
   double fov_y_deg = 30.0; // perspective only
   Vec3 view_dir{0, 0, -1}; // orthographic only: from the viewer into the scene
@@ -73,8 +73,8 @@ struct Camera {
   double height = 0.0;     // orthographic only; 0 = width · H / W
 
   static Camera perspective(const Vec3& eye, const Vec3& center, const Vec3& up, double fov_y_deg);
-  static Camera orthographic(const Vec3& center, const Vec3& view_dir, const Vec3& up,
-                             double width, double height = 0.0);
+  static Camera orthographic(const Vec3& center, const Vec3& view_dir, const Vec3& up, double width,
+                             double height = 0.0);
   // The documented oblique view framing the box [lo, hi] for an image of W × H pixels.
   static Camera default_view(const Vec3& lo, const Vec3& hi, int width_px, int height_px);
 
@@ -115,10 +115,18 @@ private:
 };
 
 // Small vector helpers shared by the renderers.
-inline Vec3 operator+(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-inline Vec3 operator-(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-inline Vec3 operator*(double s, const Vec3& a) { return {s * a[0], s * a[1], s * a[2]}; }
-inline double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline Vec3 operator+(const Vec3& a, const Vec3& b) {
+  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
+inline Vec3 operator-(const Vec3& a, const Vec3& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+inline Vec3 operator*(double s, const Vec3& a) {
+  return {s * a[0], s * a[1], s * a[2]};
+}
+inline double dot(const Vec3& a, const Vec3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 inline Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }

@@ -33,12 +33,12 @@ struct PatchData {
   std::shared_ptr<const amr::GridData> data;
   amr::Box grid_box;
   amr::Box box;
-  int index = 0;                // into the kd-tree's patches
+  int index = 0; // into the kd-tree's patches
   int level = 0;
   bool visible = true;
-  double linear_step = 0.0;     // exact+linear: longest sub-segment
-  Vec3 face_lo{};               // world position of the patch's low faces
-  Vec3 inv_dx{};                // cells per world unit of the patch's level
+  double linear_step = 0.0; // exact+linear: longest sub-segment
+  Vec3 face_lo{};           // world position of the patch's low faces
+  Vec3 inv_dx{};            // cells per world unit of the patch's level
 };
 
 struct ThreadStats {
@@ -48,7 +48,8 @@ struct ThreadStats {
 // Accumulates one pixel; the meaning of each mode is documented in frame.hpp.
 class Pixel {
 public:
-  Pixel(RenderMode mode, const TransferFunction* tf, double ref) : mode_(mode), tf_(tf), ref_(ref) {}
+  Pixel(RenderMode mode, const TransferFunction* tf, double ref)
+      : mode_(mode), tf_(tf), ref_(ref) {}
 
   void add(double value, double s, ThreadStats& st) {
     if (!(s > 0.0)) return;
@@ -59,7 +60,8 @@ public:
     }
     if (tf_ == nullptr) {
       if (mode_ == RenderMode::Emission) {
-        for (int c = 0; c < 3; ++c) rgba_[c] += value * s;
+        for (int c = 0; c < 3; ++c)
+          rgba_[c] += value * s;
         rgba_[3] += s;
       } else {
         raw_max_ = std::max(raw_max_, value);
@@ -75,18 +77,21 @@ public:
       // the library's log1p/expm1, not the slicer's float formula (slice_dvr_opacity_f32): this
       // renderer is the reference the slicer's float arithmetic is measured against.
       const double w = (1.0 - rgba_[3]) * segment_opacity_stable(t[3], s, ref_);
-      for (int c = 0; c < 3; ++c) rgba_[c] += w * t[c];
+      for (int c = 0; c < 3; ++c)
+        rgba_[c] += w * t[c];
       rgba_[3] += w;
       break;
     }
     case RenderMode::Emission: {
       const double k = t[3] * s / ref_;
-      for (int c = 0; c < 3; ++c) rgba_[c] += k * t[c];
+      for (int c = 0; c < 3; ++c)
+        rgba_[c] += k * t[c];
       rgba_[3] += k;
       break;
     }
     case RenderMode::Mip:
-      for (int c = 0; c < 3; ++c) rgba_[c] = std::max(rgba_[c], t[c] * t[3]);
+      for (int c = 0; c < 3; ++c)
+        rgba_[c] = std::max(rgba_[c], t[c] * t[3]);
       rgba_[3] = std::max(rgba_[3], t[3]);
       break;
     }
@@ -102,7 +107,8 @@ public:
       out[3] = hit_ ? 1.0 : 0.0;
       return;
     }
-    for (int c = 0; c < 4; ++c) out[c] = rgba_[c];
+    for (int c = 0; c < 4; ++c)
+      out[c] = rgba_[c];
   }
 
 private:
@@ -138,7 +144,8 @@ public:
       } else {
         walker_.cells_along(ray, seg.patch, seg.t0, seg.t1, cells);
         if (rf_.desc.sampling == Sampling::Nearest) {
-          for (const CellSegment& c : cells) px.add(cell_value(pd, c.cell), c.t1 - c.t0, st);
+          for (const CellSegment& c : cells)
+            px.add(cell_value(pd, c.cell), c.t1 - c.t0, st);
         } else {
           for (const CellSegment& c : cells) {
             const double s = c.t1 - c.t0;
@@ -216,10 +223,14 @@ private:
       w[a] = gc - f;
     }
     auto v = [&](int x, int y, int z) { return cell_value(pd, {x, y, z}); };
-    const double c00 = v(i0[0], i0[1], i0[2]) + w[0] * (v(i1[0], i0[1], i0[2]) - v(i0[0], i0[1], i0[2]));
-    const double c10 = v(i0[0], i1[1], i0[2]) + w[0] * (v(i1[0], i1[1], i0[2]) - v(i0[0], i1[1], i0[2]));
-    const double c01 = v(i0[0], i0[1], i1[2]) + w[0] * (v(i1[0], i0[1], i1[2]) - v(i0[0], i0[1], i1[2]));
-    const double c11 = v(i0[0], i1[1], i1[2]) + w[0] * (v(i1[0], i1[1], i1[2]) - v(i0[0], i1[1], i1[2]));
+    const double c00 =
+        v(i0[0], i0[1], i0[2]) + w[0] * (v(i1[0], i0[1], i0[2]) - v(i0[0], i0[1], i0[2]));
+    const double c10 =
+        v(i0[0], i1[1], i0[2]) + w[0] * (v(i1[0], i1[1], i0[2]) - v(i0[0], i1[1], i0[2]));
+    const double c01 =
+        v(i0[0], i0[1], i1[2]) + w[0] * (v(i1[0], i0[1], i1[2]) - v(i0[0], i0[1], i1[2]));
+    const double c11 =
+        v(i0[0], i1[1], i1[2]) + w[0] * (v(i1[0], i1[1], i1[2]) - v(i0[0], i1[1], i1[2]));
     const double c0 = c00 + w[1] * (c10 - c00);
     const double c1 = c01 + w[1] * (c11 - c01);
     return c0 + w[2] * (c1 - c0);
@@ -233,8 +244,10 @@ private:
     AMRVR_ASSERT(g > 0.0);
     auto t_of = [&](double k) { return (k * delta - d0) / g; };
     double k = std::ceil((d0 + seg.t0 * g) / delta);
-    while (t_of(k) < seg.t0) k += 1.0;
-    while (t_of(k - 1.0) >= seg.t0) k -= 1.0;
+    while (t_of(k) < seg.t0)
+      k += 1.0;
+    while (t_of(k - 1.0) >= seg.t0)
+      k -= 1.0;
     double tk = t_of(k);
     if (!(tk < seg.t1)) {
       // A crossing with no plane of its level (a clipped corner, a patch thinner than the plane
@@ -304,8 +317,9 @@ CpuRenderResult render_cpu(const amr::Hierarchy& h, const spatial::KdTree& tree,
   result.image.rgba.assign(static_cast<std::size_t>(w) * static_cast<std::size_t>(ht) * 4, 0.0);
   const int tiles_x = (w + ts - 1) / ts, tiles_y = (ht + ts - 1) / ts;
   const int num_tiles = tiles_x * tiles_y;
-  int threads = options.threads > 0 ? options.threads
-                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  int threads = options.threads > 0
+                    ? options.threads
+                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   threads = std::min(threads, num_tiles);
 
   const auto t_start = Clock::now();
@@ -324,7 +338,8 @@ CpuRenderResult render_cpu(const amr::Hierarchy& h, const spatial::KdTree& tree,
           for (int i = x0; i < std::min(x0 + ts, w); ++i) {
             double* out = result.image.rgba.data() +
                           (static_cast<std::size_t>(j) * static_cast<std::size_t>(w) +
-                           static_cast<std::size_t>(i)) * 4;
+                           static_cast<std::size_t>(i)) *
+                              4;
             renderer.render_pixel(i, j, segs, cells, out, st);
           }
       }
@@ -338,8 +353,10 @@ CpuRenderResult render_cpu(const amr::Hierarchy& h, const spatial::KdTree& tree,
     work(0);
   } else {
     std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(work, t);
-    for (auto& t : pool) t.join();
+    for (int t = 0; t < threads; ++t)
+      pool.emplace_back(work, t);
+    for (auto& t : pool)
+      t.join();
   }
   if (failure) std::rethrow_exception(failure);
   for (const auto& st : per_thread) {

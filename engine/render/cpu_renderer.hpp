@@ -28,12 +28,11 @@
 
 namespace amrvr::render {
 
-
 struct CpuRenderOptions {
-  int threads = 0;                 // 0: std::thread::hardware_concurrency()
+  int threads = 0; // 0: std::thread::hardware_concurrency()
   CpuIntegration integration = CpuIntegration::Exact;
-  int linear_steps_per_cell = 8;   // exact integration with linear sampling
-  int tile_size = 16;              // pixels per tile edge
+  int linear_steps_per_cell = 8; // exact integration with linear sampling
+  int tile_size = 16;            // pixels per tile edge
 };
 
 // The one place a scene's renderer settings become CPU renderer options (threads, integration,

@@ -23,9 +23,12 @@ Sampling parse_sampling(const std::string& s) {
 
 const char* to_string(RenderMode m) {
   switch (m) {
-  case RenderMode::Dvr: return "dvr";
-  case RenderMode::Emission: return "emission";
-  case RenderMode::Mip: return "mip";
+  case RenderMode::Dvr:
+    return "dvr";
+  case RenderMode::Emission:
+    return "emission";
+  case RenderMode::Mip:
+    return "mip";
   }
   return "?";
 }
@@ -90,7 +93,8 @@ ResolvedFrame resolve(const FrameDescription& frame, const amr::Hierarchy& h) {
     throw DataError("samples per cell must be in (0, 1024], got " +
                     std::to_string(d.samples_per_cell));
   if (!(d.lod_pixels >= 0.0 && std::isfinite(d.lod_pixels)))
-    throw DataError("level of detail: expected a number of pixels >= 0 (0: off), got " + std::to_string(d.lod_pixels));
+    throw DataError("level of detail: expected a number of pixels >= 0 (0: off), got " +
+                    std::to_string(d.lod_pixels));
   if (d.reference_length == 0.0) d.reference_length = base_cell_size(h);
   if (!(d.reference_length > 0.0 && std::isfinite(d.reference_length)))
     throw DataError("reference length must be positive, got " + std::to_string(d.reference_length));
@@ -124,13 +128,15 @@ SlicePlanes slice_planes(const amr::Hierarchy& h, const CameraFrame& camera,
 
 std::vector<float> to_float32(const Image& image) {
   std::vector<float> out(image.rgba.size());
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] = static_cast<float>(image.rgba[i]);
+  for (std::size_t i = 0; i < out.size(); ++i)
+    out[i] = static_cast<float>(image.rgba[i]);
   return out;
 }
 
 std::vector<std::uint8_t> to_display_rgba8(const Image& image, bool raw_field,
                                            const Vec3& background) {
-  const std::size_t n = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
+  const std::size_t n =
+      static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
   std::vector<std::uint8_t> out(n * 4);
   auto to8 = [](double v) {
     if (!(v > 0.0)) return std::uint8_t{0}; // also NaN

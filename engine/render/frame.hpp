@@ -49,17 +49,17 @@ enum class Sampling { Nearest, Linear };
 [[nodiscard]] const char* to_string(Sampling s);
 
 struct FrameDescription {
-  std::optional<Camera> camera;          // none: Camera::default_view of the domain
+  std::optional<Camera> camera; // none: Camera::default_view of the domain
   int width = 512, height = 512;
-  std::optional<TransferFunction> tf;    // none: raw field (emission, mip); dvr gets a default
+  std::optional<TransferFunction> tf; // none: raw field (emission, mip); dvr gets a default
   RenderMode mode = RenderMode::Dvr;
   Sampling sampling = Sampling::Nearest;
-  std::string field;                     // empty: the first field
-  int max_level = -1;                    // < 0: all levels
-  double samples_per_cell = 1.0;         // slice planes per cell of each level (GPU and CPU slice)
-  double lod_pixels = 0.0;               // > 0: level of detail (render/level_of_detail.hpp); 0: exact
-  double reference_length = 0.0;         // opacity reference path, world units; 0: level-0 cell
-  Vec3 background{0, 0, 0};              // only for display (PNG); never in the raw image
+  std::string field;             // empty: the first field
+  int max_level = -1;            // < 0: all levels
+  double samples_per_cell = 1.0; // slice planes per cell of each level (GPU and CPU slice)
+  double lod_pixels = 0.0;       // > 0: level of detail (render/level_of_detail.hpp); 0: exact
+  double reference_length = 0.0; // opacity reference path, world units; 0: level-0 cell
+  Vec3 background{0, 0, 0};      // only for display (PNG); never in the raw image
 };
 
 // Smallest edge of a level-0 cell: the default reference length and Δ_0 of the slice planes.
@@ -72,9 +72,9 @@ struct FrameDescription {
 
 // A frame with every default filled in for this hierarchy; checks field, sizes, levels, spc.
 struct ResolvedFrame {
-  FrameDescription desc;   // camera and reference_length set, field named
+  FrameDescription desc; // camera and reference_length set, field named
   int component = 0;
-  int max_level = 0;       // clamped to the hierarchy's finest level
+  int max_level = 0; // clamped to the hierarchy's finest level
 };
 [[nodiscard]] ResolvedFrame resolve(const FrameDescription& frame, const amr::Hierarchy& h);
 
@@ -90,8 +90,8 @@ struct ResolvedFrame {
 
 struct SlicePlanes {
   Vec3 reference_point{};
-  Vec3 normal{};                 // unit, the camera's forward direction
-  std::vector<double> spacing;   // Δ_L per level, world units
+  Vec3 normal{};               // unit, the camera's forward direction
+  std::vector<double> spacing; // Δ_L per level, world units
 };
 [[nodiscard]] SlicePlanes slice_planes(const amr::Hierarchy& h, const CameraFrame& camera,
                                        double samples_per_cell);
@@ -100,9 +100,10 @@ struct RenderStats {
   std::int64_t rays = 0;
   std::int64_t segments = 0;          // cell segments (exact) or samples (linear, slice)
   std::int64_t nonfinite_samples = 0; // NaN/Inf values met (treated as transparent)
-  std::int64_t crossing_samples = 0;  // slice mode: plane-less patch crossings, one midpoint sample each
+  std::int64_t crossing_samples =
+      0; // slice mode: plane-less patch crossings, one midpoint sample each
   int patches = 0;
-  int patches_skipped = 0;            // invisible under the transfer function
+  int patches_skipped = 0; // invisible under the transfer function
   double seconds_load = 0.0;
   double seconds_render = 0.0;
 };
@@ -113,7 +114,8 @@ struct Image {
   std::vector<double> rgba;
   [[nodiscard]] const double* pixel(int i, int j) const {
     return rgba.data() + (static_cast<std::size_t>(j) * static_cast<std::size_t>(width) +
-                          static_cast<std::size_t>(i)) * 4;
+                          static_cast<std::size_t>(i)) *
+                             4;
   }
 };
 

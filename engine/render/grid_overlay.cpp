@@ -19,14 +19,14 @@ struct EyePoint {
 
 std::array<double, 4> grid_overlay_color(int level) {
   static constexpr std::array<std::array<double, 4>, 8> palette = {{
-      {1.0, 1.0, 1.0, 0.55},  // level 0: white
-      {1.0, 0.85, 0.1, 0.6},  // 1: yellow
-      {0.2, 1.0, 0.3, 0.6},   // 2: green
-      {0.2, 0.7, 1.0, 0.65},  // 3: blue
-      {1.0, 0.3, 0.3, 0.65},  // 4: red
-      {1.0, 0.4, 1.0, 0.65},  // 5: magenta
-      {0.3, 1.0, 1.0, 0.65},  // 6: cyan
-      {1.0, 0.6, 0.2, 0.65},  // 7: orange
+      {1.0, 1.0, 1.0, 0.55}, // level 0: white
+      {1.0, 0.85, 0.1, 0.6}, // 1: yellow
+      {0.2, 1.0, 0.3, 0.6},  // 2: green
+      {0.2, 0.7, 1.0, 0.65}, // 3: blue
+      {1.0, 0.3, 0.3, 0.65}, // 4: red
+      {1.0, 0.4, 1.0, 0.65}, // 5: magenta
+      {0.3, 1.0, 1.0, 0.65}, // 6: cyan
+      {1.0, 0.6, 0.2, 0.65}, // 7: orange
   }};
   return palette[static_cast<std::size_t>(level < 0 ? 0 : level) % palette.size()];
 }
@@ -56,10 +56,13 @@ std::size_t draw_grid_overlay(Image& img, const amr::Hierarchy& h, const Resolve
     py = (1.0 - y) * 0.5 * H;
   };
   const auto blend = [&](int i, int j, const std::array<double, 4>& c) {
-    double* p = img.rgba.data() + (static_cast<std::size_t>(j) * static_cast<std::size_t>(img.width) +
-                                   static_cast<std::size_t>(i)) * 4;
+    double* p =
+        img.rgba.data() + (static_cast<std::size_t>(j) * static_cast<std::size_t>(img.width) +
+                           static_cast<std::size_t>(i)) *
+                              4;
     const double a = c[3];
-    for (int k = 0; k < 3; ++k) p[k] = c[static_cast<std::size_t>(k)] * a + (1.0 - a) * p[k];
+    for (int k = 0; k < 3; ++k)
+      p[k] = c[static_cast<std::size_t>(k)] * a + (1.0 - a) * p[k];
     p[3] = a + (1.0 - a) * p[3];
     ++written;
   };
@@ -87,8 +90,10 @@ std::size_t draw_grid_overlay(Image& img, const amr::Hierarchy& h, const Resolve
         continue;
       }
       const double r = q[k] / p[k];
-      if (p[k] < 0.0) t0 = std::max(t0, r);
-      else t1 = std::min(t1, r);
+      if (p[k] < 0.0)
+        t0 = std::max(t0, r);
+      else
+        t1 = std::min(t1, r);
       if (t0 > t1) return;
     }
     const double sx = x0 + t0 * dx, sy = y0 + t0 * dy, ex = x0 + t1 * dx, ey = y0 + t1 * dy;

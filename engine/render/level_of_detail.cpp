@@ -6,8 +6,8 @@
 
 namespace amrvr::render {
 
-spatial::KdTree::GridMask lod_grids(const amr::Hierarchy& h, const CameraFrame& cam, int height_px, double lod_pixels,
-                                    int max_level) {
+spatial::KdTree::GridMask lod_grids(const amr::Hierarchy& h, const CameraFrame& cam, int height_px,
+                                    double lod_pixels, int max_level) {
   const int top = max_level < 0 ? h.finest_level() : std::min(max_level, h.finest_level());
   spatial::KdTree::GridMask keep(h.levels.size());
   const bool ortho = cam.camera().projection == Projection::Orthographic;
@@ -30,7 +30,8 @@ spatial::KdTree::GridMask lod_grids(const amr::Hierarchy& h, const CameraFrame& 
         const auto [lo, hi] = h.world_bounds(l, grids[i].box);
         depth = std::numeric_limits<double>::infinity();
         for (int c = 0; c < 8; ++c) {
-          const Vec3 p{(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1], (c & 4) != 0 ? hi[2] : lo[2]};
+          const Vec3 p{(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1],
+                       (c & 4) != 0 ? hi[2] : lo[2]};
           depth = std::min(depth, dot(p - cam.origin(), cam.forward()));
         }
       }
@@ -43,8 +44,9 @@ spatial::KdTree::GridMask lod_grids(const amr::Hierarchy& h, const CameraFrame& 
 spatial::KdTree frame_tree(const amr::Hierarchy& h, const ResolvedFrame& rf) {
   if (!(rf.desc.lod_pixels > 0.0)) return spatial::KdTree::build(h, rf.max_level);
   const CameraFrame cam(*rf.desc.camera, rf.desc.width, rf.desc.height);
-  return spatial::KdTree::build(h, rf.max_level, spatial::KdTreeOptions{},
-                                lod_grids(h, cam, rf.desc.height, rf.desc.lod_pixels, rf.max_level));
+  return spatial::KdTree::build(
+      h, rf.max_level, spatial::KdTreeOptions{},
+      lod_grids(h, cam, rf.desc.height, rf.desc.lod_pixels, rf.max_level));
 }
 
 } // namespace amrvr::render

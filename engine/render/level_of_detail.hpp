@@ -14,8 +14,8 @@
 namespace amrvr::render {
 
 // The grids that level of detail keeps for this camera and image height (keep[level][grid]).
-[[nodiscard]] spatial::KdTree::GridMask lod_grids(const amr::Hierarchy& h, const CameraFrame& cam, int height_px,
-                                                  double lod_pixels, int max_level);
+[[nodiscard]] spatial::KdTree::GridMask lod_grids(const amr::Hierarchy& h, const CameraFrame& cam,
+                                                  int height_px, double lod_pixels, int max_level);
 
 // The kd-tree a frame is drawn from: the hierarchy up to rf.max_level, reduced by
 // rf.desc.lod_pixels when that is > 0. Every renderer and command builds its tree here.

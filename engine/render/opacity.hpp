@@ -131,8 +131,9 @@ struct Float16Accumulation {
 // `mode`. A run stops being simulated slice by slice once A stops changing (it cannot change
 // again within the run), so the cost is at most the number of binary16 values in [0, 1] per run,
 // whatever the counts.
-[[nodiscard]] inline Float16Accumulation simulate_float16_alpha(std::span<const SliceRun> runs,
-                                                                HalfRounding mode = HalfRounding::NearestEven) {
+[[nodiscard]] inline Float16Accumulation
+simulate_float16_alpha(std::span<const SliceRun> runs,
+                       HalfRounding mode = HalfRounding::NearestEven) {
   Float16Accumulation r;
   double log_transmit = 0.0;
   double a16 = 0.0;
@@ -163,14 +164,15 @@ struct Float16Accumulation {
 
 // The alpha at which slices of opacity `alpha` stop changing an rgba16f target that starts at 0
 // (1 if they reach full opacity first).
-[[nodiscard]] inline double float16_stall_alpha(double alpha, HalfRounding mode = HalfRounding::NearestEven) {
+[[nodiscard]] inline double float16_stall_alpha(double alpha,
+                                                HalfRounding mode = HalfRounding::NearestEven) {
   const SliceRun run{alpha, std::int64_t{1} << 40};
   const auto r = simulate_float16_alpha(std::span<const SliceRun>(&run, 1), mode);
   return r.float16_alpha;
 }
 
 struct StagnationPrediction {
-  bool stagnates = false;     // deficit > tolerance: render this frame in rgba32f / group slices
+  bool stagnates = false; // deficit > tolerance: render this frame in rgba32f / group slices
   Float16Accumulation accumulation;
 };
 
@@ -178,9 +180,9 @@ struct StagnationPrediction {
 // opacity of that level and the number of its slices along the ray, back to front), i.e. ends
 // more than `tolerance` below the exact opacity. The default rounding is toward zero, the worse of
 // the two Vulkan allows (and what lavapipe does), so the prediction holds on any device.
-[[nodiscard]] inline StagnationPrediction predict_float16_stagnation(std::span<const SliceRun> runs,
-                                                                     double tolerance = 2e-3,
-                                                                     HalfRounding mode = HalfRounding::TowardZero) {
+[[nodiscard]] inline StagnationPrediction
+predict_float16_stagnation(std::span<const SliceRun> runs, double tolerance = 2e-3,
+                           HalfRounding mode = HalfRounding::TowardZero) {
   StagnationPrediction p;
   p.accumulation = simulate_float16_alpha(runs, mode);
   p.stagnates = p.accumulation.deficit > tolerance;
@@ -195,9 +197,9 @@ struct StagnationPrediction {
 // them as transparent anyway.
 struct PrecisionClip {
   std::int64_t values = 0;
-  std::int64_t overflow = 0;   // finite -> ±Inf
-  std::int64_t underflow = 0;  // non-zero -> 0
-  std::int64_t nonfinite = 0;  // NaN or ±Inf already in the data
+  std::int64_t overflow = 0;  // finite -> ±Inf
+  std::int64_t underflow = 0; // non-zero -> 0
+  std::int64_t nonfinite = 0; // NaN or ±Inf already in the data
   [[nodiscard]] double overflow_fraction() const {
     return values > 0 ? static_cast<double>(overflow) / static_cast<double>(values) : 0.0;
   }
@@ -225,9 +227,12 @@ struct PrecisionClip {
       continue;
     }
     const float f = static_cast<float>(v);
-    const double back = half ? static_cast<double>(half_to_float(float_to_half(f))) : static_cast<double>(f);
-    if (std::isinf(back)) ++c.overflow;
-    else if (back == 0.0 && v != 0.0) ++c.underflow;
+    const double back =
+        half ? static_cast<double>(half_to_float(float_to_half(f))) : static_cast<double>(f);
+    if (std::isinf(back))
+      ++c.overflow;
+    else if (back == 0.0 && v != 0.0)
+      ++c.underflow;
   }
   return c;
 }

@@ -56,7 +56,8 @@ amr::IntVect RayWalker::patch_cell_at(int patch, const Vec3& pos) const {
     const double hi = patch_face(patch, a, p.box.hi[a] + 1);
     const double x = (pos[a] - lo) / (hi - lo) * p.box.length(a);
     int i = p.box.lo[a];
-    if (x > 0.0) i += static_cast<int>(std::min(std::floor(x), static_cast<double>(p.box.length(a) - 1)));
+    if (x > 0.0)
+      i += static_cast<int>(std::min(std::floor(x), static_cast<double>(p.box.length(a) - 1)));
     c[a] = std::clamp(i, p.box.lo[a], p.box.hi[a]);
   }
   return c;
@@ -128,7 +129,9 @@ void RayWalker::cells_along(const Ray& ray, int patch, double t0, double t1,
   amr::IntVect c = patch_cell_at(patch, pos);
   std::array<int, 3> step{};
   std::array<double, 3> next{};
-  auto face_t = [&](int a, int index) { return (patch_face(patch, a, index) - ray.origin[a]) / ray.dir[a]; };
+  auto face_t = [&](int a, int index) {
+    return (patch_face(patch, a, index) - ray.origin[a]) / ray.dir[a];
+  };
   auto exit_t = [&](int a, int ci) { return step[a] > 0 ? face_t(a, ci + 1) : face_t(a, ci); };
   auto enter_t = [&](int a, int ci) { return step[a] > 0 ? face_t(a, ci) : face_t(a, ci + 1); };
   for (int a = 0; a < 3; ++a) {
@@ -141,8 +144,10 @@ void RayWalker::cells_along(const Ray& ray, int patch, double t0, double t1,
     step[a] = d > 0.0 ? 1 : -1;
     const int last = step[a] > 0 ? p.box.hi[a] : p.box.lo[a];
     const int first = step[a] > 0 ? p.box.lo[a] : p.box.hi[a];
-    while (c[a] != last && exit_t(a, c[a]) <= t0) c[a] += step[a];
-    while (c[a] != first && enter_t(a, c[a]) > t0) c[a] -= step[a];
+    while (c[a] != last && exit_t(a, c[a]) <= t0)
+      c[a] += step[a];
+    while (c[a] != first && enter_t(a, c[a]) > t0)
+      c[a] -= step[a];
     next[a] = exit_t(a, c[a]);
   }
   double t = t0;

@@ -54,9 +54,9 @@ public:
 private:
   const amr::Hierarchy& h_;
   const spatial::KdTree& tree_;
-  amr::Box root_;                          // finest-level index space
-  std::vector<double> split_world_;        // per node
-  std::vector<std::array<int, 3>> ratio_;  // per patch: fine cells per level cell
+  amr::Box root_;                         // finest-level index space
+  std::vector<double> split_world_;       // per node
+  std::vector<std::array<int, 3>> ratio_; // per patch: fine cells per level cell
   Vec3 dom_lo_{}, dom_hi_{};
 };
 

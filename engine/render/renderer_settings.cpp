@@ -15,14 +15,17 @@ template <class E> struct Named {
   const char* name;
 };
 
-constexpr Named<RendererKind> kRendererKinds[] = {{RendererKind::Vulkan, "vulkan"}, {RendererKind::Cpu, "cpu"}};
-constexpr Named<TargetFormat> kTargetFormats[] = {
-    {TargetFormat::Rgba16f, "rgba16f"}, {TargetFormat::Rgba8, "rgba8"}, {TargetFormat::Rgba32f, "rgba32f"}};
+constexpr Named<RendererKind> kRendererKinds[] = {{RendererKind::Vulkan, "vulkan"},
+                                                  {RendererKind::Cpu, "cpu"}};
+constexpr Named<TargetFormat> kTargetFormats[] = {{TargetFormat::Rgba16f, "rgba16f"},
+                                                  {TargetFormat::Rgba8, "rgba8"},
+                                                  {TargetFormat::Rgba32f, "rgba32f"}};
 constexpr Named<VolumePrecision> kVolumePrecisions[] = {{VolumePrecision::Float, "float"},
                                                         {VolumePrecision::Half, "half"}};
 constexpr Named<CpuIntegration> kCpuIntegrations[] = {{CpuIntegration::Exact, "exact"},
                                                       {CpuIntegration::Slice, "slice"}};
-constexpr Named<Float16Remedy> kFloat16Remedies[] = {{Float16Remedy::Auto, "auto"}, {Float16Remedy::Off, "off"}};
+constexpr Named<Float16Remedy> kFloat16Remedies[] = {{Float16Remedy::Auto, "auto"},
+                                                     {Float16Remedy::Off, "off"}};
 
 template <class E, std::size_t N> const char* name_in(const Named<E> (&names)[N], E v) {
   for (const auto& n : names)
@@ -48,11 +51,21 @@ std::string number_text(double v) {
 
 } // namespace
 
-const char* to_string(RendererKind v) { return name_in(kRendererKinds, v); }
-const char* to_string(TargetFormat v) { return name_in(kTargetFormats, v); }
-const char* to_string(VolumePrecision v) { return name_in(kVolumePrecisions, v); }
-const char* to_string(CpuIntegration v) { return name_in(kCpuIntegrations, v); }
-const char* to_string(Float16Remedy v) { return name_in(kFloat16Remedies, v); }
+const char* to_string(RendererKind v) {
+  return name_in(kRendererKinds, v);
+}
+const char* to_string(TargetFormat v) {
+  return name_in(kTargetFormats, v);
+}
+const char* to_string(VolumePrecision v) {
+  return name_in(kVolumePrecisions, v);
+}
+const char* to_string(CpuIntegration v) {
+  return name_in(kCpuIntegrations, v);
+}
+const char* to_string(Float16Remedy v) {
+  return name_in(kFloat16Remedies, v);
+}
 
 RendererKind parse_renderer_kind(std::string_view text, const std::string& where) {
   return parse_in(kRendererKinds, text, where);
@@ -78,7 +91,8 @@ double check_gpu_memory_budget_mib(double mib, const std::string& where) {
 
 double check_gpu_timeout_s(double seconds, const std::string& where) {
   if (!(seconds >= 0.0) || !std::isfinite(seconds))
-    throw DataError(where + ": expected a number of seconds >= 0 (0: no limit), got " + number_text(seconds));
+    throw DataError(where + ": expected a number of seconds >= 0 (0: no limit), got " +
+                    number_text(seconds));
   return seconds;
 }
 
@@ -90,7 +104,8 @@ int check_linear_steps(int steps, const std::string& where) {
 
 int check_threads(int threads, const std::string& where) {
   if (threads < 0 || threads > 1024)
-    throw DataError(where + ": expected a thread count in 0..1024 (0: all cores), got " + std::to_string(threads));
+    throw DataError(where + ": expected a thread count in 0..1024 (0: all cores), got " +
+                    std::to_string(threads));
   return threads;
 }
 

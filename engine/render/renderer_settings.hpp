@@ -23,10 +23,10 @@ struct RendererSettings {
   double gpu_memory_budget_mib = 1024.0;
   CpuIntegration cpu_integration = CpuIntegration::Exact;
   int linear_steps = 8;
-  int threads = 0;                      // CPU renderer threads; 0: all cores
-  std::string device;                   // Vulkan device: "" the best one, an index or a name part
+  int threads = 0;    // CPU renderer threads; 0: all cores
+  std::string device; // Vulkan device: "" the best one, an index or a name part
   Float16Remedy float16_remedy = Float16Remedy::Auto;
-  double gpu_timeout_s = 600.0;         // vk::ContextOptions::gpu_timeout_s; 0: no limit
+  double gpu_timeout_s = 600.0; // vk::ContextOptions::gpu_timeout_s; 0: no limit
 };
 
 // Names as scene files and options write them: "vulkan", "rgba16f", "half", "slice", "off".
@@ -40,7 +40,8 @@ struct RendererSettings {
 // place: "scene.json: renderer.target" or "--target".
 [[nodiscard]] RendererKind parse_renderer_kind(std::string_view text, const std::string& where);
 [[nodiscard]] TargetFormat parse_target_format(std::string_view text, const std::string& where);
-[[nodiscard]] VolumePrecision parse_volume_precision(std::string_view text, const std::string& where);
+[[nodiscard]] VolumePrecision parse_volume_precision(std::string_view text,
+                                                     const std::string& where);
 [[nodiscard]] CpuIntegration parse_cpu_integration(std::string_view text, const std::string& where);
 [[nodiscard]] Float16Remedy parse_float16_remedy(std::string_view text, const std::string& where);
 

@@ -32,7 +32,9 @@ std::string resolve_path(const std::string& p, const std::filesystem::path& base
   return (base_dir / path).lexically_normal().string();
 }
 
-bool is_preset_dataset(const std::string& d) { return d.rfind("preset:", 0) == 0; }
+bool is_preset_dataset(const std::string& d) {
+  return d.rfind("preset:", 0) == 0;
+}
 
 TfScale parse_scale(const Reader& r, const char* key) {
   const std::string s = r.string(key);
@@ -53,20 +55,25 @@ void read_camera(const Reader& c, Scene& scene) {
     c.only({"projection", "eye", "center", "up", "fov"});
     if (!c.has("eye")) c.fail("eye", "missing (a perspective camera needs an eye point)");
     const double fov = c.has("fov") ? c.number("fov") : 30.0;
-    if (!(fov > 0.0 && fov < 180.0)) c.fail("fov", "expected degrees in (0, 180), got " + c.at("fov").dump());
+    if (!(fov > 0.0 && fov < 180.0))
+      c.fail("fov", "expected degrees in (0, 180), got " + c.at("fov").dump());
     cam = Camera::perspective(c.vec3("eye"), center, up, fov);
   } else if (projection == "orthographic") {
     c.only({"projection", "center", "dir", "up", "width", "height"});
     const Vec3 dir = c.has("dir") ? c.vec3("dir") : kDefaultViewDir;
-    if (std::hypot(dir[0], dir[1], dir[2]) == 0.0) c.fail("dir", "the view direction must not be zero");
+    if (std::hypot(dir[0], dir[1], dir[2]) == 0.0)
+      c.fail("dir", "the view direction must not be zero");
     scene.camera_from_data.width = !c.has("width");
     const double width = c.has("width") ? c.number("width") : 1.0;
     if (!(width > 0.0)) c.fail("width", "expected a positive width, got " + c.at("width").dump());
     const double height = c.has("height") ? c.number("height") : 0.0;
-    if (!(height >= 0.0)) c.fail("height", "expected a positive height (or 0: width·H/W), got " + c.at("height").dump());
+    if (!(height >= 0.0))
+      c.fail("height",
+             "expected a positive height (or 0: width·H/W), got " + c.at("height").dump());
     cam = Camera::orthographic(center, dir, up, width, height);
   } else {
-    c.fail("projection", "expected \"perspective\" or \"orthographic\", got \"" + projection + "\"");
+    c.fail("projection",
+           "expected \"perspective\" or \"orthographic\", got \"" + projection + "\"");
   }
   // What can be checked without the data (the domain centre may still be missing).
   if (!scene.camera_from_data.center) {
@@ -94,7 +101,8 @@ TfSpec read_tf(const Reader& t, const std::filesystem::path& base_dir) {
     spec.preset = t.string("preset");
     if (!TransferFunction::is_preset(spec.preset)) {
       std::string names;
-      for (const auto& n : TransferFunction::preset_names()) names += (names.empty() ? "" : ", ") + n;
+      for (const auto& n : TransferFunction::preset_names())
+        names += (names.empty() ? "" : ", ") + n;
       t.fail("preset", "unknown preset \"" + spec.preset + "\" (presets: " + names + ")");
     }
     read_range_scale();
@@ -126,25 +134,35 @@ void read_renderer(const Reader& r, RendererSettings& s) {
   if (r.has("name")) s.name = parse_renderer_kind(r.string("name"), where("name"));
   if (r.has("target")) s.target = parse_target_format(r.string("target"), where("target"));
   if (r.has("volume_precision"))
-    s.volume_precision = parse_volume_precision(r.string("volume_precision"), where("volume_precision"));
+    s.volume_precision =
+        parse_volume_precision(r.string("volume_precision"), where("volume_precision"));
   if (r.has("cpu_integration"))
-    s.cpu_integration = parse_cpu_integration(r.string("cpu_integration"), where("cpu_integration"));
+    s.cpu_integration =
+        parse_cpu_integration(r.string("cpu_integration"), where("cpu_integration"));
   if (r.has("float16_remedy"))
     s.float16_remedy = parse_float16_remedy(r.string("float16_remedy"), where("float16_remedy"));
   if (r.has("gpu_memory_budget_mib"))
-    s.gpu_memory_budget_mib = check_gpu_memory_budget_mib(r.number("gpu_memory_budget_mib"), where("gpu_memory_budget_mib"));
-  if (r.has("gpu_timeout_s")) s.gpu_timeout_s = check_gpu_timeout_s(r.number("gpu_timeout_s"), where("gpu_timeout_s"));
+    s.gpu_memory_budget_mib = check_gpu_memory_budget_mib(r.number("gpu_memory_budget_mib"),
+                                                          where("gpu_memory_budget_mib"));
+  if (r.has("gpu_timeout_s"))
+    s.gpu_timeout_s = check_gpu_timeout_s(r.number("gpu_timeout_s"), where("gpu_timeout_s"));
   // Integers: the reader refuses a non-integer, the setting's rule its range.
   constexpr long kIntLo = std::numeric_limits<int>::min(), kIntHi = std::numeric_limits<int>::max();
   if (r.has("linear_steps"))
-    s.linear_steps = check_linear_steps(r.integer("linear_steps", kIntLo, kIntHi), where("linear_steps"));
-  if (r.has("threads")) s.threads = check_threads(r.integer("threads", kIntLo, kIntHi), where("threads"));
+    s.linear_steps =
+        check_linear_steps(r.integer("linear_steps", kIntLo, kIntHi), where("linear_steps"));
+  if (r.has("threads"))
+    s.threads = check_threads(r.integer("threads", kIntLo, kIntHi), where("threads"));
   if (r.has("device")) s.device = r.string("device");
 }
 
-Json vec_json(const Vec3& v) { return Json::array({v[0], v[1], v[2]}); }
+Json vec_json(const Vec3& v) {
+  return Json::array({v[0], v[1], v[2]});
+}
 
-const char* scale_name(TfScale s) { return s == TfScale::Log ? "log" : "linear"; }
+const char* scale_name(TfScale s) {
+  return s == TfScale::Log ? "log" : "linear";
+}
 
 // A transfer function in the TF file format, control points as data values.
 Json tf_json(const TransferFunction& tf) {
@@ -154,7 +172,8 @@ Json tf_json(const TransferFunction& tf) {
   for (const auto& p : tf.points()) {
     const double l = l0 + p.u * (l1 - l0);
     const double value = tf.scale() == TfScale::Log ? std::pow(10.0, l) : l;
-    points.push_back({{"value", value}, {"r", p.rgba[0]}, {"g", p.rgba[1]}, {"b", p.rgba[2]}, {"a", p.rgba[3]}});
+    points.push_back(
+        {{"value", value}, {"r", p.rgba[0]}, {"g", p.rgba[1]}, {"b", p.rgba[2]}, {"a", p.rgba[3]}});
   }
   return {{"range", Json::array({tf.vmin(), tf.vmax()})},
           {"scale", scale_name(tf.scale())},
@@ -182,7 +201,8 @@ void pretty(const Json& j, int indent, std::string& out) {
       out += ++k < j.size() ? ",\n" : "\n";
     }
     out += std::string(static_cast<std::size_t>(indent), ' ') + "}";
-  } else if (j.is_array() && std::any_of(j.begin(), j.end(), [](const Json& v) { return v.is_structured(); })) {
+  } else if (j.is_array() &&
+             std::any_of(j.begin(), j.end(), [](const Json& v) { return v.is_structured(); })) {
     out += "[\n";
     for (std::size_t k = 0; k < j.size(); ++k) {
       out += pad;
@@ -192,7 +212,8 @@ void pretty(const Json& j, int indent, std::string& out) {
     out += std::string(static_cast<std::size_t>(indent), ' ') + "]";
   } else if (j.is_array()) {
     out += "[";
-    for (std::size_t k = 0; k < j.size(); ++k) out += (k ? ", " : "") + j[k].dump();
+    for (std::size_t k = 0; k < j.size(); ++k)
+      out += (k ? ", " : "") + j[k].dump();
     out += "]";
   } else {
     out += j.dump();
@@ -207,15 +228,16 @@ Scene scene_from_json(const std::string& text, const std::string& origin,
   if (!j.is_object()) throw DataError(origin + ": expected a JSON object at the top level");
   const Reader r(j, origin, "");
   r.only({"format_version", "dataset", "field", "size", "camera", "transfer_function", "mode",
-          "sampling", "max_level", "lod_pixels", "samples_per_cell", "reference_length", "background",
-          "renderer", "effects"});
+          "sampling", "max_level", "lod_pixels", "samples_per_cell", "reference_length",
+          "background", "renderer", "effects"});
   if (r.has("format_version") && r.integer("format_version", 0, 1 << 30) != kFormatVersion)
     r.fail("format_version", "this amrvr reads format_version " + std::to_string(kFormatVersion) +
                                  ", got " + r.at("format_version").dump());
   Scene s;
   if (!r.has("dataset")) r.fail("dataset", "missing (a plotfile directory or preset:NAME[:SEED])");
   s.dataset = r.string("dataset");
-  if (s.dataset.empty()) r.fail("dataset", "expected a plotfile directory or preset:NAME[:SEED], got \"\"");
+  if (s.dataset.empty())
+    r.fail("dataset", "expected a plotfile directory or preset:NAME[:SEED], got \"\"");
   if (!is_preset_dataset(s.dataset)) s.dataset = resolve_path(s.dataset, base_dir);
   if (r.has("field")) s.frame.field = r.string("field");
   if (r.has("size")) {
@@ -238,12 +260,14 @@ Scene scene_from_json(const std::string& text, const std::string& origin,
   if (r.has("lod_pixels")) {
     s.frame.lod_pixels = r.number("lod_pixels");
     if (!(s.frame.lod_pixels >= 0.0 && std::isfinite(s.frame.lod_pixels)))
-      r.fail("lod_pixels", "expected a number of pixels >= 0 (0: off), got " + r.at("lod_pixels").dump());
+      r.fail("lod_pixels",
+             "expected a number of pixels >= 0 (0: off), got " + r.at("lod_pixels").dump());
   }
   if (r.has("samples_per_cell")) {
     s.frame.samples_per_cell = r.number("samples_per_cell");
     if (!(s.frame.samples_per_cell > 0.0 && s.frame.samples_per_cell <= 1024.0))
-      r.fail("samples_per_cell", "expected a number in (0, 1024], got " + r.at("samples_per_cell").dump());
+      r.fail("samples_per_cell",
+             "expected a number in (0, 1024], got " + r.at("samples_per_cell").dump());
   }
   if (r.has("reference_length")) {
     s.frame.reference_length = r.number("reference_length");
@@ -261,7 +285,8 @@ Scene scene_from_json(const std::string& text, const std::string& origin,
         s.grid_overlay = true;
         continue;
       }
-      r.fail("effects[" + std::to_string(k) + "]", "unknown effect " + e[k].dump() + " (effects: \"grid_overlay\")");
+      r.fail("effects[" + std::to_string(k) + "]",
+             "unknown effect " + e[k].dump() + " (effects: \"grid_overlay\")");
     }
   }
   return s;
@@ -272,7 +297,9 @@ Scene read_scene(const std::filesystem::path& path) {
   if (!in) throw DataError(path.string() + ": cannot open scene file");
   std::stringstream ss;
   ss << in.rdbuf();
-  return scene_from_json(ss.str(), path.string(), path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path());
+  return scene_from_json(ss.str(), path.string(),
+                         path.parent_path().empty() ? std::filesystem::path(".")
+                                                    : path.parent_path());
 }
 
 std::string scene_to_json(const Scene& s) {
@@ -287,10 +314,15 @@ std::string scene_to_json(const Scene& s) {
     const Camera& c = *s.frame.camera;
     const Json center = s.camera_from_data.center ? Json(nullptr) : vec_json(c.center);
     if (c.projection == Projection::Perspective) {
-      j["camera"] = {{"projection", "perspective"}, {"eye", vec_json(c.eye)}, {"center", center},
-                     {"up", vec_json(c.up)}, {"fov", c.fov_y_deg}};
+      j["camera"] = {{"projection", "perspective"},
+                     {"eye", vec_json(c.eye)},
+                     {"center", center},
+                     {"up", vec_json(c.up)},
+                     {"fov", c.fov_y_deg}};
     } else {
-      j["camera"] = {{"projection", "orthographic"}, {"center", center}, {"dir", vec_json(c.view_dir)},
+      j["camera"] = {{"projection", "orthographic"},
+                     {"center", center},
+                     {"dir", vec_json(c.view_dir)},
                      {"up", vec_json(c.up)},
                      {"width", s.camera_from_data.width ? Json(nullptr) : Json(c.width)},
                      {"height", c.height}};
@@ -303,7 +335,8 @@ std::string scene_to_json(const Scene& s) {
     const Json range = t.range ? Json::array({(*t.range)[0], (*t.range)[1]}) : Json(nullptr);
     const Json scale = t.scale ? Json(scale_name(*t.scale)) : Json(nullptr);
     if (!t.preset.empty()) {
-      j["transfer_function"] = {{"preset", t.preset}, {"range", range}, {"scale", scale}, {"opacity", t.opacity}};
+      j["transfer_function"] = {
+          {"preset", t.preset}, {"range", range}, {"scale", scale}, {"opacity", t.opacity}};
     } else if (!t.file.empty()) {
       j["transfer_function"] = {{"file", t.file}, {"range", range}, {"scale", scale}};
     } else if (!t.range && !t.scale) {
@@ -311,7 +344,8 @@ std::string scene_to_json(const Scene& s) {
     } else {
       // An inline TF with a range/scale override (a command line's --tf-range on an inline
       // scene TF): written as the TF it makes, control points as values in the new range.
-      j["transfer_function"] = tf_json(apply_overrides(TransferFunction::from_json(t.inline_json, "transfer_function"), t));
+      j["transfer_function"] = tf_json(
+          apply_overrides(TransferFunction::from_json(t.inline_json, "transfer_function"), t));
     }
   }
   j["mode"] = to_string(s.frame.mode);
@@ -377,7 +411,8 @@ FrameDescription frame_of(const Scene& scene, const amr::Hierarchy& h) {
   } else if (!t.file.empty()) {
     f.tf = apply_overrides(TransferFunction::from_file(t.file), t);
   } else {
-    f.tf = apply_overrides(TransferFunction::from_json(t.inline_json, "scene transfer_function"), t);
+    f.tf =
+        apply_overrides(TransferFunction::from_json(t.inline_json, "scene transfer_function"), t);
   }
   return f;
 }

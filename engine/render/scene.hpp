@@ -22,7 +22,8 @@
 //                        | {"points": [...], "range": .., "scale": .., "entries": ..} (TF format),
 //     "mode": "dvr"|"emission"|"mip", "sampling": "nearest"|"linear",
 //     "max_level": L, "lod_pixels": p (> 0: each region at the coarsest level whose cells
-//                  project to at most p pixels, render/level_of_detail.hpp; 0: exact), "samples_per_cell": s, "reference_length": r, "background": [r,g,b],
+//                  project to at most p pixels, render/level_of_detail.hpp; 0: exact),
+//                  "samples_per_cell": s, "reference_length": r, "background": [r,g,b],
 //     "renderer": {"name": "vulkan"|"cpu", "target": "rgba16f"|"rgba8"|"rgba32f",
 //                  "volume_precision": "float"|"half", "gpu_memory_budget_mib": m,
 //                  "cpu_integration": "exact"|"slice", "linear_steps": n, "threads": t,
@@ -31,7 +32,8 @@
 //                                   stagnate is drawn into rgba32f (docs/numerics.md)
 //                  "gpu_timeout_s": t},  a GPU submission longer than t seconds ends the frame
 //                                   with an error once the device is idle (0: no limit)
-//     "effects": ["grid_overlay"]   the AMR grid boxes drawn over the image (render/grid_overlay.hpp);
+//     "effects": ["grid_overlay"]   the AMR grid boxes drawn over the image
+//     (render/grid_overlay.hpp);
 //                                   any other entry is an error naming it
 //   }
 #include "amr/hierarchy.hpp"
@@ -47,12 +49,12 @@ namespace amrvr::render {
 
 // How the scene names its transfer function; resolved against the data by frame_of().
 struct TfSpec {
-  std::string preset;        // a TransferFunction preset name, or
-  std::string file;          // a TF JSON file (absolute, or relative to the scene file), or
-  std::string inline_json;   // a TF object in the TF file format (as text)
-  std::optional<std::array<double, 2>> range;  // none: the field range (preset) / the TF's own
+  std::string preset;      // a TransferFunction preset name, or
+  std::string file;        // a TF JSON file (absolute, or relative to the scene file), or
+  std::string inline_json; // a TF object in the TF file format (as text)
+  std::optional<std::array<double, 2>> range; // none: the field range (preset) / the TF's own
   std::optional<TfScale> scale;
-  double opacity = 0.2;      // presets only
+  double opacity = 0.2; // presets only
 };
 
 // Camera parts that follow the data set, filled in by frame_of(): the look-at point (perspective)
@@ -64,12 +66,12 @@ struct CameraFromData {
 };
 
 struct Scene {
-  std::string dataset;                  // plotfile directory or preset:NAME[:SEED]
-  FrameDescription frame;               // camera, size, mode, sampling, field, levels, quality
-  std::optional<TfSpec> tf;             // none: FrameDescription's default for the mode
+  std::string dataset;      // plotfile directory or preset:NAME[:SEED]
+  FrameDescription frame;   // camera, size, mode, sampling, field, levels, quality
+  std::optional<TfSpec> tf; // none: FrameDescription's default for the mode
   RendererSettings renderer;
-  CameraFromData camera_from_data;      // only meaningful when frame.camera is set
-  bool grid_overlay = false;            // effect "grid_overlay": draw_grid_overlay on the image
+  CameraFromData camera_from_data; // only meaningful when frame.camera is set
+  bool grid_overlay = false;       // effect "grid_overlay": draw_grid_overlay on the image
 };
 
 // Parses scene JSON; `origin` names the text in errors ("scene.json: camera.eye: expected 3

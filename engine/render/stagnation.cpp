@@ -21,7 +21,8 @@ std::vector<SliceRun> slice_runs_along(const amr::Hierarchy& h, const spatial::K
     const auto& patch = tree.patches()[static_cast<std::size_t>(it->patch)];
     const double alpha = max_grid_opacity(rf, h.grid(patch.grid));
     if (!(alpha > 0.0)) continue;
-    const double step = planes.spacing[static_cast<std::size_t>(patch.grid.level)] / g; // along the ray
+    const double step =
+        planes.spacing[static_cast<std::size_t>(patch.grid.level)] / g; // along the ray
     const auto n = static_cast<std::int64_t>(std::floor((it->t1 - it->t0) / step + 0.5));
     // The double opacity, not the slicer's float one: the two differ far less than the binary16
     // ulps the prediction is about, and the simulation rounds it to float itself.
@@ -30,7 +31,8 @@ std::vector<SliceRun> slice_runs_along(const amr::Hierarchy& h, const spatial::K
   return runs;
 }
 
-FrameStagnation predict_frame_float16_stagnation(const amr::Hierarchy& h, const spatial::KdTree& tree,
+FrameStagnation predict_frame_float16_stagnation(const amr::Hierarchy& h,
+                                                 const spatial::KdTree& tree,
                                                  const ResolvedFrame& rf, double tolerance) {
   FrameStagnation f;
   if (!rf.desc.tf || !rf.desc.camera || rf.desc.mode != RenderMode::Dvr) return f;
@@ -38,7 +40,8 @@ FrameStagnation predict_frame_float16_stagnation(const amr::Hierarchy& h, const 
   const int w = rf.desc.width, ht = rf.desc.height;
   std::vector<std::pair<int, int>> pixels = {{w / 2, ht / 2}};
   for (int j = 0; j < 4; ++j)
-    for (int i = 0; i < 4; ++i) pixels.push_back({(2 * i + 1) * w / 8, (2 * j + 1) * ht / 8});
+    for (int i = 0; i < 4; ++i)
+      pixels.push_back({(2 * i + 1) * w / 8, (2 * j + 1) * ht / 8});
   for (const auto& [x, y] : pixels) {
     const auto runs = slice_runs_along(h, tree, rf, cam.ray(x + 0.5, y + 0.5));
     const auto p = predict_float16_stagnation(runs, tolerance);

@@ -15,18 +15,21 @@ namespace amrvr::render {
 // spacing along the ray and the largest opacity the TF gives the patch's grid value range
 // (corrected to the spacing), so the prediction is for the most opaque material the patch can
 // hold. Patches the TF makes invisible are left out. Needs a TF (dvr).
-[[nodiscard]] std::vector<SliceRun> slice_runs_along(const amr::Hierarchy& h, const spatial::KdTree& tree,
+[[nodiscard]] std::vector<SliceRun> slice_runs_along(const amr::Hierarchy& h,
+                                                     const spatial::KdTree& tree,
                                                      const ResolvedFrame& rf, const Ray& ray);
 
 struct FrameStagnation {
   bool stagnates = false;
-  double worst_deficit = 0.0;  // largest predicted float16 deficit over the sampled rays
+  double worst_deficit = 0.0;     // largest predicted float16 deficit over the sampled rays
   int pixel_x = -1, pixel_y = -1; // the ray that gave it
 };
 
 // Samples the centre pixel and a 4x4 grid of pixels; `tolerance` as in
 // predict_float16_stagnation, rounding toward zero (the worse case Vulkan allows).
-[[nodiscard]] FrameStagnation predict_frame_float16_stagnation(const amr::Hierarchy& h, const spatial::KdTree& tree,
-                                                               const ResolvedFrame& rf, double tolerance = 2e-3);
+[[nodiscard]] FrameStagnation predict_frame_float16_stagnation(const amr::Hierarchy& h,
+                                                               const spatial::KdTree& tree,
+                                                               const ResolvedFrame& rf,
+                                                               double tolerance = 2e-3);
 
 } // namespace amrvr::render

@@ -108,11 +108,13 @@ void TransferFunction::build_table(int entries) {
       out = points_.back().rgba;
     } else {
       std::size_t k = 1;
-      while (points_[k].u < u) ++k; // points_[k-1].u < u <= points_[k].u
+      while (points_[k].u < u)
+        ++k; // points_[k-1].u < u <= points_[k].u
       const TfPoint& a = points_[k - 1];
       const TfPoint& b = points_[k];
       const double w = b.u > a.u ? (u - a.u) / (b.u - a.u) : 1.0;
-      for (int c = 0; c < 4; ++c) out[c] = a.rgba[c] + w * (b.rgba[c] - a.rgba[c]);
+      for (int c = 0; c < 4; ++c)
+        out[c] = a.rgba[c] + w * (b.rgba[c] - a.rgba[c]);
     }
     table_[static_cast<std::size_t>(i)] = out;
   }
@@ -159,7 +161,8 @@ double TransferFunction::max_opacity_in(double lo, double hi) const {
   const int i0 = index(lo);
   const int i1 = std::min(n - 1, index(hi) + 1); // linear filtering reaches the next entry
   double m = 0.0;
-  for (int i = i0; i <= i1; ++i) m = std::max(m, table_[static_cast<std::size_t>(i)][3]);
+  for (int i = i0; i <= i1; ++i)
+    m = std::max(m, table_[static_cast<std::size_t>(i)][3]);
   return m;
 }
 
@@ -170,7 +173,8 @@ TransferFunction TransferFunction::with_range(double vmin, double vmax, TfScale 
 const std::vector<std::string>& TransferFunction::preset_names() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> n;
-    for (const auto& p : preset_table()) n.push_back(p.first);
+    for (const auto& p : preset_table())
+      n.push_back(p.first);
     return n;
   }();
   return names;
@@ -189,11 +193,13 @@ TransferFunction TransferFunction::preset(const std::string& name, double vmin, 
       throw DataError("transfer function preset '" + name + "': opacity must be in [0, 1], got " +
                       num(max_opacity));
     std::vector<TfPoint> pts;
-    for (const auto& c : colors) pts.push_back({c.u, {c.r, c.g, c.b, c.u * max_opacity}});
+    for (const auto& c : colors)
+      pts.push_back({c.u, {c.r, c.g, c.b, c.u * max_opacity}});
     return TransferFunction(std::move(pts), vmin, vmax, scale, entries, "preset " + name);
   }
   std::string names;
-  for (const auto& n : preset_names()) names += (names.empty() ? "" : ", ") + n;
+  for (const auto& n : preset_names())
+    names += (names.empty() ? "" : ", ") + n;
   throw DataError("unknown transfer function preset '" + name + "' (presets: " + names +
                   "; or give a .json file)");
 }
@@ -207,9 +213,12 @@ TransferFunction TransferFunction::from_json(const std::string& text, const std:
   TfScale scale = TfScale::Linear;
   if (r.has("scale")) {
     const std::string s = r.string("scale");
-    if (s == "linear") scale = TfScale::Linear;
-    else if (s == "log") scale = TfScale::Log;
-    else r.fail("scale", "expected \"linear\" or \"log\", got \"" + s + "\"");
+    if (s == "linear")
+      scale = TfScale::Linear;
+    else if (s == "log")
+      scale = TfScale::Log;
+    else
+      r.fail("scale", "expected \"linear\" or \"log\", got \"" + s + "\"");
   }
   const int entries = r.has("entries") ? r.integer("entries", 2, 65536) : default_entries;
 
@@ -221,10 +230,12 @@ TransferFunction TransferFunction::from_json(const std::string& text, const std:
     for (int ch = 0; ch < 4; ++ch) {
       const char key[2] = {"rgba"[ch], '\0'};
       c[ch] = p.number(key);
-      if (!(c[ch] >= 0.0 && c[ch] <= 1.0)) p.fail(key, "expected a value in [0, 1], got " + num(c[ch]));
+      if (!(c[ch] >= 0.0 && c[ch] <= 1.0))
+        p.fail(key, "expected a value in [0, 1], got " + num(c[ch]));
     }
     const double v = p.number("value");
-    if (scale == TfScale::Log && v <= 0.0) p.fail("value", "a log scale needs values > 0, got " + num(v));
+    if (scale == TfScale::Log && v <= 0.0)
+      p.fail("value", "a log scale needs values > 0, got " + num(v));
     if (!values.empty() && v < values.back())
       p.fail("value", "values must not decrease, got " + num(v) + " after " + num(values.back()));
     values.push_back(v);

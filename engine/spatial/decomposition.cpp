@@ -65,7 +65,8 @@ Decomposition decompose_cost_range(const KdTree& tree, int n, const Viewpoint& v
   const auto order = tree.back_to_front_view(view);
   const auto& patches = tree.patches();
   double total = 0.0;
-  for (int p : order) total += patches[static_cast<std::size_t>(p)].cost;
+  for (int p : order)
+    total += patches[static_cast<std::size_t>(p)].cost;
   const double share = total / n;
   double start = 0.0;
   for (int p : order) {
@@ -76,7 +77,8 @@ Decomposition decompose_cost_range(const KdTree& tree, int n, const Viewpoint& v
     d.node_patches[static_cast<std::size_t>(node)].push_back(p);
   }
   d.compositing_order.resize(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) d.compositing_order[static_cast<std::size_t>(i)] = i;
+  for (int i = 0; i < n; ++i)
+    d.compositing_order[static_cast<std::size_t>(i)] = i;
   finish_metrics(tree, d);
   return d;
 }
@@ -134,7 +136,8 @@ Decomposition decompose_domain_block(const KdTree& tree, int n, const Viewpoint&
     d.compositing_order.push_back(node);
   }
   // Idle nodes (fewer subtrees than nodes) composite nothing; put them last.
-  for (int i = static_cast<int>(subtrees.size()); i < n; ++i) d.compositing_order.push_back(i);
+  for (int i = static_cast<int>(subtrees.size()); i < n; ++i)
+    d.compositing_order.push_back(i);
   // Each node's patches back to front: the whole-tree order restricted to its subtree.
   const auto& nodes = tree.nodes();
   std::vector<int> patch_owner(tree.patches().size(), -1);

@@ -55,11 +55,13 @@ public:
       index_.push_back(std::make_unique<amr::BoxIndex>(f));
     }
     compute_weights();
-    for (double w : weight_[0]) estimated_total_ += w;
+    for (double w : weight_[0])
+      estimated_total_ += w;
     if (!(estimated_total_ > 0.0)) estimated_total_ = 1.0;
     nodes_.reserve(static_cast<std::size_t>(8.0 * total_grids_) + 16);
     nodes_.push_back(Node{fine_domain_, -1, 0, -1, -1, -1, -1});
-    for (int l = 0; l <= top_; ++l) insert_level(l);
+    for (int l = 0; l <= top_; ++l)
+      insert_level(l);
     split_costly_leaves(options_.max_patch_cost_fraction);
     KdTree tree = finish();
     tree.stats_.build_seconds =
@@ -111,9 +113,9 @@ private:
       if (r * (std::int64_t{std::abs(d0.lo[0])} + std::abs(d0.hi[0]) + std::abs(d0.lo[1]) +
                std::abs(d0.hi[1]) + std::abs(d0.lo[2]) + std::abs(d0.hi[2]) + 1) >
           std::numeric_limits<int>::max())
-        throw DataError(h_.name + ": level " + std::to_string(top_) +
-                        " index space exceeds the int range (ratio to level 0: " +
-                        std::to_string(r) + ")");
+        throw DataError(
+            h_.name + ": level " + std::to_string(top_) +
+            " index space exceeds the int range (ratio to level 0: " + std::to_string(r) + ")");
       ratio_to_top_[static_cast<std::size_t>(l)] = static_cast<int>(r);
     }
     fine_domain_ = d0.refine(ratio_to_top_[0]);
@@ -122,8 +124,8 @@ private:
       if (!(h_.levels[static_cast<std::size_t>(l)].domain == expect))
         throw DataError(h_.name + ": level " + std::to_string(l) + " domain " +
                         h_.levels[static_cast<std::size_t>(l)].domain.str() +
-                        " is not level 0's domain refined by the ratios (expected " +
-                        expect.str() + ")");
+                        " is not level 0's domain refined by the ratios (expected " + expect.str() +
+                        ")");
     }
   }
 
@@ -137,8 +139,8 @@ private:
       for (std::size_t i = 0; i < grids.size(); ++i) {
         const Box& b = grids[i].box;
         if (b.empty() || !dom.contains(b))
-          throw DataError(h_.name + ": " + level_grid(l, static_cast<int>(i)) + ": box " +
-                          b.str() + (b.empty() ? " is empty" : " lies outside the level domain ") +
+          throw DataError(h_.name + ": " + level_grid(l, static_cast<int>(i)) + ": box " + b.str() +
+                          (b.empty() ? " is empty" : " lies outside the level domain ") +
                           (b.empty() ? "" : dom.str()));
         f.push_back(b.refine(ratio_to_top_[static_cast<std::size_t>(l)]));
       }
@@ -157,7 +159,8 @@ private:
       auto& w = weight_[static_cast<std::size_t>(l)];
       w.resize(grids.size());
       const double cc = cell_cost(h_, l);
-      for (std::size_t i = 0; i < grids.size(); ++i) w[i] = volume(grids[i].box) * cc;
+      for (std::size_t i = 0; i < grids.size(); ++i)
+        w[i] = volume(grids[i].box) * cc;
       if (l == top_) continue;
       const int r = h_.levels[static_cast<std::size_t>(l)].ratio_to_next;
       const auto& fine_grids = h_.levels[static_cast<std::size_t>(l) + 1].grids;
@@ -197,11 +200,13 @@ private:
     std::vector<Work> stack;
     Work first{0, {}, {}};
     first.grids.reserve(f.size());
-    for (std::size_t i = 0; i < f.size(); ++i) first.grids.push_back(static_cast<int>(i));
+    for (std::size_t i = 0; i < f.size(); ++i)
+      first.grids.push_back(static_cast<int>(i));
     if (l < top_) {
       const auto& ff = fine_[static_cast<std::size_t>(l) + 1];
       first.finer.reserve(ff.size());
-      for (std::size_t i = 0; i < ff.size(); ++i) first.finer.push_back(static_cast<int>(i));
+      for (std::size_t i = 0; i < ff.size(); ++i)
+        first.finer.push_back(static_cast<int>(i));
     }
     stack.push_back(std::move(first));
     while (!stack.empty()) {
@@ -379,10 +384,10 @@ private:
           }
           return left;
         }
-        const auto i = static_cast<std::size_t>(
-            std::lower_bound(x_lo.begin(), x_lo.end(), p) - x_lo.begin()); // lo < p
-        const auto j = static_cast<std::size_t>(
-            std::upper_bound(x_hi.begin(), x_hi.end(), p) - x_hi.begin()); // hi1 <= p
+        const auto i = static_cast<std::size_t>(std::lower_bound(x_lo.begin(), x_lo.end(), p) -
+                                                x_lo.begin()); // lo < p
+        const auto j = static_cast<std::size_t>(std::upper_bound(x_hi.begin(), x_hi.end(), p) -
+                                                x_hi.begin()); // hi1 <= p
         cut = std::max(0.0, c_lo[i] - c_hi[j]);
         return w_hi[j] + p * (a_lo[i] - a_hi[j]) - (b_lo[i] - b_hi[j]) +
                bg_per_plane * (p - b.lo[a]);
@@ -392,8 +397,10 @@ private:
       while (lo < hi) {
         const int mid = lo + (hi - lo) / 2;
         double cut = 0.0;
-        if (eval(mid, cut) >= 0.5 * total) hi = mid;
-        else lo = mid + 1;
+        if (eval(mid, cut) >= 0.5 * total)
+          hi = mid;
+        else
+          lo = mid + 1;
       }
       for (int p : {lo - 1, lo}) {
         const int down = Box::floor_div(p, align) * align;
@@ -419,8 +426,7 @@ private:
       }
     }
     // No face inside the leaf: every grid covers it, and grids of one level do not overlap.
-    if (best_axis < 0)
-      throw_overlap(l, w.grids[0], w.grids.size() > 1 ? w.grids[1] : w.grids[0]);
+    if (best_axis < 0) throw_overlap(l, w.grids[0], w.grids.size() > 1 ? w.grids[1] : w.grids[0]);
     if (Box::floor_mod(best_p, align) != 0) {
       int culprit = w.grids[0];
       for (int g : w.grids) {
@@ -431,10 +437,9 @@ private:
                       h_.levels[static_cast<std::size_t>(l)]
                           .grids[static_cast<std::size_t>(culprit)]
                           .box.str() +
-                      " partially refines cells of level " + std::to_string(leaf.level) +
-                      " grid " + std::to_string(leaf.grid) +
-                      " (not aligned to them, or not nested in level " + std::to_string(l - 1) +
-                      ")");
+                      " partially refines cells of level " + std::to_string(leaf.level) + " grid " +
+                      std::to_string(leaf.grid) + " (not aligned to them, or not nested in level " +
+                      std::to_string(l - 1) + ")");
     }
     split_node(n, best_axis, best_p);
   }
@@ -479,8 +484,7 @@ private:
       const Node node = nodes_[static_cast<std::size_t>(n)];
       const int r = ratio_to_top_[static_cast<std::size_t>(node.level)];
       const Box cells = node.box.coarsen(r);
-      if (volume(node.box) * density(node.level) <= limit ||
-          cells.num_cells() < 2 * kMinPatchCells)
+      if (volume(node.box) * density(node.level) <= limit || cells.num_cells() < 2 * kMinPatchCells)
         continue;
       int axis = 0;
       for (int a = 1; a < 3; ++a)
@@ -540,9 +544,11 @@ private:
         continue;
       }
       Patch p;
-      p.grid = {src.level, grid_ids_.empty() ? src.grid
-                                             : grid_ids_[static_cast<std::size_t>(src.level)]
-                                                        [static_cast<std::size_t>(src.grid)]};
+      p.grid = {
+          src.level,
+          grid_ids_.empty()
+              ? src.grid
+              : grid_ids_[static_cast<std::size_t>(src.level)][static_cast<std::size_t>(src.grid)]};
       p.fine_box = src.box;
       p.box = src.box.coarsen(ratio_to_top_[static_cast<std::size_t>(src.level)]);
       AMRVR_ASSERT(p.box.refine(ratio_to_top_[static_cast<std::size_t>(src.level)]) == src.box);
@@ -585,12 +591,12 @@ private:
   std::vector<std::vector<int>> grid_ids_;
   int top_ = 0;
   std::vector<std::unique_ptr<amr::BoxIndex>> index_; // per level, over fine_
-  double total_grids_ = 0.0;     // grids of levels 0..top_
-  double estimated_total_ = 0.0; // estimated cost of the whole tree
+  double total_grids_ = 0.0;                          // grids of levels 0..top_
+  double estimated_total_ = 0.0;                      // estimated cost of the whole tree
   Box fine_domain_;
-  std::vector<int> ratio_to_top_;               // per level: ratio to level top_
-  std::vector<std::vector<Box>> fine_;          // per level, per grid: box in top_'s space
-  std::vector<std::vector<double>> weight_;     // per level, per grid: estimated final cost
+  std::vector<int> ratio_to_top_;           // per level: ratio to level top_
+  std::vector<std::vector<Box>> fine_;      // per level, per grid: box in top_'s space
+  std::vector<std::vector<double>> weight_; // per level, per grid: estimated final cost
   std::vector<Node> nodes_;
   // split_leaf's buffers, kept to avoid reallocation (first-touch page faults are costly).
   std::vector<Item> scratch_items_;
@@ -607,7 +613,8 @@ KdTree KdTree::build(const Hierarchy& h, int max_level, const KdTreeOptions& opt
   return KdTreeBuilder(h, max_level, options).run();
 }
 
-KdTree KdTree::build(const Hierarchy& h, int max_level, const KdTreeOptions& options, const GridMask& keep) {
+KdTree KdTree::build(const Hierarchy& h, int max_level, const KdTreeOptions& options,
+                     const GridMask& keep) {
   // The kept grids as a hierarchy of their own (structure only); its patches then name the
   // grids of `h` again.
   Hierarchy view;

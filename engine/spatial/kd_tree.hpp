@@ -23,19 +23,19 @@
 namespace amrvr::spatial {
 
 struct Patch {
-  amr::GridRef grid;   // the one grid whose data this patch shows
-  amr::Box box;        // the patch in its grid's level index space (inside grid.box)
-  amr::Box fine_box;   // the same region in finest-level index space
-  double cost = 0.0;   // estimated rendering cost (§3.3, see cost.hpp)
+  amr::GridRef grid; // the one grid whose data this patch shows
+  amr::Box box;      // the patch in its grid's level index space (inside grid.box)
+  amr::Box fine_box; // the same region in finest-level index space
+  double cost = 0.0; // estimated rendering cost (§3.3, see cost.hpp)
 };
 
 struct KdNode {
-  amr::Box fine_box;   // region of this node, finest-level index space
-  int axis = -1;       // split axis for interior nodes, -1 for leaves
-  int split = 0;       // interior: cells with index < split (finest space, on axis) go left
+  amr::Box fine_box; // region of this node, finest-level index space
+  int axis = -1;     // split axis for interior nodes, -1 for leaves
+  int split = 0;     // interior: cells with index < split (finest space, on axis) go left
   int left = -1, right = -1;
-  int patch = -1;      // leaf: index into patches(); -1 for a leaf no grid covers
-  double cost = 0.0;   // leaf: patch cost; interior: sum of children
+  int patch = -1;    // leaf: index into patches(); -1 for a leaf no grid covers
+  double cost = 0.0; // leaf: patch cost; interior: sum of children
 };
 
 // Where the viewer is: a point (perspective) or a direction (orthographic: at infinity, looking
@@ -48,12 +48,12 @@ struct Viewpoint {
 };
 
 struct KdTreeStats {
-  int depth = 0;                 // longest root-to-leaf path (edges)
+  int depth = 0; // longest root-to-leaf path (edges)
   int leaves = 0;
   int patches = 0;
-  int empty_leaves = 0;          // leaves with patch == -1
+  int empty_leaves = 0; // leaves with patch == -1
   double mean_leaf_depth = 0.0;
-  double log2_leaves = 0.0;      // depth of a perfectly balanced tree with this many leaves
+  double log2_leaves = 0.0; // depth of a perfectly balanced tree with this many leaves
   // Mean over interior nodes of heavier child cost / node cost (0.5: perfectly balanced, 1: all
   // cost on one side); `top_balance` averages only over nodes of depth < 4 (what domain-block
   // decomposition into up to 16 subtrees sees).
@@ -87,7 +87,8 @@ public:
   // screen-space level of detail (render/level_of_detail.hpp). Keep every level-0 grid, and a
   // grid only with the coarser grids under it, or the tree has holes.
   using GridMask = std::vector<std::vector<char>>;
-  static KdTree build(const amr::Hierarchy& h, int max_level, const KdTreeOptions& options, const GridMask& keep);
+  static KdTree build(const amr::Hierarchy& h, int max_level, const KdTreeOptions& options,
+                      const GridMask& keep);
 
   [[nodiscard]] const std::vector<Patch>& patches() const { return patches_; }
   // In left-first pre-order: the root is node 0, a parent precedes its children and a left

@@ -32,7 +32,8 @@ public:
   [[nodiscard]] int built() const {
     const std::lock_guard lock(mutex_);
     int n = 0;
-    for (const auto& t : trees_) n += t ? 1 : 0;
+    for (const auto& t : trees_)
+      n += t ? 1 : 0;
     return n;
   }
 

@@ -31,15 +31,17 @@ Vec3 slerp(const Vec3& a, const Vec3& b, double t) {
 
 } // namespace
 
-CameraPath::CameraPath(std::vector<KeyFrame> keys, const std::string& origin) : keys_(std::move(keys)) {
+CameraPath::CameraPath(std::vector<KeyFrame> keys, const std::string& origin)
+    : keys_(std::move(keys)) {
   if (keys_.empty()) throw DataError(origin + ": keyframes: expected at least one key frame");
   for (std::size_t i = 0; i < keys_.size(); ++i) {
     const auto& k = keys_[i];
     const std::string where = origin + ": keyframes[" + std::to_string(i) + "]";
     if (k.frame < 0) throw DataError(where + ".frame: expected a frame number >= 0");
     if (i > 0 && k.frame <= keys_[i - 1].frame)
-      throw DataError(where + ".frame: frames must increase (" + std::to_string(keys_[i - 1].frame) +
-                      " then " + std::to_string(k.frame) + ")");
+      throw DataError(where + ".frame: frames must increase (" +
+                      std::to_string(keys_[i - 1].frame) + " then " + std::to_string(k.frame) +
+                      ")");
     render::Camera::perspective(k.eye, k.center, k.up, k.fov_deg).validate(where.c_str());
   }
 }
@@ -74,11 +76,14 @@ CameraPath CameraPath::read(const std::filesystem::path& path) {
 }
 
 render::Camera CameraPath::at(double frame) const {
-  const auto cam = [](const KeyFrame& k) { return render::Camera::perspective(k.eye, k.center, k.up, k.fov_deg); };
+  const auto cam = [](const KeyFrame& k) {
+    return render::Camera::perspective(k.eye, k.center, k.up, k.fov_deg);
+  };
   if (frame <= keys_.front().frame) return cam(keys_.front());
   if (frame >= keys_.back().frame) return cam(keys_.back());
   std::size_t i = 1;
-  while (keys_[i].frame < frame) ++i;
+  while (keys_[i].frame < frame)
+    ++i;
   const KeyFrame& a = keys_[i - 1];
   const KeyFrame& b = keys_[i];
   const double t = (frame - a.frame) / static_cast<double>(b.frame - a.frame);
@@ -89,7 +94,8 @@ render::Camera CameraPath::at(double frame) const {
   Vec3 up = render::normalize(slerp(render::normalize(a.up), render::normalize(b.up), t));
   // Keep up usable: if it ended up parallel to the view direction, take the key frame's.
   if (render::length(render::cross(up, dir)) < 1e-6) up = a.up;
-  return render::Camera::perspective(center + dist * dir, center, up, (1.0 - t) * a.fov_deg + t * b.fov_deg);
+  return render::Camera::perspective(center + dist * dir, center, up,
+                                     (1.0 - t) * a.fov_deg + t * b.fov_deg);
 }
 
 } // namespace amrvr::view

@@ -31,7 +31,7 @@ struct SourceFrame {
   // Set where the frame arrives ready for display (RGBA8 over the background, row 0 on top);
   // otherwise the viewer makes it from `image`.
   std::optional<std::vector<std::uint8_t>> display;
-  int patches = 0;                 // patches drawn (0 where unknown)
+  int patches = 0;                  // patches drawn (0 where unknown)
   std::uint64_t resident_bytes = 0; // GPU memory the source holds for grid data
 };
 
@@ -48,7 +48,8 @@ public:
 // The exact CPU renderer, with the scene's settings (render::cpu_options).
 class CpuFrameSource final : public FrameSource {
 public:
-  CpuFrameSource(const amr::Hierarchy& h, render::CpuRenderOptions options) : h_(h), options_(options) {}
+  CpuFrameSource(const amr::Hierarchy& h, render::CpuRenderOptions options)
+      : h_(h), options_(options) {}
   [[nodiscard]] SourceFrame render(const FrameInput& in) override;
   [[nodiscard]] std::string name() const override { return "cpu"; }
   [[nodiscard]] std::string status() const override { return "cpu"; }

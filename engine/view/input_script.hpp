@@ -25,18 +25,19 @@ enum class MouseButton { Left, Right, Middle };
 struct InputEvent {
   int frame = 0;
   InputKind kind = InputKind::Key;
-  std::string key;      // Key: the name, lower case, without "shift+"
-  bool shift = false;   // Key
+  std::string key;    // Key: the name, lower case, without "shift+"
+  bool shift = false; // Key
   MouseButton button = MouseButton::Left;
   double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
   int steps = 8;
   double scroll = 0;
   int width = 0, height = 0;
-  int line = 0;         // for messages
+  int line = 0; // for messages
 };
 
 // DataError naming origin and line: "script.txt line 3: drag: expected BUTTON X0 Y0 X1 Y1".
-[[nodiscard]] std::vector<InputEvent> parse_input_script(const std::string& text, const std::string& origin);
+[[nodiscard]] std::vector<InputEvent> parse_input_script(const std::string& text,
+                                                         const std::string& origin);
 [[nodiscard]] std::vector<InputEvent> read_input_script(const std::filesystem::path& path);
 
 // The key names a script may use (for validation and the key list).

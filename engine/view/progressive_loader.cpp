@@ -41,8 +41,9 @@ namespace {
 
 class ServedSource final : public amr::GridSource {
 public:
-  explicit ServedSource(std::shared_ptr<void> owner, const std::shared_ptr<const amr::GridSource>& file,
-                        std::function<std::shared_ptr<const std::vector<double>>(amr::GridRef, int)> lookup)
+  explicit ServedSource(
+      std::shared_ptr<void> owner, const std::shared_ptr<const amr::GridSource>& file,
+      std::function<std::shared_ptr<const std::vector<double>>(amr::GridRef, int)> lookup)
       : owner_(std::move(owner)), file_(file), lookup_(std::move(lookup)) {}
   [[nodiscard]] std::vector<double> read(amr::GridRef grid, int component) const override {
     if (auto loaded = lookup_(grid, component)) return *loaded; // immutable once published
@@ -62,7 +63,8 @@ ProgressiveLoader::ProgressiveLoader(const amr::Hierarchy& h, LoaderOptions opti
   if (!h.source()) throw DataError(h.name + ": no cell data source to load from");
   if (options.component < 0 || options.component >= static_cast<int>(h.fields.size()))
     throw DataError(h.name + ": no component " + std::to_string(options.component) + " to load");
-  if (options.delay_per_grid.count() < 0) throw DataError("--load-delay-ms: expected a number >= 0");
+  if (options.delay_per_grid.count() < 0)
+    throw DataError("--load-delay-ms: expected a number >= 0");
   Store& s = *store_;
   s.file = h.source();
   s.component = options.component;
@@ -80,17 +82,23 @@ ProgressiveLoader::ProgressiveLoader(const amr::Hierarchy& h, LoaderOptions opti
   if (s.progress.num_levels == 0) s.progress.done = true;
   Store* raw = store_.get();
   served_ = std::make_shared<ServedSource>(
-      store_, s.file, [raw](amr::GridRef g, int component) -> std::shared_ptr<const std::vector<double>> {
+      store_, s.file,
+      [raw](amr::GridRef g, int component) -> std::shared_ptr<const std::vector<double>> {
         std::lock_guard lock(raw->mutex);
-        if (component == raw->component && g.level >= 0 && g.level < static_cast<int>(raw->grids.size()) &&
-            g.index >= 0 && g.index < static_cast<int>(raw->grids[static_cast<std::size_t>(g.level)].size()))
-          if (auto p = raw->grids[static_cast<std::size_t>(g.level)][static_cast<std::size_t>(g.index)]) return p;
+        if (component == raw->component && g.level >= 0 &&
+            g.level < static_cast<int>(raw->grids.size()) && g.index >= 0 &&
+            g.index < static_cast<int>(raw->grids[static_cast<std::size_t>(g.level)].size()))
+          if (auto p =
+                  raw->grids[static_cast<std::size_t>(g.level)][static_cast<std::size_t>(g.index)])
+            return p;
         ++raw->direct_reads;
         return nullptr;
       });
 }
 
-ProgressiveLoader::~ProgressiveLoader() { stop(); }
+ProgressiveLoader::~ProgressiveLoader() {
+  stop();
+}
 
 void ProgressiveLoader::start() {
   if (thread_.joinable()) return;
@@ -106,7 +114,8 @@ void ProgressiveLoader::start() {
 void ProgressiveLoader::stop() {
   stop_.store(true);
   {
-    std::lock_guard lock(store_->mutex); // a notify between the waiter's check and its wait is not lost
+    std::lock_guard lock(
+        store_->mutex); // a notify between the waiter's check and its wait is not lost
     store_->wake.notify_all();
   }
   if (thread_.joinable()) thread_.join();
@@ -115,15 +124,19 @@ void ProgressiveLoader::stop() {
 LoadProgress ProgressiveLoader::progress() const {
   std::lock_guard lock(store_->mutex);
   LoadProgress p = store_->progress;
-  // thread_ is not read here: progress() may be called from any thread, stop() joins on the owner's.
-  if (store_->running) p.seconds = std::chrono::duration<double>(Clock::now() - store_->started).count();
+  // thread_ is not read here: progress() may be called from any thread, stop() joins on the
+  // owner's.
+  if (store_->running)
+    p.seconds = std::chrono::duration<double>(Clock::now() - store_->started).count();
   return p;
 }
 
 bool ProgressiveLoader::wait_for_level(int level, std::chrono::milliseconds timeout) const {
   std::unique_lock lock(store_->mutex);
   const auto& p = store_->progress;
-  store_->changed.wait_for(lock, timeout, [&] { return p.levels_loaded > level || p.done || p.stopped || !p.error.empty(); });
+  store_->changed.wait_for(lock, timeout, [&] {
+    return p.levels_loaded > level || p.done || p.stopped || !p.error.empty();
+  });
   return p.levels_loaded > level;
 }
 
@@ -154,7 +167,8 @@ void ProgressiveLoader::run() {
           return;
         }
         // Read outside the lock: readers of other grids are not held up by the disk.
-        auto values = std::make_shared<const std::vector<double>>(s.file->read({l, g}, s.component));
+        auto values =
+            std::make_shared<const std::vector<double>>(s.file->read({l, g}, s.component));
         if (static_cast<std::int64_t>(values->size()) != cells[static_cast<std::size_t>(g)])
           throw DataError("level " + std::to_string(l) + " grid " + std::to_string(g) + ": read " +
                           std::to_string(values->size()) + " values, the box has " +

@@ -35,24 +35,25 @@
 namespace amrvr::view {
 
 struct LoadProgress {
-  int num_levels = 0;              // levels to load: 0..num_levels-1
-  int levels_loaded = 0;           // levels 0..levels_loaded-1 have all their grids
+  int num_levels = 0;    // levels to load: 0..num_levels-1
+  int levels_loaded = 0; // levels 0..levels_loaded-1 have all their grids
   std::int64_t grids_total = 0;
   std::int64_t grids_loaded = 0;
   std::int64_t cells_total = 0;
   std::int64_t cells_loaded = 0;
-  std::uint64_t bytes_loaded = 0;  // host bytes held (8 per value)
-  double seconds = 0.0;            // since start(), up to the end of loading
-  bool done = false;               // every level loaded
-  bool stopped = false;            // stop() ended the loading before it was done
-  std::string error;               // non-empty: reading failed (the loading ended there)
+  std::uint64_t bytes_loaded = 0; // host bytes held (8 per value)
+  double seconds = 0.0;           // since start(), up to the end of loading
+  bool done = false;              // every level loaded
+  bool stopped = false;           // stop() ended the loading before it was done
+  std::string error;              // non-empty: reading failed (the loading ended there)
 
   // The finest level that can be rendered from loaded data; -1 while level 0 is incomplete.
   [[nodiscard]] int usable_level() const { return levels_loaded - 1; }
   // The level being loaded now (num_levels once done).
   [[nodiscard]] int loading_level() const { return levels_loaded; }
   [[nodiscard]] double fraction() const {
-    return cells_total > 0 ? static_cast<double>(cells_loaded) / static_cast<double>(cells_total) : 1.0;
+    return cells_total > 0 ? static_cast<double>(cells_loaded) / static_cast<double>(cells_total)
+                           : 1.0;
   }
   // "loading level 2/3, 45 %" (of all cells), or "loaded" once done.
   [[nodiscard]] std::string describe() const;

@@ -11,12 +11,13 @@ namespace amrvr::view {
 Refinement::Refinement(const RefinementSettings& s, int finest_level) : finest_(finest_level) {
   if (finest_level < 0) throw DataError("viewer: the data set has no levels");
   if (!(s.moving_scale > 0.0 && s.moving_scale <= 1.0))
-    throw DataError("--moving-scale: expected a number in (0, 1], got " + std::to_string(s.moving_scale));
+    throw DataError("--moving-scale: expected a number in (0, 1], got " +
+                    std::to_string(s.moving_scale));
   if (!(s.rest_seconds >= 0.0) || !std::isfinite(s.rest_seconds))
     throw DataError("--rest-ms: expected a non-negative number");
   if (s.still_level > finest_level)
-    throw DataError("--max-level " + std::to_string(s.still_level) + ": the data set's finest level is " +
-                    std::to_string(finest_level));
+    throw DataError("--max-level " + std::to_string(s.still_level) +
+                    ": the data set's finest level is " + std::to_string(finest_level));
   if (s.transient_level > finest_level)
     throw DataError("--transient-level " + std::to_string(s.transient_level) +
                     ": the data set's finest level is " + std::to_string(finest_level));
@@ -44,7 +45,8 @@ void Refinement::set_still_level(int level) {
 
 void Refinement::set_transient(int level, double moving_scale) {
   if (!(moving_scale > 0.0 && moving_scale <= 1.0))
-    throw DataError("moving scale: expected a number in (0, 1], got " + std::to_string(moving_scale));
+    throw DataError("moving scale: expected a number in (0, 1], got " +
+                    std::to_string(moving_scale));
   transient_auto_ = false;
   transient_ = std::clamp(level, 0, still_);
   moving_scale_ = moving_scale;
@@ -52,7 +54,9 @@ void Refinement::set_transient(int level, double moving_scale) {
   stage_ = 0;
 }
 
-void Refinement::set_available_level(int level) { available_ = std::clamp(level, -1, finest_); }
+void Refinement::set_available_level(int level) {
+  available_ = std::clamp(level, -1, finest_);
+}
 
 void Refinement::changed(double now, bool moving) {
   last_change_ = now;
@@ -62,7 +66,8 @@ void Refinement::changed(double now, bool moving) {
 }
 
 RenderRequest Refinement::moving_request() const {
-  return {capped(transient_), moving_scale_, transient_ == still_ && moving_scale_ == 1.0 && still_ <= available_};
+  return {capped(transient_), moving_scale_,
+          transient_ == still_ && moving_scale_ == 1.0 && still_ <= available_};
 }
 
 std::optional<RenderRequest> Refinement::next(double now) const {
@@ -75,8 +80,9 @@ std::optional<RenderRequest> Refinement::next(double now) const {
   }
   // Refinement stages after the rest: transient level at full resolution, then the still level.
   const bool still_available = still_ <= available_;
-  const RenderRequest stages[2] = {{capped(transient_), 1.0, transient_ == still_ && still_available},
-                                   {capped(still_), 1.0, still_available}};
+  const RenderRequest stages[2] = {
+      {capped(transient_), 1.0, transient_ == still_ && still_available},
+      {capped(still_), 1.0, still_available}};
   for (int i = stage_; i < 2; ++i) {
     if (shown_ == stages[i]) continue;
     // The transient stage is worth it only when it differs from the final one and from what the

@@ -2,8 +2,8 @@
 // Progressive refinement (the paper's §5): while the camera moves the viewer renders a coarser
 // "transient" level at a reduced image resolution (upscaled to the window); once the camera has
 // rested for `rest_seconds` it renders (optionally) the transient level at full resolution, then
-// the "still" level at full resolution, and then nothing until the next change. Stages that would repeat
-// what is already on screen are skipped. Time is passed in, so tests drive it with numbers.
+// the "still" level at full resolution, and then nothing until the next change. Stages that would
+// repeat what is already on screen are skipped. Time is passed in, so tests drive it with numbers.
 //
 // While a data set streams in (view/progressive_loader.hpp) only levels up to the "available"
 // level can be drawn: every request is capped there (and is full quality only once the still level
@@ -27,7 +27,7 @@ struct RefinementSettings {
 
 struct RenderRequest {
   int max_level = 0;
-  double scale = 1.0;  // fraction of the window resolution
+  double scale = 1.0;        // fraction of the window resolution
   bool full_quality = false; // the last stage: still level, full resolution
   friend bool operator==(const RenderRequest&, const RenderRequest&) = default;
 };
@@ -47,7 +47,9 @@ public:
   // Seconds until next() may have something new (0: now; negative: nothing pending at all).
   [[nodiscard]] double wait_seconds(double now) const;
   // True once the full-quality image of the current view is on screen.
-  [[nodiscard]] bool at_full_quality() const { return shown_ && shown_->full_quality && !dirty_moving_; }
+  [[nodiscard]] bool at_full_quality() const {
+    return shown_ && shown_->full_quality && !dirty_moving_;
+  }
 
   [[nodiscard]] int still_level() const { return still_; }
   [[nodiscard]] int transient_level() const { return transient_; }
@@ -74,8 +76,8 @@ private:
   double rest_seconds_ = 0.2;
   bool intermediate_ = false;
   double last_change_ = 0.0;
-  bool dirty_moving_ = false;      // a moving change since the last full-quality image
-  int stage_ = 0;                  // refinement stage reached since the last change
+  bool dirty_moving_ = false; // a moving change since the last full-quality image
+  int stage_ = 0;             // refinement stage reached since the last change
   std::optional<RenderRequest> shown_;
 };
 

@@ -18,8 +18,9 @@ TfState::TfState(const std::optional<render::TransferFunction>& resolved,
   hi_ = resolved->vmax();
   scale_ = resolved->scale();
   const auto& names = render::TransferFunction::preset_names();
-  const auto it = std::find_if(names.begin(), names.end(),
-                               [&](const std::string& n) { return "preset " + n == resolved->name(); });
+  const auto it = std::find_if(names.begin(), names.end(), [&](const std::string& n) {
+    return "preset " + n == resolved->name();
+  });
   // A preset, or the default a dvr frame gets (viridis, opacity 0.2): keys can rescale it and a
   // scene names it with its range, so `render --scene` gets exactly this table.
   if (it != names.end() && (!spec || !spec->preset.empty())) {
@@ -44,8 +45,9 @@ bool TfState::scale_opacity(double factor) {
 
 render::TransferFunction TfState::dvr_tf() const {
   const auto& names = render::TransferFunction::preset_names();
-  return render::TransferFunction::preset(names[static_cast<std::size_t>(std::max(preset_, 0)) % names.size()], lo_,
-                                          hi_, scale_, opacity_);
+  return render::TransferFunction::preset(
+      names[static_cast<std::size_t>(std::max(preset_, 0)) % names.size()], lo_, hi_, scale_,
+      opacity_);
 }
 
 std::optional<render::TfSpec> TfState::spec() const {

@@ -17,8 +17,8 @@ public:
   // `resolved`: the frame's TF as resolve() built it (none: emission or mip of the raw field);
   // `spec`: how the scene named it (none: the mode's default); `field`: the field's range, for
   // presets where the frame has no TF.
-  TfState(const std::optional<render::TransferFunction>& resolved, const std::optional<render::TfSpec>& spec,
-          amr::FieldRange field);
+  TfState(const std::optional<render::TransferFunction>& resolved,
+          const std::optional<render::TfSpec>& spec, amr::FieldRange field);
 
   // T (+1) and shift+T (-1): the next preset, wrapping; from the scene's own table, the first.
   void cycle_preset(int step);
@@ -36,7 +36,9 @@ public:
   // "transfer function: viridis, opacity 0.2".
   [[nodiscard]] std::string describe() const;
 
-  [[nodiscard]] int preset() const { return preset_; } // index into preset_names(); -1: the scene's own
+  [[nodiscard]] int preset() const {
+    return preset_;
+  } // index into preset_names(); -1: the scene's own
   [[nodiscard]] double opacity() const { return opacity_; }
 
 private:

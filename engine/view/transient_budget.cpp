@@ -10,7 +10,9 @@ namespace amrvr::view {
 
 namespace {
 
-int scaled(int pixels, double scale) { return std::max(1, static_cast<int>(std::lround(pixels * scale))); }
+int scaled(int pixels, double scale) {
+  return std::max(1, static_cast<int>(std::lround(pixels * scale)));
+}
 
 } // namespace
 
@@ -33,8 +35,8 @@ std::optional<TransientChoice> choose_transient(const std::vector<render::FrontP
   if (usable.empty()) return std::nullopt;
 
   const auto at = [&](double scale) {
-    return render::choose_for_budget(usable, r.device, scaled(r.width, scale), scaled(r.height, scale),
-                                     r.budget_ms);
+    return render::choose_for_budget(usable, r.device, scaled(r.width, scale),
+                                     scaled(r.height, scale), r.budget_ms);
   };
   // Down from the preferred scale until something fits.
   double scale = r.preferred_scale;
@@ -50,7 +52,8 @@ std::optional<TransientChoice> choose_transient(const std::vector<render::FrontP
   const double area = static_cast<double>(c->point.size) * static_cast<double>(c->point.size);
   while (out.scale < 1.0) {
     const double up = std::min(1.0, out.scale * std::sqrt(2.0));
-    const double ms = c->point.frame_ms * scaled(r.width, up) * static_cast<double>(scaled(r.height, up)) / area;
+    const double ms =
+        c->point.frame_ms * scaled(r.width, up) * static_cast<double>(scaled(r.height, up)) / area;
     if (ms > r.budget_ms) break;
     out.scale = up;
     out.predicted_ms = ms;
@@ -60,14 +63,17 @@ std::optional<TransientChoice> choose_transient(const std::vector<render::FrontP
 
 std::string describe(const TransientChoice& c, double budget_ms) {
   char spc[64] = "";
-  if (c.point.renderer == "vulkan") std::snprintf(spc, sizeof spc, "%g samples per cell, ", c.point.samples_per_cell);
+  if (c.point.renderer == "vulkan")
+    std::snprintf(spc, sizeof spc, "%g samples per cell, ", c.point.samples_per_cell);
   char text[320];
-  std::snprintf(text, sizeof text,
-                "budget %.0f ms while moving: level %d, %.0f %% resolution, %s%s sampling; predicted "
-                "%.0f ms, RMSE %.2g against the full-hierarchy image%s",
-                budget_ms, c.point.max_level, c.scale * 100.0, spc, c.point.sampling.c_str(),
-                c.predicted_ms, c.point.rmse_vs_full,
-                c.fits ? "" : " (nothing fits the budget: the fastest measured setting at the smallest scale)");
+  std::snprintf(
+      text, sizeof text,
+      "budget %.0f ms while moving: level %d, %.0f %% resolution, %s%s sampling; predicted "
+      "%.0f ms, RMSE %.2g against the full-hierarchy image%s",
+      budget_ms, c.point.max_level, c.scale * 100.0, spc, c.point.sampling.c_str(), c.predicted_ms,
+      c.point.rmse_vs_full,
+      c.fits ? ""
+             : " (nothing fits the budget: the fastest measured setting at the smallest scale)");
   return text;
 }
 

@@ -25,10 +25,10 @@
 namespace amrvr::view {
 
 struct TransientChoice {
-  render::FrontPoint point;   // its max_level is the transient level
-  double scale = 0.5;         // moving resolution, fraction of the window
-  double predicted_ms = 0.0;  // the point's time scaled to the moving image
-  bool fits = false;          // false: nothing fits; the fastest point at min_scale
+  render::FrontPoint point;  // its max_level is the transient level
+  double scale = 0.5;        // moving resolution, fraction of the window
+  double predicted_ms = 0.0; // the point's time scaled to the moving image
+  bool fits = false;         // false: nothing fits; the fastest point at min_scale
 };
 
 struct TransientRequest {
@@ -43,11 +43,11 @@ struct TransientRequest {
 
 // nullopt when the front holds no point the viewer can use (wrong renderer or device, or all
 // finer than the still level); DataError for a budget or scale out of range.
-[[nodiscard]] std::optional<TransientChoice> choose_transient(const std::vector<render::FrontPoint>& front,
-                                                              const TransientRequest& request);
+[[nodiscard]] std::optional<TransientChoice>
+choose_transient(const std::vector<render::FrontPoint>& front, const TransientRequest& request);
 
-// "budget 100 ms while moving: level 1, 50 % resolution, 0.5 samples per cell, nearest sampling; predicted
-// 80 ms, RMSE 0.012 against the full-hierarchy image" (with a note when nothing fits).
+// "budget 100 ms while moving: level 1, 50 % resolution, 0.5 samples per cell, nearest sampling;
+// predicted 80 ms, RMSE 0.012 against the full-hierarchy image" (with a note when nothing fits).
 [[nodiscard]] std::string describe(const TransientChoice& choice, double budget_ms);
 
 } // namespace amrvr::view

@@ -60,8 +60,7 @@ private:
   ::vk::raii::DescriptorSet set_{nullptr};
 };
 
-template <class Push>
-std::span<const std::byte> push_bytes(const Push& p) {
+template <class Push> std::span<const std::byte> push_bytes(const Push& p) {
   return std::as_bytes(std::span<const Push, 1>(&p, 1));
 }
 

@@ -39,7 +39,8 @@ VKAPI_ATTR VkBool32 VKAPI_CALL on_debug_message(VkDebugUtilsMessageSeverityFlagB
                      (data->pMessageIdName ? data->pMessageIdName : "") + ": " +
                      (data->pMessage ? data->pMessage : "");
   for (std::uint32_t i = 0; i < data->objectCount; ++i)
-    if (data->pObjects[i].pObjectName) text += std::string(" [object '") + data->pObjects[i].pObjectName + "']";
+    if (data->pObjects[i].pObjectName)
+      text += std::string(" [object '") + data->pObjects[i].pObjectName + "']";
   if (log->print) std::fprintf(stderr, "%s\n", text.c_str());
   const std::scoped_lock lock(log->mutex);
   if (log->messages.size() < ValidationLog::kMaxKept) log->messages.push_back(std::move(text));
@@ -58,11 +59,16 @@ VKAPI_ATTR VkBool32 VKAPI_CALL on_debug_message(VkDebugUtilsMessageSeverityFlagB
 
 DeviceKind kind_of(::vk::PhysicalDeviceType t) {
   switch (t) {
-  case ::vk::PhysicalDeviceType::eDiscreteGpu: return DeviceKind::Discrete;
-  case ::vk::PhysicalDeviceType::eIntegratedGpu: return DeviceKind::Integrated;
-  case ::vk::PhysicalDeviceType::eVirtualGpu: return DeviceKind::Virtual;
-  case ::vk::PhysicalDeviceType::eCpu: return DeviceKind::Cpu;
-  default: return DeviceKind::Other;
+  case ::vk::PhysicalDeviceType::eDiscreteGpu:
+    return DeviceKind::Discrete;
+  case ::vk::PhysicalDeviceType::eIntegratedGpu:
+    return DeviceKind::Integrated;
+  case ::vk::PhysicalDeviceType::eVirtualGpu:
+    return DeviceKind::Virtual;
+  case ::vk::PhysicalDeviceType::eCpu:
+    return DeviceKind::Cpu;
+  default:
+    return DeviceKind::Other;
   }
 }
 
@@ -82,24 +88,28 @@ DeviceInfo describe(const ::vk::raii::PhysicalDevice& pd, int index) {
   info.buffer_image_granularity = props.limits.bufferImageGranularity;
   const auto mem = pd.getMemoryProperties();
   for (std::uint32_t h = 0; h < mem.memoryHeapCount; ++h)
-    info.heaps.push_back({mem.memoryHeaps[h].size,
-                          static_cast<bool>(mem.memoryHeaps[h].flags & ::vk::MemoryHeapFlagBits::eDeviceLocal)});
+    info.heaps.push_back(
+        {mem.memoryHeaps[h].size,
+         static_cast<bool>(mem.memoryHeaps[h].flags & ::vk::MemoryHeapFlagBits::eDeviceLocal)});
 
   if (props.apiVersion < kRequiredApi) {
     info.missing.push_back("Vulkan " + api_version_string(props.apiVersion) + " < required 1.3");
     info.driver_name = "?";
     return info; // the 1.2/1.3 property and feature structs cannot be queried
   }
-  const auto chain = pd.getProperties2<::vk::PhysicalDeviceProperties2, ::vk::PhysicalDeviceDriverProperties,
-                                       ::vk::PhysicalDeviceMaintenance3Properties>();
+  const auto chain =
+      pd.getProperties2<::vk::PhysicalDeviceProperties2, ::vk::PhysicalDeviceDriverProperties,
+                        ::vk::PhysicalDeviceMaintenance3Properties>();
   const auto& driver = chain.get<::vk::PhysicalDeviceDriverProperties>();
   info.driver_name = driver.driverName.data();
   info.driver_info = driver.driverInfo.data();
   info.pads_power_of_two_extents = driver.driverID == ::vk::DriverId::eMesaLlvmpipe;
-  info.max_memory_allocation_size = chain.get<::vk::PhysicalDeviceMaintenance3Properties>().maxMemoryAllocationSize;
+  info.max_memory_allocation_size =
+      chain.get<::vk::PhysicalDeviceMaintenance3Properties>().maxMemoryAllocationSize;
 
-  const auto features = pd.getFeatures2<::vk::PhysicalDeviceFeatures2, ::vk::PhysicalDeviceVulkan12Features,
-                                        ::vk::PhysicalDeviceVulkan13Features>();
+  const auto features =
+      pd.getFeatures2<::vk::PhysicalDeviceFeatures2, ::vk::PhysicalDeviceVulkan12Features,
+                      ::vk::PhysicalDeviceVulkan13Features>();
   const auto& f10 = features.get<::vk::PhysicalDeviceFeatures2>().features;
   const auto& f12 = features.get<::vk::PhysicalDeviceVulkan12Features>();
   const auto& f13 = features.get<::vk::PhysicalDeviceVulkan13Features>();
@@ -119,7 +129,8 @@ DeviceInfo describe(const ::vk::raii::PhysicalDevice& pd, int index) {
   if (!found) info.missing.emplace_back("no queue family with graphics and compute");
 
   using FF = ::vk::FormatFeatureFlagBits;
-  const auto target = pd.getFormatProperties(::vk::Format::eR16G16B16A16Sfloat).optimalTilingFeatures;
+  const auto target =
+      pd.getFormatProperties(::vk::Format::eR16G16B16A16Sfloat).optimalTilingFeatures;
   if (!(target & FF::eColorAttachmentBlend))
     info.missing.emplace_back("R16G16B16A16_SFLOAT colour attachment with blending");
   const auto r32 = pd.getFormatProperties(::vk::Format::eR32Sfloat).optimalTilingFeatures;
@@ -168,7 +179,8 @@ ContextImpl::ContextImpl(const ContextOptions& options, bool create_device) {
   }
   auto extensions_available = loader->enumerateInstanceExtensionProperties();
   if (validation)
-    for (const auto& e : loader->enumerateInstanceExtensionProperties(std::string(kValidationLayer)))
+    for (const auto& e :
+         loader->enumerateInstanceExtensionProperties(std::string(kValidationLayer)))
       extensions_available.push_back(e);
   std::vector<const char*> extensions;
   debug_utils = has_extension(extensions_available, VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
@@ -189,7 +201,8 @@ ContextImpl::ContextImpl(const ContextOptions& options, bool create_device) {
 
   const std::uint32_t loader_version = loader->enumerateInstanceVersion();
   const ::vk::ApplicationInfo app{"amrvr", VK_MAKE_API_VERSION(0, 0, 1, 0), "amrvr",
-                                  VK_MAKE_API_VERSION(0, 0, 1, 0), std::min(loader_version, kRequiredApi)};
+                                  VK_MAKE_API_VERSION(0, 0, 1, 0),
+                                  std::min(loader_version, kRequiredApi)};
   ::vk::InstanceCreateInfo ci{flags, &app, layers, extensions};
   // Chained so that instance creation and destruction are validated too.
   const auto debug_ci = messenger_info(*log);
@@ -206,10 +219,12 @@ ContextImpl::ContextImpl(const ContextOptions& options, bool create_device) {
   VULKAN_HPP_DEFAULT_DISPATCHER.init(loader->getDispatcher()->vkGetInstanceProcAddr);
   VULKAN_HPP_DEFAULT_DISPATCHER.init(*instance);
   if (loader_version < kRequiredApi)
-    no_device("the Vulkan loader is version " + api_version_string(loader_version) + ", 1.3 is required");
+    no_device("the Vulkan loader is version " + api_version_string(loader_version) +
+              ", 1.3 is required");
 
   ::vk::raii::PhysicalDevices physicals(instance);
-  for (std::size_t i = 0; i < physicals.size(); ++i) devices.push_back(describe(physicals[i], static_cast<int>(i)));
+  for (std::size_t i = 0; i < physicals.size(); ++i)
+    devices.push_back(describe(physicals[i], static_cast<int>(i)));
   const DeviceChoice choice = choose_device(devices, options.device);
   chosen = choice.chosen;
   choice_error = choice.error;
@@ -223,8 +238,9 @@ ContextImpl::ContextImpl(const ContextOptions& options, bool create_device) {
   queue_family = info.queue_family;
 
   // Required features plus the optional ones the renderer uses when present.
-  const auto have = physical.getFeatures2<::vk::PhysicalDeviceFeatures2, ::vk::PhysicalDeviceVulkan11Features,
-                                          ::vk::PhysicalDeviceVulkan12Features>();
+  const auto have =
+      physical.getFeatures2<::vk::PhysicalDeviceFeatures2, ::vk::PhysicalDeviceVulkan11Features,
+                            ::vk::PhysicalDeviceVulkan12Features>();
   const auto& h10 = have.get<::vk::PhysicalDeviceFeatures2>().features;
   const auto& h11 = have.get<::vk::PhysicalDeviceVulkan11Features>();
   const auto& h12 = have.get<::vk::PhysicalDeviceVulkan12Features>();
@@ -253,8 +269,10 @@ ContextImpl::ContextImpl(const ContextOptions& options, bool create_device) {
   const ::vk::DeviceQueueCreateInfo qci{{}, queue_family, 1, &priority};
   std::vector<const char*> device_extensions;
   if (options.swapchain) {
-    if (!has_extension(physical.enumerateDeviceExtensionProperties(), VK_KHR_SWAPCHAIN_EXTENSION_NAME))
-      no_device("'" + info.name + "' has no " + VK_KHR_SWAPCHAIN_EXTENSION_NAME + " (needed to open a window)");
+    if (!has_extension(physical.enumerateDeviceExtensionProperties(),
+                       VK_KHR_SWAPCHAIN_EXTENSION_NAME))
+      no_device("'" + info.name + "' has no " + VK_KHR_SWAPCHAIN_EXTENSION_NAME +
+                " (needed to open a window)");
     device_extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
   }
   ::vk::DeviceCreateInfo dci{{}, qci, {}, device_extensions, nullptr};
@@ -270,12 +288,14 @@ ContextImpl::ContextImpl(const ContextOptions& options, bool create_device) {
 
   std::uint64_t block = options.memory_block_bytes;
   if (info.max_memory_allocation_size > 0) block = std::min(block, info.max_memory_allocation_size);
-  for (const auto& heap : info.heaps) block = std::min(block, std::max<std::uint64_t>(heap.size_bytes / 4, 1ULL << 20U));
+  for (const auto& heap : info.heaps)
+    block = std::min(block, std::max<std::uint64_t>(heap.size_bytes / 4, 1ULL << 20U));
   memory = std::make_unique<MemoryAllocator>(*this, block);
 
-  one_shot_pool = ::vk::raii::CommandPool(
-      device, {::vk::CommandPoolCreateFlagBits::eTransient | ::vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
-               queue_family});
+  one_shot_pool =
+      ::vk::raii::CommandPool(device, {::vk::CommandPoolCreateFlagBits::eTransient |
+                                           ::vk::CommandPoolCreateFlagBits::eResetCommandBuffer,
+                                       queue_family});
   set_debug_name(*one_shot_pool, "one-shot command pool");
 }
 
@@ -283,24 +303,46 @@ ContextImpl::~ContextImpl() {
   if (*device) device.waitIdle();
 }
 
-Context::Context(const ContextOptions& options) : impl_(std::make_unique<ContextImpl>(options, true)) {}
+Context::Context(const ContextOptions& options)
+    : impl_(std::make_unique<ContextImpl>(options, true)) {}
 Context::~Context() = default;
 
-const DeviceInfo& Context::device() const { return impl_->device_info(); }
-const std::vector<DeviceInfo>& Context::devices() const { return impl_->devices; }
-bool Context::validation_enabled() const { return impl_->validation; }
-std::uint64_t Context::validation_message_count() const { return impl_->log->count(); }
-std::uint64_t Context::validation_error_count() const { return impl_->log->errors.load(); }
-std::vector<std::string> Context::validation_messages() const { return impl_->log->kept(); }
-std::shared_ptr<const ValidationLog> Context::validation_log() const { return impl_->log; }
-MemoryStats Context::memory_stats() const { return impl_->memory->stats(); }
-void Context::wait_idle() { impl_->device.waitIdle(); }
+const DeviceInfo& Context::device() const {
+  return impl_->device_info();
+}
+const std::vector<DeviceInfo>& Context::devices() const {
+  return impl_->devices;
+}
+bool Context::validation_enabled() const {
+  return impl_->validation;
+}
+std::uint64_t Context::validation_message_count() const {
+  return impl_->log->count();
+}
+std::uint64_t Context::validation_error_count() const {
+  return impl_->log->errors.load();
+}
+std::vector<std::string> Context::validation_messages() const {
+  return impl_->log->kept();
+}
+std::shared_ptr<const ValidationLog> Context::validation_log() const {
+  return impl_->log;
+}
+MemoryStats Context::memory_stats() const {
+  return impl_->memory->stats();
+}
+void Context::wait_idle() {
+  impl_->device.waitIdle();
+}
 
-double Context::gpu_timeout() const { return impl_->gpu_timeout_s; }
+double Context::gpu_timeout() const {
+  return impl_->gpu_timeout_s;
+}
 
 void Context::set_gpu_timeout(double seconds) {
   if (!(seconds >= 0.0) || !std::isfinite(seconds))
-    throw DataError("gpu timeout: expected a number of seconds >= 0, got " + std::to_string(seconds));
+    throw DataError("gpu timeout: expected a number of seconds >= 0, got " +
+                    std::to_string(seconds));
   impl_->gpu_timeout_s = seconds;
 }
 

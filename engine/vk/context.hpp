@@ -48,8 +48,8 @@ public:
 struct MemoryStats {
   std::uint64_t bytes_allocated = 0; // sum of live sub-allocations
   std::uint64_t bytes_reserved = 0;  // sum of VkDeviceMemory blocks
-  std::size_t blocks = 0;            // VkDeviceMemory objects (counts against maxMemoryAllocationCount)
-  std::size_t allocations = 0;       // live sub-allocations
+  std::size_t blocks = 0;      // VkDeviceMemory objects (counts against maxMemoryAllocationCount)
+  std::size_t allocations = 0; // live sub-allocations
 };
 
 // What the debug messenger reports: warnings and errors are counted (all of them) and kept (the

@@ -24,11 +24,16 @@ enum class DeviceKind { Discrete = 0, Integrated = 1, Virtual = 2, Cpu = 3, Othe
 
 inline const char* to_string(DeviceKind kind) {
   switch (kind) {
-  case DeviceKind::Discrete: return "discrete GPU";
-  case DeviceKind::Integrated: return "integrated GPU";
-  case DeviceKind::Virtual: return "virtual GPU";
-  case DeviceKind::Cpu: return "CPU";
-  case DeviceKind::Other: return "other";
+  case DeviceKind::Discrete:
+    return "discrete GPU";
+  case DeviceKind::Integrated:
+    return "integrated GPU";
+  case DeviceKind::Virtual:
+    return "virtual GPU";
+  case DeviceKind::Cpu:
+    return "CPU";
+  case DeviceKind::Other:
+    return "other";
   }
   return "other";
 }
@@ -52,8 +57,8 @@ struct DeviceInfo {
   std::uint32_t max_memory_allocation_count = 0;
   std::uint64_t max_memory_allocation_size = 0;
   std::uint64_t buffer_image_granularity = 0;
-  std::uint32_t queue_family = 0;   // graphics+compute family, valid when suitable
-  bool r32f_linear_filter = false;  // float32 volumes can be sampled `linear`
+  std::uint32_t queue_family = 0;  // graphics+compute family, valid when suitable
+  bool r32f_linear_filter = false; // float32 volumes can be sampled `linear`
   bool shader_float16 = false;
   // llvmpipe (lavapipe) compiles a fragment shader variant for each combination of the bound
   // images' power-of-two flags (one bit per extent per image), so a draw group of 8 grid images of
@@ -65,7 +70,7 @@ struct DeviceInfo {
 
   std::vector<std::string> missing; // failed requirements; empty means suitable
   bool chosen = false;
-  std::string verdict;              // filled by choose_device()
+  std::string verdict; // filled by choose_device()
 
   [[nodiscard]] bool suitable() const { return missing.empty(); }
 };
@@ -93,7 +98,8 @@ inline DeviceChoice choose_device(std::vector<DeviceInfo>& devices, const std::s
     return result;
   }
   const auto lower = [](std::string s) {
-    for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    for (char& c : s)
+      c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     return s;
   };
   const bool by_index = !spec.empty() && std::all_of(spec.begin(), spec.end(), [](char c) {
@@ -122,15 +128,17 @@ inline DeviceChoice choose_device(std::vector<DeviceInfo>& devices, const std::s
   }
   const auto join_missing = [](const DeviceInfo& d) {
     std::string s;
-    for (const auto& m : d.missing) s += (s.empty() ? "" : "; ") + m;
+    for (const auto& m : d.missing)
+      s += (s.empty() ? "" : "; ") + m;
     return s;
   };
   for (std::size_t i = 0; i < devices.size(); ++i) {
     DeviceInfo& d = devices[i];
     if (static_cast<int>(i) == best) {
       d.chosen = true;
-      d.verdict = spec.empty() ? std::string("chosen: best suitable device (") + to_string(d.kind) + ")"
-                               : "chosen: selected by --device " + spec;
+      d.verdict = spec.empty()
+                      ? std::string("chosen: best suitable device (") + to_string(d.kind) + ")"
+                      : "chosen: selected by --device " + spec;
     } else if (!d.suitable()) {
       d.verdict = "rejected: " + join_missing(d);
     } else if (!selected(d)) {
@@ -149,11 +157,13 @@ inline DeviceChoice choose_device(std::vector<DeviceInfo>& devices, const std::s
   if (!spec.empty() && matches == 0) {
     result.error = "--device " + spec + " matches none of the " + std::to_string(devices.size()) +
                    " device(s):";
-    for (const auto& d : devices) result.error += " [" + std::to_string(d.index) + "] '" + d.name + "'";
+    for (const auto& d : devices)
+      result.error += " [" + std::to_string(d.index) + "] '" + d.name + "'";
   } else {
     result.error = "no suitable device:";
     for (const auto& d : devices)
-      if (selected(d)) result.error += " [" + std::to_string(d.index) + "] '" + d.name + "' " + d.verdict + ";";
+      if (selected(d))
+        result.error += " [" + std::to_string(d.index) + "] '" + d.name + "' " + d.verdict + ";";
     result.error.pop_back();
   }
   return result;

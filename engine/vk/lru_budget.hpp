@@ -14,8 +14,7 @@
 
 namespace amrvr::vk {
 
-template <class Key, class Hash = std::hash<Key>>
-class LruBudget {
+template <class Key, class Hash = std::hash<Key>> class LruBudget {
 public:
   explicit LruBudget(std::uint64_t budget_bytes) : budget_(budget_bytes) {}
 
@@ -89,7 +88,8 @@ private:
 
 // "512M", "2G", "1.5GiB", "65536" -> bytes (K/M/G/T are powers of 1024; a trailing B or iB is
 // allowed). Throws DataError naming the option on anything else.
-inline std::uint64_t parse_byte_size(const std::string& text, const std::string& option = "--gpu-memory-budget") {
+inline std::uint64_t parse_byte_size(const std::string& text,
+                                     const std::string& option = "--gpu-memory-budget") {
   std::size_t used = 0;
   double value = 0.0;
   try {
@@ -98,15 +98,21 @@ inline std::uint64_t parse_byte_size(const std::string& text, const std::string&
     used = 0;
   }
   std::string unit = text.substr(used);
-  for (char& c : unit) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  for (char& c : unit)
+    c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   if (unit.size() > 1 && unit.back() == 'B') unit.pop_back();
   if (unit.size() > 1 && unit.back() == 'I') unit.pop_back();
   double scale = 1.0;
-  if (unit == "K") scale = 1024.0;
-  else if (unit == "M") scale = 1024.0 * 1024.0;
-  else if (unit == "G") scale = 1024.0 * 1024.0 * 1024.0;
-  else if (unit == "T") scale = 1024.0 * 1024.0 * 1024.0 * 1024.0;
-  else if (!unit.empty() && unit != "B") used = 0;
+  if (unit == "K")
+    scale = 1024.0;
+  else if (unit == "M")
+    scale = 1024.0 * 1024.0;
+  else if (unit == "G")
+    scale = 1024.0 * 1024.0 * 1024.0;
+  else if (unit == "T")
+    scale = 1024.0 * 1024.0 * 1024.0 * 1024.0;
+  else if (!unit.empty() && unit != "B")
+    used = 0;
   if (used == 0 || !(value >= 0.0) || value * scale > 1.8e19)
     throw DataError(option + ": expected a byte size such as 512M or 2G, got '" + text + "'");
   return static_cast<std::uint64_t>(value * scale);

@@ -27,8 +27,12 @@ std::uint32_t MemoryAllocator::choose_type(std::uint32_t type_bits, MemoryUsage 
   ::vk::MemoryPropertyFlags required;
   ::vk::MemoryPropertyFlags preferred;
   switch (usage) {
-  case MemoryUsage::GpuOnly: required = MP::eDeviceLocal; break;
-  case MemoryUsage::Upload: required = MP::eHostVisible | MP::eHostCoherent; break;
+  case MemoryUsage::GpuOnly:
+    required = MP::eDeviceLocal;
+    break;
+  case MemoryUsage::Upload:
+    required = MP::eHostVisible | MP::eHostCoherent;
+    break;
   case MemoryUsage::Readback:
     required = MP::eHostVisible | MP::eHostCoherent;
     preferred = MP::eHostCached; // reading uncached memory is slow on discrete GPUs
@@ -52,17 +56,19 @@ std::uint32_t MemoryAllocator::choose_type(std::uint32_t type_bits, MemoryUsage 
     }
   }
   if (best < 0)
-    throw std::runtime_error("no memory type for " + what + ": type bits " + std::to_string(type_bits) +
-                             ", required flags " + ::vk::to_string(required));
+    throw std::runtime_error("no memory type for " + what + ": type bits " +
+                             std::to_string(type_bits) + ", required flags " +
+                             ::vk::to_string(required));
   return static_cast<std::uint32_t>(best);
 }
 
-MemoryBlock& MemoryAllocator::new_block(std::uint32_t type_index, ResourceKind kind, std::uint64_t size,
-                                        bool dedicated, const std::string& what) {
+MemoryBlock& MemoryAllocator::new_block(std::uint32_t type_index, ResourceKind kind,
+                                        std::uint64_t size, bool dedicated,
+                                        const std::string& what) {
   const auto& info = ctx_.device_info();
   if (info.max_memory_allocation_count > 0 && blocks_.size() >= info.max_memory_allocation_count)
-    throw std::runtime_error("cannot allocate memory for " + what + ": already " + std::to_string(blocks_.size()) +
-                             " blocks = maxMemoryAllocationCount");
+    throw std::runtime_error("cannot allocate memory for " + what + ": already " +
+                             std::to_string(blocks_.size()) + " blocks = maxMemoryAllocationCount");
   if (info.max_memory_allocation_size > 0 && size > info.max_memory_allocation_size)
     throw std::runtime_error(what + " needs " + mib(size) + ", more than maxMemoryAllocationSize " +
                              mib(info.max_memory_allocation_size));
@@ -71,15 +77,16 @@ MemoryBlock& MemoryAllocator::new_block(std::uint32_t type_index, ResourceKind k
     memory = ::vk::raii::DeviceMemory(ctx_.device, ::vk::MemoryAllocateInfo{size, type_index});
   } catch (const ::vk::SystemError& e) {
     const auto stats_now = stats();
-    throw std::runtime_error("vkAllocateMemory of a " + mib(size) + " block for " + what + " failed (" + e.what() +
-                             "); " + std::to_string(stats_now.blocks) + " blocks, " +
-                             mib(stats_now.bytes_reserved) + " already reserved");
+    throw std::runtime_error("vkAllocateMemory of a " + mib(size) + " block for " + what +
+                             " failed (" + e.what() + "); " + std::to_string(stats_now.blocks) +
+                             " blocks, " + mib(stats_now.bytes_reserved) + " already reserved");
   }
   auto block = std::make_unique<MemoryBlock>(std::move(memory), size);
   block->type_index = type_index;
   block->kind = kind;
   block->dedicated = dedicated;
-  if (ctx_.memory_properties.memoryTypes[type_index].propertyFlags & ::vk::MemoryPropertyFlagBits::eHostVisible)
+  if (ctx_.memory_properties.memoryTypes[type_index].propertyFlags &
+      ::vk::MemoryPropertyFlagBits::eHostVisible)
     block->mapped = static_cast<std::byte*>(block->memory.mapMemory(0, VK_WHOLE_SIZE));
   ctx_.set_debug_name(*block->memory, std::string(dedicated ? "dedicated block: " : "block type ") +
                                           (dedicated ? what : std::to_string(type_index)));
@@ -87,8 +94,8 @@ MemoryBlock& MemoryAllocator::new_block(std::uint32_t type_index, ResourceKind k
   return *blocks_.back();
 }
 
-Allocation MemoryAllocator::allocate(const ::vk::MemoryRequirements& req, MemoryUsage usage, ResourceKind kind,
-                                     const std::string& what) {
+Allocation MemoryAllocator::allocate(const ::vk::MemoryRequirements& req, MemoryUsage usage,
+                                     ResourceKind kind, const std::string& what) {
   const std::uint32_t type = choose_type(req.memoryTypeBits, usage, what);
   const std::uint64_t alignment = std::max<std::uint64_t>(req.alignment, 1);
   Allocation a;
@@ -124,12 +131,14 @@ void MemoryAllocator::free(Allocation& a) {
   // Empty blocks go back to the driver so a budget eviction really returns memory, except one
   // spare shared block per pool, so that freeing and reallocating one resource does not thrash.
   const auto spare = [&](const MemoryBlock& b) {
-    return &b != a.block && !b.dedicated && b.type_index == a.block->type_index && b.kind == a.block->kind &&
-           b.ranges.empty();
+    return &b != a.block && !b.dedicated && b.type_index == a.block->type_index &&
+           b.kind == a.block->kind && b.ranges.empty();
   };
   if (a.block->ranges.empty() &&
-      (a.block->dedicated || std::any_of(blocks_.begin(), blocks_.end(), [&](const auto& b) { return spare(*b); }))) {
-    const auto it = std::find_if(blocks_.begin(), blocks_.end(), [&](const auto& b) { return b.get() == a.block; });
+      (a.block->dedicated ||
+       std::any_of(blocks_.begin(), blocks_.end(), [&](const auto& b) { return spare(*b); }))) {
+    const auto it = std::find_if(blocks_.begin(), blocks_.end(),
+                                 [&](const auto& b) { return b.get() == a.block; });
     AMRVR_ASSERT(it != blocks_.end());
     blocks_.erase(it);
   }
@@ -141,7 +150,8 @@ MemoryStats MemoryAllocator::stats() const {
   s.bytes_allocated = bytes_allocated_;
   s.allocations = allocations_;
   s.blocks = blocks_.size();
-  for (const auto& b : blocks_) s.bytes_reserved += b->ranges.capacity();
+  for (const auto& b : blocks_)
+    s.bytes_reserved += b->ranges.capacity();
   return s;
 }
 

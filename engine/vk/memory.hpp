@@ -30,7 +30,8 @@ struct MemoryBlock {
   std::uint32_t type_index = 0;
   ResourceKind kind = ResourceKind::Linear;
   bool dedicated = false;
-  MemoryBlock(::vk::raii::DeviceMemory m, std::uint64_t size) : memory(std::move(m)), ranges(size) {}
+  MemoryBlock(::vk::raii::DeviceMemory m, std::uint64_t size)
+      : memory(std::move(m)), ranges(size) {}
 };
 
 struct Allocation {
@@ -39,7 +40,9 @@ struct Allocation {
   std::uint64_t size = 0;
   [[nodiscard]] explicit operator bool() const { return block != nullptr; }
   [[nodiscard]] ::vk::DeviceMemory memory() const { return *block->memory; }
-  [[nodiscard]] std::byte* mapped() const { return block->mapped ? block->mapped + offset : nullptr; }
+  [[nodiscard]] std::byte* mapped() const {
+    return block->mapped ? block->mapped + offset : nullptr;
+  }
 };
 
 class MemoryAllocator {

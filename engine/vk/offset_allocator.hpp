@@ -75,7 +75,8 @@ public:
   [[nodiscard]] bool empty() const { return used_.empty(); }
   [[nodiscard]] std::uint64_t largest_free_range() const {
     std::uint64_t best = 0;
-    for (const auto& [offset, size] : free_) best = size > best ? size : best;
+    for (const auto& [offset, size] : free_)
+      best = size > best ? size : best;
     return best;
   }
 
@@ -83,7 +84,8 @@ public:
   // would have been coalesced). For tests and debug checks.
   [[nodiscard]] bool check_invariants() const {
     std::map<std::uint64_t, std::pair<std::uint64_t, bool>> all; // offset -> (size, is_free)
-    for (const auto& [o, s] : free_) all.emplace(o, std::pair{s, true});
+    for (const auto& [o, s] : free_)
+      all.emplace(o, std::pair{s, true});
     for (const auto& [o, s] : used_)
       if (!all.emplace(o, std::pair{s, false}).second) return false;
     std::uint64_t cursor = 0;

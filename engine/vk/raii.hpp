@@ -1,7 +1,7 @@
 #pragma once
-// The only amrvr header that includes vulkan_raii.hpp (seconds of compile time per translation unit), so
-// only engine/vk sources and the GPU tests that record commands pay for it. Holds the Vulkan-Hpp
-// side of Context and the small helpers every Vulkan source uses.
+// The only amrvr header that includes vulkan_raii.hpp (seconds of compile time per translation
+// unit), so only engine/vk sources and the GPU tests that record commands pay for it. Holds the
+// Vulkan-Hpp side of Context and the small helpers every Vulkan source uses.
 #include "vk/context.hpp"
 
 #include <vulkan/vulkan_raii.hpp>
@@ -50,13 +50,12 @@ struct ContextImpl {
   }
 
   // Names an object for validation messages and debuggers; a no-op without VK_EXT_debug_utils.
-  template <class Handle>
-  void set_debug_name(const Handle& handle, const std::string& name) const {
+  template <class Handle> void set_debug_name(const Handle& handle, const std::string& name) const {
     if (!debug_utils || name.empty()) return;
     using CType = typename Handle::CType;
     const auto raw = static_cast<CType>(handle);
-    ::vk::DebugUtilsObjectNameInfoEXT info{Handle::objectType,
-                                           reinterpret_cast<std::uint64_t>(raw), name.c_str()};
+    ::vk::DebugUtilsObjectNameInfoEXT info{Handle::objectType, reinterpret_cast<std::uint64_t>(raw),
+                                           name.c_str()};
     device.setDebugUtilsObjectNameEXT(info);
   }
 

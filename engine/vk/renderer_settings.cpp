@@ -14,8 +14,10 @@ SliceRendererOptions slicer_options(const render::RendererSettings& s) {
   SliceRendererOptions o;
   o.target = s.target;
   o.half_volume = s.volume_precision == render::VolumePrecision::Half;
-  o.gpu_memory_budget = static_cast<std::uint64_t>(
-      render::check_gpu_memory_budget_mib(s.gpu_memory_budget_mib, "renderer.gpu_memory_budget_mib") * 1048576.0);
+  o.gpu_memory_budget =
+      static_cast<std::uint64_t>(render::check_gpu_memory_budget_mib(
+                                     s.gpu_memory_budget_mib, "renderer.gpu_memory_budget_mib") *
+                                 1048576.0);
   o.float16_remedy = s.float16_remedy == render::Float16Remedy::Auto;
   return o;
 }

@@ -8,15 +8,17 @@
 
 namespace amrvr::vk {
 
-GridResidency::GridResidency(Context& ctx, const amr::Hierarchy& h, int component, VolumePrecision precision,
-                             std::uint64_t budget_bytes, int overlap, std::uint32_t max_image_dim)
+GridResidency::GridResidency(Context& ctx, const amr::Hierarchy& h, int component,
+                             VolumePrecision precision, std::uint64_t budget_bytes, int overlap,
+                             std::uint32_t max_image_dim)
     : ctx_(ctx), h_(h), component_(component), precision_(precision), overlap_(overlap),
-      max_dim_(max_image_dim != 0 ? max_image_dim : ctx.device().max_image_dimension_3d), uploader_(ctx),
-      lru_(budget_bytes) {
+      max_dim_(max_image_dim != 0 ? max_image_dim : ctx.device().max_image_dimension_3d),
+      uploader_(ctx), lru_(budget_bytes) {
   // A piece padded by volume_image_extent must still fit the device's limit.
   const DeviceInfo& dev = ctx.device();
   if (dev.pads_power_of_two_extents) max_dim_ = std::min(max_dim_, dev.max_image_dimension_3d - 1);
-  if (!h.source()) throw std::runtime_error("GridResidency: hierarchy '" + h.name + "' has no cell data source");
+  if (!h.source())
+    throw std::runtime_error("GridResidency: hierarchy '" + h.name + "' has no cell data source");
   stats_.budget_bytes = budget_bytes;
 }
 
@@ -37,14 +39,15 @@ const std::vector<ResidentPiece>& GridResidency::acquire(amr::GridRef grid) {
   ++stats_.misses;
   const amr::Box& box = h_.grid(grid).box;
   const std::vector<double> values = h_.source()->read(grid, component_);
-  const render::PrecisionClip clip = render::count_precision_clip(values, precision_ == VolumePrecision::Float16);
+  const render::PrecisionClip clip =
+      render::count_precision_clip(values, precision_ == VolumePrecision::Float16);
   stats_.values_uploaded += static_cast<std::uint64_t>(clip.values - clip.nonfinite);
   stats_.values_clamped += static_cast<std::uint64_t>(clip.overflow);
   std::vector<ResidentPiece> pieces;
   std::uint64_t bytes = 0;
   for (const BoxPiece& p : split_box(box, static_cast<int>(max_dim_), overlap_)) {
-    const std::string name = h_.name + " level " + std::to_string(grid.level) + " grid " + std::to_string(grid.index) +
-                             " piece " + std::to_string(pieces.size());
+    const std::string name = h_.name + " level " + std::to_string(grid.level) + " grid " +
+                             std::to_string(grid.index) + " piece " + std::to_string(pieces.size());
     pieces.push_back({p, upload_volume(ctx_, uploader_, box, values, p.stored, precision_, name)});
     bytes += pieces.back().image.memory_bytes();
   }
@@ -57,11 +60,14 @@ const std::vector<ResidentPiece>& GridResidency::acquire(amr::GridRef grid) {
   }
   lru_.insert(grid, bytes);
   frame_over_budget_ = frame_over_budget_ || lru_.over_budget();
-  stats_.bytes_uploaded += static_cast<std::uint64_t>(box.num_cells()) * volume_texel_bytes(precision_);
+  stats_.bytes_uploaded +=
+      static_cast<std::uint64_t>(box.num_cells()) * volume_texel_bytes(precision_);
   return grids_.emplace(grid, std::move(pieces)).first->second;
 }
 
-void GridResidency::flush() { uploader_.flush(); }
+void GridResidency::flush() {
+  uploader_.flush();
+}
 
 ResidencyStats GridResidency::stats() const {
   ResidencyStats s = stats_;

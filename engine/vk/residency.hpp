@@ -41,7 +41,8 @@ struct ResidencyStats {
 
 struct GridRefHash {
   std::size_t operator()(const amr::GridRef& g) const {
-    return std::hash<std::uint64_t>{}((std::uint64_t(std::uint32_t(g.level)) << 32U) | std::uint32_t(g.index));
+    return std::hash<std::uint64_t>{}((std::uint64_t(std::uint32_t(g.level)) << 32U) |
+                                      std::uint32_t(g.index));
   }
 };
 

@@ -1,10 +1,10 @@
 #include "vk/slice_renderer.hpp"
 
 #include "core/error.hpp"
+#include "core/half.hpp"
 #include "render/camera.hpp"
 #include "render/stagnation.hpp"
 #include "vk/compute.hpp"
-#include "core/half.hpp"
 #include "vk/raii.hpp"
 #include "vk/residency.hpp"
 #include "vk/resources.hpp"
@@ -41,9 +41,12 @@ namespace {
 
 ::vk::Format vk_format(TargetFormat f) {
   switch (f) {
-  case TargetFormat::Rgba16f: return ::vk::Format::eR16G16B16A16Sfloat;
-  case TargetFormat::Rgba8: return ::vk::Format::eR8G8B8A8Unorm;
-  case TargetFormat::Rgba32f: return ::vk::Format::eR32G32B32A32Sfloat;
+  case TargetFormat::Rgba16f:
+    return ::vk::Format::eR16G16B16A16Sfloat;
+  case TargetFormat::Rgba8:
+    return ::vk::Format::eR8G8B8A8Unorm;
+  case TargetFormat::Rgba32f:
+    return ::vk::Format::eR32G32B32A32Sfloat;
   }
   return ::vk::Format::eR16G16B16A16Sfloat;
 }
@@ -52,9 +55,12 @@ constexpr std::uint32_t kDefaultDrawGroup = 8;
 
 std::uint32_t texel_bytes(TargetFormat f) {
   switch (f) {
-  case TargetFormat::Rgba16f: return 8;
-  case TargetFormat::Rgba8: return 4;
-  case TargetFormat::Rgba32f: return 16;
+  case TargetFormat::Rgba16f:
+    return 8;
+  case TargetFormat::Rgba8:
+    return 4;
+  case TargetFormat::Rgba32f:
+    return 16;
   }
   return 8;
 }
@@ -79,7 +85,8 @@ render::Vec3 corner(const render::Vec3& lo, const render::Vec3& hi, int c) {
 }
 
 ::vk::raii::ShaderModule make_module(const ContextImpl& c, std::span<const std::uint32_t> spirv) {
-  return ::vk::raii::ShaderModule(c.device, ::vk::ShaderModuleCreateInfo{{}, spirv.size_bytes(), spirv.data()});
+  return ::vk::raii::ShaderModule(
+      c.device, ::vk::ShaderModuleCreateInfo{{}, spirv.size_bytes(), spirv.data()});
 }
 
 } // namespace
@@ -100,21 +107,22 @@ struct RenderTarget {
                                    1,
                                    ::vk::SampleCountFlagBits::e1,
                                    ::vk::ImageTiling::eOptimal,
-                                   ::vk::ImageUsageFlagBits::eColorAttachment | ::vk::ImageUsageFlagBits::eTransferSrc,
+                                   ::vk::ImageUsageFlagBits::eColorAttachment |
+                                       ::vk::ImageUsageFlagBits::eTransferSrc,
                                    ::vk::SharingMode::eExclusive,
                                    {},
                                    ::vk::ImageLayout::eUndefined};
     image = ::vk::raii::Image(ctx_->device, ci);
-    allocation = ctx_->memory->allocate(image.getMemoryRequirements(), MemoryUsage::GpuOnly, ResourceKind::Optimal,
-                                        "slice render target");
+    allocation = ctx_->memory->allocate(image.getMemoryRequirements(), MemoryUsage::GpuOnly,
+                                        ResourceKind::Optimal, "slice render target");
     image.bindMemory(allocation.memory(), allocation.offset);
-    view = ::vk::raii::ImageView(ctx_->device,
-                                 ::vk::ImageViewCreateInfo{{},
-                                                           *image,
-                                                           ::vk::ImageViewType::e2D,
-                                                           vk_format(fmt),
-                                                           {},
-                                                           {::vk::ImageAspectFlagBits::eColor, 0, 1, 0, 1}});
+    view = ::vk::raii::ImageView(
+        ctx_->device, ::vk::ImageViewCreateInfo{{},
+                                                *image,
+                                                ::vk::ImageViewType::e2D,
+                                                vk_format(fmt),
+                                                {},
+                                                {::vk::ImageAspectFlagBits::eColor, 0, 1, 0, 1}});
     ctx_->set_debug_name(*image, "slice render target");
   }
   ~RenderTarget() {
@@ -142,16 +150,17 @@ namespace {
 // Patches per draw group: one multi-draw indirect and one descriptor set draw up to this many
 // patches, each draw's firstInstance selecting its grid image in the set's array. Per-draw
 // descriptor and push-constant changes cost a CPU device like lavapipe a large share of a frame
-// of many patches (`bench render --draw-group` measures it); within a multi-draw nothing changes. The array must fit the fragment
-// stage's limits next to its other resources (uniform, storage buffer, TF, colour attachment).
-// Without multiDrawIndirect or drawIndirectFirstInstance: one patch per group.
+// of many patches (`bench render --draw-group` measures it); within a multi-draw nothing changes.
+// The array must fit the fragment stage's limits next to its other resources (uniform, storage
+// buffer, TF, colour attachment). Without multiDrawIndirect or drawIndirectFirstInstance: one patch
+// per group.
 std::uint32_t draw_group_size(const ContextImpl& ci, std::uint32_t asked) {
   const auto features = ci.physical.getFeatures();
   const auto& lim = ci.physical.getProperties().limits;
   if (!features.multiDrawIndirect || !features.drawIndirectFirstInstance) return 1;
-  const std::uint32_t fits = std::min({lim.maxPerStageDescriptorSampledImages - 1,
-                                       lim.maxDescriptorSetSampledImages - 1, lim.maxPerStageResources - 4,
-                                       lim.maxDrawIndirectCount});
+  const std::uint32_t fits =
+      std::min({lim.maxPerStageDescriptorSampledImages - 1, lim.maxDescriptorSetSampledImages - 1,
+                lim.maxPerStageResources - 4, lim.maxDrawIndirectCount});
   const std::uint32_t want = asked == 0 ? kDefaultDrawGroup : asked;
   return std::max<std::uint32_t>(1, std::min(want, fits));
 }
@@ -163,7 +172,8 @@ std::uint32_t draw_group_size(const ContextImpl& ci, std::uint32_t asked) {
 // pixel. A box reaching the eye plane is never skipped. `slack_px` covers the rounding of the
 // GPU's projection against this one.
 bool covers_no_pixel_centre(const render::CameraFrame& cam, bool ortho, int width, int height,
-                            const render::Vec3& eye_rel, const render::Vec3& lo, const render::Vec3& hi) {
+                            const render::Vec3& eye_rel, const render::Vec3& lo,
+                            const render::Vec3& hi) {
   constexpr double slack_px = 1e-3;
   double xmin = std::numeric_limits<double>::infinity(), xmax = -xmin, ymin = xmin, ymax = -xmin;
   const render::Vec3& f = cam.forward();
@@ -589,12 +599,13 @@ render::Image to_image(const Buffer& readback, TargetFormat format, int width, i
 struct SliceRenderer::Impl {
   Impl(Context& c, const amr::Hierarchy& hier, SliceRendererOptions o)
       : ctx(c), h(hier), opt(o),
-        geometry(c, ComputePipelineDesc{.spirv = amrvr_spv_slice_geometry_comp,
-                                        .bindings = {BindingType::StorageBuffer, BindingType::StorageBuffer,
-                                                     BindingType::StorageBuffer, BindingType::StorageBuffer,
-                                                     BindingType::StorageBuffer},
-                                        .push_constant_bytes = sizeof(sh::SliceGeometryPush),
-                                        .name = "slice_geometry"}) {
+        geometry(c, ComputePipelineDesc{
+                        .spirv = amrvr_spv_slice_geometry_comp,
+                        .bindings = {BindingType::StorageBuffer, BindingType::StorageBuffer,
+                                     BindingType::StorageBuffer, BindingType::StorageBuffer,
+                                     BindingType::StorageBuffer},
+                        .push_constant_bytes = sizeof(sh::SliceGeometryPush),
+                        .name = "slice_geometry"}) {
     static_assert(sh::kSliceGeomPatchBinding == 0 && sh::kSliceGeomVertexBinding == 1 &&
                   sh::kSliceGeomDrawBinding == 2 && sh::kSliceGeomIndexBinding == 3 &&
                   sh::kSliceGeomFrameBinding == 4);
@@ -604,39 +615,50 @@ struct SliceRenderer::Impl {
     group = draw_group_size(ci, opt.draw_group);
     using SS = ::vk::ShaderStageFlagBits;
     const std::array<::vk::DescriptorSetLayoutBinding, 6> b{
-        ::vk::DescriptorSetLayoutBinding{sh::kSliceFrameBinding, ::vk::DescriptorType::eUniformBuffer, 1,
+        ::vk::DescriptorSetLayoutBinding{sh::kSliceFrameBinding,
+                                         ::vk::DescriptorType::eUniformBuffer, 1,
                                          SS::eVertex | SS::eFragment},
-        ::vk::DescriptorSetLayoutBinding{sh::kSlicePatchBinding, ::vk::DescriptorType::eStorageBuffer, 1,
-                                         SS::eVertex},
-        ::vk::DescriptorSetLayoutBinding{sh::kSliceVertexBinding, ::vk::DescriptorType::eStorageBuffer, 1,
-                                         SS::eVertex},
-        ::vk::DescriptorSetLayoutBinding{sh::kSliceTfBinding, ::vk::DescriptorType::eCombinedImageSampler, 1,
-                                         SS::eFragment},
-        ::vk::DescriptorSetLayoutBinding{sh::kSliceVolumeBinding, ::vk::DescriptorType::eSampledImage, group,
-                                         SS::eFragment},
-        ::vk::DescriptorSetLayoutBinding{sh::kSliceVolumeSamplerBinding, ::vk::DescriptorType::eSampler, 1,
-                                         SS::eFragment, &*sampler}};
-    set_layout = ::vk::raii::DescriptorSetLayout(ci.device, ::vk::DescriptorSetLayoutCreateInfo{{}, b});
+        ::vk::DescriptorSetLayoutBinding{sh::kSlicePatchBinding,
+                                         ::vk::DescriptorType::eStorageBuffer, 1, SS::eVertex},
+        ::vk::DescriptorSetLayoutBinding{sh::kSliceVertexBinding,
+                                         ::vk::DescriptorType::eStorageBuffer, 1, SS::eVertex},
+        ::vk::DescriptorSetLayoutBinding{
+            sh::kSliceTfBinding, ::vk::DescriptorType::eCombinedImageSampler, 1, SS::eFragment},
+        ::vk::DescriptorSetLayoutBinding{sh::kSliceVolumeBinding,
+                                         ::vk::DescriptorType::eSampledImage, group, SS::eFragment},
+        ::vk::DescriptorSetLayoutBinding{sh::kSliceVolumeSamplerBinding,
+                                         ::vk::DescriptorType::eSampler, 1, SS::eFragment,
+                                         &*sampler}};
+    set_layout =
+        ::vk::raii::DescriptorSetLayout(ci.device, ::vk::DescriptorSetLayoutCreateInfo{{}, b});
     const ::vk::PushConstantRange range{SS::eVertex, 0, sizeof(sh::SliceDrawPush)};
-    layout = ::vk::raii::PipelineLayout(ci.device, ::vk::PipelineLayoutCreateInfo{{}, *set_layout, range});
+    layout = ::vk::raii::PipelineLayout(ci.device,
+                                        ::vk::PipelineLayoutCreateInfo{{}, *set_layout, range});
     vert = make_module(ci, amrvr_spv_slice_vert);
     // The nonuniformEXT build where the device can index image arrays non-uniformly (the context
     // enables the feature whenever it is present): correct even if a subgroup mixes draws.
     const bool nonuniform =
-        ci.physical.getFeatures2<::vk::PhysicalDeviceFeatures2, ::vk::PhysicalDeviceVulkan12Features>()
+        ci.physical
+            .getFeatures2<::vk::PhysicalDeviceFeatures2, ::vk::PhysicalDeviceVulkan12Features>()
             .get<::vk::PhysicalDeviceVulkan12Features>()
             .shaderSampledImageArrayNonUniformIndexing == VK_TRUE;
-    frag = nonuniform ? make_module(ci, amrvr_spv_slice_frag_amrvr_nonuniform) : make_module(ci, amrvr_spv_slice_frag);
+    frag = nonuniform ? make_module(ci, amrvr_spv_slice_frag_amrvr_nonuniform)
+                      : make_module(ci, amrvr_spv_slice_frag);
     // An empty transfer function table for raw-field frames (the binding must hold an image).
-    dummy_tf = Image3D(ctx, Image3DDesc{.width = 1, .format = ::vk::Format::eR32G32B32A32Sfloat, .name = "empty tf"});
+    dummy_tf = Image3D(
+        ctx,
+        Image3DDesc{.width = 1, .format = ::vk::Format::eR32G32B32A32Sfloat, .name = "empty tf"});
     StagingUploader up(ctx, 1U << 16U);
     const std::array<float, 4> zero{0, 0, 0, 0};
     up.upload(dummy_tf, std::as_bytes(std::span(zero)));
     up.flush();
     if (opt.count_fragments && ci.physical.getFeatures().pipelineStatisticsQuery) {
       fragment_query = ::vk::raii::QueryPool(
-          ci.device, ::vk::QueryPoolCreateInfo{{}, ::vk::QueryType::ePipelineStatistics, 1,
-                                               ::vk::QueryPipelineStatisticFlagBits::eFragmentShaderInvocations});
+          ci.device, ::vk::QueryPoolCreateInfo{
+                         {},
+                         ::vk::QueryType::ePipelineStatistics,
+                         1,
+                         ::vk::QueryPipelineStatisticFlagBits::eFragmentShaderInvocations});
     }
   }
 
@@ -655,31 +677,37 @@ struct SliceRenderer::Impl {
     auto it = pipelines.find(key);
     if (it != pipelines.end()) return **it->second;
     auto& ci = ctx.impl();
-    static_assert(sh::kSliceSpecMode == 0 && sh::kSliceSpecSampling == 1 && sh::kSliceSpecHasTf == 2 &&
-                  sh::kSliceSpecTfLog == 3 && sh::kSliceSpecSegments == 4 && sh::kSliceSpecGroup == 5);
+    static_assert(sh::kSliceSpecMode == 0 && sh::kSliceSpecSampling == 1 &&
+                  sh::kSliceSpecHasTf == 2 && sh::kSliceSpecTfLog == 3 &&
+                  sh::kSliceSpecSegments == 4 && sh::kSliceSpecGroup == 5);
     const std::array<std::uint32_t, 6> spec_values{mode,
-                                                  sampling == render::Sampling::Linear ? 1U : 0U,
-                                                  has_tf ? 1U : 0U,
-                                                  tf_log ? 1U : 0U,
-                                                  opt.segments == SliceSegments::Classic ? 1U : 0U,
-                                                  group};
+                                                   sampling == render::Sampling::Linear ? 1U : 0U,
+                                                   has_tf ? 1U : 0U,
+                                                   tf_log ? 1U : 0U,
+                                                   opt.segments == SliceSegments::Classic ? 1U : 0U,
+                                                   group};
     std::array<::vk::SpecializationMapEntry, 6> entries;
-    for (std::uint32_t i = 0; i < 6; ++i) entries[i] = ::vk::SpecializationMapEntry(i, i * 4U, 4);
+    for (std::uint32_t i = 0; i < 6; ++i)
+      entries[i] = ::vk::SpecializationMapEntry(i, i * 4U, 4);
     const ::vk::SpecializationInfo spec(6, entries.data(), sizeof spec_values, spec_values.data());
     const std::array<::vk::PipelineShaderStageCreateInfo, 2> stages{
         ::vk::PipelineShaderStageCreateInfo{{}, ::vk::ShaderStageFlagBits::eVertex, *vert, "main"},
-        ::vk::PipelineShaderStageCreateInfo{{}, ::vk::ShaderStageFlagBits::eFragment, *frag, "main", &spec}};
+        ::vk::PipelineShaderStageCreateInfo{
+            {}, ::vk::ShaderStageFlagBits::eFragment, *frag, "main", &spec}};
     const ::vk::PipelineVertexInputStateCreateInfo vertex_input{};
     // Slice polygons are triangle strips separated by restart indices (slice_geometry.comp).
-    const ::vk::PipelineInputAssemblyStateCreateInfo assembly{{}, ::vk::PrimitiveTopology::eTriangleStrip, VK_TRUE};
+    const ::vk::PipelineInputAssemblyStateCreateInfo assembly{
+        {}, ::vk::PrimitiveTopology::eTriangleStrip, VK_TRUE};
     const ::vk::PipelineViewportStateCreateInfo viewport{{}, 1, nullptr, 1, nullptr};
     ::vk::PipelineRasterizationStateCreateInfo raster{};
-    raster.setPolygonMode(::vk::PolygonMode::eFill).setCullMode(::vk::CullModeFlagBits::eNone).setLineWidth(1.0F);
+    raster.setPolygonMode(::vk::PolygonMode::eFill)
+        .setCullMode(::vk::CullModeFlagBits::eNone)
+        .setLineWidth(1.0F);
     const ::vk::PipelineMultisampleStateCreateInfo multisample{};
     ::vk::PipelineColorBlendAttachmentState blend{};
     blend.setBlendEnable(VK_TRUE).setColorWriteMask(
-        ::vk::ColorComponentFlagBits::eR | ::vk::ColorComponentFlagBits::eG | ::vk::ColorComponentFlagBits::eB |
-        ::vk::ColorComponentFlagBits::eA);
+        ::vk::ColorComponentFlagBits::eR | ::vk::ColorComponentFlagBits::eG |
+        ::vk::ColorComponentFlagBits::eB | ::vk::ColorComponentFlagBits::eA);
     using BF = ::vk::BlendFactor;
     if (mode == sh::kSliceModeDvr) { // premultiplied over, back to front
       blend.setSrcColorBlendFactor(BF::eOne).setDstColorBlendFactor(BF::eOneMinusSrcAlpha);
@@ -692,13 +720,16 @@ struct SliceRenderer::Impl {
       blend.setSrcColorBlendFactor(BF::eOne).setDstColorBlendFactor(BF::eOne);
       blend.setSrcAlphaBlendFactor(BF::eOne).setDstAlphaBlendFactor(BF::eOne);
     }
-    const ::vk::PipelineColorBlendStateCreateInfo blending{{}, VK_FALSE, ::vk::LogicOp::eCopy, blend};
-    const std::array<::vk::DynamicState, 2> dyn{::vk::DynamicState::eViewport, ::vk::DynamicState::eScissor};
+    const ::vk::PipelineColorBlendStateCreateInfo blending{
+        {}, VK_FALSE, ::vk::LogicOp::eCopy, blend};
+    const std::array<::vk::DynamicState, 2> dyn{::vk::DynamicState::eViewport,
+                                                ::vk::DynamicState::eScissor};
     const ::vk::PipelineDynamicStateCreateInfo dynamic{{}, dyn};
     const ::vk::Format color_format = vk_format(target_format);
     const ::vk::PipelineRenderingCreateInfo rendering{0, color_format};
-    ::vk::GraphicsPipelineCreateInfo gp{{}, stages, &vertex_input, &assembly, nullptr, &viewport, &raster,
-                                        &multisample, nullptr, &blending, &dynamic, *layout};
+    ::vk::GraphicsPipelineCreateInfo gp{{},      stages,    &vertex_input, &assembly,
+                                        nullptr, &viewport, &raster,       &multisample,
+                                        nullptr, &blending, &dynamic,      *layout};
     gp.setPNext(&rendering);
     auto p = std::make_unique<::vk::raii::Pipeline>(ci.device, nullptr, gp);
     const ::vk::Pipeline handle = **p;
@@ -724,7 +755,8 @@ struct SliceRenderer::Impl {
   // which the context enables when present).
   ::vk::raii::QueryPool fragment_query{nullptr};
   // Kept between frames.
-  Buffer& ensure(Buffer& b, std::uint64_t bytes, ::vk::BufferUsageFlags usage, MemoryUsage memory, const char* name) {
+  Buffer& ensure(Buffer& b, std::uint64_t bytes, ::vk::BufferUsageFlags usage, MemoryUsage memory,
+                 const char* name) {
     if (b.size() < bytes) {
       const std::uint64_t grown = std::max(bytes, b.size() + b.size() / 2);
       b = Buffer(); // free first: the old and new buffers never both hold memory
@@ -773,7 +805,9 @@ SliceRenderer::SliceRenderer(Context& ctx, const amr::Hierarchy& h, SliceRendere
 
 SliceRenderer::~SliceRenderer() = default;
 
-bool SliceRenderer::counts_fragments() const { return static_cast<bool>(*impl_->fragment_query); }
+bool SliceRenderer::counts_fragments() const {
+  return static_cast<bool>(*impl_->fragment_query);
+}
 
 render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
                                     SliceRenderStats* stats_out) {
@@ -853,8 +887,9 @@ void SliceRenderer::Impl::draw_patches(const FrameResources& fr, const spatial::
   const auto t_upload = Clock::now();
   for (const int pi : order) {
     if (pi < 0 || static_cast<std::size_t>(pi) >= patches.size())
-      throw DataError("slice renderer: patch order: index " + std::to_string(pi) + " out of range (the tree has " +
-                      std::to_string(patches.size()) + " patches)");
+      throw DataError("slice renderer: patch order: index " + std::to_string(pi) +
+                      " out of range (the tree has " + std::to_string(patches.size()) +
+                      " patches)");
     const spatial::Patch& patch = patches[static_cast<std::size_t>(pi)];
     const amr::Grid& grid = h.grid(patch.grid);
     if (render::invisible_under_tf(fr.frame, grid)) {
@@ -887,7 +922,8 @@ void SliceRenderer::Impl::draw_patches(const FrameResources& fr, const spatial::
     }
   }
   residency->flush();
-  stats.seconds_upload = std::chrono::duration<double>(Clock::now() - t_upload).count() - seconds_in_passes;
+  stats.seconds_upload =
+      std::chrono::duration<double>(Clock::now() - t_upload).count() - seconds_in_passes;
   stats.slices = plane_slots;
   draw_pass(fr, pass, stats.passes == 0, true, stats);
 }

@@ -33,7 +33,7 @@ enum class SliceSegments { Exact, Classic };
 
 struct SliceRendererOptions {
   TargetFormat target = TargetFormat::Rgba16f;
-  bool half_volume = false;                     // grid images as R16F instead of R32F
+  bool half_volume = false; // grid images as R16F instead of R32F
   SliceSegments segments = SliceSegments::Exact;
   std::uint64_t gpu_memory_budget = 1ULL << 30; // resident grid images
   // Debug: instead of colour, every fragment adds (1, s, 0, 0) with additive blending (use
@@ -65,18 +65,18 @@ struct SliceRendererOptions {
 
 struct SliceRenderStats {
   int patches_drawn = 0;
-  int patches_skipped = 0;      // invisible under the transfer function
-  int patches_culled = 0;       // projected onto no pixel centre (nothing to draw, not uploaded)
-  int pieces_drawn = 0;         // draws: a patch of a grid split into images draws one per piece
-  int draw_groups = 0;          // multi-draws (descriptor sets bound), draw_group pieces each
-  int passes = 0;               // submissions: more than 1 where the frame's grids exceed the budget
-  std::uint64_t slices = 0;     // plane polygons generated
+  int patches_skipped = 0;  // invisible under the transfer function
+  int patches_culled = 0;   // projected onto no pixel centre (nothing to draw, not uploaded)
+  int pieces_drawn = 0;     // draws: a patch of a grid split into images draws one per piece
+  int draw_groups = 0;      // multi-draws (descriptor sets bound), draw_group pieces each
+  int passes = 0;           // submissions: more than 1 where the frame's grids exceed the budget
+  std::uint64_t slices = 0; // plane polygons generated
   std::uint64_t bytes_uploaded = 0;
   std::uint64_t bytes_resident = 0;
-  double seconds_upload = 0.0;  // grid residency (read + upload)
-  double seconds_gpu = 0.0;     // geometry + drawing + readback copy (one submission)
+  double seconds_upload = 0.0; // grid residency (read + upload)
+  double seconds_gpu = 0.0;    // geometry + drawing + readback copy (one submission)
   double seconds_total = 0.0;
-  std::uint64_t fragments = 0;  // fragment shader invocations (count_fragments only)
+  std::uint64_t fragments = 0; // fragment shader invocations (count_fragments only)
   // Since the renderer was made: finite values uploaded, and those beyond the volume format's
   // range, clamped to its largest finite value (a warning's worth with half volumes).
   std::uint64_t values_uploaded = 0;
@@ -99,12 +99,14 @@ public:
 
   // `tree` built from the same hierarchy with frame.max_level. Grids that do not fit one 3D
   // image are split into pieces (GridResidency); each piece draws its part of the patch.
-  [[nodiscard]] render::Image render(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
+  [[nodiscard]] render::Image render(const spatial::KdTree& tree,
+                                     const render::ResolvedFrame& frame,
                                      SliceRenderStats* stats = nullptr);
   // Draws exactly the patches `order` names (indices into tree.patches()), in that order, which
   // must be back to front for this frame's view (a cluster node draws its share of the patches).
-  [[nodiscard]] render::Image render(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
-                                     std::span<const int> order, SliceRenderStats* stats = nullptr);
+  [[nodiscard]] render::Image render(const spatial::KdTree& tree,
+                                     const render::ResolvedFrame& frame, std::span<const int> order,
+                                     SliceRenderStats* stats = nullptr);
 
   // count_fragments was asked for and the device can count them.
   [[nodiscard]] bool counts_fragments() const;

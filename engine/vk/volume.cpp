@@ -15,13 +15,16 @@ namespace amrvr::vk {
   return p == VolumePrecision::Float16 ? ::vk::Format::eR16Sfloat : ::vk::Format::eR32Sfloat;
 }
 
-std::uint32_t volume_texel_bytes(VolumePrecision p) { return p == VolumePrecision::Float16 ? 2 : 4; }
+std::uint32_t volume_texel_bytes(VolumePrecision p) {
+  return p == VolumePrecision::Float16 ? 2 : 4;
+}
 
-std::vector<std::byte> volume_texels(const amr::Box& grid, std::span<const double> values, const amr::Box& piece,
-                                     VolumePrecision p) {
+std::vector<std::byte> volume_texels(const amr::Box& grid, std::span<const double> values,
+                                     const amr::Box& piece, VolumePrecision p) {
   if (static_cast<std::int64_t>(values.size()) != grid.num_cells())
-    throw std::runtime_error("volume_texels: " + std::to_string(values.size()) + " values for grid " + grid.str() +
-                             " of " + std::to_string(grid.num_cells()) + " cells");
+    throw std::runtime_error("volume_texels: " + std::to_string(values.size()) +
+                             " values for grid " + grid.str() + " of " +
+                             std::to_string(grid.num_cells()) + " cells");
   AMRVR_ASSERT(grid.contains(piece) && !piece.empty());
   const std::uint32_t tb = volume_texel_bytes(p);
   const double limit = p == VolumePrecision::Float16 ? 65504.0 : static_cast<double>(FLT_MAX);
@@ -53,17 +56,20 @@ std::uint32_t volume_image_extent(std::uint32_t data, const DeviceInfo& device) 
   return device.pads_power_of_two_extents && power_of_two ? data + 1 : data;
 }
 
-Image3D upload_volume(Context& ctx, StagingUploader& uploader, const amr::Box& grid, std::span<const double> values,
-                      const amr::Box& piece, VolumePrecision p, const std::string& name) {
+Image3D upload_volume(Context& ctx, StagingUploader& uploader, const amr::Box& grid,
+                      std::span<const double> values, const amr::Box& piece, VolumePrecision p,
+                      const std::string& name) {
   const auto size = piece.size();
-  const ::vk::Extent3D data{static_cast<std::uint32_t>(size[0]), static_cast<std::uint32_t>(size[1]),
+  const ::vk::Extent3D data{static_cast<std::uint32_t>(size[0]),
+                            static_cast<std::uint32_t>(size[1]),
                             static_cast<std::uint32_t>(size[2])};
   const DeviceInfo& dev = ctx.device();
   Image3D img(ctx, Image3DDesc{.width = volume_image_extent(data.width, dev),
                                .height = volume_image_extent(data.height, dev),
                                .depth = volume_image_extent(data.depth, dev),
                                .format = volume_format(p),
-                               .usage = ::vk::ImageUsageFlagBits::eSampled | ::vk::ImageUsageFlagBits::eTransferDst |
+                               .usage = ::vk::ImageUsageFlagBits::eSampled |
+                                        ::vk::ImageUsageFlagBits::eTransferDst |
                                         ::vk::ImageUsageFlagBits::eTransferSrc,
                                .name = name});
   const auto texels = volume_texels(grid, values, piece, p);

@@ -20,7 +20,8 @@ enum class VolumePrecision { Float32, Float16 };
 // Texels of `piece` (a box inside `grid`) taken from `values` (the whole grid's cells, x fastest,
 // grid.num_cells() entries), converted to the image format. Finite values beyond the format's
 // range are clamped to its largest finite value (±65504 for float16), never turned into Inf.
-[[nodiscard]] std::vector<std::byte> volume_texels(const amr::Box& grid, std::span<const double> values,
+[[nodiscard]] std::vector<std::byte> volume_texels(const amr::Box& grid,
+                                                   std::span<const double> values,
                                                    const amr::Box& piece, VolumePrecision p);
 
 // The image extent that holds `data` texels along one axis on `device`: `data`, or data + 1 where
@@ -28,10 +29,10 @@ enum class VolumePrecision { Float32, Float16 };
 // DeviceInfo::pads_power_of_two_extents). The extra texels are never written nor read.
 [[nodiscard]] std::uint32_t volume_image_extent(std::uint32_t data, const DeviceInfo& device);
 
-// A sampled, transfer-destination 3D image holding `piece` at its origin (volume_image_extent), uploaded (recorded into `uploader`;
-// usable once it is flushed).
+// A sampled, transfer-destination 3D image holding `piece` at its origin (volume_image_extent),
+// uploaded (recorded into `uploader`; usable once it is flushed).
 [[nodiscard]] Image3D upload_volume(Context& ctx, StagingUploader& uploader, const amr::Box& grid,
-                                    std::span<const double> values, const amr::Box& piece, VolumePrecision p,
-                                    const std::string& name);
+                                    std::span<const double> values, const amr::Box& piece,
+                                    VolumePrecision p, const std::string& name);
 
 } // namespace amrvr::vk

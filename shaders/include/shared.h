@@ -42,10 +42,10 @@ AMRVR_CONST kSliceGeomDrawBinding = 2;
 AMRVR_CONST kSliceGeomIndexBinding = 3;
 AMRVR_CONST kSliceGeomFrameBinding = 4; // the frame's SliceFrame (pixel-centre cull of polygons)
 AMRVR_CONST kSliceGeomLocalSize = 64;
-AMRVR_CONST kSliceCornersPerPlane = 11; // a hexagon clipped by 5 frustum planes
-AMRVR_CONST kSliceIndicesPerPlane = 12; // the strip's 11 corners and a restart
+AMRVR_CONST kSliceCornersPerPlane = 11;       // a hexagon clipped by 5 frustum planes
+AMRVR_CONST kSliceIndicesPerPlane = 12;       // the strip's 11 corners and a restart
 AMRVR_CONST kSliceRestartIndex = 0xFFFFFFFFu; // primitive restart for 32-bit indices
-AMRVR_CONST kSliceDrawWords = 5;        // VkDrawIndexedIndirectCommand
+AMRVR_CONST kSliceDrawWords = 5;              // VkDrawIndexedIndirectCommand
 AMRVR_CONST kSliceMaxClipPlanes = 5;
 AMRVR_CONST kSliceFrameBinding = 0;  // uniform SliceFrame
 AMRVR_CONST kSlicePatchBinding = 1;  // readonly SlicePatch[]
@@ -54,17 +54,17 @@ AMRVR_CONST kSliceTfBinding = 3;     // transfer function table, an N x 1 x 1 RG
 AMRVR_CONST kSliceVolumeBinding = 4; // the group's grid pieces, texture3D[group], R32F or R16F
 AMRVR_CONST kSliceVolumeSamplerBinding = 5; // one nearest sampler for them (texelFetch only)
 // Specialization constant ids of slice.frag.
-AMRVR_CONST kSliceSpecMode = 0;      // one of kSliceMode* below
-AMRVR_CONST kSliceSpecSampling = 1;  // 0 nearest, 1 linear
-AMRVR_CONST kSliceSpecHasTf = 2;     // 0: raw field (emission, mip)
-AMRVR_CONST kSliceSpecTfLog = 3;     // 1: log10 scale
-AMRVR_CONST kSliceSpecSegments = 4;  // 0 exact per-fragment segment, 1 classic (s = plane spacing)
-AMRVR_CONST kSliceSpecGroup = 5;     // grid images per draw group (the descriptor array's size)
+AMRVR_CONST kSliceSpecMode = 0;     // one of kSliceMode* below
+AMRVR_CONST kSliceSpecSampling = 1; // 0 nearest, 1 linear
+AMRVR_CONST kSliceSpecHasTf = 2;    // 0: raw field (emission, mip)
+AMRVR_CONST kSliceSpecTfLog = 3;    // 1: log10 scale
+AMRVR_CONST kSliceSpecSegments = 4; // 0 exact per-fragment segment, 1 classic (s = plane spacing)
+AMRVR_CONST kSliceSpecGroup = 5;    // grid images per draw group (the descriptor array's size)
 // The values of kSliceSpecMode, each with its own blending (SliceRenderer's pipeline).
-AMRVR_CONST kSliceModeDvr = 0;       // emission-absorption, premultiplied over, back to front
-AMRVR_CONST kSliceModeEmission = 1;  // additive
-AMRVR_CONST kSliceModeMip = 2;       // maximum intensity (max blending)
-AMRVR_CONST kSliceModeCoverage = 3;  // test instrument: fragment count and summed segment length
+AMRVR_CONST kSliceModeDvr = 0;      // emission-absorption, premultiplied over, back to front
+AMRVR_CONST kSliceModeEmission = 1; // additive
+AMRVR_CONST kSliceModeMip = 2;      // maximum intensity (max blending)
+AMRVR_CONST kSliceModeCoverage = 3; // test instrument: fragment count and summed segment length
 // After its planes, each drawn patch has kSliceCoverSlots = 1 more polygon slot: one view-
 // orthogonal quad behind the patch covering its enlarged box's silhouette (one convex polygon,
 // so each pixel gets one fragment), whose vertices carry plane index kSliceCoverPlane (far below
@@ -116,34 +116,34 @@ struct SliceFrame {
 };
 static_assert(sizeof(SliceFrame) == 192);
 struct SlicePatch {
-  float geom_lo[4];     // slightly enlarged patch box (polygons are conservative)
+  float geom_lo[4]; // slightly enlarged patch box (polygons are conservative)
   float geom_hi[4];
-  float world_lo[4];    // the patch box (ray segment clipping)
+  float world_lo[4]; // the patch box (ray segment clipping)
   float world_hi[4];
-  float own_lo[4];      // the drawn fine box lo, finest index space: the patch, or its part in
-  float own_hi[4];      //   one piece of a split grid; hi + 1
-  float seg_lo[4];      // the whole patch's fine box (lo, hi + 1): ray segments are the patch's,
-  float seg_hi[4];      //   whichever piece draws the sample
+  float own_lo[4]; // the drawn fine box lo, finest index space: the patch, or its part in
+  float own_hi[4]; //   one piece of a split grid; hi + 1
+  float seg_lo[4]; // the whole patch's fine box (lo, hi + 1): ray segments are the patch's,
+  float seg_hi[4]; //   whichever piece draws the sample
   float level_inv_dx[4];
   std::int32_t patch_lo[4]; // patch box ∩ stored box, its level's index space (nearest clamps
   std::int32_t patch_hi[4]; //   into it)
   std::int32_t grid_lo[4];  // the grid box (linear clamps to it)
   std::int32_t grid_hi[4];
   std::int32_t stored_lo[4]; // the image's first texel
-  std::int32_t planes[4];   // first K, plane count, first slot, K step
+  std::int32_t planes[4];    // first K, plane count, first slot, K step
 };
 static_assert(sizeof(SlicePatch) == 240);
 // Polygons are clipped to the view frustum (widened by a few pixels; a near plane for
 // perspective) before rasterization: vertices near the eye plane would otherwise leave the
 // rasterizer's fixed-point range. Plane i keeps points with dot(p, clip[i].xyz) + clip[i].w >= 0.
 struct SliceGeometryPush {
-  float forward[4];     // w: fine_delta
+  float forward[4]; // w: fine_delta
   float clip[5][4];
   uint patch_count;
   uint clip_count;
-  uint group;           // patches per draw group (firstInstance = patch index mod group)
-  uint slot_count;      // polygon slots of all patches (one invocation each)
-  float eye[4];         // xyz: eye (world minus centre; perspective); w: 1 ortho (cover quads)
+  uint group;      // patches per draw group (firstInstance = patch index mod group)
+  uint slot_count; // polygon slots of all patches (one invocation each)
+  float eye[4];    // xyz: eye (world minus centre; perspective); w: 1 ortho (cover quads)
 };
 static_assert(sizeof(SliceGeometryPush) == 128);
 struct SliceDrawPush {

@@ -1,9 +1,9 @@
 // The flat varyings slice.vert hands slice.frag: the fragment's plane and draw-group member, and
 // the fields of its patch record that the fragment shader reads. The vertex shader loads the record
-// once per vertex, so that fragments do not: llvmpipe (lavapipe) loads a storage buffer lane by lane
-// with a bounds check each, which was about 40 % of a bubble frame's fragment time, while a flat
-// input is one broadcast of a per-triangle value. Flat values pass bit for bit.
-// Include with AMRVR_SLICE_OUT defined in the vertex shader.
+// once per vertex, so that fragments do not: llvmpipe (lavapipe) loads a storage buffer lane by
+// lane with a bounds check each, which was about 40 % of a bubble frame's fragment time, while a
+// flat input is one broadcast of a per-triangle value. Flat values pass bit for bit. Include with
+// AMRVR_SLICE_OUT defined in the vertex shader.
 #ifndef AMRVR_SHADERS_SLICE_VARYINGS_H
 #define AMRVR_SHADERS_SLICE_VARYINGS_H
 #ifdef AMRVR_SLICE_OUT
@@ -11,7 +11,8 @@
 #else
 #define AMRVR_SLICE_IO in
 #endif
-layout(location = 0) flat AMRVR_SLICE_IO ivec4 v_ids; // plane, member (index in the draw group), K step
+layout(location = 0) flat
+    AMRVR_SLICE_IO ivec4 v_ids; // plane, member (index in the draw group), K step
 layout(location = 1) flat AMRVR_SLICE_IO vec4 v_world_lo;
 layout(location = 2) flat AMRVR_SLICE_IO vec4 v_world_hi;
 layout(location = 3) flat AMRVR_SLICE_IO vec4 v_own_lo;

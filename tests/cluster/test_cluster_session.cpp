@@ -79,7 +79,8 @@ struct Reference {
       ctx = std::make_unique<vk::Context>();
     }
     auto it = datasets.find(scene.dataset);
-    if (it == datasets.end()) it = datasets.emplace(scene.dataset, io::open_dataset(scene.dataset)).first;
+    if (it == datasets.end())
+      it = datasets.emplace(scene.dataset, io::open_dataset(scene.dataset)).first;
     const amr::Hierarchy& h = it->second;
     const render::ResolvedFrame rf = render::resolve(render::frame_of(scene, h), h);
     const spatial::KdTree tree = render::frame_tree(h, rf);
@@ -156,14 +157,15 @@ void check_equal_to_reference(LocalCluster& c, const render::Scene& scene, int n
   const render::Scene wire = c.session.wire_scene(scene);
   const render::Image ref = reference().render(wire);
   REQUIRE(max_alpha(ref) > 0.05); // the frame shows something, so a blank image cannot pass
-  for (const auto method : {spatial::DecompositionMethod::CostRange, spatial::DecompositionMethod::DomainBlock})
+  for (const auto method :
+       {spatial::DecompositionMethod::CostRange, spatial::DecompositionMethod::DomainBlock})
     for (const auto strategy : {cluster::Strategy::Gather, cluster::Strategy::Tree,
                                 cluster::Strategy::BinarySwap, cluster::Strategy::RadixK}) {
       c.session.set_options({method, strategy, 60s});
       cluster::FrameReport rep;
       const render::Image img = c.session.render(scene, &rep);
-      INFO(scene.dataset, " ", render::to_string(scene.frame.mode), " ", spatial::to_string(method), " ",
-           cluster::to_string(strategy), " on ", nodes);
+      INFO(scene.dataset, " ", render::to_string(scene.frame.mode), " ", spatial::to_string(method),
+           " ", cluster::to_string(strategy), " on ", nodes);
       CHECK(rep.nodes == nodes);
       CHECK(rep.parts >= 2);
       check_compositing(rep, strategy);
@@ -177,7 +179,8 @@ void check_equal_to_reference(LocalCluster& c, const render::Scene& scene, int n
 
 } // namespace
 
-TEST_CASE("cluster: small on 3 nodes equals the single-process slicer in dvr and emission and mip") {
+TEST_CASE(
+    "cluster: small on 3 nodes equals the single-process slicer in dvr and emission and mip") {
   LocalCluster& c = shared_cluster();
   check_equal_to_reference(c, scene_of("preset:small", render::RenderMode::Dvr));
   check_equal_to_reference(c, scene_of("preset:small", render::RenderMode::Emission));
@@ -278,10 +281,12 @@ TEST_CASE("cluster: a node SIGKILLed mid-session and a node joining later") {
   CHECK(max_abs_diff(after_join, ref) < 5e-3);
 }
 
-TEST_CASE("cluster: a node SIGKILLed mid-frame with tree or swap compositing: the frame completes") {
+TEST_CASE(
+    "cluster: a node SIGKILLed mid-frame with tree or swap compositing: the frame completes") {
   LocalCluster c(4);
   render::Scene scene = scene_of("preset:bubble", render::RenderMode::Dvr, 1);
-  scene.frame.camera = render::Camera::perspective({1.6, -1.2, 1.1}, {0.5, 0.5, 0.5}, {0, 0, 1}, 35.0);
+  scene.frame.camera =
+      render::Camera::perspective({1.6, -1.2, 1.1}, {0.5, 0.5, 0.5}, {0, 0, 1}, 35.0);
   const render::Image ref = reference().render(c.session.wire_scene(scene));
   cluster::FrameReport rep;
 
@@ -303,7 +308,8 @@ TEST_CASE("cluster: a node SIGKILLed mid-frame with tree or swap compositing: th
   CHECK(c.session.live_nodes() == 3);
 
   // Swap: killed while the frame is under way (WORK out, nodes rendering or exchanging).
-  c.session.set_options({spatial::DecompositionMethod::CostRange, cluster::Strategy::BinarySwap, 60s});
+  c.session.set_options(
+      {spatial::DecompositionMethod::CostRange, cluster::Strategy::BinarySwap, 60s});
   (void)c.session.render(scene, &rep);
   check_compositing(rep, cluster::Strategy::BinarySwap);
   const double frame_s = rep.seconds_total;

@@ -31,7 +31,8 @@ TransportOptions quiet(std::optional<CurveSettings> curve = std::nullopt) {
   return t;
 }
 
-// Polls the coordinator (and the node, whose poll drives its sends) until a node joins or time's up.
+// Polls the coordinator (and the node, whose poll drives its sends) until a node joins or time's
+// up.
 bool joins(Coordinator& c, NodeConnection& n, std::chrono::milliseconds within) {
   const auto end = Clock::now() + within;
   while (Clock::now() < end) {
@@ -115,12 +116,14 @@ TEST_CASE("curve: only a node holding an allowed key gets in") {
   const KeyPair allowed = generate_keypair();
   const KeyPair stranger = generate_keypair();
   zmq::context_t server_ctx, node_ctx;
-  Coordinator c(server_ctx, "tcp://127.0.0.1:*",
-                quiet(CurveSettings{server.public_key, server.secret_key, {}, {allowed.public_key}}));
+  Coordinator c(
+      server_ctx, "tcp://127.0.0.1:*",
+      quiet(CurveSettings{server.public_key, server.secret_key, {}, {allowed.public_key}}));
 
   SUBCASE("a stranger's key is refused") {
-    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "stranger", "", ""},
-                     quiet(CurveSettings{stranger.public_key, stranger.secret_key, server.public_key, {}}));
+    NodeConnection n(
+        node_ctx, c.endpoint(), Hello{0, "stranger", "", ""},
+        quiet(CurveSettings{stranger.public_key, stranger.secret_key, server.public_key, {}}));
     CHECK_FALSE(joins(c, n, 700ms));
     CHECK(c.live_nodes().empty());
   }
@@ -129,13 +132,15 @@ TEST_CASE("curve: only a node holding an allowed key gets in") {
     CHECK_FALSE(joins(c, n, 700ms));
   }
   SUBCASE("a client with the wrong server key is refused") {
-    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "wrong-server", "", ""},
-                     quiet(CurveSettings{allowed.public_key, allowed.secret_key, stranger.public_key, {}}));
+    NodeConnection n(
+        node_ctx, c.endpoint(), Hello{0, "wrong-server", "", ""},
+        quiet(CurveSettings{allowed.public_key, allowed.secret_key, stranger.public_key, {}}));
     CHECK_FALSE(joins(c, n, 700ms));
   }
   SUBCASE("the allowed key gets in") {
-    NodeConnection n(node_ctx, c.endpoint(), Hello{0, "friend", "", ""},
-                     quiet(CurveSettings{allowed.public_key, allowed.secret_key, server.public_key, {}}));
+    NodeConnection n(
+        node_ctx, c.endpoint(), Hello{0, "friend", "", ""},
+        quiet(CurveSettings{allowed.public_key, allowed.secret_key, server.public_key, {}}));
     CHECK(joins(c, n, 3000ms));
     CHECK(c.live_nodes().size() == 1);
   }
@@ -151,10 +156,9 @@ TEST_CASE("curve: key files round-trip and malformed ones are named errors") {
   CHECK(read_public_key_file(dir / "node.pub") == kp.public_key);
   CHECK(read_public_key_file(dir / "node.key") == kp.public_key);
   CHECK_THROWS_AS(write_keypair(dir / "node", kp), DataError); // never overwritten
-  {
-    std::ofstream(dir / "allow.txt") << "# nodes\n" << kp.public_key << "\n\nnot-a-key\n";
-  }
-  CHECK_THROWS_WITH_AS(read_allowed_keys(dir / "allow.txt"), doctest::Contains("line 4"), DataError);
+  { std::ofstream(dir / "allow.txt") << "# nodes\n" << kp.public_key << "\n\nnot-a-key\n"; }
+  CHECK_THROWS_WITH_AS(read_allowed_keys(dir / "allow.txt"), doctest::Contains("line 4"),
+                       DataError);
   CHECK_THROWS_AS(read_secret_key_file(dir / "node.pub"), DataError);
 }
 
@@ -184,14 +188,17 @@ TEST_CASE("curve: loopback endpoints") {
 
 TEST_CASE("curve: amrvr node refuses plain TCP to a name that only looks like loopback") {
   std::string out;
-  CHECK(amrvr::test::run_command(std::string(AMRVR_BINARY) + " node --connect tcp://127.evil.example:5555 2>&1", &out) ==
+  CHECK(amrvr::test::run_command(
+            std::string(AMRVR_BINARY) + " node --connect tcp://127.evil.example:5555 2>&1", &out) ==
         1);
   CAPTURE(out);
-  CHECK(out.find("error: --connect tcp://127.evil.example:5555: not a loopback endpoint") != std::string::npos);
+  CHECK(out.find("error: --connect tcp://127.evil.example:5555: not a loopback endpoint") !=
+        std::string::npos);
   CHECK(out.find("need CURVE") != std::string::npos);
 }
 
-TEST_CASE("curve: a node's peer socket admits only the keys it was told, and plain peers not at all") {
+TEST_CASE(
+    "curve: a node's peer socket admits only the keys it was told, and plain peers not at all") {
   const KeyPair b_keys = generate_keypair();
   const KeyPair a_keys = generate_keypair();
   const KeyPair stranger_keys = generate_keypair();
@@ -223,7 +230,8 @@ TEST_CASE("curve: a node's peer socket admits only the keys it was told, and pla
   CHECK_THROWS_AS((void)a.send({plain.endpoint(), ""}, piece), std::runtime_error);
 }
 
-TEST_CASE("curve: fail closed: without an allow-list no node gets in, with allow_any_key any node") {
+TEST_CASE(
+    "curve: fail closed: without an allow-list no node gets in, with allow_any_key any node") {
   const KeyPair server = generate_keypair();
   const KeyPair node = generate_keypair();
   zmq::context_t server_ctx, node_ctx;
@@ -243,7 +251,8 @@ TEST_CASE("curve: fail closed: without an allow-list no node gets in, with allow
   }
 }
 
-TEST_CASE("curve: each socket checks its own list: a viewer's key cannot join as a node, nor a node's as a viewer") {
+TEST_CASE("curve: each socket checks its own list: a viewer's key cannot join as a node, nor a "
+          "node's as a viewer") {
   const KeyPair server = generate_keypair();
   const KeyPair node = generate_keypair();
   const KeyPair viewer = generate_keypair();
@@ -291,7 +300,8 @@ TEST_CASE("curve: the ZAP handler refuses a CURVE socket whose domain nobody ser
                        doctest::Contains("already served"), std::runtime_error);
 }
 
-TEST_CASE("curve: amrvr coordinator fails closed without allow-lists and warns on --allow-any-key") {
+TEST_CASE(
+    "curve: amrvr coordinator fails closed without allow-lists and warns on --allow-any-key") {
   test::TempDir dir("amrvr-fail-closed");
   write_keypair(dir / "coord", generate_keypair());
   write_keypair(dir / "node", generate_keypair());

@@ -92,7 +92,8 @@ struct Cluster {
       : coord(ctx, "tcp://127.0.0.1:*", opts) {
     for (int i = 0; i < n; ++i)
       nodes.push_back(std::make_unique<PeerNode>(ctx, coord.endpoint(), "n" + std::to_string(i),
-                                                 i == dying ? Mode::DieOnWork : Mode::Normal, opts));
+                                                 i == dying ? Mode::DieOnWork : Mode::Normal,
+                                                 opts));
     for (int i = 0; i < 400 && coord.live_nodes().size() < static_cast<std::size_t>(n); ++i)
       loop.idle(10ms);
     REQUIRE(coord.live_nodes().size() == static_cast<std::size_t>(n));
@@ -137,7 +138,8 @@ float error_vs_one_place(const ExchangeRequest& r, const ExchangeOutcome& out, B
 
 } // namespace
 
-TEST_CASE("exchange: tree, swap and radix-k between 3 and 4 node threads equal one-place compositing") {
+TEST_CASE(
+    "exchange: tree, swap and radix-k between 3 and 4 node threads equal one-place compositing") {
   for (const int n : {3, 4}) {
     Cluster c(n, -1, tolerant());
     std::uint64_t frame = 0;
@@ -168,7 +170,8 @@ TEST_CASE("exchange: tree, swap and radix-k between 3 and 4 node threads equal o
   }
 }
 
-TEST_CASE("exchange: a node gone before its pieces ends the frame at its expiry, not the deadline") {
+TEST_CASE(
+    "exchange: a node gone before its pieces ends the frame at its expiry, not the deadline") {
   Cluster c(3, 1);
   const ExchangeRequest r = request_for(c.coord, Strategy::Tree, BlendOp::Over, 1, 60000);
   const auto t0 = Clock::now();
@@ -188,7 +191,8 @@ TEST_CASE("exchange: a node gone before its pieces ends the frame at its expiry,
   CHECK(error_vs_one_place(again, ok, BlendOp::Over) < 5e-3f);
 }
 
-TEST_CASE("exchange: stale pieces of an earlier frame are dropped, and a node's deadline is an ERROR") {
+TEST_CASE(
+    "exchange: stale pieces of an earlier frame are dropped, and a node's deadline is an ERROR") {
   Cluster c(2);
   // A piece of frame 1 that would cover rank 0's whole screen with white, queued before frame 2.
   const std::vector<NodeId> live = c.coord.live_nodes();

@@ -6,23 +6,23 @@
 // within a stated PSNR (28 dB at quality 80). Also a whole CURVE session of real processes on
 // loopback: each key is let in only on the socket whose allow-list names it. Without Vulkan
 // nothing here is built.
-#include "support/image_compare.hpp"
 #include "cluster/keys.hpp"
 #include "cluster/local_nodes.hpp"
 #include "cluster/remote_client.hpp"
 #include "io/image.hpp"
 #include "render/scene.hpp"
+#include "support/image_compare.hpp"
 #include "support/temp_dir.hpp"
 
 #include <doctest/doctest.h>
 
 #ifdef AMRVR_WITH_VULKAN
+#include "support/xvfb.hpp"
 #include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <cstring>
 #include <fcntl.h>
-#include "support/xvfb.hpp"
 
 #include <fstream>
 #include <spawn.h>
@@ -35,8 +35,8 @@ extern char** environ;
 using namespace amrvr;
 using namespace std::chrono_literals;
 
-using amrvr::test::psnr_rgb;
 using amrvr::test::max_channel_diff;
+using amrvr::test::psnr_rgb;
 
 namespace {
 
@@ -46,7 +46,8 @@ class Child {
 public:
   explicit Child(std::vector<std::string> args, const std::string& stderr_path = {}) {
     std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
+    for (auto& a : args)
+      argv.push_back(a.data());
     argv.push_back(nullptr);
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
@@ -115,7 +116,8 @@ cluster::CurveSettings viewer_keys(const cluster::KeyPair& own, const std::strin
 
 } // namespace
 
-TEST_CASE("remote e2e: coordinator --serve with 2 nodes answers a viewer, JPEG moving, lossless at rest") {
+TEST_CASE("remote e2e: coordinator --serve with 2 nodes answers a viewer, JPEG moving, lossless at "
+          "rest") {
   test::TempDir dir("amrvr-remote");
   const std::string nodes_ep = "ipc://" + (dir / "nodes").string();
   const std::string view_ep = "ipc://" + (dir / "view").string();
@@ -141,12 +143,14 @@ TEST_CASE("remote e2e: coordinator --serve with 2 nodes answers a viewer, JPEG m
   // The oracles first, while the machine is quiet.
   const std::string bin = AMRVR_BINARY;
   std::string out;
-  REQUIRE_MESSAGE(test::run_command("LP_NUM_THREADS=1 " + bin + " render --scene " + (dir / "scene.json").string() +
-                                        " --out " + (dir / "single.png").string() + " --quiet",
+  REQUIRE_MESSAGE(test::run_command("LP_NUM_THREADS=1 " + bin + " render --scene " +
+                                        (dir / "scene.json").string() + " --out " +
+                                        (dir / "single.png").string() + " --quiet",
                                     &out) == 0,
                   out);
-  REQUIRE_MESSAGE(test::run_command(bin + " cluster --local 2 --scene " + (dir / "scene.json").string() +
-                                        " --out " + (dir / "cluster.png").string() + " --quiet",
+  REQUIRE_MESSAGE(test::run_command(bin + " cluster --local 2 --scene " +
+                                        (dir / "scene.json").string() + " --out " +
+                                        (dir / "cluster.png").string() + " --quiet",
                                     &out) == 0,
                   out);
   const io::Rgba8Image single = io::read_png(dir / "single.png");
@@ -183,14 +187,17 @@ TEST_CASE("remote e2e: coordinator --serve with 2 nodes answers a viewer, JPEG m
   const auto still = frame_for(client, client.request(asked, false), 60s);
   REQUIRE(still);
   CHECK(still->encoding == cluster::remote::Encoding::Png);
-  MESSAGE("resting frame: PNG ", still->encoded_bytes, " bytes; max channel difference to the "
-          "single-process render ", max_channel_diff(still->rgba, single.rgba), "/255");
+  MESSAGE("resting frame: PNG ", still->encoded_bytes,
+          " bytes; max channel difference to the "
+          "single-process render ",
+          max_channel_diff(still->rgba, single.rgba), "/255");
   CHECK(still->rgba == clustered.rgba); // lossless: exactly the cluster's own PNG
   CHECK(max_channel_diff(still->rgba, single.rgba) <= 2);
 
   CHECK(coordinator.stop() == 0); // SIGTERM ends serving cleanly
 }
-TEST_CASE("remote e2e: amrvr view --remote shows the coordinator's frames, reduced while moving, lossless at rest (Xvfb)") {
+TEST_CASE("remote e2e: amrvr view --remote shows the coordinator's frames, reduced while moving, "
+          "lossless at rest (Xvfb)") {
   if (!test::have_xvfb()) {
     MESSAGE("Xvfb not installed: skipped");
     return;
@@ -202,7 +209,8 @@ TEST_CASE("remote e2e: amrvr view --remote shows the coordinator's frames, reduc
   // The view the viewer ends on (the last key frame), rendered by one process as the oracle.
   const std::string common = " --size 80x64 --tf viridis --tf-opacity 0.8";
   std::string out;
-  REQUIRE_MESSAGE(test::run_command("LP_NUM_THREADS=1 " + bin + " render preset:small --eye 1.6,-1.2,1.3" + common +
+  REQUIRE_MESSAGE(test::run_command("LP_NUM_THREADS=1 " + bin +
+                                        " render preset:small --eye 1.6,-1.2,1.3" + common +
                                         " --out " + (dir / "single.png").string() + " --quiet",
                                     &out) == 0,
                   out);
@@ -212,8 +220,8 @@ TEST_CASE("remote e2e: amrvr view --remote shows the coordinator's frames, reduc
       {"frame": 0, "eye": [1.7, 1.3, 1.4], "center": [0.5, 0.5, 0.5]},
       {"frame": 4, "eye": [1.6, -1.2, 1.3], "center": [0.5, 0.5, 0.5]}]})";
   }
-  Child coordinator({"amrvr", "coordinator", "--listen", nodes_ep, "--nodes", "2", "--wait", "60", "--serve",
-                     view_ep, "preset:small"});
+  Child coordinator({"amrvr", "coordinator", "--listen", nodes_ep, "--nodes", "2", "--wait", "60",
+                     "--serve", view_ep, "preset:small"});
   cluster::LocalNodes nodes;
   cluster::LocalNodeOptions no;
   no.executable = AMRVR_BINARY;
@@ -221,11 +229,12 @@ TEST_CASE("remote e2e: amrvr view --remote shows the coordinator's frames, reduc
   nodes.start(nodes_ep, "view-1", no);
   const test::Xvfb x;
   const std::string shot = (dir / "shot.png").string(), times = (dir / "times.csv").string();
-  const int rc = test::run_command("DISPLAY=" + x.display() + " " + bin + " view --remote " + view_ep +
-                                       " preset:small" + common + " --camera-path " + (dir / "path.json").string() +
-                                       " --remote-timeout 90 --validation --no-key-list --screenshot " + shot +
-                                       " --frame-times " + times,
-                                   &out);
+  const int rc = test::run_command(
+      "DISPLAY=" + x.display() + " " + bin + " view --remote " + view_ep + " preset:small" +
+          common + " --camera-path " + (dir / "path.json").string() +
+          " --remote-timeout 90 --validation --no-key-list --screenshot " + shot +
+          " --frame-times " + times,
+      &out);
   CAPTURE(out);
   REQUIRE(rc == 0);
   CHECK(out.find("remote: ") != std::string::npos);
@@ -243,15 +252,18 @@ TEST_CASE("remote e2e: amrvr view --remote shows the coordinator's frames, reduc
   REQUIRE(got.width == want.width);
   REQUIRE(got.height == want.height);
   int lit = 0;
-  for (std::size_t p = 0; p < want.rgba.size(); p += 4) lit += want.rgba[p] + want.rgba[p + 1] + want.rgba[p + 2] > 30;
+  for (std::size_t p = 0; p < want.rgba.size(); p += 4)
+    lit += want.rgba[p] + want.rgba[p + 1] + want.rgba[p + 2] > 30;
   CHECK(lit > 300);
   // The resting frame is lossless: the cluster's render of the view, within 2/255 of one process.
   CHECK(max_channel_diff(got.rgba, want.rgba) <= 2);
-  MESSAGE("view --remote: final frame within ", max_channel_diff(got.rgba, want.rgba), "/255 of the single-process render");
+  MESSAGE("view --remote: final frame within ", max_channel_diff(got.rgba, want.rgba),
+          "/255 of the single-process render");
   CHECK(coordinator.stop() == 0);
 }
 
-TEST_CASE("remote e2e: a CURVE session of real processes admits each key only on the socket that lists it") {
+TEST_CASE("remote e2e: a CURVE session of real processes admits each key only on the socket that "
+          "lists it") {
   test::TempDir dir("amrvr-curve-e2e");
   const cluster::KeyPair coord = cluster::generate_keypair(), node = cluster::generate_keypair(),
                          viewer = cluster::generate_keypair();

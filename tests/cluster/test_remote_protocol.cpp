@@ -67,8 +67,8 @@ std::vector<std::uint8_t> test_image(int w, int h, int channels) {
     for (int i = 0; i < w; ++i) {
       const double x = (i + 0.5) / w, y = (j + 0.5) / h;
       const double r = std::hypot(x - 0.5, y - 0.5);
-      const double v[4] = {255.0 * x, 255.0 * (r < 0.3 ? 0.8 : 0.2), 127.5 + 100.0 * std::sin(12.0 * y),
-                           200.0};
+      const double v[4] = {255.0 * x, 255.0 * (r < 0.3 ? 0.8 : 0.2),
+                           127.5 + 100.0 * std::sin(12.0 * y), 200.0};
       for (int c = 0; c < channels; ++c)
         p[(static_cast<std::size_t>(j) * w + i) * channels + c] =
             static_cast<std::uint8_t>(std::lround(std::clamp(v[c], 0.0, 255.0)));
@@ -96,7 +96,8 @@ double psnr_rgb(const std::vector<std::uint8_t>& orig, int channels, const io::R
 TEST_CASE("remote protocol: every message round-trips, canonically") {
   const std::vector<remote::Message> messages{
       sample_request(), sample_frame(),
-      remote::Error{remote::ErrorCode::BadRequest, 9, "viewer request 9: camera.eye: expected 3 numbers"},
+      remote::Error{remote::ErrorCode::BadRequest, 9,
+                    "viewer request 9: camera.eye: expected 3 numbers"},
       remote::Heartbeat{}, remote::Bye{}};
   for (const auto& m : messages) {
     const cluster::Frames f = remote::encode(m);
@@ -141,19 +142,30 @@ TEST_CASE("remote protocol: malformed messages are errors naming the field") {
     change(f);
     return decode_error(f);
   };
-  CHECK(with([](cluster::Frames& f) { f.pop_back(); }).find("expected 4 frames") != std::string::npos);
-  CHECK(with([](cluster::Frames& f) { f[1] = std::string(1, '\x09'); }).find("unknown command 9") != std::string::npos);
+  CHECK(with([](cluster::Frames& f) { f.pop_back(); }).find("expected 4 frames") !=
+        std::string::npos);
+  CHECK(with([](cluster::Frames& f) { f[1] = std::string(1, '\x09'); }).find("unknown command 9") !=
+        std::string::npos);
   CHECK(with([](cluster::Frames& f) { f[1] = ""; }).find("frame 1 (command)") != std::string::npos);
-  CHECK(with([](cluster::Frames& f) { f[2].pop_back(); }).find("REQUEST header): expected 24 bytes, got 23") != std::string::npos);
-  CHECK(with([](cluster::Frames& f) { put_u32(f[2], 8, 0); }).find("width = 0") != std::string::npos);
-  CHECK(with([](cluster::Frames& f) { put_u32(f[2], 12, 100000); }).find("height = 100000") != std::string::npos);
-  CHECK(with([](cluster::Frames& f) { f[2][16] = 3; }).find("flags: unknown bits 2") != std::string::npos);
-  CHECK(with([](cluster::Frames& f) { f[2][17] = 101; }).find("jpeg_quality = 101") != std::string::npos);
+  CHECK(with([](cluster::Frames& f) {
+          f[2].pop_back();
+        }).find("REQUEST header): expected 24 bytes, got 23") != std::string::npos);
+  CHECK(with([](cluster::Frames& f) { put_u32(f[2], 8, 0); }).find("width = 0") !=
+        std::string::npos);
+  CHECK(with([](cluster::Frames& f) { put_u32(f[2], 12, 100000); }).find("height = 100000") !=
+        std::string::npos);
+  CHECK(with([](cluster::Frames& f) { f[2][16] = 3; }).find("flags: unknown bits 2") !=
+        std::string::npos);
+  CHECK(with([](cluster::Frames& f) { f[2][17] = 101; }).find("jpeg_quality = 101") !=
+        std::string::npos);
   CHECK(with([](cluster::Frames& f) { f[2][18] = 1; }).find("reserved") != std::string::npos);
   // A size claim larger than the body is caught before any copy, and one above the limit before
   // any comparison with the body.
-  CHECK(with([](cluster::Frames& f) { put_u32(f[2], 20, 5000); }).find("expected 5000 bytes") != std::string::npos);
-  CHECK(with([](cluster::Frames& f) { put_u32(f[2], 20, 0xffffffffu); }).find("scene_bytes = 4294967295") != std::string::npos);
+  CHECK(with([](cluster::Frames& f) { put_u32(f[2], 20, 5000); }).find("expected 5000 bytes") !=
+        std::string::npos);
+  CHECK(with([](cluster::Frames& f) {
+          put_u32(f[2], 20, 0xffffffffu);
+        }).find("scene_bytes = 4294967295") != std::string::npos);
 
   cluster::Frames frame = remote::encode(sample_frame());
   frame[2][16] = 3; // encoding
@@ -193,7 +205,7 @@ TEST_CASE("jpeg: round trip within a stated PSNR, RGB and RGBA input") {
             " dB; quality 50 ", q50.size(), " bytes PSNR ", p50, " dB");
     CHECK(p90 > 35.0); // the bound stated in the README
     CHECK(p50 > 26.0);
-    CHECK(p90 < 1e9);  // lossy: not equal (a decoder returning the input would not be JPEG)
+    CHECK(p90 < 1e9); // lossy: not equal (a decoder returning the input would not be JPEG)
     CHECK(q50.size() < q90.size());
   }
 }

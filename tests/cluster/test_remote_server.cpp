@@ -6,7 +6,6 @@
 // answered with ERROR without disturbing other viewers, a dead server noticed by the client, a
 // frame slower than the client's timeout that keeps the client (heartbeats answered meanwhile),
 // and CURVE refusing a viewer without an allowed key.
-#include "support/image_compare.hpp"
 #include "cluster/keys.hpp"
 #include "cluster/remote_client.hpp"
 #include "cluster/remote_server.hpp"
@@ -15,6 +14,7 @@
 #include "io/png_memory.hpp"
 #include "render/cpu_renderer.hpp"
 #include "spatial/kd_tree.hpp"
+#include "support/image_compare.hpp"
 
 #include "core/error.hpp"
 
@@ -45,7 +45,8 @@ struct CpuBackend {
     if (!h) h = io::open_dataset("preset:small");
     const render::FrameDescription frame = render::frame_of(scene, *h);
     auto it = trees.find(frame.max_level);
-    if (it == trees.end()) it = trees.emplace(frame.max_level, spatial::KdTree::build(*h, frame.max_level)).first;
+    if (it == trees.end())
+      it = trees.emplace(frame.max_level, spatial::KdTree::build(*h, frame.max_level)).first;
     render::CpuRenderOptions o;
     o.threads = 1;
     ++renders;
@@ -101,7 +102,8 @@ struct ServerThread {
   explicit ServerThread(RemoteServerOptions o = quiet_server(), RemoteRenderFn fn = cpu_fn())
       : server(ctx, "tcp://127.0.0.1:*", std::move(fn), std::move(o)) {
     thread = std::thread([this] {
-      while (!stop) (void)server.poll(20ms);
+      while (!stop)
+        (void)server.poll(20ms);
     });
   }
   ~ServerThread() { join(); }
@@ -120,7 +122,8 @@ RemoteClientOptions client_options(std::chrono::milliseconds timeout = 10000ms) 
 }
 
 // Polls until the frame answering `id` arrives (older frames are skipped) or `within` passes.
-std::optional<RemoteFrame> frame_for(RemoteClient& c, std::uint64_t id, std::chrono::milliseconds within) {
+std::optional<RemoteFrame> frame_for(RemoteClient& c, std::uint64_t id,
+                                     std::chrono::milliseconds within) {
   const auto end = Clock::now() + within;
   while (Clock::now() < end) {
     if (auto f = c.poll(50ms)) {
@@ -142,7 +145,8 @@ struct RawViewer {
   }
   void send(const Frames& f) {
     for (std::size_t i = 0; i < f.size(); ++i)
-      s.send(zmq::buffer(f[i]), i + 1 < f.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
+      s.send(zmq::buffer(f[i]),
+             i + 1 < f.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
   }
   std::optional<remote::Message> recv(std::chrono::milliseconds within) {
     zmq_pollitem_t items[] = {{s.handle(), 0, ZMQ_POLLIN, 0}};
@@ -194,8 +198,8 @@ TEST_CASE("remote: a CPU-rendering server answers a client, lossless at rest, JP
   REQUIRE(lossy);
   CHECK(lossy->encoding == remote::Encoding::Jpeg);
   const double psnr = psnr_rgb(lossy->rgba, expected);
-  MESSAGE("moving frame: ", lossy->encoded_bytes, " JPEG bytes (quality 80) vs ", still->encoded_bytes,
-          " PNG bytes; PSNR ", psnr, " dB");
+  MESSAGE("moving frame: ", lossy->encoded_bytes, " JPEG bytes (quality 80) vs ",
+          still->encoded_bytes, " PNG bytes; PSNR ", psnr, " dB");
   CHECK(psnr > 27.0); // quality 80, 48x48 with sharp blob edges (measured 30.1 dB)
   CHECK(psnr < 1e9);
   // The viewer's quality reaches the encoder.
@@ -204,7 +208,8 @@ TEST_CASE("remote: a CPU-rendering server answers a client, lossless at rest, JP
   RemoteClient fine(st.server.endpoint(), hq);
   const auto better = frame_for(fine, fine.request(s, true), 20s);
   REQUIRE(better);
-  MESSAGE("quality 95: ", better->encoded_bytes, " bytes, PSNR ", psnr_rgb(better->rgba, expected), " dB");
+  MESSAGE("quality 95: ", better->encoded_bytes, " bytes, PSNR ", psnr_rgb(better->rgba, expected),
+          " dB");
   CHECK(psnr_rgb(better->rgba, expected) > psnr + 3.0);
   CHECK(better->encoded_bytes > lossy->encoded_bytes);
   // The size in the request wins over the scene's, and other sizes work.
@@ -223,8 +228,10 @@ TEST_CASE("remote: stale requests are dropped, the newest is answered") {
     RawViewer peer(server.endpoint());
     // Let the connection come up so the whole burst is queued at the server before it polls.
     peer.send(remote::encode(remote::Heartbeat{}));
-    while (!peer.recv(10ms)) (void)server.poll(10ms);
-    for (std::uint64_t id = 1; id <= 20; ++id) peer.send(remote::encode(request_of(scene(0.1 * double(id)), id, true)));
+    while (!peer.recv(10ms))
+      (void)server.poll(10ms);
+    for (std::uint64_t id = 1; id <= 20; ++id)
+      peer.send(remote::encode(request_of(scene(0.1 * double(id)), id, true)));
     std::this_thread::sleep_for(200ms); // all 20 are queued now (loopback)
     const int before = backend().renders;
     CHECK(server.poll(0ms));
@@ -341,7 +348,8 @@ TEST_CASE("remote: a dead or absent server is a clear RemoteError, not a hang") 
     const auto start = Clock::now();
     std::string message;
     try {
-      for (int i = 0; i < 100; ++i) (void)client.poll(50ms);
+      for (int i = 0; i < 100; ++i)
+        (void)client.poll(50ms);
     } catch (const RemoteError& e) {
       message = e.what();
     }
@@ -404,7 +412,8 @@ TEST_CASE("remote: CURVE admits a viewer with an allowed key and refuses a stran
   CHECK(rs.stats().frames == 1);
 }
 
-TEST_CASE("remote: a frame slower than the viewer's timeout keeps the viewer, which gets the frame") {
+TEST_CASE(
+    "remote: a frame slower than the viewer's timeout keeps the viewer, which gets the frame") {
   // The render sleeps for several client timeouts. Only heartbeats answered by the server's
   // socket thread while the caller's thread renders keep the client from giving up.
   constexpr auto timeout = 400ms;

@@ -179,7 +179,7 @@ TEST_CASE("transport: a node that stops heartbeating is declared dead within the
     const auto after =
         std::chrono::duration_cast<std::chrono::milliseconds>(noticed - victim.stopped_at());
     CAPTURE(after.count());
-    CHECK(after >= 300ms); // expiry (400 ms) minus at most one interval since its last heartbeat
+    CHECK(after >= 300ms);  // expiry (400 ms) minus at most one interval since its last heartbeat
     CHECK(after <= 1000ms); // expiry plus slack for a loaded machine under sanitizers
     REQUIRE(coord.live_nodes().size() == 1);
     CHECK(coord.find(coord.live_nodes()[0])->hello.name == "keeper");

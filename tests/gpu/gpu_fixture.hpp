@@ -26,10 +26,12 @@ inline std::unique_ptr<vk::Context> make_test_context(vk::ContextOptions options
 
 inline void check_no_validation_messages(const vk::ValidationLog& log) {
   const auto messages = log.kept();
-  for (const auto& m : messages) INFO(m);
+  for (const auto& m : messages)
+    INFO(m);
   if (log.count() != 0) {
     std::string all;
-    for (const auto& m : messages) all += m + "\n";
+    for (const auto& m : messages)
+      all += m + "\n";
     FAIL_CHECK(log.count() << " validation message(s):\n" << all);
   }
   CHECK(log.count() == 0);

@@ -21,14 +21,16 @@ static_assert(offsetof(FillRampPush, scale) == 4);
 static_assert(offsetof(FillRampPush, offset) == 8);
 static_assert(sizeof(FillRampPush) == 16);
 
-TEST_CASE_FIXTURE(GpuFixture, "gpu: fill_ramp compute shader writes every element under validation") {
+TEST_CASE_FIXTURE(GpuFixture,
+                  "gpu: fill_ramp compute shader writes every element under validation") {
   constexpr std::uint32_t count = 10000;
   constexpr std::uint32_t tail = 37; // elements past `count` the shader must not touch
   constexpr float sentinel = -7.0F;
   REQUIRE(ctx().validation_enabled());
 
   avk::Buffer out(ctx(), (count + tail) * sizeof(float),
-                  ::vk::BufferUsageFlagBits::eStorageBuffer | ::vk::BufferUsageFlagBits::eTransferSrc |
+                  ::vk::BufferUsageFlagBits::eStorageBuffer |
+                      ::vk::BufferUsageFlagBits::eTransferSrc |
                       ::vk::BufferUsageFlagBits::eTransferDst,
                   avk::MemoryUsage::GpuOnly, "ramp output");
   {
@@ -44,7 +46,8 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: fill_ramp compute shader writes every elemen
                                     .push_constant_bytes = sizeof(FillRampPush),
                                     .name = "fill_ramp"});
   const FillRampPush push{.count = count, .scale = 0.25F, .offset = 1.5F, .pad_ = 0};
-  const std::uint32_t groups = (count + amrvr::shader::kFillRampLocalSize - 1) / amrvr::shader::kFillRampLocalSize;
+  const std::uint32_t groups =
+      (count + amrvr::shader::kFillRampLocalSize - 1) / amrvr::shader::kFillRampLocalSize;
   fill.dispatch({&out}, avk::push_bytes(push), {groups, 1, 1});
 
   const auto values = avk::read_buffer_as<float>(ctx(), out, count + tail);

@@ -22,7 +22,8 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: context picks a suitable device and says why
   CHECK(d.max_image_dimension_3d >= 256);
   CHECK(d.verdict.find("chosen") != std::string::npos);
   int chosen = 0;
-  for (const auto& other : ctx().devices()) chosen += other.chosen;
+  for (const auto& other : ctx().devices())
+    chosen += other.chosen;
   CHECK(chosen == 1);
   CHECK(ctx().validation_enabled());
 }
@@ -33,9 +34,7 @@ TEST_CASE("gpu: the validation messenger counts a deliberate misuse") {
   quiet.print_validation = false;
   auto ctx = amrvr::test::make_test_context(quiet);
   // VUID-VkBufferCreateInfo-usage-requiredbitmask: a buffer with no usage flags.
-  {
-    const ::vk::raii::Buffer bad(ctx->impl().device, ::vk::BufferCreateInfo{{}, 64, {}});
-  }
+  { const ::vk::raii::Buffer bad(ctx->impl().device, ::vk::BufferCreateInfo{{}, 64, {}}); }
   CHECK(ctx->validation_message_count() >= 1);
   CHECK(ctx->validation_error_count() >= 1);
   const auto messages = ctx->validation_messages();
@@ -47,13 +46,15 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: staging batches many buffer uploads into one
   constexpr std::uint32_t pieces = 100;
   constexpr std::uint32_t per_piece = 257; // odd, so copies land at unaligned offsets
   avk::Buffer dst(ctx(), pieces * per_piece * 4,
-                  ::vk::BufferUsageFlagBits::eTransferDst | ::vk::BufferUsageFlagBits::eTransferSrc |
+                  ::vk::BufferUsageFlagBits::eTransferDst |
+                      ::vk::BufferUsageFlagBits::eTransferSrc |
                       ::vk::BufferUsageFlagBits::eStorageBuffer,
                   avk::MemoryUsage::GpuOnly, "batched destination");
   avk::StagingUploader up(ctx(), 1 << 20);
   for (std::uint32_t p = 0; p < pieces; ++p) {
     std::vector<std::uint32_t> data(per_piece);
-    for (std::uint32_t i = 0; i < per_piece; ++i) data[i] = p * 1000003U + i;
+    for (std::uint32_t i = 0; i < per_piece; ++i)
+      data[i] = p * 1000003U + i;
     up.upload(dst, std::uint64_t{p} * per_piece * 4, std::as_bytes(std::span(data)));
   }
   up.flush();
@@ -62,15 +63,18 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: staging batches many buffer uploads into one
   const auto got = avk::read_buffer_as<std::uint32_t>(ctx(), dst, pieces * per_piece);
   int wrong = 0;
   for (std::uint32_t p = 0; p < pieces; ++p)
-    for (std::uint32_t i = 0; i < per_piece; ++i) wrong += got[p * per_piece + i] != p * 1000003U + i;
+    for (std::uint32_t i = 0; i < per_piece; ++i)
+      wrong += got[p * per_piece + i] != p * 1000003U + i;
   CHECK(wrong == 0);
 }
 
 TEST_CASE_FIXTURE(GpuFixture, "gpu: buffers larger than half a block get a dedicated block") {
   const auto before = ctx().memory_stats();
   {
-    avk::Buffer big(ctx(), 48ULL << 20U, ::vk::BufferUsageFlagBits::eStorageBuffer, avk::MemoryUsage::GpuOnly, "big");
-    avk::Buffer small(ctx(), 4096, ::vk::BufferUsageFlagBits::eStorageBuffer, avk::MemoryUsage::GpuOnly, "small");
+    avk::Buffer big(ctx(), 48ULL << 20U, ::vk::BufferUsageFlagBits::eStorageBuffer,
+                    avk::MemoryUsage::GpuOnly, "big");
+    avk::Buffer small(ctx(), 4096, ::vk::BufferUsageFlagBits::eStorageBuffer,
+                      avk::MemoryUsage::GpuOnly, "small");
     const auto s = ctx().memory_stats();
     CHECK(s.blocks == before.blocks + 2);
     CHECK(s.allocations == before.allocations + 2);
@@ -109,9 +113,10 @@ TEST_CASE("gpu: --device that matches nothing is an error naming the devices") {
 TEST_CASE("gpu: no Vulkan driver at all is a clear error, not a crash") {
   std::string out;
   // The loader finds no ICD through these variables (VK_DRIVER_FILES for loaders >= 1.3.207).
-  const int rc = run_command("VK_DRIVER_FILES=/nonexistent/icd.json VK_ICD_FILENAMES=/nonexistent/icd.json " +
-                                 std::string(AMRVR_BINARY) + " devices",
-                             &out);
+  const int rc =
+      run_command("VK_DRIVER_FILES=/nonexistent/icd.json VK_ICD_FILENAMES=/nonexistent/icd.json " +
+                      std::string(AMRVR_BINARY) + " devices",
+                  &out);
   INFO(out);
   CHECK(rc == 1);
   CHECK(out.find("error: no Vulkan device") != std::string::npos);
@@ -119,7 +124,8 @@ TEST_CASE("gpu: no Vulkan driver at all is a clear error, not a crash") {
 
 // vk::slicer_options and vk::context_options, the one function `render`, `view` and the cluster
 // nodes call: each renderer setting of a scene reaches the Vulkan options (no device needed).
-TEST_CASE("renderer options: each Vulkan setting of a scene reaches the slicer's and the context's options") {
+TEST_CASE("renderer options: each Vulkan setting of a scene reaches the slicer's and the context's "
+          "options") {
   amrvr::render::RendererSettings s;
   const avk::SliceRendererOptions d = avk::slicer_options(s);
   CHECK(d.target == amrvr::render::TargetFormat::Rgba16f);

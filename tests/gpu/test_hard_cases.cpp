@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
-using amrvr::test::GpuFixture;
 using amrvr::test::flat_tf;
+using amrvr::test::GpuFixture;
 using amrvr::test::path_length;
 namespace avk = amrvr::vk;
 namespace render = amrvr::render;
@@ -35,13 +35,13 @@ using render::operator*;
 namespace {
 
 struct AlphaError {
-  double max_abs = 0.0;     // over pixels, |A - analytic|
-  double center_abs = 0.0;  // the centre pixel
+  double max_abs = 0.0;    // over pixels, |A - analytic|
+  double center_abs = 0.0; // the centre pixel
   bool finite = true;
 };
 
-AlphaError alpha_vs_analytic(const render::Image& img, const render::ResolvedFrame& rf, const amr::Hierarchy& h,
-                             double sigma) {
+AlphaError alpha_vs_analytic(const render::Image& img, const render::ResolvedFrame& rf,
+                             const amr::Hierarchy& h, double sigma) {
   AlphaError e;
   const render::CameraFrame cf(*rf.desc.camera, img.width, img.height);
   for (int j = 0; j < img.height; ++j)
@@ -49,7 +49,8 @@ AlphaError alpha_vs_analytic(const render::Image& img, const render::ResolvedFra
       const double L = path_length(cf.ray(i + 0.5, j + 0.5), h.prob_lo, h.prob_hi);
       const double want = -std::expm1(-sigma * L);
       const double* px = img.pixel(i, j);
-      for (int c = 0; c < 4; ++c) e.finite = e.finite && std::isfinite(px[c]);
+      for (int c = 0; c < 4; ++c)
+        e.finite = e.finite && std::isfinite(px[c]);
       const double d = std::abs(px[3] - want);
       e.max_abs = std::max(e.max_abs, d);
       if (i == img.width / 2 && j == img.height / 2) e.center_abs = d;
@@ -59,8 +60,10 @@ AlphaError alpha_vs_analytic(const render::Image& img, const render::ResolvedFra
 
 // The slice runs (per patch crossing: its level's slice opacity and number of planes) along a
 // ray, back to front: what predict_float16_stagnation takes.
-std::vector<render::SliceRun> slice_runs(const amr::Hierarchy& h, const amrvr::spatial::KdTree& tree,
-                                         const render::ResolvedFrame& rf, const render::Ray& ray, double alpha) {
+std::vector<render::SliceRun> slice_runs(const amr::Hierarchy& h,
+                                         const amrvr::spatial::KdTree& tree,
+                                         const render::ResolvedFrame& rf, const render::Ray& ray,
+                                         double alpha) {
   const render::RayWalker walker(h, tree);
   const render::CameraFrame cam(*rf.desc.camera, rf.desc.width, rf.desc.height);
   const auto planes = render::slice_planes(h, cam, rf.desc.samples_per_cell);
@@ -80,7 +83,8 @@ std::vector<render::SliceRun> slice_runs(const amr::Hierarchy& h, const amrvr::s
 
 } // namespace
 
-TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): deep constant medium within 2e-3 of analytic at levels 0..15 (rgba32f, and rgba16f with the float16 remedy)") {
+TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): deep constant medium within 2e-3 of analytic at "
+                              "levels 0..15 (rgba32f, and rgba16f with the float16 remedy)") {
   // Failed at 1.6e-2 .. 4e-2 while patch crossings with no plane in them contributed nothing;
   // slice.frag now draws such a crossing as one midpoint sample on the patch's exit face (as the
   // CPU slice integration does), so the segments tile every ray.
@@ -94,49 +98,55 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): deep constant medium within 2e
   int remedied = 0;
   // At 1 sample per cell float16 only rounds here (~1.5e-3); at 32 its slices stall it.
   for (const double spc : {1.0, 32.0})
-  for (const int level : {0, 3, 7, 11, 15}) {
-    CAPTURE(spc);
-    CAPTURE(level);
-    render::FrameDescription fd;
-    fd.width = fd.height = 24;
-    fd.camera = render::Camera::perspective(c + render::Vec3{1.3, 0.9, 0.7}, c, {0, 0, 1}, 20.0);
-    fd.tf = flat_tf(alpha);
-    fd.max_level = level;
-    fd.samples_per_cell = spc;
-    const auto rf = render::resolve(fd, h);
-    const auto tree = amrvr::spatial::KdTree::build(h, level);
-    const double sigma = render::extinction(alpha, rf.desc.reference_length);
-    avk::SliceRenderer gpu(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
-    const auto e = alpha_vs_analytic(gpu.render(tree, rf), rf, h, sigma);
-    CHECK(e.finite);
-    CHECK(e.max_abs <= 2e-3);
-    worst = std::max(worst, e.max_abs);
-    // The default target, rgba16f with the float16 remedy: where the engine predicts that
-    // float16 would miss 2e-3 it draws the frame into rgba32f, so the bound holds at every level;
-    // rgba16f as asked (remedy off) is recorded, and must miss wherever the remedy was taken.
-    avk::SliceRenderer g16(ctx(), h, {.target = avk::TargetFormat::Rgba16f});
-    avk::SliceRenderer raw16(ctx(), h, {.target = avk::TargetFormat::Rgba16f, .float16_remedy = false});
-    avk::SliceRenderStats st;
-    const auto e16 = alpha_vs_analytic(g16.render(tree, rf, &st), rf, h, sigma);
-    const auto r16 = alpha_vs_analytic(raw16.render(tree, rf), rf, h, sigma);
-    std::printf("hard case 1 (GPU): deep spc %g level %d: rgba32f %.2e, rgba16f raw %.2e, rgba16f default %.2e "
-                "(predicted deficit %.2e, drawn into %s)\n",
-                spc, level, e.max_abs, r16.max_abs, e16.max_abs, st.float16_deficit, avk::to_string(st.target));
-    CHECK(st.float16_checked);
-    CHECK(e16.max_abs <= 2e-3);
-    if (st.float16_stagnates) {
-      ++remedied;
-      CHECK(r16.max_abs > 2e-3);
+    for (const int level : {0, 3, 7, 11, 15}) {
+      CAPTURE(spc);
+      CAPTURE(level);
+      render::FrameDescription fd;
+      fd.width = fd.height = 24;
+      fd.camera = render::Camera::perspective(c + render::Vec3{1.3, 0.9, 0.7}, c, {0, 0, 1}, 20.0);
+      fd.tf = flat_tf(alpha);
+      fd.max_level = level;
+      fd.samples_per_cell = spc;
+      const auto rf = render::resolve(fd, h);
+      const auto tree = amrvr::spatial::KdTree::build(h, level);
+      const double sigma = render::extinction(alpha, rf.desc.reference_length);
+      avk::SliceRenderer gpu(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
+      const auto e = alpha_vs_analytic(gpu.render(tree, rf), rf, h, sigma);
+      CHECK(e.finite);
+      CHECK(e.max_abs <= 2e-3);
+      worst = std::max(worst, e.max_abs);
+      // The default target, rgba16f with the float16 remedy: where the engine predicts that
+      // float16 would miss 2e-3 it draws the frame into rgba32f, so the bound holds at every level;
+      // rgba16f as asked (remedy off) is recorded, and must miss wherever the remedy was taken.
+      avk::SliceRenderer g16(ctx(), h, {.target = avk::TargetFormat::Rgba16f});
+      avk::SliceRenderer raw16(ctx(), h,
+                               {.target = avk::TargetFormat::Rgba16f, .float16_remedy = false});
+      avk::SliceRenderStats st;
+      const auto e16 = alpha_vs_analytic(g16.render(tree, rf, &st), rf, h, sigma);
+      const auto r16 = alpha_vs_analytic(raw16.render(tree, rf), rf, h, sigma);
+      std::printf("hard case 1 (GPU): deep spc %g level %d: rgba32f %.2e, rgba16f raw %.2e, "
+                  "rgba16f default %.2e "
+                  "(predicted deficit %.2e, drawn into %s)\n",
+                  spc, level, e.max_abs, r16.max_abs, e16.max_abs, st.float16_deficit,
+                  avk::to_string(st.target));
+      CHECK(st.float16_checked);
+      CHECK(e16.max_abs <= 2e-3);
+      if (st.float16_stagnates) {
+        ++remedied;
+        CHECK(r16.max_abs > 2e-3);
+      }
+      raw_worst = std::max(raw_worst, r16.max_abs);
     }
-    raw_worst = std::max(raw_worst, r16.max_abs);
-  }
-  std::printf("hard case 1 (GPU): deep constant medium rgba32f worst |A - analytic| %.2e; rgba16f raw worst %.2e, "
+  std::printf("hard case 1 (GPU): deep constant medium rgba32f worst |A - analytic| %.2e; rgba16f "
+              "raw worst %.2e, "
               "remedy taken in %d of 10 frames\n",
               worst, raw_worst, remedied);
   CHECK(raw_worst > 2e-3); // rgba16f alone fails the case somewhere: the remedy is needed
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): rgba16f stagnates where predicted, the remedy (rgba32f) passes") {
+TEST_CASE_FIXTURE(
+    GpuFixture,
+    "hard case 1 (GPU): rgba16f stagnates where predicted, the remedy (rgba32f) passes") {
   // One grid, 16 cells deep, 256 slices per cell: slices of a ~ 1.2e-4 stall an rgba16f target
   // long before the exact opacity (~0.39) is reached. The predictor, fed the centre ray's slice
   // runs, must say "stagnates", the rgba16f centre pixel must fall short of the rgba32f one by
@@ -164,15 +174,18 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): rgba16f stagnates where predic
     const auto rf = render::resolve(fd, h);
     const double sigma = render::extinction(alpha, rf.desc.reference_length);
     const render::CameraFrame cf(*rf.desc.camera, fd.width, fd.height);
-    const auto runs = slice_runs(h, tree, rf, cf.ray(fd.width / 2 + 0.5, fd.height / 2 + 0.5), alpha);
+    const auto runs =
+        slice_runs(h, tree, rf, cf.ray(fd.width / 2 + 0.5, fd.height / 2 + 0.5), alpha);
     const auto pred = render::predict_float16_stagnation(runs);
     // The engine's per-frame check (TF maximum opacity per patch, 17 sample rays) agrees.
     const auto frame = render::predict_frame_float16_stagnation(h, tree, rf);
     CHECK(frame.stagnates == pred.stagnates);
     CHECK(frame.worst_deficit >= pred.accumulation.deficit * (1 - 1e-9));
-    avk::SliceRenderer g16(ctx(), h, {.target = avk::TargetFormat::Rgba16f, .float16_remedy = false});
+    avk::SliceRenderer g16(ctx(), h,
+                           {.target = avk::TargetFormat::Rgba16f, .float16_remedy = false});
     avk::SliceRenderer g32(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
-    avk::SliceRenderer gauto(ctx(), h, {.target = avk::TargetFormat::Rgba16f}); // the default remedy
+    avk::SliceRenderer gauto(ctx(), h,
+                             {.target = avk::TargetFormat::Rgba16f}); // the default remedy
     const auto i16 = g16.render(tree, rf), i32 = g32.render(tree, rf);
     avk::SliceRenderStats st;
     const auto iauto = gauto.render(tree, rf, &st);
@@ -181,13 +194,16 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 1 (GPU): rgba16f stagnates where predic
     CHECK(st.target == (frame.stagnates ? avk::TargetFormat::Rgba32f : avk::TargetFormat::Rgba16f));
     CHECK(iauto.rgba == (frame.stagnates ? i32.rgba : i16.rgba));
     CHECK(alpha_vs_analytic(iauto, rf, h, sigma).max_abs <= 2e-3);
-    const double a16 = i16.pixel(fd.width / 2, fd.height / 2)[3], a32 = i32.pixel(fd.width / 2, fd.height / 2)[3];
+    const double a16 = i16.pixel(fd.width / 2, fd.height / 2)[3],
+                 a32 = i32.pixel(fd.width / 2, fd.height / 2)[3];
     const auto e32 = alpha_vs_analytic(i32, rf, h, sigma);
-    std::printf("hard case 1 (GPU): spc %g: predicted float16 deficit %.3e (stagnates %d, round toward zero; "
-                "%.3e to nearest), rgba32f - rgba16f at the centre %.3e, rgba32f vs analytic %.2e\n",
-                spc, pred.accumulation.deficit, pred.stagnates ? 1 : 0,
-                render::simulate_float16_alpha(runs, render::HalfRounding::NearestEven).deficit, a32 - a16,
-                e32.center_abs);
+    std::printf(
+        "hard case 1 (GPU): spc %g: predicted float16 deficit %.3e (stagnates %d, round toward "
+        "zero; "
+        "%.3e to nearest), rgba32f - rgba16f at the centre %.3e, rgba32f vs analytic %.2e\n",
+        spc, pred.accumulation.deficit, pred.stagnates ? 1 : 0,
+        render::simulate_float16_alpha(runs, render::HalfRounding::NearestEven).deficit, a32 - a16,
+        e32.center_abs);
     CHECK(pred.stagnates == (spc > 1.0));
     CHECK((a32 - a16 > 2e-3) == pred.stagnates);
     if (pred.stagnates) {
@@ -215,7 +231,8 @@ void check_opacity_on_device(avk::Context& ctx, std::initializer_list<double> al
     const auto rf = render::resolve(fd, h);
     avk::SliceRenderer gpu(ctx, h, {.target = avk::TargetFormat::Rgba32f});
     const auto img = gpu.render(tree, rf);
-    const auto cpu = render::render_cpu(h, tree, rf, {.threads = 2, .integration = render::CpuIntegration::Slice});
+    const auto cpu = render::render_cpu(
+        h, tree, rf, {.threads = 2, .integration = render::CpuIntegration::Slice});
     double worst = 0.0;
     int n = 0;
     for (int j = 0; j < fd.height; ++j)
@@ -225,7 +242,8 @@ void check_opacity_on_device(avk::Context& ctx, std::initializer_list<double> al
         ++n;
         worst = std::max(worst, std::abs(img.pixel(i, j)[3] - want) / want);
       }
-    std::printf("hard case 2 (GPU): alpha %.0e per ref, rgba32f vs CPU slice worst relative error %.2e (%d pixels)\n",
+    std::printf("hard case 2 (GPU): alpha %.0e per ref, rgba32f vs CPU slice worst relative error "
+                "%.2e (%d pixels)\n",
                 alpha, worst, n);
     CHECK(n > 100);
     CHECK(worst <= 1e-3);
@@ -234,11 +252,14 @@ void check_opacity_on_device(avk::Context& ctx, std::initializer_list<double> al
 
 } // namespace
 
-TEST_CASE_FIXTURE(GpuFixture, "hard case 2 (GPU): opacities 0.5 and 1 - 1e-5 per reference match CPU slice to 1e-3 relative") {
+TEST_CASE_FIXTURE(GpuFixture, "hard case 2 (GPU): opacities 0.5 and 1 - 1e-5 per reference match "
+                              "CPU slice to 1e-3 relative") {
   check_opacity_on_device(ctx(), {0.5, 1.0 - 1e-5});
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "hard case 2 (GPU): opacities 1e-6 and 1e-4 per reference match CPU slice to 1e-3 relative") {
+TEST_CASE_FIXTURE(
+    GpuFixture,
+    "hard case 2 (GPU): opacities 1e-6 and 1e-4 per reference match CPU slice to 1e-3 relative") {
   // Failed on lavapipe with Goldberg's log(u)·x/(u - 1) for log1p (0.41 relative at 1e-6): that
   // is exact only with a correctly rounded log near 1, and Vulkan allows log an absolute error of
   // 2^-21 on [0.5, 2]. opacity.glsl now uses series for small arguments.
@@ -270,7 +291,9 @@ std::vector<std::pair<std::string, render::Camera>> hard_views(const amr::Hierar
     if (node.axis < 0) continue;
     render::Vec3 eye{0.41, 0.37, 0.53};
     eye[node.axis] = walker.fine_to_world(node.axis, node.split);
-    views.push_back({"eye on a split plane", render::Camera::perspective(eye, eye + render::Vec3{0.2, 0.5, -0.3}, {0, 0, 1}, 120.0)});
+    views.push_back(
+        {"eye on a split plane",
+         render::Camera::perspective(eye, eye + render::Vec3{0.2, 0.5, -0.3}, {0, 0, 1}, 120.0)});
     break;
   }
   return views;
@@ -280,7 +303,7 @@ struct ViewError {
   double vs_slice = 0.0; // max abs, premultiplied RGBA, against CPU slice (the same samples)
   double vs_exact = 0.0; // max abs against the exact CPU renderer (what a user would call error)
   double peak = 0.0;
-  int ties = 0;          // pixels whose CPU value depends on the side of a face the ray lies on
+  int ties = 0; // pixels whose CPU value depends on the side of a face the ray lies on
   bool finite = true;
 };
 
@@ -298,7 +321,8 @@ ViewError view_error(avk::Context& ctx, const amr::Hierarchy& h, const amrvr::sp
   render::FrameDescription fd;
   fd.width = fd.height = 48;
   fd.camera = cam;
-  fd.tf = render::TransferFunction::preset("magma", range.min, range.max, render::TfScale::Linear, 0.4);
+  fd.tf =
+      render::TransferFunction::preset("magma", range.min, range.max, render::TfScale::Linear, 0.4);
   const auto rf = render::resolve(fd, h);
   avk::SliceRenderer gpu(ctx, h, {.target = avk::TargetFormat::Rgba32f});
   const auto g = gpu.render(tree, rf);
@@ -312,8 +336,12 @@ ViewError view_error(avk::Context& ctx, const amr::Hierarchy& h, const amrvr::sp
       render::FrameDescription fs = fd;
       fs.camera->center = cam.center + (eps * sx) * cf.right() + (eps * sy) * cf.true_up();
       const auto rs = render::resolve(fs, h);
-      slice.push_back(render::render_cpu(h, tree, rs, {.threads = 2, .integration = render::CpuIntegration::Slice}).image);
-      exact.push_back(render::render_cpu(h, tree, rs, {.threads = 2, .integration = render::CpuIntegration::Exact}).image);
+      slice.push_back(render::render_cpu(
+                          h, tree, rs, {.threads = 2, .integration = render::CpuIntegration::Slice})
+                          .image);
+      exact.push_back(render::render_cpu(
+                          h, tree, rs, {.threads = 2, .integration = render::CpuIntegration::Exact})
+                          .image);
     }
   ViewError e;
   for (std::size_t px = 0; px < g.rgba.size() / 4; ++px) {
@@ -321,7 +349,8 @@ ViewError view_error(avk::Context& ctx, const amr::Hierarchy& h, const amrvr::sp
       double best = HUGE_VAL, lo = HUGE_VAL, hi = -HUGE_VAL;
       for (const auto& r : refs) {
         double d = 0.0;
-        for (int c = 0; c < 4; ++c) d = std::max(d, std::abs(g.rgba[4 * px + c] - r.rgba[4 * px + c]));
+        for (int c = 0; c < 4; ++c)
+          d = std::max(d, std::abs(g.rgba[4 * px + c] - r.rgba[4 * px + c]));
         best = std::min(best, d);
         lo = std::min(lo, r.rgba[4 * px + 3]);
         hi = std::max(hi, r.rgba[4 * px + 3]);
@@ -343,28 +372,34 @@ ViewError view_error(avk::Context& ctx, const amr::Hierarchy& h, const amrvr::sp
 
 // The bound "an oblique view" sets: the slicer's worst error against the exact CPU renderer over
 // the documented default view and the main diagonal of the same data and image size.
-double oblique_bound(avk::Context& ctx, const amr::Hierarchy& h, const amrvr::spatial::KdTree& tree) {
+double oblique_bound(avk::Context& ctx, const amr::Hierarchy& h,
+                     const amrvr::spatial::KdTree& tree) {
   double bound = 0.0;
-  for (const auto& cam : {render::Camera::orthographic({0.5, 0.5, 0.5}, {-1, -0.8, -0.6}, {0, 0, 1}, 1.2),
-                          render::Camera::orthographic({0.5, 0.5, 0.5}, {1, 1, 1}, {0, 0, 1}, 1.2)}) {
+  for (const auto& cam :
+       {render::Camera::orthographic({0.5, 0.5, 0.5}, {-1, -0.8, -0.6}, {0, 0, 1}, 1.2),
+        render::Camera::orthographic({0.5, 0.5, 0.5}, {1, 1, 1}, {0, 0, 1}, 1.2)}) {
     const auto e = view_error(ctx, h, tree, cam);
     CHECK(e.vs_slice <= 1e-4);
     bound = std::max(bound, e.vs_exact);
   }
-  std::printf("hard case 3 (GPU): oblique views: slicer vs exact CPU max abs %.2e (the bound for the hard views)\n",
+  std::printf("hard case 3 (GPU): oblique views: slicer vs exact CPU max abs %.2e (the bound for "
+              "the hard views)\n",
               bound);
   return bound;
 }
 
 } // namespace
 
-TEST_CASE_FIXTURE(GpuFixture, "hard cases 3-5 (GPU): diagonal and grazing views, an eye on a split plane, NaN/Inf cells") {
+TEST_CASE_FIXTURE(
+    GpuFixture,
+    "hard cases 3-5 (GPU): diagonal and grazing views, an eye on a split plane, NaN/Inf cells") {
   const auto h = nan_small();
   const auto tree = amrvr::spatial::KdTree::build(h);
   for (const auto& [name, cam] : hard_views(h, tree)) {
     CAPTURE(name);
     const auto e = view_error(ctx(), h, tree, cam);
-    std::printf("hard cases 3-5 (GPU): %s: max abs vs CPU slice %.2e, vs exact %.2e (peak %.2f, %d face ties)\n",
+    std::printf("hard cases 3-5 (GPU): %s: max abs vs CPU slice %.2e, vs exact %.2e (peak %.2f, %d "
+                "face ties)\n",
                 name.c_str(), e.vs_slice, e.vs_exact, e.peak, e.ties);
     CHECK(e.finite);
     CHECK(e.peak > 0.05);
@@ -372,7 +407,8 @@ TEST_CASE_FIXTURE(GpuFixture, "hard cases 3-5 (GPU): diagonal and grazing views,
   }
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "hard case 3 (GPU): views exactly along an axis match CPU slice to 1e-4, pixel rays in patch faces included") {
+TEST_CASE_FIXTURE(GpuFixture, "hard case 3 (GPU): views exactly along an axis match CPU slice to "
+                              "1e-4, pixel rays in patch faces included") {
   // Until this test compared each pixel with only one CPU image, these views failed at 0.12
   // (columns and rows of pixels whose rays lie exactly in patch faces: centred 48-pixel images of
   // width 1.2 put pixel centres on every 1/16 and 1/32). The same views with the image shifted
@@ -382,28 +418,32 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 3 (GPU): views exactly along an axis ma
   int ties = 0;
   for (const render::Vec3 c : {render::Vec3{0.5, 0.5, 0.5}, render::Vec3{0.5013, 0.5017, 0.5011}}) {
     const bool on_faces = c[0] == 0.5;
-    for (const auto& [name, cam] :
-         std::vector<std::pair<std::string, render::Camera>>{
+    for (const auto& [name, cam] : std::vector<std::pair<std::string, render::Camera>>{
              {"along +x", render::Camera::orthographic(c, {1, 0, 0}, {0, 0, 1}, 1.2)},
              {"along -y", render::Camera::orthographic(c, {0, -1, 0}, {0, 0, 1}, 1.2)},
              {"along -z", render::Camera::orthographic(c, {0, 0, -1}, {0, 1, 0}, 1.2)}}) {
       CAPTURE(name);
       CAPTURE(on_faces);
       const auto e = view_error(ctx(), h, tree, cam);
-      std::printf("hard case 3 (GPU): %s, pixel centres %s faces: max abs vs CPU slice %.2e, vs exact %.2e "
-                  "(%d face ties)\n",
-                  name.c_str(), on_faces ? "on" : "off", e.vs_slice, e.vs_exact, e.ties);
+      std::printf(
+          "hard case 3 (GPU): %s, pixel centres %s faces: max abs vs CPU slice %.2e, vs exact %.2e "
+          "(%d face ties)\n",
+          name.c_str(), on_faces ? "on" : "off", e.vs_slice, e.vs_exact, e.ties);
       CHECK(e.finite);
       CHECK(e.peak > 0.05);
       CHECK(e.vs_slice <= 1e-4); // no seam: no missing or doubled slice anywhere
-      if (on_faces) ties += e.ties;
-      else CHECK(e.ties == 0);
+      if (on_faces)
+        ties += e.ties;
+      else
+        CHECK(e.ties == 0);
     }
   }
   CHECK(ties > 0); // the face-tie pixels are really there
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "hard case 3 (GPU): views 1e-6 rad off an axis stay within the oblique views' error") {
+TEST_CASE_FIXTURE(
+    GpuFixture,
+    "hard case 3 (GPU): views 1e-6 rad off an axis stay within the oblique views' error") {
   // 1e-6 rad off an axis, the slice planes lie within ~5e-7 of cell faces across the domain: the
   // GPU decides in float32 (pixel positions carry ~1e-7 of rounding) on which side of a face a
   // sample falls, the CPU in float64, so samples next to faces may take the neighbouring cell's
@@ -419,10 +459,12 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 3 (GPU): views 1e-6 rad off an axis sta
   for (const auto& [name, cam] : std::vector<std::pair<std::string, render::Camera>>{
            {"1e-6 rad off +y", render::Camera::orthographic(c, {1e-6, 1, 0}, {0, 0, 1}, 1.2)},
            {"1e-6 rad off +x", render::Camera::orthographic(c, {1, 1e-6, 0}, {0, 0, 1}, 1.2)},
-           {"1e-6 rad off -z", render::Camera::orthographic(c, {1e-6, -1e-6, -1}, {0, 1, 0}, 1.2)}}) {
+           {"1e-6 rad off -z",
+            render::Camera::orthographic(c, {1e-6, -1e-6, -1}, {0, 1, 0}, 1.2)}}) {
     CAPTURE(name);
     const auto e = view_error(ctx(), h, tree, cam);
-    std::printf("hard case 3 (GPU): %s: max abs vs exact %.2e (bound %.2e), vs CPU slice %.2e (%d face ties)\n",
+    std::printf("hard case 3 (GPU): %s: max abs vs exact %.2e (bound %.2e), vs CPU slice %.2e (%d "
+                "face ties)\n",
                 name.c_str(), e.vs_exact, bound, e.vs_slice, e.ties);
     CHECK(e.finite);
     CHECK(e.peak > 0.05);
@@ -430,7 +472,9 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 3 (GPU): views 1e-6 rad off an axis sta
   }
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "hard case 6 (GPU): prob_lo at 1e6 with 1e-3 cells matches the origin within 1e-4") {
+TEST_CASE_FIXTURE(
+    GpuFixture,
+    "hard case 6 (GPU): prob_lo at 1e6 with 1e-3 cells matches the origin within 1e-4") {
   // Needs slice.frag to compute sample positions relative to the patch: with the world origin at
   // 1e6 a float32 world position has a resolution of 0.06, 60 cells.
   auto make = [](const render::Vec3& origin) {
@@ -440,7 +484,8 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 6 (GPU): prob_lo at 1e6 with 1e-3 cells
     h.prob_hi = origin + size;
     amr::fill_from_function(h, [origin](int, const amr::Vec3d& p) {
       const render::Vec3 q = 1e3 * (p - origin);
-      return std::exp(-4.0 * ((q[0] - 0.5) * (q[0] - 0.5) + (q[1] - 0.4) * (q[1] - 0.4) + (q[2] - 0.6) * (q[2] - 0.6)));
+      return std::exp(-4.0 * ((q[0] - 0.5) * (q[0] - 0.5) + (q[1] - 0.4) * (q[1] - 0.4) +
+                              (q[2] - 0.6) * (q[2] - 0.6)));
     });
     return h;
   };
@@ -463,12 +508,14 @@ TEST_CASE_FIXTURE(GpuFixture, "hard case 6 (GPU): prob_lo at 1e6 with 1e-3 cells
     max_diff = std::max(max_diff, std::abs(ia.rgba[i] - ib.rgba[i]));
     total += ia.rgba[i];
   }
-  std::printf("hard case 6 (GPU): origin vs 1e6: max abs difference %.2e (image total %.1f)\n", max_diff, total);
+  std::printf("hard case 6 (GPU): origin vs 1e6: max abs difference %.2e (image total %.1f)\n",
+              max_diff, total);
   CHECK(total > 1.0);
   CHECK(max_diff <= 1e-4);
 }
 
-TEST_CASE("hard case 8 (GPU upload): float64 data beyond float16 range is clamped and counted, never Inf") {
+TEST_CASE("hard case 8 (GPU upload): float64 data beyond float16 range is clamped and counted, "
+          "never Inf") {
   // volume_texels clamps finite values to ±65504 for float16 images (a bare float_to_half would
   // turn |v| >= 65520 into ±Inf, which slice.frag discards: cells vanishing without a word);
   // GridResidency counts them with render::count_precision_clip and `render` warns with the

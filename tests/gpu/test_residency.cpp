@@ -25,14 +25,17 @@ amrvr::amr::Hierarchy row_of_grids() {
   h.prob_hi = {8, 1, 1};
   amrvr::amr::Level level;
   level.domain = Box{{0, 0, 0}, {63, 7, 7}};
-  for (int g = 0; g < 8; ++g) level.grids.push_back({Box{{8 * g, 0, 0}, {8 * g + 7, 7, 7}}, {}});
+  for (int g = 0; g < 8; ++g)
+    level.grids.push_back({Box{{8 * g, 0, 0}, {8 * g + 7, 7, 7}}, {}});
   h.levels.push_back(level);
-  amrvr::amr::fill_from_function(h, [](int, const amrvr::amr::Vec3d& c) { return 100.0 * c[0] + 10.0 * c[1] + c[2]; });
+  amrvr::amr::fill_from_function(
+      h, [](int, const amrvr::amr::Vec3d& c) { return 100.0 * c[0] + 10.0 * c[1] + c[2]; });
   return h;
 }
 
 // The GPU image of a piece holds the grid's values over piece.stored.
-int wrong_texels(avk::Context& ctx, const amrvr::amr::Hierarchy& h, GridRef g, const avk::ResidentPiece& p) {
+int wrong_texels(avk::Context& ctx, const amrvr::amr::Hierarchy& h, GridRef g,
+                 const avk::ResidentPiece& p) {
   const Box& box = h.grid(g).box;
   const auto values = h.source()->read(g, 0);
   const auto got = amrvr::test::sample_all(ctx, p.image, p.piece.stored);
@@ -41,7 +44,8 @@ int wrong_texels(avk::Context& ctx, const amrvr::amr::Hierarchy& h, GridRef g, c
   for (int z = p.piece.stored.lo[2]; z <= p.piece.stored.hi[2]; ++z)
     for (int y = p.piece.stored.lo[1]; y <= p.piece.stored.hi[1]; ++y)
       for (int x = p.piece.stored.lo[0]; x <= p.piece.stored.hi[0]; ++x, ++i)
-        wrong += got.at(i) != static_cast<float>(values[static_cast<std::size_t>(box.offset({x, y, z}))]);
+        wrong += got.at(i) !=
+                 static_cast<float>(values[static_cast<std::size_t>(box.offset({x, y, z}))]);
   return wrong + static_cast<int>(got.size() - i);
 }
 
@@ -56,10 +60,12 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: residency evicts least recently used grids o
     probe.flush();
   }
   REQUIRE(grid_bytes >= 8 * 8 * 8 * 4);
-  avk::GridResidency res(ctx(), h, 0, avk::VolumePrecision::Float32, 3 * grid_bytes + grid_bytes / 2);
+  avk::GridResidency res(ctx(), h, 0, avk::VolumePrecision::Float32,
+                         3 * grid_bytes + grid_bytes / 2);
 
   res.begin_frame();
-  for (int g = 0; g < 3; ++g) res.acquire({0, g});
+  for (int g = 0; g < 3; ++g)
+    res.acquire({0, g});
   res.flush();
   CHECK(res.stats().misses == 3);
   CHECK(res.stats().evictions == 0);
@@ -85,17 +91,21 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: residency evicts least recently used grids o
 
   // A frame that needs 4 grids under a budget of 3.5: the frame's own grids are never evicted.
   res.begin_frame();
-  for (int g = 4; g < 8; ++g) res.acquire({0, g});
+  for (int g = 4; g < 8; ++g)
+    res.acquire({0, g});
   res.flush();
-  for (int g = 4; g < 8; ++g) CHECK(res.resident({0, g}));
+  for (int g = 4; g < 8; ++g)
+    CHECK(res.resident({0, g}));
   CHECK(res.stats().resident_grids == 4);
   CHECK(res.stats().over_budget_frames == 1);
   CHECK(res.stats().misses == 9); // 0-2, 3, 0 again, 4-7
   CHECK(res.stats().bytes_uploaded == 9U * 8U * 8U * 8U * 4U);
-  for (int g = 4; g < 8; ++g) CHECK(wrong_texels(ctx(), h, {0, g}, res.acquire({0, g}).front()) == 0);
+  for (int g = 4; g < 8; ++g)
+    CHECK(wrong_texels(ctx(), h, {0, g}, res.acquire({0, g}).front()) == 0);
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "gpu: a grid larger than the image limit is split into overlapping pieces") {
+TEST_CASE_FIXTURE(GpuFixture,
+                  "gpu: a grid larger than the image limit is split into overlapping pieces") {
   const auto h = row_of_grids();
   // Pretend maxImageDimension3D is 5: each 8-cell axis becomes 3 pieces of 3, 3 and 2 owned cells
   // stored with one shared cell on each interior side.
@@ -109,7 +119,8 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: a grid larger than the image limit is split 
     owned += p.piece.owned.num_cells();
     const auto e = p.image.extent();
     CHECK(e.width <= 5);
-    CHECK(e.width == avk::volume_image_extent(static_cast<std::uint32_t>(p.piece.stored.length(0)), ctx().device()));
+    CHECK(e.width == avk::volume_image_extent(static_cast<std::uint32_t>(p.piece.stored.length(0)),
+                                              ctx().device()));
     CHECK(wrong_texels(ctx(), h, {0, 5}, p) == 0);
   }
   CHECK(owned == 512);

@@ -5,12 +5,12 @@
 
 #include "amr/memory_source.hpp"
 #include "core/error.hpp"
-#include "io/image.hpp"
-#include "support/temp_dir.hpp"
 #include "gen/presets.hpp"
+#include "io/image.hpp"
 #include "render/cpu_renderer.hpp"
 #include "render/ray_walker.hpp"
 #include "spatial/kd_tree.hpp"
+#include "support/temp_dir.hpp"
 #include "vk/slice_renderer.hpp"
 
 #include <algorithm>
@@ -51,13 +51,16 @@ Diff gpu_vs_cpu(avk::Context& ctx, const amrvr::amr::Hierarchy& h, render::Frame
   const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
   avk::SliceRenderer gpu(ctx, h, {.target = target, .float16_remedy = remedy});
   const render::Image g = gpu.render(tree, rf);
-  const auto cpu = render::render_cpu(h, tree, rf.desc, {.threads = 2, .integration = render::CpuIntegration::Slice});
+  const auto cpu = render::render_cpu(h, tree, rf.desc,
+                                      {.threads = 2, .integration = render::CpuIntegration::Slice});
   double peak = 0.0;
-  for (const double v : cpu.image.rgba) peak = std::max(peak, v);
+  for (const double v : cpu.image.rgba)
+    peak = std::max(peak, v);
   CHECK(peak > 0.05); // the view shows something
   const Diff d = compare(g, cpu.image);
-  std::printf("slicer %s %s %s vs CPU slice: max abs %.3g, rmse %.3g (peak %.3g)\n", render::to_string(rf.desc.mode),
-              render::to_string(rf.desc.sampling), avk::to_string(target), d.max_abs, d.rmse, peak);
+  std::printf("slicer %s %s %s vs CPU slice: max abs %.3g, rmse %.3g (peak %.3g)\n",
+              render::to_string(rf.desc.mode), render::to_string(rf.desc.sampling),
+              avk::to_string(target), d.max_abs, d.rmse, peak);
   return d;
 }
 
@@ -84,7 +87,9 @@ amrvr::amr::Hierarchy block(bool split) {
     for (int k = 0; k < 3; ++k)
       for (int j = 0; j < 2; ++j)
         for (int i = 0; i < 3; ++i)
-          level.grids.push_back({amrvr::amr::Box{{xs[i], ys[j], zs[k]}, {xs[i + 1] - 1, ys[j + 1] - 1, zs[k + 1] - 1}}, {}});
+          level.grids.push_back({amrvr::amr::Box{{xs[i], ys[j], zs[k]},
+                                                 {xs[i + 1] - 1, ys[j + 1] - 1, zs[k + 1] - 1}},
+                                 {}});
   }
   h.levels.push_back(level);
   amrvr::amr::fill_from_function(h, [](int, const amrvr::amr::Vec3d&) { return 1.0; });
@@ -92,8 +97,8 @@ amrvr::amr::Hierarchy block(bool split) {
 }
 
 // `whole_patches`: the kd-tree keeps one patch per grid (no cost-balancing halving).
-render::Image coverage(avk::Context& ctx, const amrvr::amr::Hierarchy& h, const render::FrameDescription& fd,
-                       bool whole_patches = false) {
+render::Image coverage(avk::Context& ctx, const amrvr::amr::Hierarchy& h,
+                       const render::FrameDescription& fd, bool whole_patches = false) {
   const auto rf = render::resolve(fd, h);
   amrvr::spatial::KdTreeOptions topt;
   if (whole_patches) topt.max_patch_cost_fraction = 0.0;
@@ -105,7 +110,8 @@ render::Image coverage(avk::Context& ctx, const amrvr::amr::Hierarchy& h, const 
 
 } // namespace
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: small dvr nearest matches CPU slice (rgba32f 1e-4, rgba16f 5e-3)") {
+TEST_CASE_FIXTURE(GpuFixture,
+                  "slicer: small dvr nearest matches CPU slice (rgba32f 1e-4, rgba16f 5e-3)") {
   const auto h = amrvr::gen::make_preset("small");
   const auto fd = small_frame(96, 80);
   CHECK(gpu_vs_cpu(ctx(), h, fd, avk::TargetFormat::Rgba32f).max_abs < 1e-4);
@@ -116,7 +122,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: small dvr nearest matches CPU slice (rgba
   CHECK(d8.max_abs < 0.1);
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: bubble (max level 1) dvr nearest matches CPU slice (rgba32f 1e-4, default rgba16f 5e-3, raw rgba16f bounded 2e-2)") {
+TEST_CASE_FIXTURE(GpuFixture, "slicer: bubble (max level 1) dvr nearest matches CPU slice (rgba32f "
+                              "1e-4, default rgba16f 5e-3, raw rgba16f bounded 2e-2)") {
   const auto h = amrvr::gen::make_preset("bubble");
   auto fd = small_frame(96, 96);
   fd.max_level = 1;
@@ -129,26 +136,28 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: bubble (max level 1) dvr nearest matches 
   CHECK(gpu_vs_cpu(ctx(), h, fd, avk::TargetFormat::Rgba16f, true).max_abs < 5e-3);
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: small in every mode and sampling matches CPU slice in rgba32f") {
+TEST_CASE_FIXTURE(GpuFixture,
+                  "slicer: small in every mode and sampling matches CPU slice in rgba32f") {
   const auto h = amrvr::gen::make_preset("small");
   const amrvr::amr::Vec3d c{(h.prob_lo[0] + h.prob_hi[0]) / 2, (h.prob_lo[1] + h.prob_hi[1]) / 2,
                             (h.prob_lo[2] + h.prob_hi[2]) / 2};
   const double ext = h.prob_hi[0] - h.prob_lo[0];
   SUBCASE("default view") {
-  for (const auto mode : {render::RenderMode::Dvr, render::RenderMode::Emission, render::RenderMode::Mip}) {
-    for (const auto sampling : {render::Sampling::Nearest, render::Sampling::Linear}) {
-      auto fd = small_frame(64, 48);
-      fd.mode = mode;
-      fd.sampling = sampling;
-      if (mode != render::RenderMode::Dvr) {
-        const auto range = render::field_range(h, 0);
-        fd.tf = render::TransferFunction::preset("viridis", range.min, range.max);
+    for (const auto mode :
+         {render::RenderMode::Dvr, render::RenderMode::Emission, render::RenderMode::Mip}) {
+      for (const auto sampling : {render::Sampling::Nearest, render::Sampling::Linear}) {
+        auto fd = small_frame(64, 48);
+        fd.mode = mode;
+        fd.sampling = sampling;
+        if (mode != render::RenderMode::Dvr) {
+          const auto range = render::field_range(h, 0);
+          fd.tf = render::TransferFunction::preset("viridis", range.min, range.max);
+        }
+        CAPTURE(render::to_string(mode));
+        CAPTURE(render::to_string(sampling));
+        CHECK(gpu_vs_cpu(ctx(), h, fd, avk::TargetFormat::Rgba32f).max_abs < 1e-4);
       }
-      CAPTURE(render::to_string(mode));
-      CAPTURE(render::to_string(sampling));
-      CHECK(gpu_vs_cpu(ctx(), h, fd, avk::TargetFormat::Rgba32f).max_abs < 1e-4);
     }
-  }
   }
   SUBCASE("orthographic, along the main diagonal") {
     auto fd = small_frame(64, 64);
@@ -157,8 +166,9 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: small in every mode and sampling matches 
   }
   SUBCASE("perspective with the eye inside the domain") {
     auto fd = small_frame(64, 64);
-    fd.camera = render::Camera::perspective({c[0] + 0.13 * ext, c[1] - 0.07 * ext, c[2] + 0.05 * ext},
-                                            {c[0] - ext, c[1] + 0.3 * ext, c[2] - 0.2 * ext}, {0, 0, 1}, 70.0);
+    fd.camera = render::Camera::perspective(
+        {c[0] + 0.13 * ext, c[1] - 0.07 * ext, c[2] + 0.05 * ext},
+        {c[0] - ext, c[1] + 0.3 * ext, c[2] - 0.2 * ext}, {0, 0, 1}, 70.0);
     CHECK(gpu_vs_cpu(ctx(), h, fd, avk::TargetFormat::Rgba32f).max_abs < 1e-4);
   }
 }
@@ -172,12 +182,15 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: raw-field emission matches CPU slice") {
   const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
   avk::SliceRenderer gpu(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
   const render::Image g = gpu.render(tree, rf);
-  const auto cpu = render::render_cpu(h, tree, rf.desc, {.threads = 2, .integration = render::CpuIntegration::Slice});
+  const auto cpu = render::render_cpu(h, tree, rf.desc,
+                                      {.threads = 2, .integration = render::CpuIntegration::Slice});
   double peak = 0.0;
-  for (const double v : cpu.image.rgba) peak = std::max(peak, std::abs(v));
+  for (const double v : cpu.image.rgba)
+    peak = std::max(peak, std::abs(v));
   REQUIRE(peak > 0.0);
   const Diff d = compare(g, cpu.image);
-  std::printf("slicer raw emission rgba32f vs CPU slice: max abs %.3g (relative %.3g)\n", d.max_abs, d.max_abs / peak);
+  std::printf("slicer raw emission rgba32f vs CPU slice: max abs %.3g (relative %.3g)\n", d.max_abs,
+              d.max_abs / peak);
   CHECK(d.max_abs / peak < 1e-5);
 }
 
@@ -197,13 +210,16 @@ std::int64_t expected_samples(const render::RayWalker& walker, const render::Sli
     const double delta = planes.spacing[static_cast<std::size_t>(level)];
     auto t_of = [&](double k) { return (k * delta - d0) / g; };
     double k = std::ceil((d0 + seg.t0 * g) / delta);
-    while (t_of(k) < seg.t0) k += 1.0;
-    while (t_of(k - 1.0) >= seg.t0) k -= 1.0;
+    while (t_of(k) < seg.t0)
+      k += 1.0;
+    while (t_of(k - 1.0) >= seg.t0)
+      k -= 1.0;
     if (!(t_of(k) < seg.t1)) {
       if (seg.t1 > seg.t0) ++n;
       continue;
     }
-    for (; t_of(k) < seg.t1; k += 1.0) ++n;
+    for (; t_of(k) < seg.t1; k += 1.0)
+      ++n;
   }
   return n;
 }
@@ -215,7 +231,8 @@ std::int64_t expected_samples(const render::RayWalker& walker, const render::Sli
 // `planes_on_faces` (axis views): which patch owns a plane lying exactly on a face is decided by
 // rounding, differently in float and double (docs/numerics.md case 3), so there the counts are
 // not compared with the CPU's; the sums of s still must tile each ray.
-void check_same_coverage(avk::Context& ctx, const render::FrameDescription& fd, bool planes_on_faces = false) {
+void check_same_coverage(avk::Context& ctx, const render::FrameDescription& fd,
+                         bool planes_on_faces = false) {
   const auto h_one = block(false);
   const auto one = coverage(ctx, h_one, fd, true);
   const auto h_many = block(true);
@@ -224,7 +241,8 @@ void check_same_coverage(avk::Context& ctx, const render::FrameDescription& fd, 
   CHECK(many_tree.patches().size() >= 18);
   REQUIRE(many.rgba.size() == one.rgba.size());
   const auto rf = render::resolve(fd, h_one);
-  const auto tree = amrvr::spatial::KdTree::build(h_one, rf.max_level, {.max_patch_cost_fraction = 0.0});
+  const auto tree =
+      amrvr::spatial::KdTree::build(h_one, rf.max_level, {.max_patch_cost_fraction = 0.0});
   const render::CameraFrame cam(*rf.desc.camera, fd.width, fd.height);
   const render::RayWalker walker(h_one, tree);
   const render::RayWalker many_walker(h_many, many_tree);
@@ -244,9 +262,11 @@ void check_same_coverage(avk::Context& ctx, const render::FrameDescription& fd, 
       max_chord_err = std::max(max_chord_err, std::abs(a[1] - chord));
       max_many_err = std::max(max_many_err, std::abs(b[1] - chord));
     }
-  std::printf("coverage: %lld samples in one patch, %lld pixel counts differ from the CPU's, |sum s - chord| "
+  std::printf("coverage: %lld samples in one patch, %lld pixel counts differ from the CPU's, |sum "
+              "s - chord| "
               "%.3g one patch, %.3g many\n",
-              static_cast<long long>(samples), static_cast<long long>(differing), max_chord_err, max_many_err);
+              static_cast<long long>(samples), static_cast<long long>(differing), max_chord_err,
+              max_many_err);
   CHECK(samples > 1000);
   if (!planes_on_faces) CHECK(differing == 0);
   CHECK(max_chord_err < 1e-5);
@@ -255,9 +275,12 @@ void check_same_coverage(avk::Context& ctx, const render::FrameDescription& fd, 
 
 } // namespace
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer coverage: 18 patches draw every pixel-plane sample exactly once") {
+TEST_CASE_FIXTURE(GpuFixture,
+                  "slicer coverage: 18 patches draw every pixel-plane sample exactly once") {
   auto fd = small_frame(80, 64);
-  SUBCASE("oblique perspective (default view)") { check_same_coverage(ctx(), fd); }
+  SUBCASE("oblique perspective (default view)") {
+    check_same_coverage(ctx(), fd);
+  }
   SUBCASE("orthographic exactly along z: planes on cell and patch faces") {
     fd.camera = render::Camera::orthographic({0.6, 0.5, 0.4}, {0, 0, -1}, {0, 1, 0}, 1.5);
     check_same_coverage(ctx(), fd, true);
@@ -275,7 +298,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer coverage: 18 patches draw every pixel-plan
 namespace {
 
 // Per-pixel sample counts of the coverage mode equal the CPU slice integration's.
-void check_counts_vs_cpu(avk::Context& ctx, const amrvr::amr::Hierarchy& h, const render::FrameDescription& fd) {
+void check_counts_vs_cpu(avk::Context& ctx, const amrvr::amr::Hierarchy& h,
+                         const render::FrameDescription& fd) {
   const auto rf = render::resolve(fd, h);
   const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
   const auto img = coverage(ctx, h, fd);
@@ -289,8 +313,9 @@ void check_counts_vs_cpu(avk::Context& ctx, const amrvr::amr::Hierarchy& h, cons
       total += expected;
       if (static_cast<double>(expected) != img.pixel(i, j)[0]) ++differing;
     }
-  std::printf("%s coverage: %d patches, %lld samples, %lld pixels differ from the CPU count\n", h.name.c_str(),
-              static_cast<int>(tree.patches().size()), static_cast<long long>(total), static_cast<long long>(differing));
+  std::printf("%s coverage: %d patches, %lld samples, %lld pixels differ from the CPU count\n",
+              h.name.c_str(), static_cast<int>(tree.patches().size()),
+              static_cast<long long>(total), static_cast<long long>(differing));
   CHECK(tree.patches().size() > 20);
   CHECK(total > 10000);
   CHECK(differing == 0);
@@ -298,11 +323,14 @@ void check_counts_vs_cpu(avk::Context& ctx, const amrvr::amr::Hierarchy& h, cons
 
 } // namespace
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer coverage: constant preset, 4 levels, per-pixel sample counts equal the CPU's") {
+TEST_CASE_FIXTURE(
+    GpuFixture,
+    "slicer coverage: constant preset, 4 levels, per-pixel sample counts equal the CPU's") {
   check_counts_vs_cpu(ctx(), amrvr::gen::make_preset("constant"), small_frame(64, 64));
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer coverage: eye inside the small preset, per-pixel counts equal the CPU's") {
+TEST_CASE_FIXTURE(
+    GpuFixture, "slicer coverage: eye inside the small preset, per-pixel counts equal the CPU's") {
   // Regression: with a near plane at 1e-6 of the far distance, distant slices were lost to depth
   // clipping by rounding (NDC depth 1 - near/w); the slicer now draws at constant depth and
   // clips polygons to the frustum itself.
@@ -312,20 +340,26 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer coverage: eye inside the small preset, per
   const double ext = h.prob_hi[0] - h.prob_lo[0];
   auto fd = small_frame(64, 64);
   fd.camera = render::Camera::perspective({c[0] + 0.13 * ext, c[1] - 0.07 * ext, c[2] + 0.05 * ext},
-                                          {c[0] - ext, c[1] + 0.3 * ext, c[2] - 0.2 * ext}, {0, 0, 1}, 70.0);
+                                          {c[0] - ext, c[1] + 0.3 * ext, c[2] - 0.2 * ext},
+                                          {0, 0, 1}, 70.0);
   check_counts_vs_cpu(ctx(), h, fd);
 }
 
-TEST_CASE("amrvr render --renderer vulkan: same raw image as --renderer cpu --cpu-integration slice") {
+TEST_CASE(
+    "amrvr render --renderer vulkan: same raw image as --renderer cpu --cpu-integration slice") {
   const amrvr::test::TempDir dir("slicer_cli");
   const std::string gpu = (dir / "gpu.npy").string(), cpu = (dir / "cpu.npy").string();
   const std::string png = (dir / "gpu.png").string();
-  const std::string common = std::string(AMRVR_BINARY) + " render preset:small --size 40x32 --mode emission --tf viridis ";
+  const std::string common =
+      std::string(AMRVR_BINARY) + " render preset:small --size 40x32 --mode emission --tf viridis ";
   std::string out;
-  REQUIRE(amrvr::test::run_command(common + "--renderer vulkan --target rgba32f --raw " + gpu + " --out " + png + " 2>&1", &out) == 0);
+  REQUIRE(amrvr::test::run_command(common + "--renderer vulkan --target rgba32f --raw " + gpu +
+                                       " --out " + png + " 2>&1",
+                                   &out) == 0);
   INFO(out);
   CHECK(out.find("vulkan") != std::string::npos);
-  REQUIRE(amrvr::test::run_command(common + "--renderer cpu --cpu-integration slice --raw " + cpu + " 2>&1", &out) == 0);
+  REQUIRE(amrvr::test::run_command(
+              common + "--renderer cpu --cpu-integration slice --raw " + cpu + " 2>&1", &out) == 0);
   const auto a = amrvr::io::read_npy(gpu);
   const auto b = amrvr::io::read_npy(cpu);
   REQUIRE(a.shape == std::vector<std::size_t>{32, 40, 4});
@@ -337,11 +371,13 @@ TEST_CASE("amrvr render --renderer vulkan: same raw image as --renderer cpu --cp
   }
   CHECK(peak > 0.05);
   CHECK(max_abs < 1e-4);
-  CHECK(amrvr::test::run_command(common + "--renderer vulkan --target rgba12 --raw " + gpu + " 2>&1", &out) != 0);
+  CHECK(amrvr::test::run_command(
+            common + "--renderer vulkan --target rgba12 --raw " + gpu + " 2>&1", &out) != 0);
   CHECK(out.find("rgba12") != std::string::npos);
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "gpu: a frame past the GPU timeout ends with GpuTimeout after the device is idle") {
+TEST_CASE_FIXTURE(
+    GpuFixture, "gpu: a frame past the GPU timeout ends with GpuTimeout after the device is idle") {
   // Issue 15: a wait that gave up used to throw at once, and unwinding destroyed the fence and
   // command buffer lavapipe was still executing (a crash). Now the error comes only after the
   // device is idle; the fixture fails on any validation message, and the renderer draws on.
@@ -360,7 +396,8 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: a frame past the GPU timeout ends with GpuTi
   }
   ctx().set_gpu_timeout(kept);
   CAPTURE(message);
-  CHECK(message.find("slice render: the GPU did not finish within the GPU timeout of 1e-09 s") == 0);
+  CHECK(message.find("slice render: the GPU did not finish within the GPU timeout of 1e-09 s") ==
+        0);
   CHECK(message.find("--gpu-timeout") != std::string::npos);
   CHECK(message.find("the device is idle again") != std::string::npos);
   const render::Image after = gpu.render(tree, rf);
@@ -368,17 +405,21 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: a frame past the GPU timeout ends with GpuTi
   CHECK_THROWS_AS(ctx().set_gpu_timeout(-1.0), amrvr::DataError);
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "gpu: patches on no pixel centre are culled and the image stays bit for bit the same") {
+TEST_CASE_FIXTURE(
+    GpuFixture,
+    "gpu: patches on no pixel centre are culled and the image stays bit for bit the same") {
   // A deep hierarchy of many small grids at a small image: most fine patches are sub-pixel.
   const auto h = amrvr::gen::make_cluster(3, 6, 16);
   for (const bool ortho : {false, true}) {
     CAPTURE(ortho);
     render::FrameDescription fd = small_frame(61, 47);
-    if (ortho) fd.camera = render::Camera::orthographic({0.5, 0.5, 0.5}, {-0.3, -0.5, -0.8}, {0, 0, 1}, 1.2);
+    if (ortho)
+      fd.camera = render::Camera::orthographic({0.5, 0.5, 0.5}, {-0.3, -0.5, -0.8}, {0, 0, 1}, 1.2);
     const auto rf = render::resolve(fd, h);
     const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
     avk::SliceRenderer culled(ctx(), h, {.target = avk::TargetFormat::Rgba32f});
-    avk::SliceRenderer all(ctx(), h, {.target = avk::TargetFormat::Rgba32f, .cull_subpixel_patches = false});
+    avk::SliceRenderer all(ctx(), h,
+                           {.target = avk::TargetFormat::Rgba32f, .cull_subpixel_patches = false});
     avk::SliceRenderStats sc, sa;
     const render::Image a = culled.render(tree, rf, &sc);
     const render::Image b = all.render(tree, rf, &sa);
@@ -389,7 +430,9 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: patches on no pixel centre are culled and th
   }
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "gpu: a frame whose grids exceed the GPU memory budget is drawn in passes, same image") {
+TEST_CASE_FIXTURE(
+    GpuFixture,
+    "gpu: a frame whose grids exceed the GPU memory budget is drawn in passes, same image") {
   // Issue 15: eviction in draw order within a frame. Each pass blends onto the last in the same
   // order, so the image is bit for bit the one drawn with everything resident.
   const auto h = amrvr::gen::make_preset("small");
@@ -401,7 +444,8 @@ TEST_CASE_FIXTURE(GpuFixture, "gpu: a frame whose grids exceed the GPU memory bu
   CHECK(sr.passes == 1);
   // A quarter of what the frame holds resident.
   const std::uint64_t budget = sr.bytes_resident / 4;
-  avk::SliceRenderer tight(ctx(), h, {.target = avk::TargetFormat::Rgba32f, .gpu_memory_budget = budget});
+  avk::SliceRenderer tight(ctx(), h,
+                           {.target = avk::TargetFormat::Rgba32f, .gpu_memory_budget = budget});
   avk::SliceRenderStats st;
   const render::Image b = tight.render(tree, rf, &st);
   CAPTURE(st.passes);

@@ -33,13 +33,15 @@ namespace {
 double max_abs_diff(const render::Image& a, const render::Image& b) {
   REQUIRE(a.rgba.size() == b.rgba.size());
   double m = 0.0;
-  for (std::size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::abs(a.rgba[i] - b.rgba[i]));
+  for (std::size_t i = 0; i < a.rgba.size(); ++i)
+    m = std::max(m, std::abs(a.rgba[i] - b.rgba[i]));
   return m;
 }
 
 // `whole_patches`: one patch per grid (no cost-balancing halving).
 render::Image slice(avk::Context& ctx, const amr::Hierarchy& h, const render::FrameDescription& fd,
-                    avk::SliceRendererOptions o, avk::SliceRenderStats* stats = nullptr, bool whole_patches = false) {
+                    avk::SliceRendererOptions o, avk::SliceRenderStats* stats = nullptr,
+                    bool whole_patches = false) {
   const auto rf = render::resolve(fd, h);
   amrvr::spatial::KdTreeOptions topt;
   if (whole_patches) topt.max_patch_cost_fraction = 0.0;
@@ -49,7 +51,8 @@ render::Image slice(avk::Context& ctx, const amr::Hierarchy& h, const render::Fr
 }
 
 amr::Vec3d centre_of(const amr::Hierarchy& h) {
-  return {(h.prob_lo[0] + h.prob_hi[0]) / 2, (h.prob_lo[1] + h.prob_hi[1]) / 2, (h.prob_lo[2] + h.prob_hi[2]) / 2};
+  return {(h.prob_lo[0] + h.prob_hi[0]) / 2, (h.prob_lo[1] + h.prob_hi[1]) / 2,
+          (h.prob_lo[2] + h.prob_hi[2]) / 2};
 }
 
 // The constant field as ONE level-0 grid over the constant preset's domain, with the cells of
@@ -69,7 +72,8 @@ amr::Hierarchy one_grid_like(const amr::Hierarchy& like, int resolution_of = 0) 
 }
 
 // Slab test of a ray against a box: [t0, t1] (t0 > t1: missed).
-std::pair<double, double> clip_ray(const render::Ray& r, const amr::Vec3d& lo, const amr::Vec3d& hi) {
+std::pair<double, double> clip_ray(const render::Ray& r, const amr::Vec3d& lo,
+                                   const amr::Vec3d& hi) {
   double t0 = r.t_min, t1 = std::numeric_limits<double>::infinity();
   for (std::size_t a = 0; a < 3; ++a) {
     if (r.dir[a] == 0.0) {
@@ -88,8 +92,8 @@ std::pair<double, double> clip_ray(const render::Ray& r, const amr::Vec3d& lo, c
 // a crossing is drawn as one midpoint sample on the patch's exit face (slice.frag); before that
 // it was dropped and these pixels lost its length. It happens near patch edges and corners. The
 // tests below check every pixel and count these to show that the case is exercised.
-bool has_planeless_crossing(const amr::Hierarchy& h, const amrvr::spatial::KdTree& tree, const render::SlicePlanes& planes,
-                      const render::Ray& r) {
+bool has_planeless_crossing(const amr::Hierarchy& h, const amrvr::spatial::KdTree& tree,
+                            const render::SlicePlanes& planes, const render::Ray& r) {
   for (const auto& p : tree.patches()) {
     const auto [lo, hi] = h.world_bounds(p.grid.level, p.box);
     double t0 = r.t_min, t1 = std::numeric_limits<double>::infinity();
@@ -105,7 +109,9 @@ bool has_planeless_crossing(const amr::Hierarchy& h, const amrvr::spatial::KdTre
     }
     if (miss || !(t1 > t0)) continue;
     const double delta = planes.spacing[static_cast<std::size_t>(p.grid.level)];
-    const auto d = [&](double t) { return render::dot(r.origin + t * r.dir - planes.reference_point, planes.normal) / delta; };
+    const auto d = [&](double t) {
+      return render::dot(r.origin + t * r.dir - planes.reference_point, planes.normal) / delta;
+    };
     const double eps = 1e-4;
     if (std::ceil(d(t0) + eps) > std::floor(d(t1) - eps)) return true;
   }
@@ -120,9 +126,9 @@ struct AnalyticError {
 // Per-pixel opacity of the slicer against 1 - exp(-σL), L the ray's path in the domain, on the
 // every pixel (`planeless` counts those with a plane-less crossing).
 // `remedy`: SliceRendererOptions::float16_remedy (off: the target exactly as asked).
-AnalyticError constant_vs_analytic(avk::Context& ctx, const amr::Hierarchy& h, const render::FrameDescription& fd,
-                                   avk::TargetFormat target, bool remedy = false,
-                                   avk::SliceRenderStats* stats = nullptr) {
+AnalyticError constant_vs_analytic(avk::Context& ctx, const amr::Hierarchy& h,
+                                   const render::FrameDescription& fd, avk::TargetFormat target,
+                                   bool remedy = false, avk::SliceRenderStats* stats = nullptr) {
   const auto rf = render::resolve(fd, h);
   const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
   avk::SliceRenderer gpu(ctx, h, {.target = target, .float16_remedy = remedy});
@@ -156,15 +162,17 @@ render::FrameDescription frame(int w, int h) {
 
 } // namespace
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: grids split into pieces draw the unsplit image (rgba32f, 1e-6)") {
+TEST_CASE_FIXTURE(GpuFixture,
+                  "slicer: grids split into pieces draw the unsplit image (rgba32f, 1e-6)") {
   const auto h = amrvr::gen::make_preset("small");
   const auto c = centre_of(h);
   const double ext = h.prob_hi[0] - h.prob_lo[0];
   std::vector<std::pair<std::string, render::FrameDescription>> views;
   views.emplace_back("default", frame(64, 56));
   auto inside = frame(64, 64);
-  inside.camera = render::Camera::perspective({c[0] + 0.13 * ext, c[1] - 0.07 * ext, c[2] + 0.05 * ext},
-                                              {c[0] - ext, c[1] + 0.3 * ext, c[2] - 0.2 * ext}, {0, 0, 1}, 70.0);
+  inside.camera = render::Camera::perspective(
+      {c[0] + 0.13 * ext, c[1] - 0.07 * ext, c[2] + 0.05 * ext},
+      {c[0] - ext, c[1] + 0.3 * ext, c[2] - 0.2 * ext}, {0, 0, 1}, 70.0);
   views.emplace_back("eye inside", inside);
   auto ortho = frame(64, 64);
   ortho.camera = render::Camera::orthographic(c, {-1, -0.4, -0.7}, {0, 0, 1}, 1.6 * ext);
@@ -176,23 +184,26 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: grids split into pieces draw the unsplit 
       CAPTURE(render::to_string(sampling));
       avk::SliceRenderStats whole_stats, split_stats;
       const auto whole = slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f}, &whole_stats);
-      const auto split =
-          slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = 5}, &split_stats);
+      const auto split = slice(
+          ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = 5}, &split_stats);
       CHECK(whole_stats.pieces_drawn == whole_stats.patches_drawn);
       CHECK(split_stats.patches_drawn == whole_stats.patches_drawn);
       CHECK(split_stats.pieces_drawn > 2 * split_stats.patches_drawn); // really split
       double peak = 0.0;
-      for (const double v : whole.rgba) peak = std::max(peak, v);
+      for (const double v : whole.rgba)
+        peak = std::max(peak, v);
       CHECK(peak > 0.05);
       const double d = max_abs_diff(whole, split);
-      MESSAGE(name << " " << std::string(render::to_string(sampling)) << ": " << split_stats.pieces_drawn << " pieces of "
-                   << split_stats.patches_drawn << " patches, max abs diff " << d);
+      MESSAGE(name << " " << std::string(render::to_string(sampling)) << ": "
+                   << split_stats.pieces_drawn << " pieces of " << split_stats.patches_drawn
+                   << " patches, max abs diff " << d);
       CHECK(d <= 1e-6);
     }
   }
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: draw groups of 1, 3 and the default draw the same image bit for bit") {
+TEST_CASE_FIXTURE(GpuFixture,
+                  "slicer: draw groups of 1, 3 and the default draw the same image bit for bit") {
   // Grouping only changes how patches are submitted (descriptor arrays and one multi-draw per
   // group, each draw's firstInstance picking its image): the same fragments in the same order.
   // Group 3 leaves a partial last group; split grids put several pieces of one grid in a group.
@@ -207,16 +218,22 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: draw groups of 1, 3 and the default draw 
         CAPTURE(render::to_string(mode));
         CAPTURE(render::to_string(sampling));
         avk::SliceRenderStats s1, s3, sd;
-        const auto one = slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = max_dim, .draw_group = 1}, &s1);
-        const auto three = slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = max_dim, .draw_group = 3}, &s3);
-        const auto dflt = slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = max_dim}, &sd);
+        const auto one = slice(
+            ctx(), h, fd,
+            {.target = avk::TargetFormat::Rgba32f, .max_image_dim = max_dim, .draw_group = 1}, &s1);
+        const auto three = slice(
+            ctx(), h, fd,
+            {.target = avk::TargetFormat::Rgba32f, .max_image_dim = max_dim, .draw_group = 3}, &s3);
+        const auto dflt = slice(
+            ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = max_dim}, &sd);
         REQUIRE(s1.pieces_drawn > 3);
         CHECK(s1.draw_groups == s1.pieces_drawn);
         // Devices without multiDrawIndirect or drawIndirectFirstInstance fall back to groups of 1.
         CHECK((s3.draw_groups == (s3.pieces_drawn + 2) / 3 || s3.draw_groups == s3.pieces_drawn));
         CHECK(sd.draw_groups <= s3.draw_groups);
         double peak = 0.0;
-        for (const double v : one.rgba) peak = std::max(peak, v);
+        for (const double v : one.rgba)
+          peak = std::max(peak, v);
         CHECK(peak > 0.01);
         CHECK(max_abs_diff(one, three) == 0.0);
         CHECK(max_abs_diff(one, dflt) == 0.0);
@@ -225,7 +242,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: draw groups of 1, 3 and the default draw 
   }
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opacity (rgba32f 1e-5, rgba16f with the float16 remedy 2e-3, raw 1e-2, rgba8 misses)") {
+TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opacity (rgba32f 1e-5, "
+                              "rgba16f with the float16 remedy 2e-3, raw 1e-2, rgba8 misses)") {
   const auto h = amrvr::gen::make_preset("constant");
   REQUIRE(h.num_levels() == 4);
   const auto c = centre_of(h);
@@ -233,14 +251,16 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opac
   std::vector<std::pair<std::string, render::FrameDescription>> views;
   views.emplace_back("perspective outside", frame(64, 64));
   auto inside = frame(64, 64);
-  inside.camera = render::Camera::perspective({c[0] + 0.11 * ext, c[1] - 0.06 * ext, c[2] + 0.04 * ext},
-                                              {c[0] - ext, c[1] + 0.3 * ext, c[2] - 0.2 * ext}, {0, 0, 1}, 70.0);
+  inside.camera = render::Camera::perspective(
+      {c[0] + 0.11 * ext, c[1] - 0.06 * ext, c[2] + 0.04 * ext},
+      {c[0] - ext, c[1] + 0.3 * ext, c[2] - 0.2 * ext}, {0, 0, 1}, 70.0);
   views.emplace_back("perspective, eye inside", inside);
   auto ortho = frame(64, 64);
   ortho.camera = render::Camera::orthographic(c, {-1, -0.6, -0.3}, {0, 0, 1}, 1.7 * ext);
   views.emplace_back("orthographic", ortho);
   auto ortho_in = frame(64, 64);
-  ortho_in.camera = render::Camera::orthographic({c[0] + 0.1 * ext, c[1], c[2]}, {0.3, -1, 0.5}, {0, 0, 1}, 1.7 * ext);
+  ortho_in.camera = render::Camera::orthographic({c[0] + 0.1 * ext, c[1], c[2]}, {0.3, -1, 0.5},
+                                                 {0, 0, 1}, 1.7 * ext);
   views.emplace_back("orthographic, view plane inside", ortho_in);
   for (auto [name, fd] : views) {
     // Opacity 0.05 per level-0 cell: a ray through the domain reaches 0.5 to 0.8.
@@ -251,10 +271,13 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opac
     const auto e16_auto = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba16f, true, &st);
     const auto e32 = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba32f);
     const auto e8 = constant_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba8);
-    MESSAGE(name << ": " << e16.checked << " pixels checked (" << e16.hits << " with opacity > 0.05), "
-                 << e16.planeless << " with a plane-less crossing; max |alpha - (1 - exp(-sigma L))|: rgba32f " << e32.max_err
-                 << ", rgba16f " << e16.max_err << " (with the remedy " << e16_auto.max_err << ", predicted deficit "
-                 << st.float16_deficit << ", drawn into " << std::string(avk::to_string(st.target)) << "), rgba8 " << e8.max_err);
+    MESSAGE(name << ": " << e16.checked << " pixels checked (" << e16.hits
+                 << " with opacity > 0.05), " << e16.planeless
+                 << " with a plane-less crossing; max |alpha - (1 - exp(-sigma L))|: rgba32f "
+                 << e32.max_err << ", rgba16f " << e16.max_err << " (with the remedy "
+                 << e16_auto.max_err << ", predicted deficit " << st.float16_deficit
+                 << ", drawn into " << std::string(avk::to_string(st.target)) << "), rgba8 "
+                 << e8.max_err);
     CHECK(e16.hits > 300);
     CHECK(e16.planeless > 0); // the midpoint samples are exercised
     // The segments tile the path exactly (plane-less crossings by their midpoint sample): float32
@@ -273,7 +296,7 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opac
     CHECK(st.float16_checked);
     CHECK(st.float16_stagnates == (e16.max_err > 2e-3));
     CHECK(e16_auto.max_err < 2e-3);
-    CHECK(e8.max_err > 2e-3);  // rgba8 measurably misses the bound
+    CHECK(e8.max_err > 2e-3); // rgba8 measurably misses the bound
     CHECK(e8.max_err > e16.max_err);
   }
 }
@@ -289,21 +312,26 @@ std::vector<std::pair<std::string, render::Camera>> box_views(const amr::Hierarc
   std::vector<std::pair<std::string, render::Camera>> cams;
   const amr::Vec3d axes[] = {{1, 0, 0}, {0, -1, 0}, {0, 0, 1}};
   for (const auto& a : axes) {
-    cams.emplace_back("ortho axis", render::Camera::orthographic(c, a, a[2] != 0 ? amr::Vec3d{0, 1, 0} : amr::Vec3d{0, 0, 1},
-                                                                 1.3 * ext));
-    cams.emplace_back("perspective axis", render::Camera::perspective(c - 2.5 * ext * a, c,
-                                                                      a[2] != 0 ? amr::Vec3d{0, 1, 0} : amr::Vec3d{0, 0, 1}, 40.0));
+    cams.emplace_back("ortho axis",
+                      render::Camera::orthographic(
+                          c, a, a[2] != 0 ? amr::Vec3d{0, 1, 0} : amr::Vec3d{0, 0, 1}, 1.3 * ext));
+    cams.emplace_back(
+        "perspective axis",
+        render::Camera::perspective(c - 2.5 * ext * a, c,
+                                    a[2] != 0 ? amr::Vec3d{0, 1, 0} : amr::Vec3d{0, 0, 1}, 40.0));
   }
   for (int k = 0; k < 4; ++k) {
     const amr::Vec3d d = render::normalize({u(rng), u(rng), u(rng)});
     cams.emplace_back("ortho random", render::Camera::orthographic(c, d, {0, 0, 1}, 1.8 * ext));
-    cams.emplace_back("perspective random", render::Camera::perspective(c - (2.2 + u(rng)) * ext * d, c, {0, 0, 1}, 45.0));
+    cams.emplace_back("perspective random", render::Camera::perspective(
+                                                c - (2.2 + u(rng)) * ext * d, c, {0, 0, 1}, 45.0));
   }
   return cams;
 }
 } // namespace
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: the constant box split into many patches of one level against one patch (rgba32f, 1e-6 on every pixel)") {
+TEST_CASE_FIXTURE(GpuFixture, "slicer: the constant box split into many patches of one level "
+                              "against one patch (rgba32f, 1e-6 on every pixel)") {
   // The issue's seam test on one plane set: the constant preset's box as one grid, with the cells
   // of its level 0 and of its finest level, drawn as the kd-tree's cost-halved patches (64 and
   // 1,024 patches of that grid) and as one patch. Each segment of the one patch is the sum of the
@@ -320,12 +348,15 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: the constant box split into many patches 
       fd.camera = cam;
       fd.tf = render::TransferFunction::preset("viridis", 0.0, 2.0, render::TfScale::Linear, 0.1);
       avk::SliceRenderStats whole_stats, split_stats;
-      const auto whole = slice(ctx(), one, fd, {.target = avk::TargetFormat::Rgba32f}, &whole_stats, true);
-      const auto split = slice(ctx(), one, fd, {.target = avk::TargetFormat::Rgba32f}, &split_stats);
+      const auto whole =
+          slice(ctx(), one, fd, {.target = avk::TargetFormat::Rgba32f}, &whole_stats, true);
+      const auto split =
+          slice(ctx(), one, fd, {.target = avk::TargetFormat::Rgba32f}, &split_stats);
       REQUIRE(whole_stats.patches_drawn == 1);
       CHECK(split_stats.patches_drawn >= 64);
       double peak = 0.0;
-      for (const double v : whole.rgba) peak = std::max(peak, v);
+      for (const double v : whole.rgba)
+        peak = std::max(peak, v);
       CHECK(peak > 0.1);
       const double d = max_abs_diff(split, whole);
       MESSAGE("cells of level " << res << ", " << name << ": " << split_stats.patches_drawn
@@ -337,7 +368,9 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: the constant box split into many patches 
   MESSAGE("one level, many patches vs one: worst " << worst);
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one grid of it (rgba32f, 5e-6 on every pixel)") {
+TEST_CASE_FIXTURE(
+    GpuFixture,
+    "slicer: many patches of a constant against one grid of it (rgba32f, 5e-6 on every pixel)") {
   const auto many = amrvr::gen::make_preset("constant");
   const auto one = one_grid_like(many);
   const auto cams = box_views(many);
@@ -352,7 +385,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one gr
     const auto b = slice(ctx(), one, fd, {.target = avk::TargetFormat::Rgba32f}, &one_stats, true);
     REQUIRE(one_stats.patches_drawn == 1);
     double peak = 0.0;
-    for (const double v : b.rgba) peak = std::max(peak, v);
+    for (const double v : b.rgba)
+      peak = std::max(peak, v);
     CHECK(peak > 0.1);
     const double all = max_abs_diff(a, b);
     // The segments of both tile the same path (a plane-less crossing by its midpoint sample), so
@@ -366,7 +400,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one gr
     for (int j = 0; j < fd.height; ++j)
       for (int i = 0; i < fd.width; ++i) {
         const render::Ray ray = cf.ray(i + 0.5, j + 0.5);
-        if (has_planeless_crossing(many, tree, planes, ray) || has_planeless_crossing(one, one_tree, planes, ray))
+        if (has_planeless_crossing(many, tree, planes, ray) ||
+            has_planeless_crossing(one, one_tree, planes, ray))
           ++planeless;
       }
     worst = std::max(worst, all);
@@ -382,16 +417,20 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one gr
               wi = i;
               wj = j;
             }
-      const auto ca = slice(ctx(), many, fd, {.target = avk::TargetFormat::Rgba32f, .coverage = true});
-      const auto cb = slice(ctx(), one, fd, {.target = avk::TargetFormat::Rgba32f, .coverage = true}, nullptr, true);
+      const auto ca =
+          slice(ctx(), many, fd, {.target = avk::TargetFormat::Rgba32f, .coverage = true});
+      const auto cb = slice(
+          ctx(), one, fd, {.target = avk::TargetFormat::Rgba32f, .coverage = true}, nullptr, true);
       const auto [t0, t1] = clip_ray(cf.ray(wi + 0.5, wj + 0.5), many.prob_lo, many.prob_hi);
-      MESSAGE("worst pixel " << wi << "," << wj << ": alpha " << a.pixel(wi, wj)[3] << " vs " << b.pixel(wi, wj)[3]
-                             << "; samples " << ca.pixel(wi, wj)[0] << " vs " << cb.pixel(wi, wj)[0] << ", sum s "
-                             << ca.pixel(wi, wj)[1] << " vs " << cb.pixel(wi, wj)[1] << ", chord " << t1 - t0);
+      MESSAGE("worst pixel " << wi << "," << wj << ": alpha " << a.pixel(wi, wj)[3] << " vs "
+                             << b.pixel(wi, wj)[3] << "; samples " << ca.pixel(wi, wj)[0] << " vs "
+                             << cb.pixel(wi, wj)[0] << ", sum s " << ca.pixel(wi, wj)[1] << " vs "
+                             << cb.pixel(wi, wj)[1] << ", chord " << t1 - t0);
     }
-    MESSAGE(name << ": max abs diff many patches vs one grid " << all << " over all pixels (" << planeless
-                 << " with a plane-less crossing)");
-    if (name == "ortho axis") CHECK(all < 1e-6); // axis-aligned ortho planes: every crossing has planes
+    MESSAGE(name << ": max abs diff many patches vs one grid " << all << " over all pixels ("
+                 << planeless << " with a plane-less crossing)");
+    if (name == "ortho axis")
+      CHECK(all < 1e-6); // axis-aligned ortho planes: every crossing has planes
   }
   CHECK(total_planeless > 0); // the midpoint samples are exercised
   MESSAGE("many vs one: worst " << worst);
@@ -404,7 +443,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: many patches of a constant against one gr
   CHECK(worst < 5e-6);
 }
 
-TEST_CASE_FIXTURE(GpuFixture, "slicer: a domain at 1e6 with cells of 1e-3 renders as at the origin (1e-4)") {
+TEST_CASE_FIXTURE(GpuFixture,
+                  "slicer: a domain at 1e6 with cells of 1e-3 renders as at the origin (1e-4)") {
   const auto base = amrvr::gen::make_preset("small");
   const auto shifted = [&](double origin) {
     amr::Hierarchy h = base;
@@ -423,10 +463,12 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: a domain at 1e6 with cells of 1e-3 render
     const auto a = slice(ctx(), near, fd, {.target = avk::TargetFormat::Rgba32f});
     const auto b = slice(ctx(), far, fd, {.target = avk::TargetFormat::Rgba32f});
     double peak = 0.0;
-    for (const double v : a.rgba) peak = std::max(peak, v);
+    for (const double v : a.rgba)
+      peak = std::max(peak, v);
     CHECK(peak > 0.05);
     const double d = max_abs_diff(a, b);
-    MESSAGE(std::string(render::to_string(sampling)) << ": max abs diff at 1e6 vs at the origin " << d);
+    MESSAGE(std::string(render::to_string(sampling))
+            << ": max abs diff at 1e6 vs at the origin " << d);
     CHECK(d < 1e-4);
   }
 }
@@ -441,7 +483,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: classic segments stand for the plane spac
   const auto rf = render::resolve(fd, h);
   const double delta0 = render::base_cell_size(h) / rf.desc.samples_per_cell;
   const auto classic = slice(ctx(), h, fd,
-                             {.target = avk::TargetFormat::Rgba32f, .segments = avk::SliceSegments::Classic,
+                             {.target = avk::TargetFormat::Rgba32f,
+                              .segments = avk::SliceSegments::Classic,
                               .coverage = true});
   const auto exact = slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .coverage = true});
   double max_err = 0.0, samples = 0.0, differ = 0.0;
@@ -476,7 +519,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: explicit patch order and the fragment cou
   CHECK(none_stats.patches_drawn == 0);
   CHECK(*std::max_element(none.rgba.begin(), none.rgba.end()) == 0.0);
   CHECK(none_stats.fragments == 0);
-  const std::vector<int> half(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(order.size() / 2));
+  const std::vector<int> half(order.begin(),
+                              order.begin() + static_cast<std::ptrdiff_t>(order.size() / 2));
   (void)gpu.render(tree, rf, half, &half_stats);
   CHECK(half_stats.patches_drawn + half_stats.patches_skipped == static_cast<int>(half.size()));
   const bool have_query = gpu.counts_fragments();
@@ -484,7 +528,8 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: explicit patch order and the fragment cou
     CHECK(all_stats.fragments > 0);
     CHECK(half_stats.fragments < all_stats.fragments);
   }
-  MESSAGE("fragments: all " << all_stats.fragments << ", half the patches " << half_stats.fragments);
+  MESSAGE("fragments: all " << all_stats.fragments << ", half the patches "
+                            << half_stats.fragments);
   const std::vector<int> bad{static_cast<int>(tree.patches().size())};
   CHECK_THROWS_AS((void)gpu.render(tree, rf, bad), amrvr::DataError);
   avk::SliceRenderer plain(ctx(), h, {.target = avk::TargetFormat::Rgba32f});

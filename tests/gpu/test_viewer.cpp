@@ -58,7 +58,8 @@ std::pair<int, double> difference(const io::Rgba8Image& a, const io::Rgba8Image&
 
 int lit_pixels(const io::Rgba8Image& a) {
   int n = 0;
-  for (std::size_t k = 0; k < a.rgba.size(); k += 4) n += (a.rgba[k] | a.rgba[k + 1] | a.rgba[k + 2]) != 0;
+  for (std::size_t k = 0; k < a.rgba.size(); k += 4)
+    n += (a.rgba[k] | a.rgba[k + 1] | a.rgba[k + 2]) != 0;
   return n;
 }
 
@@ -71,8 +72,10 @@ std::string view_command(const Xvfb& x, const std::string& args) {
 
 } // namespace
 
-TEST_CASE("viewer: a scripted camera path with a resize, screenshot equals `render` of the same view") {
-  REQUIRE_MESSAGE(have_xvfb(), "Xvfb is not installed: amrvr.sh installs it (apt-get install xvfb)");
+TEST_CASE(
+    "viewer: a scripted camera path with a resize, screenshot equals `render` of the same view") {
+  REQUIRE_MESSAGE(have_xvfb(),
+                  "Xvfb is not installed: amrvr.sh installs it (apt-get install xvfb)");
   Xvfb x;
   test::TempDir dir("amrvr-viewer");
   // Four frames of an orbit; the window grows from 128x96 to 160x120 before frame 2.
@@ -82,9 +85,10 @@ TEST_CASE("viewer: a scripted camera path with a resize, screenshot equals `rend
   write_file(dir / "input.txt", "2 resize 160 120\n");
   std::string out;
   const int rc = test::run_command(
-      view_command(x, "--size 128x96 --camera-path " + (dir / "path.json").string() + " --input-script " +
-                          (dir / "input.txt").string() + " --screenshot " + (dir / "shot.png").string() +
-                          " --frame-times " + (dir / "times.csv").string()),
+      view_command(x, "--size 128x96 --camera-path " + (dir / "path.json").string() +
+                          " --input-script " + (dir / "input.txt").string() + " --screenshot " +
+                          (dir / "shot.png").string() + " --frame-times " +
+                          (dir / "times.csv").string()),
       &out);
   INFO(out);
   REQUIRE(rc == 0);
@@ -108,12 +112,15 @@ TEST_CASE("viewer: a scripted camera path with a resize, screenshot equals `rend
   }
   CHECK(moving >= 3);
   CHECK(last.find(",full,2,1.000,160,120,") != std::string::npos);
-  CHECK(out.find("loading: all 3 levels loaded (51 grids") != std::string::npos); // streamed in full
+  CHECK(out.find("loading: all 3 levels loaded (51 grids") !=
+        std::string::npos); // streamed in full
 
-  REQUIRE(test::run_command(std::string(AMRVR_BINARY) +
-                                " render preset:small --renderer vulkan --size 160x120 --eye 2.2,2.0,1.5 "
-                                "--center 0.5,0.5,0.5 --quiet --out " + (dir / "ref.png").string(),
-                            &out) == 0);
+  REQUIRE(test::run_command(
+              std::string(AMRVR_BINARY) +
+                  " render preset:small --renderer vulkan --size 160x120 --eye 2.2,2.0,1.5 "
+                  "--center 0.5,0.5,0.5 --quiet --out " +
+                  (dir / "ref.png").string(),
+              &out) == 0);
   const io::Rgba8Image ref = io::read_png(dir / "ref.png");
   REQUIRE(ref.width == shot.width);
   REQUIRE(ref.height == shot.height);
@@ -123,22 +130,24 @@ TEST_CASE("viewer: a scripted camera path with a resize, screenshot equals `rend
   CHECK(mean <= 0.05);
 }
 
-TEST_CASE("viewer: synthetic mouse and key input changes the view, `C` prints a scene `render` reproduces") {
-  REQUIRE_MESSAGE(have_xvfb(), "Xvfb is not installed: amrvr.sh installs it (apt-get install xvfb)");
+TEST_CASE("viewer: synthetic mouse and key input changes the view, `C` prints a scene `render` "
+          "reproduces") {
+  REQUIRE_MESSAGE(have_xvfb(),
+                  "Xvfb is not installed: amrvr.sh installs it (apt-get install xvfb)");
   Xvfb x;
   test::TempDir dir("amrvr-viewer-input");
   // Frame 1: orbit by dragging 30 px right (pi/96 per pixel of the 96 px window height: 56.25
   // degrees about +z) and 20 px down, wheel three steps closer; frame 2: print the scene.
-  write_file(dir / "input.txt",
-             "1 drag left 20 40 50 60\n"
-             "1 scroll 3\n"
-             "2 key c\n");
+  write_file(dir / "input.txt", "1 drag left 20 40 50 60\n"
+                                "1 scroll 3\n"
+                                "2 key c\n");
   std::string still_out, out;
-  REQUIRE(test::run_command(view_command(x, "--size 128x96 --frames 2 --screenshot " + (dir / "still.png").string()),
+  REQUIRE(test::run_command(view_command(x, "--size 128x96 --frames 2 --screenshot " +
+                                                (dir / "still.png").string()),
                             &still_out) == 0);
   const int rc = test::run_command(
-      view_command(x, "--size 128x96 --frames 3 --input-script " + (dir / "input.txt").string() + " --screenshot " +
-                          (dir / "moved.png").string()),
+      view_command(x, "--size 128x96 --frames 3 --input-script " + (dir / "input.txt").string() +
+                          " --screenshot " + (dir / "moved.png").string()),
       &out);
   INFO(out);
   REQUIRE(rc == 0);
@@ -151,7 +160,8 @@ TEST_CASE("viewer: synthetic mouse and key input changes the view, `C` prints a 
   int changed = 0;
   for (std::size_t k = 0; k < still.rgba.size(); k += 4) {
     int d = 0;
-    for (std::size_t c = 0; c < 3; ++c) d = std::max(d, std::abs(int(still.rgba[k + c]) - int(moved.rgba[k + c])));
+    for (std::size_t c = 0; c < 3; ++c)
+      d = std::max(d, std::abs(int(still.rgba[k + c]) - int(moved.rgba[k + c])));
     changed += d > 4 ? 1 : 0;
   }
   MESSAGE("pixels changed by the input: " << changed << " of " << still.width * still.height);
@@ -173,10 +183,12 @@ TEST_CASE("viewer: synthetic mouse and key input changes the view, `C` prints a 
   const double ey = eye[1].get<double>() - center[1].get<double>();
   const double a = -30.0 * 3.14159265358979323846 / 96.0;
   const double hx = std::cos(a) - 0.8 * std::sin(a), hy = std::sin(a) + 0.8 * std::cos(a);
-  CHECK((ex * hx + ey * hy) / std::hypot(ex, ey) / std::hypot(hx, hy) == doctest::Approx(1.0).epsilon(1e-6));
+  CHECK((ex * hx + ey * hy) / std::hypot(ex, ey) / std::hypot(hx, hy) ==
+        doctest::Approx(1.0).epsilon(1e-6));
   write_file(dir / "scene.json", scene);
-  REQUIRE(test::run_command(std::string(AMRVR_BINARY) + " render --scene " + (dir / "scene.json").string() +
-                                " --quiet --out " + (dir / "ref.png").string(),
+  REQUIRE(test::run_command(std::string(AMRVR_BINARY) + " render --scene " +
+                                (dir / "scene.json").string() + " --quiet --out " +
+                                (dir / "ref.png").string(),
                             &out) == 0);
   const io::Rgba8Image ref = io::read_png(dir / "ref.png");
   REQUIRE(ref.width == moved.width);
@@ -204,27 +216,32 @@ std::vector<TimeRow> read_times(const std::filesystem::path& p) {
   while (std::getline(in, line)) {
     std::stringstream ss(line);
     std::vector<std::string> f;
-    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    for (std::string c; std::getline(ss, c, ',');)
+      f.push_back(c);
     REQUIRE(f.size() == 10);
-    rows.push_back({f[3], std::stoi(f[4]), std::stoi(f[9]), std::stoi(f[6]), std::stoi(f[7]), std::stod(f[5])});
+    rows.push_back({f[3], std::stoi(f[4]), std::stoi(f[9]), std::stoi(f[6]), std::stoi(f[7]),
+                    std::stod(f[5])});
   }
   return rows;
 }
 
 } // namespace
 
-TEST_CASE("viewer: streamed loading shows coarse levels first, escape mid-load stops the loader and exits 0") {
-  REQUIRE_MESSAGE(have_xvfb(), "Xvfb is not installed: amrvr.sh installs it (apt-get install xvfb)");
+TEST_CASE("viewer: streamed loading shows coarse levels first, escape mid-load stops the loader "
+          "and exits 0") {
+  REQUIRE_MESSAGE(have_xvfb(),
+                  "Xvfb is not installed: amrvr.sh installs it (apt-get install xvfb)");
   Xvfb x;
   test::TempDir dir("amrvr-viewer-load");
   // 300 ms before each of preset:small's 51 grids (8 + 8 + 35): level 0 after 2.4 s, everything
   // after 15.3 s. Escape comes at frame 3, once frames are drawn from level 0.
   write_file(dir / "input.txt", "1 drag left 20 40 50 60\n3 key escape\n");
   std::string out;
-  const int rc = test::run_command(view_command(x, "--size 96x64 --load-delay-ms 300 --frames 6 --input-script " +
-                                                       (dir / "input.txt").string() + " --frame-times " +
-                                                       (dir / "times.csv").string()),
-                                   &out);
+  const int rc = test::run_command(
+      view_command(x, "--size 96x64 --load-delay-ms 300 --frames 6 --input-script " +
+                          (dir / "input.txt").string() + " --frame-times " +
+                          (dir / "times.csv").string()),
+      &out);
   INFO(out);
   REQUIRE(rc == 0);
   CHECK(out.find("validation") == std::string::npos);
@@ -241,13 +258,15 @@ TEST_CASE("viewer: streamed loading shows coarse levels first, escape mid-load s
 }
 
 TEST_CASE("viewer: --budget-ms picks the moving setting from the front, a missing front is named") {
-  REQUIRE_MESSAGE(have_xvfb(), "Xvfb is not installed: amrvr.sh installs it (apt-get install xvfb)");
+  REQUIRE_MESSAGE(have_xvfb(),
+                  "Xvfb is not installed: amrvr.sh installs it (apt-get install xvfb)");
   test::TempDir dir("amrvr-viewer-budget");
   std::string out;
   const std::string missing = (dir / "no-such-front.csv").string();
   {
     Xvfb x;
-    CHECK(test::run_command(view_command(x, "--frames 1 --budget-ms 50 --accuracy-front " + missing), &out) != 0);
+    CHECK(test::run_command(
+              view_command(x, "--frames 1 --budget-ms 50 --accuracy-front " + missing), &out) != 0);
     CHECK(out.find(missing) != std::string::npos);
   }
   // CPU-renderer rows measured at 64x64 (4096 px). The 128x96 window at the default moving scale
@@ -255,19 +274,21 @@ TEST_CASE("viewer: --budget-ms picks the moving setting from the front, a missin
   // does not; at the next scale up (91x68 px) level 1 would take 60 ms. So moving frames are level
   // 1 at 50 % (without the budget they would be level 0, two below the still level); the still
   // frame stays level 2 at full size.
-  write_file(dir / "front.csv",
-             "group,renderer,device,samples_per_cell,target,sampling,max_level,size,volume_precision,segments,frame_ms,"
-             "gpu_ms,slices,rmse_vs_level,max_abs_vs_level,psnr_vs_level,rmse_vs_full,max_abs_vs_full,psnr_vs_full,pareto\n"
-             "x,cpu,cpu,0,-,nearest,0,64,float32,-,1,0,0,0,0,0,0.1,0,0,1\n"
-             "x,cpu,cpu,0,-,nearest,1,64,float32,-,40,0,0,0,0,0,0.01,0,0,1\n"
-             "x,cpu,cpu,0,-,nearest,2,64,float32,-,1000,0,0,0,0,0,0,0,0,1\n");
+  write_file(dir / "front.csv", "group,renderer,device,samples_per_cell,target,sampling,max_level,"
+                                "size,volume_precision,segments,frame_ms,"
+                                "gpu_ms,slices,rmse_vs_level,max_abs_vs_level,psnr_vs_level,rmse_"
+                                "vs_full,max_abs_vs_full,psnr_vs_full,pareto\n"
+                                "x,cpu,cpu,0,-,nearest,0,64,float32,-,1,0,0,0,0,0,0.1,0,0,1\n"
+                                "x,cpu,cpu,0,-,nearest,1,64,float32,-,40,0,0,0,0,0,0.01,0,0,1\n"
+                                "x,cpu,cpu,0,-,nearest,2,64,float32,-,1000,0,0,0,0,0,0,0,0,1\n");
   write_file(dir / "path.json", R"({"format_version": 1, "keyframes": [
       {"frame": 0, "eye": [2.5, -1.5, 1.8], "center": [0.5, 0.5, 0.5]},
       {"frame": 2, "eye": [2.2, 2.0, 1.5], "center": [0.5, 0.5, 0.5]}]})");
   Xvfb x;
   const int rc = test::run_command(
-      view_command(x, "--renderer cpu --size 128x96 --budget-ms 50 --accuracy-front " + (dir / "front.csv").string() +
-                          " --camera-path " + (dir / "path.json").string() + " --frame-times " +
+      view_command(x, "--renderer cpu --size 128x96 --budget-ms 50 --accuracy-front " +
+                          (dir / "front.csv").string() + " --camera-path " +
+                          (dir / "path.json").string() + " --frame-times " +
                           (dir / "times.csv").string()),
       &out);
   INFO(out);

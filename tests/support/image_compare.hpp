@@ -11,10 +11,12 @@
 namespace amrvr::test {
 
 // Largest difference of any channel, in 8-bit steps.
-inline int max_channel_diff(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
+inline int max_channel_diff(const std::vector<std::uint8_t>& a,
+                            const std::vector<std::uint8_t>& b) {
   REQUIRE(a.size() == b.size());
   int d = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) d = std::max(d, std::abs(int(a[i]) - int(b[i])));
+  for (std::size_t i = 0; i < a.size(); ++i)
+    d = std::max(d, std::abs(int(a[i]) - int(b[i])));
   return d;
 }
 

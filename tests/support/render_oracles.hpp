@@ -40,7 +40,8 @@ inline amr::Hierarchy multi_level_hierarchy() {
 
 // One colour (0.2, 0.5, 0.9) and opacity alpha per reference length over [vmin, vmax].
 inline render::TransferFunction flat_tf(double alpha, double vmin = 0.0, double vmax = 10.0) {
-  return render::TransferFunction({{0.0, {0.2, 0.5, 0.9, alpha}}}, vmin, vmax, render::TfScale::Linear);
+  return render::TransferFunction({{0.0, {0.2, 0.5, 0.9, alpha}}}, vmin, vmax,
+                                  render::TfScale::Linear);
 }
 
 // Length of the ray's part inside the box [lo, hi] for t >= ray.t_min (slab test, independent of
@@ -73,7 +74,8 @@ inline double finest_value(const amr::Hierarchy& h, const amr::Vec3d& p, int max
       const amr::Vec3d dx = h.cell_size(l);
       amr::IntVect c{};
       for (int a = 0; a < 3; ++a)
-        c[a] = std::clamp(lev.domain.lo[a] + static_cast<int>(std::floor((p[a] - h.prob_lo[a]) / dx[a])),
+        c[a] = std::clamp(lev.domain.lo[a] +
+                              static_cast<int>(std::floor((p[a] - h.prob_lo[a]) / dx[a])),
                           lev.grids[g].box.lo[a], lev.grids[g].box.hi[a]);
       const auto data = h.source()->read({l, static_cast<int>(g)}, 0);
       return data[static_cast<std::size_t>(lev.grids[g].box.offset(c))];

@@ -35,14 +35,15 @@ public:
       const std::string fd = std::to_string(fds[1]);
       // Silence the server's own chatter; the test's output stays readable.
       std::freopen("/dev/null", "w", stderr);
-      ::execlp("Xvfb", "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1024x768x24", "-nolisten", "tcp",
-               static_cast<char*>(nullptr));
+      ::execlp("Xvfb", "Xvfb", "-displayfd", fd.c_str(), "-screen", "0", "1024x768x24", "-nolisten",
+               "tcp", static_cast<char*>(nullptr));
       ::_exit(127);
     }
     ::close(fds[1]);
     std::string number;
     char c = 0;
-    while (::read(fds[0], &c, 1) == 1 && c != '\n') number += c;
+    while (::read(fds[0], &c, 1) == 1 && c != '\n')
+      number += c;
     ::close(fds[0]);
     REQUIRE_MESSAGE(!number.empty(), "Xvfb did not report a display number");
     display_ = ":" + number;

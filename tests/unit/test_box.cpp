@@ -36,7 +36,8 @@ TEST_CASE("BoxIndex finds exactly the intersecting boxes (checked against brute 
   boxes.push_back(Box{{0, 0, 0}, {230, 230, 230}}); // one huge box
   const BoxIndex index(boxes);
   for (int q = 0; q < 300; ++q) {
-    const Box query = Box::from_size({pos(rng) - 20, pos(rng), pos(rng)}, {len(rng), len(rng), len(rng)});
+    const Box query =
+        Box::from_size({pos(rng) - 20, pos(rng), pos(rng)}, {len(rng), len(rng), len(rng)});
     std::vector<int> brute;
     for (int i = 0; i < static_cast<int>(boxes.size()); ++i)
       if (boxes[static_cast<std::size_t>(i)].intersects(query)) brute.push_back(i);

@@ -27,7 +27,8 @@ std::array<double, 3> project(const CameraFrame& cam, const Vec3& p, double n, d
 
 } // namespace
 
-TEST_CASE("Camera: the centre ray hits the look-at point, row 0 is the up side, column 0 the left") {
+TEST_CASE(
+    "Camera: the centre ray hits the look-at point, row 0 is the up side, column 0 the left") {
   const Camera c = Camera::perspective({0, -5, 0}, {0, 0, 0}, {0, 0, 1}, 60.0);
   const CameraFrame cam(c, 40, 20);
   const auto mid = cam.ray(20.0, 10.0);
@@ -47,7 +48,8 @@ TEST_CASE("Camera: the centre ray hits the look-at point, row 0 is the up side, 
   CHECK(right.dir[0] / right.dir[1] == doctest::Approx(2 * std::tan(M_PI / 6)));
 }
 
-TEST_CASE("Camera: orthographic rays are parallel, start on the centre plane and extend backwards") {
+TEST_CASE(
+    "Camera: orthographic rays are parallel, start on the centre plane and extend backwards") {
   const Camera c = Camera::orthographic({1, 2, 3}, {0, 0, -2}, {0, 1, 0}, 4.0);
   const CameraFrame cam(c, 8, 4); // height = 4 * 4 / 8 = 2
   const auto r00 = cam.ray(0.5, 0.5);
@@ -74,7 +76,8 @@ TEST_CASE("Camera: world_to_clip maps points on every pixel's ray back to that p
         const auto ray = cam.ray(i + 0.5, j + 0.5);
         for (double t : {0.5, 1.0, 3.0}) {
           const Vec3 p = ray.origin + t * ray.dir;
-          const auto px = project(cam, p, c.projection == render::Projection::Perspective ? 0.1 : -5.0, 10.0);
+          const auto px =
+              project(cam, p, c.projection == render::Projection::Perspective ? 0.1 : -5.0, 10.0);
           CHECK(px[0] == doctest::Approx(i + 0.5).epsilon(1e-9));
           CHECK(px[1] == doctest::Approx(j + 0.5).epsilon(1e-9));
           CHECK(px[2] >= 0.0);
@@ -110,7 +113,8 @@ TEST_CASE("Camera: degenerate cameras are DataErrors") {
   CHECK_THROWS_AS(Camera::perspective({0, 0, 0}, {1, 0, 0}, {0, 0, 1}, 180).validate(), DataError);
   CHECK_THROWS_AS(Camera::orthographic({0, 0, 0}, {0, 0, 0}, {0, 0, 1}, 1).validate(), DataError);
   CHECK_THROWS_AS(Camera::orthographic({0, 0, 0}, {1, 0, 0}, {0, 0, 1}, -1).validate(), DataError);
-  CHECK_THROWS_AS(CameraFrame(Camera::perspective({0, 0, 0}, {1, 0, 0}, {0, 0, 1}, 30), 0, 5), DataError);
+  CHECK_THROWS_AS(CameraFrame(Camera::perspective({0, 0, 0}, {1, 0, 0}, {0, 0, 1}, 30), 0, 5),
+                  DataError);
   try {
     Camera::perspective({0, 0, 0}, {0, 0, 5}, {0, 0, 2}, 30).validate("--eye");
     FAIL("no throw");

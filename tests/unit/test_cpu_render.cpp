@@ -38,15 +38,19 @@ struct View {
 
 std::vector<View> constant_views() {
   return {
-      {"perspective outside", Camera::perspective({3.0, 2.6, 4.1}, {0.0, 0.75, 1.5}, {0, 0, 1}, 40.0)},
-      {"perspective inside", Camera::perspective({0.1, 0.7, 1.3}, {1.0, 1.5, 2.0}, {0, 0, 1}, 100.0)},
+      {"perspective outside",
+       Camera::perspective({3.0, 2.6, 4.1}, {0.0, 0.75, 1.5}, {0, 0, 1}, 40.0)},
+      {"perspective inside",
+       Camera::perspective({0.1, 0.7, 1.3}, {1.0, 1.5, 2.0}, {0, 0, 1}, 100.0)},
       // On the level-0 split plane x = 0 and on level-1/level-2 faces.
       {"perspective on split plane and patch corner",
        Camera::perspective({0.0, 0.75, 1.5}, {-0.6, 0.2, 2.4}, {0, 1, 0}, 90.0)},
-      {"orthographic oblique", Camera::orthographic({0.0, 0.75, 1.5}, {-0.3, -1.0, 0.45}, {0, 0, 1}, 3.5)},
+      {"orthographic oblique",
+       Camera::orthographic({0.0, 0.75, 1.5}, {-0.3, -1.0, 0.45}, {0, 0, 1}, 3.5)},
       {"orthographic along +z (rays on cell faces)",
        Camera::orthographic({0.0, 0.75, 1.5}, {0, 0, 1}, {0, 1, 0}, 2.5, 2.0)},
-      {"orthographic centre inside, along -x", Camera::orthographic({0.3, 0.7, 1.1}, {-1, 0, 0}, {0, 0, 1}, 2.0)},
+      {"orthographic centre inside, along -x",
+       Camera::orthographic({0.3, 0.7, 1.1}, {-1, 0, 0}, {0, 0, 1}, 2.0)},
   };
 }
 
@@ -61,7 +65,8 @@ void check_close(double got, double want, double rel, const std::string& what) {
 
 } // namespace
 
-TEST_CASE("CPU render: a constant medium gives value x path length (emission) and 1 - exp(-sigma L) (dvr)") {
+TEST_CASE("CPU render: a constant medium gives value x path length (emission) and 1 - exp(-sigma "
+          "L) (dvr)") {
   amr::Hierarchy h = test::multi_level_hierarchy();
   amr::fill_from_function(h, [](int, const amr::Vec3d&) { return constant_value; });
   const spatial::KdTree tree = spatial::KdTree::build(h);
@@ -161,7 +166,9 @@ TEST_CASE("CPU render: two cells with hand-computed dvr, emission and mip answer
   h.levels = {l0};
   amr::fill_from_function(h, [](int, const amr::Vec3d& p) { return p[0] < 1.0 ? 1.0 : 2.0; });
   const spatial::KdTree tree = spatial::KdTree::build(h);
-  const TransferFunction step({{0.0, {1, 0, 0, 0.5}}, {0.5, {1, 0, 0, 0.5}}, {0.5, {0, 0, 1, 0.75}},
+  const TransferFunction step({{0.0, {1, 0, 0, 0.5}},
+                               {0.5, {1, 0, 0, 0.5}},
+                               {0.5, {0, 0, 1, 0.75}},
                                {1.0, {0, 0, 1, 0.75}}},
                               1.0, 2.0, render::TfScale::Linear);
   struct Case {
@@ -180,11 +187,20 @@ TEST_CASE("CPU render: two cells with hand-computed dvr, emission and mip answer
       // Going -x, planes lie on the cell faces x = 0, 1, 2; a sample exactly on a face takes the
       // cell on its high side (floor of the texel coordinate, as a GPU nearest filter does), so
       // the plane at x = 1 shows blue for the half cell x in [0.5, 1): blue over 1.5, red over 0.5.
-      {RenderMode::Dvr, true, {-1, 0, 0}, CpuIntegration::Slice, 2,
+      {RenderMode::Dvr,
+       true,
+       {-1, 0, 0},
+       CpuIntegration::Slice,
+       2,
        {0.125 * (1 - std::sqrt(0.5)), 0, 0.875, 1 - 0.125 * std::sqrt(0.5)}},
       {RenderMode::Emission, true, {1, 0, 0}, CpuIntegration::Exact, 1, {0.5, 0, 0.75, 1.25}},
       {RenderMode::Emission, false, {1, 0, 0}, CpuIntegration::Exact, 1, {3, 3, 3, 2}},
-      {RenderMode::Emission, false, {-1, 0, 0}, CpuIntegration::Slice, 3, {10.0 / 3, 10.0 / 3, 10.0 / 3, 2}},
+      {RenderMode::Emission,
+       false,
+       {-1, 0, 0},
+       CpuIntegration::Slice,
+       3,
+       {10.0 / 3, 10.0 / 3, 10.0 / 3, 2}},
       {RenderMode::Emission, false, {1, 0, 0}, CpuIntegration::Slice, 3, {3, 3, 3, 2}},
       {RenderMode::Mip, true, {1, 0, 0}, CpuIntegration::Exact, 1, {0.5, 0, 0.75, 0.75}},
       {RenderMode::Mip, false, {-1, 0, 0}, CpuIntegration::Exact, 1, {2, 2, 2, 1}},
@@ -204,12 +220,15 @@ TEST_CASE("CPU render: two cells with hand-computed dvr, emission and mip answer
     CpuRenderOptions opt;
     opt.integration = c.integration;
     const auto r = render::render_cpu(h, tree, f, opt);
-    for (int ch = 0; ch < 4; ++ch) CHECK(r.image.rgba[static_cast<std::size_t>(ch)] == doctest::Approx(c.want[ch]).epsilon(1e-14));
+    for (int ch = 0; ch < 4; ++ch)
+      CHECK(r.image.rgba[static_cast<std::size_t>(ch)] ==
+            doctest::Approx(c.want[ch]).epsilon(1e-14));
   }
   // An oblique ray: lengths s0 in cell 0 and s1 in cell 1 from the geometry.
   FrameDescription f;
   const render::Vec3 dir = render::normalize({1.0, 0.3, 0.2});
-  f.camera = Camera::perspective(render::Vec3{1.0, 0.5, 0.5} - 1.0 * dir, {1.0, 0.5, 0.5}, {0, 0, 1}, 1.0);
+  f.camera =
+      Camera::perspective(render::Vec3{1.0, 0.5, 0.5} - 1.0 * dir, {1.0, 0.5, 0.5}, {0, 0, 1}, 1.0);
   f.width = f.height = 1;
   f.tf = step;
   f.reference_length = 1.0;
@@ -218,7 +237,8 @@ TEST_CASE("CPU render: two cells with hand-computed dvr, emission and mip answer
   const double s0 = 1.0; // from the eye to the face x = 1
   const double t_exit = std::min({(2.0 - (1.0 - dir[0])) / dir[0], (1.0 - (0.5 - dir[1])) / dir[1],
                                   (1.0 - (0.5 - dir[2])) / dir[2]});
-  const double a0 = -std::expm1(s0 * std::log(0.5)), a1 = -std::expm1((t_exit - s0) * std::log(0.25));
+  const double a0 = -std::expm1(s0 * std::log(0.5)),
+               a1 = -std::expm1((t_exit - s0) * std::log(0.25));
   CHECK(r.image.rgba[0] == doctest::Approx(a0).epsilon(1e-13));
   CHECK(r.image.rgba[2] == doctest::Approx((1 - a0) * a1).epsilon(1e-13));
   CHECK(r.image.rgba[3] == doctest::Approx(a0 + (1 - a0) * a1).epsilon(1e-13));
@@ -251,7 +271,9 @@ TEST_CASE("CPU render: axis-aligned emission equals a brute-force column sum of 
 TEST_CASE("CPU render: one thread equals many threads bit for bit (every mode and integration)") {
   amr::Hierarchy h = test::multi_level_hierarchy();
   amr::fill_from_function(h, [](int, const amr::Vec3d& p) {
-    return std::exp(-((p[0] - 0.1) * (p[0] - 0.1) + (p[1] - 0.7) * (p[1] - 0.7) + (p[2] - 1.4) * (p[2] - 1.4)) * 3.0);
+    return std::exp(
+        -((p[0] - 0.1) * (p[0] - 0.1) + (p[1] - 0.7) * (p[1] - 0.7) + (p[2] - 1.4) * (p[2] - 1.4)) *
+        3.0);
   });
   const spatial::KdTree tree = spatial::KdTree::build(h);
   for (const RenderMode mode : {RenderMode::Dvr, RenderMode::Emission, RenderMode::Mip})
@@ -275,7 +297,8 @@ TEST_CASE("CPU render: one thread equals many threads bit for bit (every mode an
                           one.image.rgba.size() * sizeof(double)) == 0);
         CHECK(one.stats.segments == many.stats.segments);
         double total = 0.0;
-        for (double v : one.image.rgba) total += v;
+        for (double v : one.image.rgba)
+          total += v;
         CHECK(total > 0.0);
       }
 }
@@ -290,7 +313,8 @@ TEST_CASE("CPU render: linear sampling reproduces a linear field inside a single
   l0.domain = {{0, 0, 0}, {7, 7, 7}};
   l0.grids = {{l0.domain, {}}};
   h.levels = {l0};
-  amr::fill_from_function(h, [](int, const amr::Vec3d& p) { return 1 + p[0] + 2 * p[1] + 3 * p[2]; });
+  amr::fill_from_function(h,
+                          [](int, const amr::Vec3d& p) { return 1 + p[0] + 2 * p[1] + 3 * p[2]; });
   const spatial::KdTree tree = spatial::KdTree::build(h);
   // Orthographic along x through y = z = 0.5, restricted to... the whole line; the clamped ends
   // are [0, 1/16) and (15/16, 1] where the value is that at x = 1/16 and 15/16.
@@ -303,7 +327,8 @@ TEST_CASE("CPU render: linear sampling reproduces a linear field inside a single
   const double base = 1 + 2 * 0.5 + 3 * 0.5;
   // ∫_0^1 f(clamp(x, 1/16, 15/16)) dx
   const double a = 1.0 / 16, b = 15.0 / 16;
-  const double want = a * (base + a) + ((b * b - a * a) / 2 + base * (b - a)) + (1 - b) * (base + b);
+  const double want =
+      a * (base + a) + ((b * b - a * a) / 2 + base * (b - a)) + (1 - b) * (base + b);
   CHECK(r.image.rgba[0] == doctest::Approx(want).epsilon(1e-12));
 }
 
@@ -319,7 +344,8 @@ TEST_CASE("CPU render: NaN cells are transparent and counted, bad settings throw
   f.camera = Camera::orthographic({0.0, 0.75, 1.5}, {0, 0, 1}, {0, 1, 0}, 2.0, 1.5);
   const auto r = render::render_cpu(h, tree, f);
   CHECK(r.stats.nonfinite_samples > 0);
-  for (double v : r.image.rgba) CHECK(std::isfinite(v));
+  for (double v : r.image.rgba)
+    CHECK(std::isfinite(v));
   // Looking along +z with up +y, right = -x: columns 0..3 are x > 0.5 and saw only NaN.
   CHECK(r.image.pixel(1, 5)[0] == 0.0);
   CHECK(r.image.pixel(12, 5)[0] == doctest::Approx(2.0));
@@ -353,12 +379,14 @@ TEST_CASE("CPU render: a max-level tree renders the coarse approximation") {
       const auto ray = cam.ray(i + 0.5, j + 0.5);
       double sum = 0.0;
       for (int k = 0; k < 8; ++k)
-        sum += test::finest_value(h, {ray.origin[0], ray.origin[1], 0.5 + (k + 0.5) * 0.25}, 0) * 0.25;
+        sum +=
+            test::finest_value(h, {ray.origin[0], ray.origin[1], 0.5 + (k + 0.5) * 0.25}, 0) * 0.25;
       check_close(r.image.pixel(i, j)[0], sum, 1e-12, "level-0 column");
     }
 }
 
-TEST_CASE("CPU render: the constant preset (4 levels, many grids) is analytic from outside and inside") {
+TEST_CASE(
+    "CPU render: the constant preset (4 levels, many grids) is analytic from outside and inside") {
   const amr::Hierarchy h = gen::make_preset("constant");
   const spatial::KdTree tree = spatial::KdTree::build(h);
   const render::Vec3 lo = h.prob_lo, hi = h.prob_hi, c = 0.5 * (lo + hi), size = hi - lo;
@@ -391,7 +419,8 @@ TEST_CASE("CPU render: the constant preset (4 levels, many grids) is analytic fr
   }
 }
 
-TEST_CASE("CPU render: display conversion composites over the background, raw fields are normalized") {
+TEST_CASE(
+    "CPU render: display conversion composites over the background, raw fields are normalized") {
   render::Image img;
   img.width = 3;
   img.height = 1;
@@ -413,7 +442,8 @@ TEST_CASE("CPU render: data at 1e6 with 1e-3 cells renders like the same data at
     h.prob_hi = origin + size;
     amr::fill_from_function(h, [origin](int, const amr::Vec3d& p) {
       const render::Vec3 q = 1e3 * (p - origin);
-      return std::exp(-(q[0] - 1.0) * (q[0] - 1.0) - (q[1] - 0.7) * (q[1] - 0.7) - (q[2] - 1.0) * (q[2] - 1.0));
+      return std::exp(-(q[0] - 1.0) * (q[0] - 1.0) - (q[1] - 0.7) * (q[1] - 0.7) -
+                      (q[2] - 1.0) * (q[2] - 1.0));
     });
     return h;
   };

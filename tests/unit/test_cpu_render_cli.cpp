@@ -24,8 +24,11 @@ TEST_CASE("amrvr render: writes the PNG and the raw .npy with the documented mea
   const std::string png = (dir / "c.png").string(), npy = (dir / "c.npy").string();
   std::string out;
   // Orthographic along -x through the constant preset: raw emission R = value · path length.
-  REQUIRE(run_amrvr("render preset:constant --renderer cpu --size 24x16 --mode emission --ortho --dir -1,0,0 --threads 3 "
-                "--out " + png + " --raw " + npy, &out) == 0);
+  REQUIRE(run_amrvr("render preset:constant --renderer cpu --size 24x16 --mode emission --ortho "
+                    "--dir -1,0,0 --threads 3 "
+                    "--out " +
+                        png + " --raw " + npy,
+                    &out) == 0);
   CAPTURE(out);
   const auto img = io::read_png(png);
   CHECK(img.width == 24);
@@ -45,9 +48,14 @@ TEST_CASE("amrvr render: writes the PNG and the raw .npy with the documented mea
   CHECK(hits > 16 * 24 / 4); // the default width frames the domain: many rays cross it
 
   // dvr with a preset, slice integration and linear sampling runs too.
-  REQUIRE(run_amrvr("render preset:small --renderer cpu --size 20x20 --tf magma --tf-opacity 0.5 --sampling linear "
-                "--cpu-integration slice --samples-per-cell 2 --eye 2,2,2 --center 0.5,0.5,0.5 --fov 40 "
-                "--quiet --raw " + npy, &out) == 0);
+  REQUIRE(
+      run_amrvr(
+          "render preset:small --renderer cpu --size 20x20 --tf magma --tf-opacity 0.5 --sampling "
+          "linear "
+          "--cpu-integration slice --samples-per-cell 2 --eye 2,2,2 --center 0.5,0.5,0.5 --fov 40 "
+          "--quiet --raw " +
+              npy,
+          &out) == 0);
   CHECK(out.empty());
   const auto dvr = io::read_npy(npy);
   double total_alpha = 0.0;
@@ -66,7 +74,8 @@ TEST_CASE("amrvr render: bad options are clear errors") {
     std::string args, message;
   };
   const std::vector<Bad> bad = {
-      {"render preset:small" + png + " --renderer opengl", "--renderer: expected vulkan or cpu, got 'opengl'"},
+      {"render preset:small" + png + " --renderer opengl",
+       "--renderer: expected vulkan or cpu, got 'opengl'"},
       {"render preset:small" + png + " --mode xray", "mode"},
       {"render preset:small" + png + " --sampling cubic", "sampling"},
       {"render preset:small" + png + " --eye 1,2", "--eye"},
@@ -80,7 +89,8 @@ TEST_CASE("amrvr render: bad options are clear errors") {
       {"render preset:small" + png + " --cpu-integration fast", "exact or slice"},
       {"render preset:small" + png + " --eye 1e200,1e200,1e200", "too large to normalize"},
       {"render preset:small" + png + " --dir 0,0,-1", "--dir needs --ortho"},
-      {"render preset:small" + png + " --threads 5000", "--threads: expected a thread count in 0..1024"},
+      {"render preset:small" + png + " --threads 5000",
+       "--threads: expected a thread count in 0..1024"},
       {"render preset:small" + png + " --size 20000x20000", "exceeds 2^28 pixels"},
       {"patches preset:small --max-level 9", "--max-level: 9 is not a level"},
       {"render preset:small", "--out"},

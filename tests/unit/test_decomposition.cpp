@@ -24,26 +24,31 @@ void check_structure(const KdTree& t, const Decomposition& d, const Viewpoint& v
   const auto& patches = t.patches();
   const auto global = t.back_to_front_view(view);
   std::vector<int> pos(patches.size(), -1);
-  for (std::size_t i = 0; i < global.size(); ++i) pos[static_cast<std::size_t>(global[i])] = static_cast<int>(i);
+  for (std::size_t i = 0; i < global.size(); ++i)
+    pos[static_cast<std::size_t>(global[i])] = static_cast<int>(i);
   REQUIRE(d.node_patches.size() == static_cast<std::size_t>(d.num_nodes));
   std::vector<int> seen(patches.size(), 0);
   for (const auto& list : d.node_patches) {
     for (std::size_t i = 0; i < list.size(); ++i) {
       ++seen[static_cast<std::size_t>(list[i])];
-      if (i > 0) CHECK(pos[static_cast<std::size_t>(list[i - 1])] < pos[static_cast<std::size_t>(list[i])]);
+      if (i > 0)
+        CHECK(pos[static_cast<std::size_t>(list[i - 1])] < pos[static_cast<std::size_t>(list[i])]);
     }
   }
-  for (int s : seen) CHECK(s == 1);
+  for (int s : seen)
+    CHECK(s == 1);
   // The compositing order is a permutation of the nodes ...
   std::vector<int> order = d.compositing_order;
   REQUIRE(order.size() == static_cast<std::size_t>(d.num_nodes));
   std::sort(order.begin(), order.end());
-  for (int i = 0; i < d.num_nodes; ++i) CHECK(order[static_cast<std::size_t>(i)] == i);
+  for (int i = 0; i < d.num_nodes; ++i)
+    CHECK(order[static_cast<std::size_t>(i)] == i);
   // ... and concatenating the nodes' lists in it is itself a valid back-to-front order: with
   // the tree's order that is checked exactly for cost-range (equal) and by rays for both.
   std::vector<int> concat;
   for (int node : d.compositing_order)
-    for (int p : d.node_patches[static_cast<std::size_t>(node)]) concat.push_back(p);
+    for (int p : d.node_patches[static_cast<std::size_t>(node)])
+      concat.push_back(p);
   if (d.method == amrvr::spatial::DecompositionMethod::CostRange) CHECK(concat == global);
   double total = 0.0, max_cost = 0.0;
   int loads = 0;
@@ -52,7 +57,8 @@ void check_structure(const KdTree& t, const Decomposition& d, const Viewpoint& v
     std::vector<std::pair<int, int>> grids;
     for (int p : d.node_patches[static_cast<std::size_t>(i)]) {
       c += patches[static_cast<std::size_t>(p)].cost;
-      grids.emplace_back(patches[static_cast<std::size_t>(p)].grid.level, patches[static_cast<std::size_t>(p)].grid.index);
+      grids.emplace_back(patches[static_cast<std::size_t>(p)].grid.level,
+                         patches[static_cast<std::size_t>(p)].grid.index);
     }
     std::sort(grids.begin(), grids.end());
     grids.erase(std::unique(grids.begin(), grids.end()), grids.end());
@@ -74,14 +80,17 @@ void check_composite_rays(const amrvr::amr::Hierarchy& h, const KdTree& t, const
                           const Vec3d& eye, std::mt19937& rng) {
   std::vector<int> concat;
   for (int node : d.compositing_order)
-    for (int p : d.node_patches[static_cast<std::size_t>(node)]) concat.push_back(p);
+    for (int p : d.node_patches[static_cast<std::size_t>(node)])
+      concat.push_back(p);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<Vec3d> origins, dirs;
   for (int r = 0; r < 30; ++r) {
-    const auto& p = t.patches()[std::uniform_int_distribution<std::size_t>(0, t.patches().size() - 1)(rng)];
+    const auto& p =
+        t.patches()[std::uniform_int_distribution<std::size_t>(0, t.patches().size() - 1)(rng)];
     const auto [lo, hi] = h.world_bounds(t.max_level(), p.fine_box);
     Vec3d dir{};
-    for (std::size_t a = 0; a < 3; ++a) dir[a] = lo[a] + u(rng) * (hi[a] - lo[a]) - eye[a];
+    for (std::size_t a = 0; a < 3; ++a)
+      dir[a] = lo[a] + u(rng) * (hi[a] - lo[a]) - eye[a];
     origins.push_back(eye);
     dirs.push_back(dir);
   }
@@ -114,7 +123,8 @@ TEST_CASE("Decompositions assign every patch once, in an order that composites b
         if (s >= 0) cells += t.nodes()[static_cast<std::size_t>(s)].fine_box.num_cells();
       CHECK(cells == t.nodes()[0].fine_box.num_cells());
       const int leaves = t.stats().leaves;
-      const int used = static_cast<int>(std::count_if(db.node_subtree.begin(), db.node_subtree.end(), [](int s) { return s >= 0; }));
+      const int used = static_cast<int>(std::count_if(
+          db.node_subtree.begin(), db.node_subtree.end(), [](int s) { return s >= 0; }));
       CHECK(used == std::min(n, leaves));
       if (n == 1) {
         CHECK(cr.imbalance == doctest::Approx(1.0));
@@ -126,9 +136,12 @@ TEST_CASE("Decompositions assign every patch once, in an order that composites b
     auto a = amrvr::spatial::decompose_domain_block(t, 7, view);
     auto b = amrvr::spatial::decompose_domain_block(t, 7, other);
     for (int i = 0; i < 7; ++i) {
-      std::sort(a.node_patches[static_cast<std::size_t>(i)].begin(), a.node_patches[static_cast<std::size_t>(i)].end());
-      std::sort(b.node_patches[static_cast<std::size_t>(i)].begin(), b.node_patches[static_cast<std::size_t>(i)].end());
-      CHECK(a.node_patches[static_cast<std::size_t>(i)] == b.node_patches[static_cast<std::size_t>(i)]);
+      std::sort(a.node_patches[static_cast<std::size_t>(i)].begin(),
+                a.node_patches[static_cast<std::size_t>(i)].end());
+      std::sort(b.node_patches[static_cast<std::size_t>(i)].begin(),
+                b.node_patches[static_cast<std::size_t>(i)].end());
+      CHECK(a.node_patches[static_cast<std::size_t>(i)] ==
+            b.node_patches[static_cast<std::size_t>(i)]);
     }
   }
 }
@@ -140,7 +153,8 @@ TEST_CASE("Cost-range gives each node its equal cost share to within one patch (
   h.fields = {"f"};
   amrvr::amr::Level l0;
   l0.domain = amrvr::amr::Box{{0, 0, 0}, {31, 3, 3}};
-  for (int i = 0; i < 8; ++i) l0.grids.push_back({amrvr::amr::Box::from_size({4 * i, 0, 0}, {4, 4, 4}), {}});
+  for (int i = 0; i < 8; ++i)
+    l0.grids.push_back({amrvr::amr::Box::from_size({4 * i, 0, 0}, {4, 4, 4}), {}});
   h.levels = {l0};
   const KdTree t = KdTree::build(h, -1, amrvr::spatial::KdTreeOptions{0.0});
   const auto d = amrvr::spatial::decompose_cost_range(t, 4, Viewpoint::eye({-1.0, 0.5, 0.5}));
@@ -156,8 +170,10 @@ TEST_CASE("Cost-range gives each node its equal cost share to within one patch (
   const auto db = amrvr::spatial::decompose_domain_block(t, 4, Viewpoint::eye({-1.0, 0.5, 0.5}));
   CHECK(db.imbalance == doctest::Approx(1.0));
   CHECK(db.compositing_order == std::vector<int>{3, 2, 1, 0}); // subtrees in pre-order: x ascending
-  CHECK(amrvr::spatial::parse_decomposition_method("domain-block") == amrvr::spatial::DecompositionMethod::DomainBlock);
-  CHECK_THROWS_AS((void)amrvr::spatial::parse_decomposition_method("round-robin"), amrvr::DataError);
+  CHECK(amrvr::spatial::parse_decomposition_method("domain-block") ==
+        amrvr::spatial::DecompositionMethod::DomainBlock);
+  CHECK_THROWS_AS((void)amrvr::spatial::parse_decomposition_method("round-robin"),
+                  amrvr::DataError);
 }
 
 TEST_CASE("Decomposition goals on the bubble preset, n = 2..16") {

@@ -35,7 +35,9 @@ using render::operator*;
 
 namespace {
 
-long double ref_opacity(long double a, long double e) { return -std::expm1l(e * std::log1pl(-a)); }
+long double ref_opacity(long double a, long double e) {
+  return -std::expm1l(e * std::log1pl(-a));
+}
 
 // Exponents 2^-20 .. 2^4 (every power of two and a few between) and opacities 1e-7 .. 1 - 1e-7
 // (logarithmic in α and in 1 - α).
@@ -61,7 +63,8 @@ std::vector<double> opacities() {
 
 // ---- hard case 2: opacity correction ---------------------------------------------------------
 
-TEST_CASE("hard case 2: corrected opacity -expm1(e log1p(-a)) matches long double to 1e-5 (measured ~1e-15)") {
+TEST_CASE("hard case 2: corrected opacity -expm1(e log1p(-a)) matches long double to 1e-5 "
+          "(measured ~1e-15)") {
   double worst = 0.0;
   for (const double e : exponents())
     for (const double a : opacities()) {
@@ -81,7 +84,8 @@ TEST_CASE("hard case 2: corrected opacity -expm1(e log1p(-a)) matches long doubl
   CHECK(render::segment_opacity_stable(0.5, 0.0, 1.0) == 0.0);
   CHECK(render::segment_opacity_stable(1.0, 1e-30, 1.0) == 1.0);
   CHECK(render::segment_opacity_stable(std::numeric_limits<double>::quiet_NaN(), 1.0, 1.0) == 0.0);
-  CHECK(render::segment_opacity_stable(0.3, 2.0, 4.0) == doctest::Approx(1.0 - std::sqrt(0.7)).epsilon(1e-15));
+  CHECK(render::segment_opacity_stable(0.3, 2.0, 4.0) ==
+        doctest::Approx(1.0 - std::sqrt(0.7)).epsilon(1e-15));
   // The naive double form 1 - pow(1 - a, e) fails the bound somewhere on the same grid (the
   // result is a difference of two numbers within 1e-13 of 1).
   double worst_naive = 0.0;
@@ -91,7 +95,8 @@ TEST_CASE("hard case 2: corrected opacity -expm1(e log1p(-a)) matches long doubl
       const double naive = 1.0 - std::pow(1.0 - a, e);
       worst_naive = std::max(worst_naive, static_cast<double>(std::abs((naive - want) / want)));
     }
-  std::printf("hard case 2: naive double 1 - pow(1 - a, e) worst relative error %.3g\n", worst_naive);
+  std::printf("hard case 2: naive double 1 - pow(1 - a, e) worst relative error %.3g\n",
+              worst_naive);
   CHECK(worst_naive > 1e-5);
 }
 
@@ -212,7 +217,8 @@ TEST_CASE("hard case 1: the stagnation predictor flags thin slices and passes th
   // Thick slices (a = 0.05, 40 of them): float16 only rounds, no stall.
   // (Rounding to nearest; toward zero each of the 40 blends may lose up to an ulp, 2^-11.)
   const std::vector<render::SliceRun> thick = {{0.05, 40}};
-  const auto p0 = render::predict_float16_stagnation(thick, 2e-3, render::HalfRounding::NearestEven);
+  const auto p0 =
+      render::predict_float16_stagnation(thick, 2e-3, render::HalfRounding::NearestEven);
   CHECK_FALSE(p0.stagnates);
   const auto p0z = render::predict_float16_stagnation(thick);
   CHECK(p0z.accumulation.deficit >= 0.0);
@@ -230,11 +236,13 @@ TEST_CASE("hard case 1: the stagnation predictor flags thin slices and passes th
   // A ray through a coarse back part then deep levels (the `deep` preset's shape): the coarse
   // part builds up A, the fine slices then add nothing.
   std::vector<render::SliceRun> deep;
-  for (int l = 0; l <= 15; ++l) deep.push_back({render::corrected_opacity(0.2, std::ldexp(1.0, -l)), 8});
+  for (int l = 0; l <= 15; ++l)
+    deep.push_back({render::corrected_opacity(0.2, std::ldexp(1.0, -l)), 8});
   const auto p2 = render::predict_float16_stagnation(deep);
   CHECK(p2.stagnates == (p2.accumulation.deficit > 2e-3));
   CHECK(p2.accumulation.stalled_run > 0);
-  std::printf("hard case 1: deep-shaped ray exact %.6f float16 %.6f deficit %.2e (stalled in run %d at %.4f)\n",
+  std::printf("hard case 1: deep-shaped ray exact %.6f float16 %.6f deficit %.2e (stalled in run "
+              "%d at %.4f)\n",
               p2.accumulation.exact_alpha, p2.accumulation.float16_alpha, p2.accumulation.deficit,
               p2.accumulation.stalled_run, p2.accumulation.stall_alpha);
 }
@@ -267,16 +275,19 @@ TEST_CASE("hard case 1: the per-frame float16 check flags many thin slices, not 
     const auto ray = CameraFrame(*rf.desc.camera, 16, 16).ray(8.5, 8.5);
     const auto runs = render::slice_runs_along(h, tree, rf, ray);
     double slices = 0.0;
-    for (const auto& r : runs) slices += static_cast<double>(r.count);
+    for (const auto& r : runs)
+      slices += static_cast<double>(r.count);
     const double L = test::path_length(ray, h.prob_lo, h.prob_hi);
-    const double step = (1.0 / 16 / spc) / render::dot(ray.dir, render::normalize({0.1, 0.15, 1.0}));
+    const double step =
+        (1.0 / 16 / spc) / render::dot(ray.dir, render::normalize({0.1, 0.15, 1.0}));
     CHECK(std::abs(slices - L / step) <= static_cast<double>(runs.size())); // rounding per crossing
   }
   FrameDescription e;
   e.mode = RenderMode::Emission;
   e.tf = flat_tf(0.03);
   e.samples_per_cell = 256;
-  CHECK_FALSE(render::predict_frame_float16_stagnation(h, tree, render::resolve(e, h)).stagnates); // additive: no stall model
+  CHECK_FALSE(render::predict_frame_float16_stagnation(h, tree, render::resolve(e, h))
+                  .stagnates); // additive: no stall model
 }
 
 namespace {
@@ -314,7 +325,8 @@ double deep_constant_worst(CpuIntegration integration, double alpha) {
       for (int j = 0; j < f.height; ++j)
         for (int i = 0; i < f.width; ++i) {
           const double L = test::path_length(cf.ray(i + 0.5, j + 0.5), h.prob_lo, h.prob_hi);
-          worst_level = std::max(worst_level, std::abs(r.image.pixel(i, j)[3] + std::expm1(-sigma * L)));
+          worst_level =
+              std::max(worst_level, std::abs(r.image.pixel(i, j)[3] + std::expm1(-sigma * L)));
         }
     }
     CAPTURE(level);
@@ -326,9 +338,11 @@ double deep_constant_worst(CpuIntegration integration, double alpha) {
 
 } // namespace
 
-TEST_CASE("hard case 1: the deep preset filled with a constant medium is within 2e-3 of analytic at every level (exact)") {
+TEST_CASE("hard case 1: the deep preset filled with a constant medium is within 2e-3 of analytic "
+          "at every level (exact)") {
   const double worst = deep_constant_worst(CpuIntegration::Exact, 0.02);
-  std::printf("hard case 1: deep constant medium, levels 0..15, exact: max |A - analytic| %.2e\n", worst);
+  std::printf("hard case 1: deep constant medium, levels 0..15, exact: max |A - analytic| %.2e\n",
+              worst);
   CHECK(worst <= 1e-9);
 }
 
@@ -337,13 +351,15 @@ TEST_CASE("hard case 1: deep constant medium in slice integration within 2e-3 at
   // (at level 0 such a corner crossing can be most of a 1/8-unit cell). Now it gets one sample at
   // its midpoint standing for the whole crossing (RenderStats::crossing_samples), as on the GPU.
   const double worst = deep_constant_worst(CpuIntegration::Slice, 0.02);
-  std::printf("hard case 1: deep constant medium, levels 0..15, slice: max |A - analytic| %.2e\n", worst);
+  std::printf("hard case 1: deep constant medium, levels 0..15, slice: max |A - analytic| %.2e\n",
+              worst);
   CHECK(worst <= 2e-3);
 }
 
 // ---- hard case 3: axis-aligned, nearly axis-aligned, diagonal and grazing views ---------------
 
-TEST_CASE("hard case 3: views along axes, 1e-6 rad off, the diagonal and grazing give the oblique bound") {
+TEST_CASE("hard case 3: views along axes, 1e-6 rad off, the diagonal and grazing give the oblique "
+          "bound") {
   amr::Hierarchy h = test::multi_level_hierarchy();
   amr::fill_from_function(h, [](int, const amr::Vec3d&) { return 1.7; });
   const spatial::KdTree tree = spatial::KdTree::build(h);
@@ -363,12 +379,14 @@ TEST_CASE("hard case 3: views along axes, 1e-6 rad off, the diagonal and grazing
       views.push_back({"along axis " + std::to_string(a) + (sgn > 0 ? "+" : "-"),
                        Camera::orthographic(c, d, ups[a], 2.6, 2.2)});
       const render::Vec3 off = render::normalize(d + eps * ups[a]);
-      views.push_back({"1e-6 off axis " + std::to_string(a), Camera::orthographic(c, off, ups[a], 2.6, 2.2)});
+      views.push_back(
+          {"1e-6 off axis " + std::to_string(a), Camera::orthographic(c, off, ups[a], 2.6, 2.2)});
       views.push_back({"perspective along axis " + std::to_string(a),
                        Camera::perspective(c - 4.0 * d, c, ups[a], 40.0)});
     }
   views.push_back({"main diagonal", Camera::orthographic(c, {1, 1, 1}, {0, 0, 1}, 3.5)});
-  views.push_back({"main diagonal perspective", Camera::perspective(c - render::Vec3{3, 3, 3}, c, {0, 0, 1}, 40.0)});
+  views.push_back({"main diagonal perspective",
+                   Camera::perspective(c - render::Vec3{3, 3, 3}, c, {0, 0, 1}, 40.0)});
   views.push_back({"grazing the z faces", Camera::orthographic(c, {1, 0.2, 1e-4}, {0, 0, 1}, 3.0)});
   views.push_back({"grazing the y faces", Camera::orthographic(c, {0.3, 2e-5, 1}, {0, 1, 0}, 3.0)});
   // The oblique reference: the existing constant-medium tests hold 1e-9 relative (exact) and a
@@ -383,10 +401,12 @@ TEST_CASE("hard case 3: views along axes, 1e-6 rad off, the diagonal and grazing
     f.tf = flat_tf(alpha);
     f.reference_length = ref;
     const auto ex = render::render_cpu(h, tree, f, {.threads = 2});
-    const auto sl = render::render_cpu(h, tree, f, {.threads = 2, .integration = CpuIntegration::Slice});
+    const auto sl =
+        render::render_cpu(h, tree, f, {.threads = 2, .integration = CpuIntegration::Slice});
     f.tf.reset();
     f.mode = RenderMode::Emission;
-    const auto em = render::render_cpu(h, tree, f, {.threads = 2, .integration = CpuIntegration::Slice});
+    const auto em =
+        render::render_cpu(h, tree, f, {.threads = 2, .integration = CpuIntegration::Slice});
     const CameraFrame cf(v.cam, f.width, f.height);
     double deficit = 0.0, total = 0.0;
     int hits = 0;
@@ -407,8 +427,9 @@ TEST_CASE("hard case 3: views along axes, 1e-6 rad off, the diagonal and grazing
         total += L;
       }
     CHECK(hits > 0);
-    std::printf("hard case 3: %s: slice path-length deficit %.2g %% (%lld plane-less crossings)\n", v.name.c_str(),
-                100.0 * deficit / total, static_cast<long long>(em.stats.crossing_samples));
+    std::printf("hard case 3: %s: slice path-length deficit %.2g %% (%lld plane-less crossings)\n",
+                v.name.c_str(), 100.0 * deficit / total,
+                static_cast<long long>(em.stats.crossing_samples));
     if (v.name.rfind("along", 0) == 0 || v.name.rfind("perspective along", 0) == 0 ||
         v.name.rfind("1e-6", 0) == 0)
       CHECK(deficit <= 0.02 * total);
@@ -420,7 +441,8 @@ TEST_CASE("hard case 3: views along axes, 1e-6 rad off, the diagonal and grazing
   CHECK(slice_deficits.size() == 4);
 }
 
-TEST_CASE("hard case 3: slice integration along the diagonal and grazing within the oblique 2 % deficit") {
+TEST_CASE("hard case 3: slice integration along the diagonal and grazing within the oblique 2 % "
+          "deficit") {
   amr::Hierarchy h = test::multi_level_hierarchy();
   amr::fill_from_function(h, [](int, const amr::Vec3d&) { return 1.7; });
   const spatial::KdTree tree = spatial::KdTree::build(h);
@@ -434,7 +456,8 @@ TEST_CASE("hard case 3: slice integration along the diagonal and grazing within 
     f.width = 25;
     f.height = 21;
     f.mode = RenderMode::Emission;
-    const auto em = render::render_cpu(h, tree, f, {.threads = 2, .integration = CpuIntegration::Slice});
+    const auto em =
+        render::render_cpu(h, tree, f, {.threads = 2, .integration = CpuIntegration::Slice});
     const CameraFrame cf(cam, f.width, f.height);
     double deficit = 0.0, total = 0.0;
     for (int j = 0; j < f.height; ++j)
@@ -449,7 +472,8 @@ TEST_CASE("hard case 3: slice integration along the diagonal and grazing within 
 
 // ---- hard case 4: the eye inside, on split planes, on patch corners ---------------------------
 
-TEST_CASE("hard case 4: eyes inside the domain, on kd split planes and on patch corners: each patch once, no NaN") {
+TEST_CASE("hard case 4: eyes inside the domain, on kd split planes and on patch corners: each "
+          "patch once, no NaN") {
   amr::Hierarchy h = test::multi_level_hierarchy();
   amr::fill_from_function(h, [](int, const amr::Vec3d&) { return 2.0; });
   const spatial::KdTree tree = spatial::KdTree::build(h);
@@ -467,7 +491,8 @@ TEST_CASE("hard case 4: eyes inside the domain, on kd split planes and on patch 
   }
   // Exactly on patch corners (low corner of a level-2 patch, high corner of another).
   int n_corner = 0;
-  for (std::size_t p = 0; p < tree.patches().size() && n_corner < 6; p += tree.patches().size() / 6 + 1) {
+  for (std::size_t p = 0; p < tree.patches().size() && n_corner < 6;
+       p += tree.patches().size() / 6 + 1) {
     const auto& patch = tree.patches()[p];
     render::Vec3 lo{}, hi{};
     for (int a = 0; a < 3; ++a) {
@@ -483,7 +508,8 @@ TEST_CASE("hard case 4: eyes inside the domain, on kd split planes and on patch 
     CAPTURE(name);
     // Wide field of view: the rays start at the eye (the "near plane" is the eye itself and
     // cuts every patch around it).
-    const Camera cam = Camera::perspective(eye, eye + render::Vec3{0.3, 0.7, -0.4}, {0, 0, 1}, 150.0);
+    const Camera cam =
+        Camera::perspective(eye, eye + render::Vec3{0.3, 0.7, -0.4}, {0, 0, 1}, 150.0);
     FrameDescription f;
     f.camera = cam;
     f.width = f.height = 21;
@@ -528,16 +554,19 @@ TEST_CASE("hard case 5: values 1e-30..1e30 with a log TF, NaN and Inf cells, a c
   l0.domain = {{0, 0, 0}, {60, 0, 0}};
   l0.grids = {{l0.domain, {}}};
   h.levels = {l0};
-  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN(),
+               inf = std::numeric_limits<double>::infinity();
   auto value = [&](int k) {
     if (k == 7 || k == 20) return nan;
     if (k == 33) return inf;
     if (k == 40) return -inf;
     return std::pow(10.0, k - 30);
   };
-  amr::fill_from_function(h, [&](int, const amr::Vec3d& p) { return value(static_cast<int>(std::floor(p[0]))); });
+  amr::fill_from_function(
+      h, [&](int, const amr::Vec3d& p) { return value(static_cast<int>(std::floor(p[0]))); });
   const spatial::KdTree tree = spatial::KdTree::build(h);
-  const TransferFunction tf = TransferFunction::preset("magma", 1e-30, 1e30, render::TfScale::Log, 0.08);
+  const TransferFunction tf =
+      TransferFunction::preset("magma", 1e-30, 1e30, render::TfScale::Log, 0.08);
   FrameDescription f;
   f.camera = Camera::orthographic({30.5, 0.5, 0.5}, {1, 0, 0}, {0, 0, 1}, 0.5);
   f.width = f.height = 1;
@@ -548,10 +577,13 @@ TEST_CASE("hard case 5: values 1e-30..1e30 with a log TF, NaN and Inf cells, a c
   for (int k = 0; k <= 60; ++k) {
     const auto t = tf.lookup(value(k));
     const long double a = t[3];
-    for (int ch = 0; ch < 3; ++ch) C[ch] += (1 - A) * a * t[static_cast<std::size_t>(ch)];
+    for (int ch = 0; ch < 3; ++ch)
+      C[ch] += (1 - A) * a * t[static_cast<std::size_t>(ch)];
     A += (1 - A) * a;
   }
-  for (int ch = 0; ch < 3; ++ch) CHECK(r.image.rgba[static_cast<std::size_t>(ch)] == doctest::Approx(static_cast<double>(C[ch])).epsilon(1e-12));
+  for (int ch = 0; ch < 3; ++ch)
+    CHECK(r.image.rgba[static_cast<std::size_t>(ch)] ==
+          doctest::Approx(static_cast<double>(C[ch])).epsilon(1e-12));
   CHECK(r.image.rgba[3] == doctest::Approx(static_cast<double>(A)).epsilon(1e-12));
   CHECK(A > 0.5);
   CHECK(r.stats.nonfinite_samples == 4); // NaN, NaN, +Inf, -Inf: transparent and counted
@@ -577,7 +609,8 @@ TEST_CASE("hard case 5: values 1e-30..1e30 with a log TF, NaN and Inf cells, a c
     FrameDescription g;
     g.camera = Camera::orthographic({0.0, 0.75, 1.5}, {0.2, -1.0, 0.3}, {0, 0, 1}, 3.0);
     g.width = g.height = 9;
-    if (explicit_tf) g.tf = TransferFunction::preset("grey", 3.25, 3.25, render::TfScale::Linear, 0.4);
+    if (explicit_tf)
+      g.tf = TransferFunction::preset("grey", 3.25, 3.25, render::TfScale::Linear, 0.4);
     const auto rf = render::resolve(g, cst);
     REQUIRE(rf.desc.tf.has_value());
     const double a = rf.desc.tf->lookup(3.25)[3];
@@ -595,7 +628,8 @@ TEST_CASE("hard case 5: values 1e-30..1e30 with a log TF, NaN and Inf cells, a c
 
 // ---- hard case 6: large coordinates ----------------------------------------------------------
 
-TEST_CASE("hard case 6: prob_lo at 1e6 with 1e-3 cells matches the origin within 1e-4 (every integration)") {
+TEST_CASE("hard case 6: prob_lo at 1e6 with 1e-3 cells matches the origin within 1e-4 (every "
+          "integration)") {
   auto make = [](const render::Vec3& origin) {
     amr::Hierarchy h = test::multi_level_hierarchy();
     const render::Vec3 size = 1e-3 * (h.prob_hi - h.prob_lo);
@@ -603,7 +637,8 @@ TEST_CASE("hard case 6: prob_lo at 1e6 with 1e-3 cells matches the origin within
     h.prob_hi = origin + size;
     amr::fill_from_function(h, [origin](int, const amr::Vec3d& p) {
       const render::Vec3 q = 1e3 * (p - origin);
-      return std::exp(-(q[0] - 1.0) * (q[0] - 1.0) - (q[1] - 0.7) * (q[1] - 0.7) - (q[2] - 1.0) * (q[2] - 1.0));
+      return std::exp(-(q[0] - 1.0) * (q[0] - 1.0) - (q[1] - 0.7) * (q[1] - 0.7) -
+                      (q[2] - 1.0) * (q[2] - 1.0));
     });
     return h;
   };
@@ -625,7 +660,8 @@ TEST_CASE("hard case 6: prob_lo at 1e6 with 1e-3 cells matches the origin within
         f.tf = TransferFunction::preset("coolwarm", 0.0, 1.0, render::TfScale::Linear, 0.5);
         auto cam = [&](const render::Vec3& o) {
           return ortho ? Camera::orthographic(o + look, {-0.4, -0.7, 0.3}, {0, 0, 1}, 3e-3)
-                       : Camera::perspective(o + render::Vec3{3e-3, 2.4e-3, 2.9e-3}, o + look, {0, 0, 1}, 45.0);
+                       : Camera::perspective(o + render::Vec3{3e-3, 2.4e-3, 2.9e-3}, o + look,
+                                             {0, 0, 1}, 45.0);
         };
         f.camera = cam(zero);
         const CpuRenderOptions opt{.threads = 2, .integration = integ};
@@ -656,7 +692,8 @@ TEST_CASE("hard case 7: single-cell grids, a 1x1xN grid and a ray through 10,000
   h.prob_hi = {1e-4, 1e-4, 1.0};
   amr::Level l0;
   l0.domain = {{0, 0, 0}, {0, 0, n - 1}};
-  for (int k = 0; k < n; ++k) l0.grids.push_back({{{0, 0, k}, {0, 0, k}}, {}});
+  for (int k = 0; k < n; ++k)
+    l0.grids.push_back({{{0, 0, k}, {0, 0, k}}, {}});
   h.levels = {l0};
   amr::validate(h);
   amr::fill_from_function(h, [](int, const amr::Vec3d& p) { return std::floor(p[2] * 1e4) + 1.0; });
@@ -685,8 +722,10 @@ TEST_CASE("hard case 7: single-cell grids, a 1x1xN grid and a ray through 10,000
     f.reference_length = 1e-4;
     const auto r = render::render_cpu(h, tree, f);
     CHECK(std::isfinite(r.image.rgba[3]));
-    const double L = test::path_length(CameraFrame(*f.camera, 1, 1).ray(0.5, 0.5), h.prob_lo, h.prob_hi);
-    CHECK(r.image.rgba[3] == doctest::Approx(-std::expm1(L / 1e-4 * std::log1p(-1e-4))).epsilon(1e-9));
+    const double L =
+        test::path_length(CameraFrame(*f.camera, 1, 1).ray(0.5, 0.5), h.prob_lo, h.prob_hi);
+    CHECK(r.image.rgba[3] ==
+          doctest::Approx(-std::expm1(L / 1e-4 * std::log1p(-1e-4))).epsilon(1e-9));
   }
 
   // Single-cell patches in 3D: a 4^3 level 0 as 64 one-cell grids under eight level-1 grids of
@@ -699,18 +738,21 @@ TEST_CASE("hard case 7: single-cell grids, a 1x1xN grid and a ray through 10,000
   a0.ratio_to_next = 2;
   for (int z = 0; z < 4; ++z)
     for (int y = 0; y < 4; ++y)
-      for (int x = 0; x < 4; ++x) a0.grids.push_back({{{x, y, z}, {x, y, z}}, {}});
+      for (int x = 0; x < 4; ++x)
+        a0.grids.push_back({{{x, y, z}, {x, y, z}}, {}});
   a1.domain = a0.domain.refine(2);
   for (int z = 2; z < 4; ++z)
     for (int y = 2; y < 4; ++y)
-      for (int x = 2; x < 4; ++x) a1.grids.push_back({{{2 * x, 2 * y, 2 * z}, {2 * x + 1, 2 * y + 1, 2 * z + 1}}, {}});
+      for (int x = 2; x < 4; ++x)
+        a1.grids.push_back({{{2 * x, 2 * y, 2 * z}, {2 * x + 1, 2 * y + 1, 2 * z + 1}}, {}});
   g.levels = {a0, a1};
   amr::validate(g);
   amr::fill_from_function(g, [](int, const amr::Vec3d&) { return 1.0; });
   const spatial::KdTree gt = spatial::KdTree::build(g);
-  for (const auto& cam : {Camera::perspective({2.1, 1.7, 1.3}, {0.5, 0.5, 0.5}, {0, 0, 1}, 40.0),
-                          Camera::orthographic({0.5, 0.5, 0.5}, {0, 0, 1}, {0, 1, 0}, 1.2),
-                          Camera::perspective({0.5, 0.5, 0.5}, {0.9, 0.8, 0.1}, {0, 0, 1}, 120.0)}) {
+  for (const auto& cam :
+       {Camera::perspective({2.1, 1.7, 1.3}, {0.5, 0.5, 0.5}, {0, 0, 1}, 40.0),
+        Camera::orthographic({0.5, 0.5, 0.5}, {0, 0, 1}, {0, 1, 0}, 1.2),
+        Camera::perspective({0.5, 0.5, 0.5}, {0.9, 0.8, 0.1}, {0, 0, 1}, 120.0)}) {
     FrameDescription f;
     f.camera = cam;
     f.width = f.height = 15;
@@ -738,7 +780,8 @@ TEST_CASE("hard case 7: slice integration along a 10,000-patch column drops no c
   h.prob_hi = {1e-4, 1e-4, 1.0};
   amr::Level l0;
   l0.domain = {{0, 0, 0}, {0, 0, n - 1}};
-  for (int k = 0; k < n; ++k) l0.grids.push_back({{{0, 0, k}, {0, 0, k}}, {}});
+  for (int k = 0; k < n; ++k)
+    l0.grids.push_back({{{0, 0, k}, {0, 0, k}}, {}});
   h.levels = {l0};
   amr::fill_from_function(h, [](int, const amr::Vec3d& p) { return std::floor(p[2] * 1e4) + 1.0; });
   const spatial::KdTree tree = spatial::KdTree::build(h);
@@ -748,9 +791,10 @@ TEST_CASE("hard case 7: slice integration along a 10,000-patch column drops no c
     f.camera = Camera::orthographic({0.5e-4, 0.5e-4, 0.5}, {0, 0, dz}, {0, 1, 0}, 1e-4);
     f.width = f.height = 1;
     f.mode = RenderMode::Emission;
-    const auto r = render::render_cpu(h, tree, f, {.threads = 1, .integration = CpuIntegration::Slice});
-    std::printf("hard case 7: column along %+.0f z: %lld plane-less crossings, alpha - 1 = %.2g\n", dz,
-                static_cast<long long>(r.stats.crossing_samples), r.image.rgba[3] - 1.0);
+    const auto r =
+        render::render_cpu(h, tree, f, {.threads = 1, .integration = CpuIntegration::Slice});
+    std::printf("hard case 7: column along %+.0f z: %lld plane-less crossings, alpha - 1 = %.2g\n",
+                dz, static_cast<long long>(r.stats.crossing_samples), r.image.rgba[3] - 1.0);
     CHECK(r.image.rgba[3] == doctest::Approx(1.0).epsilon(1e-12));
     CHECK(r.image.rgba[0] == doctest::Approx(0.5 * n * (n + 1.0) * 1e-4).epsilon(1e-10));
   }
@@ -758,10 +802,23 @@ TEST_CASE("hard case 7: slice integration along a 10,000-patch column drops no c
 
 // ---- hard case 8 (engine part): values a float16/float32 volume cannot hold ------------------
 
-TEST_CASE("hard case 8: count_precision_clip counts what float16 and float32 volumes would turn into Inf or 0") {
+TEST_CASE("hard case 8: count_precision_clip counts what float16 and float32 volumes would turn "
+          "into Inf or 0") {
   const double inf = std::numeric_limits<double>::infinity();
-  const std::vector<double> v = {0.0, 1.0, -65504.0, 65519.0, 65520.0, -1e5, 1e30, 1e39, -1e300,
-                                 1e-8, 1e-46, 6e-8, std::numeric_limits<double>::quiet_NaN(), inf};
+  const std::vector<double> v = {0.0,
+                                 1.0,
+                                 -65504.0,
+                                 65519.0,
+                                 65520.0,
+                                 -1e5,
+                                 1e30,
+                                 1e39,
+                                 -1e300,
+                                 1e-8,
+                                 1e-46,
+                                 6e-8,
+                                 std::numeric_limits<double>::quiet_NaN(),
+                                 inf};
   const auto h = render::count_precision_clip(v, true);
   CHECK(h.values == 14);
   CHECK(h.nonfinite == 2);
@@ -771,7 +828,7 @@ TEST_CASE("hard case 8: count_precision_clip counts what float16 and float32 vol
   CHECK(h.underflow == 2);
   CHECK(h.overflow_fraction() == doctest::Approx(5.0 / 14));
   const auto f = render::count_precision_clip(v, false);
-  CHECK(f.overflow == 2); // 1e39 and -1e300
+  CHECK(f.overflow == 2);  // 1e39 and -1e300
   CHECK(f.underflow == 1); // 1e-46 < 2^-150
   CHECK(f.nonfinite == 2);
 }

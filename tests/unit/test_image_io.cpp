@@ -18,15 +18,14 @@ TEST_CASE("Image IO: PNG round trip keeps every byte and the row order") {
   test::TempDir dir("amrvr-png");
   const int w = 7, h = 5;
   std::vector<std::uint8_t> px(static_cast<std::size_t>(w * h * 4));
-  for (std::size_t i = 0; i < px.size(); ++i) px[i] = static_cast<std::uint8_t>((i * 37 + 11) % 256);
+  for (std::size_t i = 0; i < px.size(); ++i)
+    px[i] = static_cast<std::uint8_t>((i * 37 + 11) % 256);
   io::write_png(dir / "a.png", w, h, px);
   const auto back = io::read_png(dir / "a.png");
   CHECK(back.width == w);
   CHECK(back.height == h);
   CHECK(back.rgba == px);
-  {
-    std::ofstream(dir / "bad.png") << "not a png";
-  }
+  { std::ofstream(dir / "bad.png") << "not a png"; }
   try {
     (void)io::read_png(dir / "bad.png");
     FAIL("no throw");
@@ -39,7 +38,8 @@ TEST_CASE("Image IO: .npy float32 round trip, and numpy loads it with the same s
   test::TempDir dir("amrvr-npy");
   const std::size_t h = 3, w = 5;
   std::vector<float> data(h * w * 4);
-  for (std::size_t i = 0; i < data.size(); ++i) data[i] = static_cast<float>(i) * 0.25f - 3.0f;
+  for (std::size_t i = 0; i < data.size(); ++i)
+    data[i] = static_cast<float>(i) * 0.25f - 3.0f;
   data[7] = std::nanf("");
   io::write_npy(dir / "img.npy", data, {h, w, 4});
   const auto back = io::read_npy(dir / "img.npy");
@@ -60,13 +60,16 @@ TEST_CASE("Image IO: .npy float32 round trip, and numpy loads it with the same s
                             "'); print(a.shape, a.dtype, a[1, 2, 3], a[2, 4, 0]); print(n.load('" +
                             (dir / "one.npy").string() + "').tolist())\"";
     REQUIRE(test::run_command(cmd, &out) == 0);
-    const auto v = [&](std::size_t j, std::size_t i, std::size_t c) { return data[(j * w + i) * 4 + c]; };
+    const auto v = [&](std::size_t j, std::size_t i, std::size_t c) {
+      return data[(j * w + i) * 4 + c];
+    };
     CHECK(out.find("(3, 5, 4) float32") != std::string::npos);
     CHECK(out.find(std::to_string(v(1, 2, 3)).substr(0, 4)) != std::string::npos);
     CHECK(out.find("[1.5, 2.5]") != std::string::npos);
     // And numpy's own float64 file reads back.
     const std::string mk = "/usr/bin/python3 -c \"import numpy as n; n.save('" +
-                           (dir / "np.npy").string() + "', n.arange(6, dtype='<f8').reshape(2, 3))\"";
+                           (dir / "np.npy").string() +
+                           "', n.arange(6, dtype='<f8').reshape(2, 3))\"";
     REQUIRE(test::run_command(mk) == 0);
     const auto np = io::read_npy(dir / "np.npy");
     CHECK(np.shape == std::vector<std::size_t>{2, 3});
@@ -92,11 +95,12 @@ TEST_CASE("Image IO: broken .npy files are DataErrors naming the file") {
   const std::vector<std::filesystem::path> bad = {
       write("magic.npy", "NOTNUMPY" + bytes.substr(8)),
       write("short.npy", bytes.substr(0, bytes.size() - 5)),
-      write("dtype.npy", [&] {
-        std::string b = bytes;
-        b.replace(b.find("<f4"), 3, "<i4");
-        return b;
-      }()),
+      write("dtype.npy",
+            [&] {
+              std::string b = bytes;
+              b.replace(b.find("<f4"), 3, "<i4");
+              return b;
+            }()),
       dir / "missing.npy",
   };
   for (const auto& p : bad) {
@@ -114,11 +118,13 @@ TEST_CASE("read_npy refuses a shape whose product wraps around, before it alloca
   // 2^32 * 2^32 is 0 in 64 bits: a size check after multiplying would pass it and return an
   // array whose shape promises values that were never read.
   test::TempDir dir("npy_overflow");
-  const std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296, 2), }\n";
-  const char len[2] = {static_cast<char>(header.size() & 0xff), static_cast<char>(header.size() >> 8)};
+  const std::string header =
+      "{'descr': '<f4', 'fortran_order': False, 'shape': (4294967296, 4294967296, 2), }\n";
+  const char len[2] = {static_cast<char>(header.size() & 0xff),
+                       static_cast<char>(header.size() >> 8)};
   const auto path = dir.path() / "wrap.npy";
-  std::ofstream(path, std::ios::binary) << std::string("\x93NUMPY\x01\x00", 8) << std::string(len, 2) << header
-                                        << std::string(64, '\0');
+  std::ofstream(path, std::ios::binary) << std::string("\x93NUMPY\x01\x00", 8)
+                                        << std::string(len, 2) << header << std::string(64, '\0');
   try {
     (void)io::read_npy(path);
     FAIL("no throw");

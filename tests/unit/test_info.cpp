@@ -23,7 +23,8 @@ std::int64_t brute_force_covered(const amr::Hierarchy& h, int l) {
     for (int k = g.box.lo[2]; k <= g.box.hi[2]; ++k)
       for (int j = g.box.lo[1]; j <= g.box.hi[1]; ++j)
         for (int i = g.box.lo[0]; i <= g.box.hi[0]; ++i) {
-          const amr::IntVect p{i * coarse.ratio_to_next, j * coarse.ratio_to_next, k * coarse.ratio_to_next};
+          const amr::IntVect p{i * coarse.ratio_to_next, j * coarse.ratio_to_next,
+                               k * coarse.ratio_to_next};
           for (const auto& f : fine.grids)
             if (f.box.contains(p)) {
               ++n;
@@ -35,9 +36,8 @@ std::int64_t brute_force_covered(const amr::Hierarchy& h, int l) {
 
 nlohmann::json run_info_json(const std::filesystem::path& p, bool scan) {
   std::string out;
-  const int rc = test::run_command(std::string(AMRVR_BINARY) + " info --json " +
-                                       (scan ? "--scan " : "") + p.string(),
-                                   &out);
+  const int rc = test::run_command(
+      std::string(AMRVR_BINARY) + " info --json " + (scan ? "--scan " : "") + p.string(), &out);
   REQUIRE_MESSAGE(rc == 0, out);
   return nlohmann::json::parse(out);
 }
@@ -51,9 +51,10 @@ TEST_CASE("summary counts grids, cells and covered cells exactly") {
   CHECK(s.levels[0].num_cells == 512);
   CHECK(s.levels[1].num_cells == 2 * 4 * 8 * 8);
   CHECK(s.levels[2].num_cells == 16 * 16 * 16 + 8 * 8 * 8);
-  CHECK(s.levels[0].num_cells_covered == 64);         // level 1 covers coarse cells 1..4 cubed
-  CHECK(s.levels[1].num_cells_covered == 64 + 8);     // 4096/64 + 512/64
-  for (int l = 0; l < 2; ++l) CHECK(s.levels[static_cast<std::size_t>(l)].num_cells_covered == brute_force_covered(h, l));
+  CHECK(s.levels[0].num_cells_covered == 64);     // level 1 covers coarse cells 1..4 cubed
+  CHECK(s.levels[1].num_cells_covered == 64 + 8); // 4096/64 + 512/64
+  for (int l = 0; l < 2; ++l)
+    CHECK(s.levels[static_cast<std::size_t>(l)].num_cells_covered == brute_force_covered(h, l));
   CHECK(s.levels[2].num_cells_covered == 0);
   CHECK(s.num_cells == h.num_cells());
   CHECK(s.num_grids == 6);
@@ -73,8 +74,10 @@ TEST_CASE("summary counts grids, cells and covered cells exactly") {
 TEST_CASE("summary of a partial refinement pattern matches brute force") {
   amr::Hierarchy h = test::mixed_ratio_hierarchy();
   // A level-1 grid that only partly lies over level-0 grid 0 and 1, and a ragged level 2.
-  h.levels[1].grids = {{amr::Box{{2, 0, 4}, {11, 5, 9}}, {}}, {amr::Box{{0, 8, 0}, {3, 15, 15}}, {}}};
-  h.levels[2].grids = {{amr::Box{{8, 0, 16}, {23, 7, 23}}, {}}, {amr::Box{{0, 32, 0}, {15, 47, 7}}, {}}};
+  h.levels[1].grids = {{amr::Box{{2, 0, 4}, {11, 5, 9}}, {}},
+                       {amr::Box{{0, 8, 0}, {3, 15, 15}}, {}}};
+  h.levels[2].grids = {{amr::Box{{8, 0, 16}, {23, 7, 23}}, {}},
+                       {amr::Box{{0, 32, 0}, {15, 47, 7}}, {}}};
   amr::fill_from_function(h, [](int, const amr::Vec3d&) { return 2.0; });
   const amr::Summary s = amr::summarize(h);
   for (int l = 0; l < 2; ++l)
@@ -129,8 +132,10 @@ TEST_CASE("amrvr info --json: stable keys, Cell_H ranges, and --scan counts NaN 
   CHECK(js.at("fields").at(1).at("scan").at("nan_count") == 0);
 
   std::string text;
-  CHECK(test::run_command(std::string(AMRVR_BINARY) + " info " + (dir / "plt").string(), &text) == 0);
-  CHECK(text.find("3 levels, 6 grids, 5,632 cells (136 covered by finer levels)") != std::string::npos);
+  CHECK(test::run_command(std::string(AMRVR_BINARY) + " info " + (dir / "plt").string(), &text) ==
+        0);
+  CHECK(text.find("3 levels, 6 grids, 5,632 cells (136 covered by finer levels)") !=
+        std::string::npos);
   CHECK(text.find("temp: range 0.625 .. 2.375") != std::string::npos);
 }
 

@@ -210,7 +210,8 @@ TEST_CASE("KdTree halves costly leaves down to the cost limit or the minimum pat
   amrvr::test::check_tree(h, tiny, rng);
 }
 
-TEST_CASE("KdTree handles a finest domain beyond 2^21 cells a side (no 64-bit cell-count overflow)") {
+TEST_CASE(
+    "KdTree handles a finest domain beyond 2^21 cells a side (no 64-bit cell-count overflow)") {
   // 22 levels of ratio 2 over a 4^3 base: the finest domain is 2^23 cells a side, 2^69 cells in
   // all, far past int64. Each level refines one corner 2^3-cell grid of the previous one.
   Hierarchy h;
@@ -234,7 +235,8 @@ TEST_CASE("KdTree handles a finest domain beyond 2^21 cells a side (no 64-bit ce
   double total = 0.0;
   for (const auto& p : tree.patches()) {
     CHECK(p.cost > 0.0);
-    total += static_cast<double>(p.fine_box.length(0)) * p.fine_box.length(1) * p.fine_box.length(2);
+    total +=
+        static_cast<double>(p.fine_box.length(0)) * p.fine_box.length(1) * p.fine_box.length(2);
   }
   CHECK(total == doctest::Approx(std::ldexp(1.0, 69)));
   CHECK(std::isfinite(tree.nodes()[static_cast<std::size_t>(tree.root())].cost));

@@ -37,18 +37,23 @@ void check_preset(const std::string& name) {
     if (e < 4) {
       const double spread = e < 2 ? 3.0 : 1.0; // 0,1: mostly outside; 2,3: inside
       for (std::size_t a = 0; a < 3; ++a)
-        eye[a] = h.prob_lo[a] + (spread * u(rng) - (spread - 1.0) / 2.0) * (h.prob_hi[a] - h.prob_lo[a]);
+        eye[a] =
+            h.prob_lo[a] + (spread * u(rng) - (spread - 1.0) / 2.0) * (h.prob_hi[a] - h.prob_lo[a]);
     } else {
-      const auto& p = patches[std::uniform_int_distribution<std::size_t>(0, patches.size() - 1)(rng)];
+      const auto& p =
+          patches[std::uniform_int_distribution<std::size_t>(0, patches.size() - 1)(rng)];
       const auto [lo, hi] = h.world_bounds(t.max_level(), p.fine_box);
-      for (std::size_t a = 0; a < 3; ++a) eye[a] = u(rng) < 0.5 ? lo[a] : hi[a];
+      for (std::size_t a = 0; a < 3; ++a)
+        eye[a] = u(rng) < 0.5 ? lo[a] : hi[a];
     }
     std::vector<Vec3d> origins, dirs;
     for (int r = 0; r < 25; ++r) {
-      const auto& p = patches[std::uniform_int_distribution<std::size_t>(0, patches.size() - 1)(rng)];
+      const auto& p =
+          patches[std::uniform_int_distribution<std::size_t>(0, patches.size() - 1)(rng)];
       const auto [lo, hi] = h.world_bounds(t.max_level(), p.fine_box);
       Vec3d d{};
-      for (std::size_t a = 0; a < 3; ++a) d[a] = lo[a] + u(rng) * (hi[a] - lo[a]) - eye[a];
+      for (std::size_t a = 0; a < 3; ++a)
+        d[a] = lo[a] + u(rng) * (hi[a] - lo[a]) - eye[a];
       origins.push_back(eye);
       dirs.push_back(d);
     }
@@ -75,7 +80,9 @@ TEST_CASE("KdTree on the small, deep and constant presets: tiling, coverage, ray
   check_preset("constant");
 }
 
-TEST_CASE("KdTree on the bubble preset: tiling, coverage, ray order") { check_preset("bubble"); }
+TEST_CASE("KdTree on the bubble preset: tiling, coverage, ray order") {
+  check_preset("bubble");
+}
 
 TEST_CASE("amrvr patches and amrvr decompose print the tree's patches and decompositions") {
   const amrvr::amr::Hierarchy h = amrvr::gen::make_preset("small");
@@ -109,7 +116,8 @@ TEST_CASE("amrvr patches and amrvr decompose print the tree's patches and decomp
   const auto d = nlohmann::json::parse(out);
   REQUIRE(d["results"].size() == 4);
   for (int n = 2; n <= 5; ++n) {
-    const auto want = amrvr::spatial::decompose_domain_block(t, n, amrvr::spatial::Viewpoint::direction({0, 0, 1}));
+    const auto want = amrvr::spatial::decompose_domain_block(
+        t, n, amrvr::spatial::Viewpoint::direction({0, 0, 1}));
     const auto& r = d["results"][static_cast<std::size_t>(n - 2)];
     CHECK(r["nodes"] == n);
     CHECK(r["method"] == "domain-block");
@@ -117,10 +125,10 @@ TEST_CASE("amrvr patches and amrvr decompose print the tree's patches and decomp
     CHECK(r["replication"].get<double>() == doctest::Approx(want.replication));
     CHECK(r["compositing_order"].get<std::vector<int>>() == want.compositing_order);
   }
-  CHECK(amrvr::test::run_command(std::string(AMRVR_BINARY) +
-                                     " decompose preset:small --nodes 0 2>&1", &out) != 0);
+  CHECK(amrvr::test::run_command(
+            std::string(AMRVR_BINARY) + " decompose preset:small --nodes 0 2>&1", &out) != 0);
   CHECK(out.find("--nodes") != std::string::npos);
-  CHECK(amrvr::test::run_command(std::string(AMRVR_BINARY) +
-                                     " patches preset:small --eye 1,2 2>&1", &out) != 0);
+  CHECK(amrvr::test::run_command(std::string(AMRVR_BINARY) + " patches preset:small --eye 1,2 2>&1",
+                                 &out) != 0);
   CHECK(out.find("--eye") != std::string::npos);
 }

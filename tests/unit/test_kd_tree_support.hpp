@@ -77,7 +77,8 @@ inline amr::Hierarchy random_hierarchy(std::mt19937& rng, const RandomHierarchyO
     amr::Level fine;
     fine.domain = coarse.domain.refine(r);
     std::vector<amr::Box> cboxes;
-    for (const auto& g : coarse.grids) cboxes.push_back(g.box);
+    for (const auto& g : coarse.grids)
+      cboxes.push_back(g.box);
     const amr::BoxIndex cindex(cboxes);
     const int attempts = ri(4, 20);
     for (int t = 0; t < attempts; ++t) {
@@ -95,7 +96,8 @@ inline amr::Hierarchy random_hierarchy(std::mt19937& rng, const RandomHierarchyO
       random_partition(rng, cb.refine(r), r, 0.6, pieces);
       for (const auto& p : pieces) {
         bool clash = false;
-        for (const auto& g : fine.grids) clash = clash || g.box.intersects(p);
+        for (const auto& g : fine.grids)
+          clash = clash || g.box.intersects(p);
         if (!clash) fine.grids.push_back({p, {}});
       }
     }
@@ -159,7 +161,8 @@ inline void check_tree(const amr::Hierarchy& h, const spatial::KdTree& t, std::m
     CHECK(n.cost == doctest::Approx(l.cost + r.cost).epsilon(1e-12));
     CHECK(n.patch == -1);
   }
-  for (int leaf : leaf_of_patch) CHECK(leaf >= 0);
+  for (int leaf : leaf_of_patch)
+    CHECK(leaf >= 0);
   CHECK(t.stats().empty_leaves == empty_leaves);
   CHECK(t.stats().patches == static_cast<int>(patches.size()));
 
@@ -185,7 +188,8 @@ inline void check_tree(const amr::Hierarchy& h, const spatial::KdTree& t, std::m
   // patches alone cover exactly what level 0 covers.
   const amr::BoxIndex index(fine_boxes);
   for (std::size_t i = 0; i < fine_boxes.size(); ++i)
-    for (int j : index.intersecting(fine_boxes[i])) CHECK(static_cast<std::size_t>(j) == i);
+    for (int j : index.intersecting(fine_boxes[i]))
+      CHECK(static_cast<std::size_t>(j) == i);
   std::int64_t level0_cells = 0;
   for (const auto& g : h.levels[0].grids)
     level0_cells += g.box.refine(h.ratio_between(0, top)).num_cells();
@@ -199,7 +203,7 @@ inline void check_tree(const amr::Hierarchy& h, const spatial::KdTree& t, std::m
   auto ri = [&](int a, int b) { return std::uniform_int_distribution<int>(a, b)(rng); };
   for (int s = 0; s < 60; ++s) {
     const amr::IntVect c{ri(domain.lo[0], domain.hi[0]), ri(domain.lo[1], domain.hi[1]),
-                                ri(domain.lo[2], domain.hi[2])};
+                         ri(domain.lo[2], domain.hi[2])};
     const int want = finest_level_at(h, top, c);
     const amr::Box cell{c, c};
     const auto hits = index.intersecting(cell);
@@ -214,14 +218,14 @@ inline void check_tree(const amr::Hierarchy& h, const spatial::KdTree& t, std::m
   }
 }
 
-
 struct Segment {
   double enter = 0, exit = 0;
 };
 
 // Where the ray o + t d (t >= 0) runs through the open box; false when it misses or only grazes
 // a face, edge or corner (no length inside). Rays lying in a face plane graze both neighbours.
-inline bool ray_box(const amr::Vec3d& o, const amr::Vec3d& d, const amr::Vec3d& lo, const amr::Vec3d& hi, Segment& s) {
+inline bool ray_box(const amr::Vec3d& o, const amr::Vec3d& d, const amr::Vec3d& lo,
+                    const amr::Vec3d& hi, Segment& s) {
   double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
   for (std::size_t a = 0; a < 3; ++a) {
     if (d[a] == 0.0) {
@@ -239,17 +243,20 @@ inline bool ray_box(const amr::Vec3d& o, const amr::Vec3d& d, const amr::Vec3d& 
 
 // Along every ray, the patches it passes through must come in the emitted order from far to
 // near: a patch emitted later lies nearer on the ray than every patch emitted before it.
-inline int check_rays(const amr::Hierarchy& h, const spatial::KdTree& t, const std::vector<int>& order,
-               const std::vector<amr::Vec3d>& origins, const std::vector<amr::Vec3d>& dirs) {
+inline int check_rays(const amr::Hierarchy& h, const spatial::KdTree& t,
+                      const std::vector<int>& order, const std::vector<amr::Vec3d>& origins,
+                      const std::vector<amr::Vec3d>& dirs) {
   const auto& patches = t.patches();
   std::vector<int> pos(patches.size(), -1);
   for (std::size_t i = 0; i < order.size(); ++i) {
     REQUIRE(pos[static_cast<std::size_t>(order[i])] == -1);
     pos[static_cast<std::size_t>(order[i])] = static_cast<int>(i);
   }
-  for (int p : pos) REQUIRE(p >= 0);
+  for (int p : pos)
+    REQUIRE(p >= 0);
   std::vector<std::pair<amr::Vec3d, amr::Vec3d>> bounds;
-  for (const auto& p : patches) bounds.push_back(h.world_bounds(t.max_level(), p.fine_box));
+  for (const auto& p : patches)
+    bounds.push_back(h.world_bounds(t.max_level(), p.fine_box));
   int checked = 0;
   for (std::size_t r = 0; r < origins.size(); ++r) {
     std::vector<std::pair<int, Segment>> hits;
@@ -258,7 +265,8 @@ inline int check_rays(const amr::Hierarchy& h, const spatial::KdTree& t, const s
       if (ray_box(origins[r], dirs[r], bounds[p].first, bounds[p].second, s))
         hits.emplace_back(pos[p], s);
     }
-    std::sort(hits.begin(), hits.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::sort(hits.begin(), hits.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
     for (std::size_t i = 1; i < hits.size(); ++i) {
       const double tol = 1e-9 * (1.0 + std::abs(hits[i - 1].second.enter));
       CHECK(hits[i].second.exit <= hits[i - 1].second.enter + tol);

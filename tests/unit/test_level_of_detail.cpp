@@ -14,7 +14,8 @@ namespace {
 
 std::int64_t fine_cells(const spatial::KdTree& t) {
   std::int64_t n = 0;
-  for (const auto& p : t.patches()) n += p.fine_box.num_cells();
+  for (const auto& p : t.patches())
+    n += p.fine_box.num_cells();
   return n;
 }
 
@@ -46,10 +47,12 @@ TEST_CASE("level of detail: kept grids follow projected cell size, and the tree 
         const auto [lo, hi] = h.world_bounds(l, h.levels[static_cast<std::size_t>(l)].grids[i].box);
         double depth = 1e300;
         for (int c = 0; c < 8; ++c) {
-          const render::Vec3 p{(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]};
-          depth = std::min(depth, render::dot(render::Vec3{p[0] - cam.origin()[0], p[1] - cam.origin()[1],
-                                                           p[2] - cam.origin()[2]},
-                                              cam.forward()));
+          const render::Vec3 p{(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1],
+                               (c & 4) ? hi[2] : lo[2]};
+          depth = std::min(depth,
+                           render::dot(render::Vec3{p[0] - cam.origin()[0], p[1] - cam.origin()[1],
+                                                    p[2] - cam.origin()[2]},
+                                       cam.forward()));
         }
         const double cell = h.cell_size(l - 1)[0];
         CHECK(cell * rf.desc.height / (2.0 * cam.half_h() * depth) > px);
@@ -64,7 +67,8 @@ TEST_CASE("level of detail: kept grids follow projected cell size, and the tree 
     const auto t = render::frame_tree(h, rf);
     CHECK(fine_cells(t) == fine_cells(all)); // the patches still tile the whole domain
     for (const auto& p : t.patches()) {
-      CHECK(keep[static_cast<std::size_t>(p.grid.level)][static_cast<std::size_t>(p.grid.index)] != 0);
+      CHECK(keep[static_cast<std::size_t>(p.grid.level)][static_cast<std::size_t>(p.grid.index)] !=
+            0);
       CHECK(h.grid(p.grid).box.contains(p.box));
     }
     if (px == 1e6) CHECK(kept == static_cast<int>(h.levels[0].grids.size()));
@@ -74,7 +78,8 @@ TEST_CASE("level of detail: kept grids follow projected cell size, and the tree 
   CHECK(render::frame_tree(h, full).patches().size() == all.patches().size());
 }
 
-TEST_CASE("level of detail: a region drawn coarser shows the averaged-down values, close to the full image") {
+TEST_CASE("level of detail: a region drawn coarser shows the averaged-down values, close to the "
+          "full image") {
   const auto h = gen::make_cluster(2, 5, 16);
   render::FrameDescription fd;
   fd.width = 48;

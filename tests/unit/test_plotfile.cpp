@@ -20,7 +20,9 @@ using namespace amrvr;
 
 namespace {
 
-std::uint64_t bits(double v) { return std::bit_cast<std::uint64_t>(v); }
+std::uint64_t bits(double v) {
+  return std::bit_cast<std::uint64_t>(v);
+}
 
 void check_same_structure(const amr::Hierarchy& a, const amr::Hierarchy& b) {
   REQUIRE(a.num_levels() == b.num_levels());
@@ -34,7 +36,8 @@ void check_same_structure(const amr::Hierarchy& a, const amr::Hierarchy& b) {
     CHECK(la.domain == lb.domain);
     CHECK(la.ratio_to_next == lb.ratio_to_next);
     REQUIRE(la.grids.size() == lb.grids.size());
-    for (std::size_t g = 0; g < la.grids.size(); ++g) CHECK(la.grids[g].box == lb.grids[g].box);
+    for (std::size_t g = 0; g < la.grids.size(); ++g)
+      CHECK(la.grids[g].box == lb.grids[g].box);
   }
 }
 
@@ -97,14 +100,15 @@ TEST_CASE("plotfile reader extracts the valid region of FABs with ghost cells") 
       ghosts.ngrow = as_vector ? amr::IntVect{1, 2, 0} : amr::IntVect{2, 2, 2};
       ghosts.ngrow_as_vector = as_vector;
       ghosts.ghost_value = std::numeric_limits<double>::quiet_NaN();
-      io::write_plotfile(h, plt, {version, io::RealType::Float64, io::ByteOrder::Little, 2}, ghosts);
+      io::write_plotfile(h, plt, {version, io::RealType::Float64, io::ByteOrder::Little, 2},
+                         ghosts);
       const std::string cell_h = amrvr::test::file_bytes(plt / "Level_1" / "Cell_H");
       CHECK(cell_h.find(as_vector ? "\n(1,2,0)\n" : "\n2\n") != std::string::npos);
       if (version == 1) {
         // The FAB box on disk is the grown box.
         const std::string d = amrvr::test::file_bytes(plt / "Level_1" / "Cell_D_00000");
-        CHECK(d.find(as_vector ? "((1,0,2) (6,11,9) (0,0,0)) 2\n" : "((0,0,0) (7,11,11) (0,0,0)) 2\n") !=
-              std::string::npos);
+        CHECK(d.find(as_vector ? "((1,0,2) (6,11,9) (0,0,0)) 2\n"
+                               : "((0,0,0) (7,11,11) (0,0,0)) 2\n") != std::string::npos);
       }
       const amr::Hierarchy r = io::read_plotfile(plt);
       check_same_structure(h, r);
@@ -128,12 +132,14 @@ TEST_CASE("plotfile writer output matches the AMReX text layout") {
   CHECK(header.find("1 2 1.25\n0\n-0.75 -0.25\n0.5 2.5\n0.75 1.75\n") != std::string::npos);
   CHECK(header.find("Level_2/Cell\n") != std::string::npos);
   const std::string cell_h = amrvr::test::file_bytes(dir / "plt" / "Level_0" / "Cell_H");
-  CHECK(cell_h.rfind("1\n0\n2\n0\n(2 0\n((0,0,0) (3,7,7) (0,0,0))\n((4,0,0) (7,7,7) (0,0,0))\n)\n2\n"
-                     "FabOnDisk: Cell_D_00000 0\nFabOnDisk: Cell_D_00000 ",
-                     0) == 0);
+  CHECK(
+      cell_h.rfind("1\n0\n2\n0\n(2 0\n((0,0,0) (3,7,7) (0,0,0))\n((4,0,0) (7,7,7) (0,0,0))\n)\n2\n"
+                   "FabOnDisk: Cell_D_00000 0\nFabOnDisk: Cell_D_00000 ",
+                   0) == 0);
   CHECK(cell_h.find("\n2,2\n") != std::string::npos);
   const std::string d = amrvr::test::file_bytes(dir / "plt" / "Level_0" / "Cell_D_00000");
-  CHECK(d.rfind("FAB ((4, (32 8 23 0 1 9 0 127)),(4, (1 2 3 4)))((0,0,0) (3,7,7) (0,0,0)) 2\n", 0) == 0);
+  CHECK(d.rfind("FAB ((4, (32 8 23 0 1 9 0 127)),(4, (1 2 3 4)))((0,0,0) (3,7,7) (0,0,0)) 2\n",
+                0) == 0);
   // Big-endian float32: the first density value's bytes in network order.
   const double first = h.source()->read({0, 0}, 0)[0];
   const auto u = std::bit_cast<std::uint32_t>(static_cast<float>(first));
@@ -153,7 +159,8 @@ TEST_CASE("plotfile reader accepts what other writers produce") {
   CHECK(h.fields == std::vector<std::string>{"rho"});
   const auto v0 = h.source()->read({0, 0}, 0);
   REQUIRE(v0.size() == 8);
-  for (std::size_t i = 0; i < 8; ++i) CHECK(v0[i] == static_cast<double>(i));
+  for (std::size_t i = 0; i < 8; ++i)
+    CHECK(v0[i] == static_cast<double>(i));
   const auto v1 = h.source()->read({1, 0}, 0);
   REQUIRE(v1.size() == 8);
   CHECK(v1[0] == 0.5);

@@ -60,7 +60,8 @@ std::string scan_error(const fs::path& p) {
   try {
     for (int l = 0; l < h.num_levels(); ++l)
       for (int g = 0; g < static_cast<int>(h.levels[static_cast<std::size_t>(l)].grids.size()); ++g)
-        for (int c = 0; c < static_cast<int>(h.fields.size()); ++c) (void)h.source()->read({l, g}, c);
+        for (int c = 0; c < static_cast<int>(h.fields.size()); ++c)
+          (void)h.source()->read({l, g}, c);
   } catch (const DataError& e) {
     return e.what();
   }
@@ -162,7 +163,8 @@ TEST_CASE("bad plotfile: FAB shorter than its header says") {
   const std::string e = scan_error(p.path);
   CHECK(e.find(d.string()) != std::string::npos);
   CHECK(e.find("(level 2 grid 1)") != std::string::npos);
-  CHECK_HAS(e, "FAB is shorter than its header says (expected 8283 bytes from the offset, got 8275)");
+  CHECK_HAS(e,
+            "FAB is shorter than its header says (expected 8283 bytes from the offset, got 8275)");
   check_cli_fails(p.path, "shorter than its header says", true);
   // The structure alone still loads: only the data is short.
   CHECK_NOTHROW((void)io::read_plotfile(p.path));
@@ -175,29 +177,35 @@ TEST_CASE("bad plotfile: FAB shorter than its header says") {
 
 TEST_CASE("bad plotfile: FAB box or component count disagrees with Cell_H") {
   Plotfile p;
-  edit(p / "Level_0/Cell_D_00000", "((4,0,0) (7,7,7) (0,0,0)) 2\n", "((4,0,0) (7,7,6) (0,0,0)) 2\n");
+  edit(p / "Level_0/Cell_D_00000", "((4,0,0) (7,7,7) (0,0,0)) 2\n",
+       "((4,0,0) (7,7,6) (0,0,0)) 2\n");
   std::string e = scan_error(p.path);
   CHECK(e.find("Cell_D_00000 offset ") != std::string::npos);
-  CHECK(e.find("(level 0 grid 1): field FAB box (expected ((4,0,0) (7,7,7)) from Level_0/Cell_H, got "
-               "((4,0,0) (7,7,6)))") != std::string::npos);
+  CHECK(
+      e.find("(level 0 grid 1): field FAB box (expected ((4,0,0) (7,7,7)) from Level_0/Cell_H, got "
+             "((4,0,0) (7,7,6)))") != std::string::npos);
   check_cli_fails(p.path, "field FAB box", true);
 
   Plotfile q;
   edit(q / "Level_1/Cell_D_00000", "(0,0,0)) 2\n", "(0,0,0)) 3\n");
   e = scan_error(q.path);
-  CHECK_HAS(e, "(level 1 grid 0): field FAB component count (expected 2 from Level_1/Cell_H, got 3)");
+  CHECK_HAS(e,
+            "(level 1 grid 0): field FAB component count (expected 2 from Level_1/Cell_H, got 3)");
 }
 
 TEST_CASE("bad plotfile: absurd sizes are rejected before anything is allocated") {
   Plotfile p;
   const std::string header = amrvr::test::file_bytes(p / "Header");
   edit(p / "Header", "HyperCLaw-V1.1\n2\n", "HyperCLaw-V1.1\n1000000000\n");
-  CHECK_HAS(load_error(p.path), "Header line 2: number of variables (expected an integer in [1, 100000], got 1000000000)");
+  CHECK_HAS(
+      load_error(p.path),
+      "Header line 2: number of variables (expected an integer in [1, 100000], got 1000000000)");
   check_cli_fails(p.path, "number of variables");
 
   put(p / "Header", header);
   edit(p / "Header", "\n0 2 1.25\n", "\n0 1000000000000 1.25\n");
-  CHECK_HAS(load_error(p.path), "level 0 grid count (expected an integer in [1, 50000000], got 1000000000000)");
+  CHECK_HAS(load_error(p.path),
+            "level 0 grid count (expected an integer in [1, 50000000], got 1000000000000)");
 
   put(p / "Header", header);
   edit(p / "Header", "\n2\n-1 0 0.5", "\n64\n-1 0 0.5");
@@ -211,13 +219,16 @@ TEST_CASE("bad plotfile: absurd sizes are rejected before anything is allocated"
   put(p / "Header", header);
   const fs::path ch = p / "Level_0/Cell_H";
   edit(ch, "((4,0,0) (7,7,7) (0,0,0))", "((0,0,0) (99999,99999,99999) (0,0,0))");
-  CHECK(load_error(p.path).find("box 1 ((0,0,0) (99999,99999,99999)) has 1000000000000000 cells, more than the limit") !=
-        std::string::npos);
+  CHECK(
+      load_error(p.path).find(
+          "box 1 ((0,0,0) (99999,99999,99999)) has 1000000000000000 cells, more than the limit") !=
+      std::string::npos);
   check_cli_fails(p.path, "1000000000000000 cells");
 
   // A FAB header claiming a huge box.
   Plotfile q;
-  edit(q / "Level_0/Cell_D_00000", "((0,0,0) (3,7,7) (0,0,0)) 2\n", "((0,0,0) (9999999,9999999,7) (0,0,0)) 2\n");
+  edit(q / "Level_0/Cell_D_00000", "((0,0,0) (3,7,7) (0,0,0)) 2\n",
+       "((0,0,0) (9999999,9999999,7) (0,0,0)) 2\n");
   CHECK(scan_error(q.path).find("more than the limit") != std::string::npos);
 }
 
@@ -225,7 +236,8 @@ TEST_CASE("bad plotfile: non-integer refinement ratio") {
   Plotfile p;
   edit(p / "Header", "\n2 4 \n", "\n2.5 4 \n");
   const std::string e = load_error(p.path);
-  CHECK_HAS(e, (p / "Header").string() + " line 10: refinement ratio of level 0 (expected an integer, got '2.5')");
+  CHECK_HAS(e, (p / "Header").string() +
+                   " line 10: refinement ratio of level 0 (expected an integer, got '2.5')");
   check_cli_fails(p.path, "got '2.5'");
 }
 
@@ -261,7 +273,8 @@ TEST_CASE("bad plotfile: overlapping, partially refining and non-nested grids") 
 
 TEST_CASE("bad plotfile: missing files") {
   test::TempDir dir("amrvr-bad");
-  CHECK(load_error(dir / "nothing").find((dir / "nothing").string() + ": no such plotfile directory") !=
+  CHECK(load_error(dir / "nothing")
+            .find((dir / "nothing").string() + ": no such plotfile directory") !=
         std::string::npos);
   check_cli_fails(dir / "nothing", "no such plotfile directory");
 
@@ -303,7 +316,8 @@ TEST_CASE("bad plotfile: unreadable files") {
 TEST_CASE("bad plotfile: binary garbage") {
   std::mt19937 rng(11);
   std::string garbage(4096, '\0');
-  for (auto& c : garbage) c = static_cast<char>(rng());
+  for (auto& c : garbage)
+    c = static_cast<char>(rng());
   Plotfile p;
   put(p / "Header", garbage);
   std::string e = load_error(p.path);

@@ -35,9 +35,11 @@ std::string error_of(auto&& f) {
 
 } // namespace
 
-TEST_CASE("renderer settings: every name parses back to its value, a bad one is named with the choices") {
+TEST_CASE(
+    "renderer settings: every name parses back to its value, a bad one is named with the choices") {
   check_names({RendererKind::Vulkan, RendererKind::Cpu}, parse_renderer_kind);
-  check_names({TargetFormat::Rgba16f, TargetFormat::Rgba8, TargetFormat::Rgba32f}, parse_target_format);
+  check_names({TargetFormat::Rgba16f, TargetFormat::Rgba8, TargetFormat::Rgba32f},
+              parse_target_format);
   check_names({VolumePrecision::Float, VolumePrecision::Half}, parse_volume_precision);
   check_names({CpuIntegration::Exact, CpuIntegration::Slice}, parse_cpu_integration);
   check_names({Float16Remedy::Auto, Float16Remedy::Off}, parse_float16_remedy);
@@ -45,11 +47,18 @@ TEST_CASE("renderer settings: every name parses back to its value, a bad one is 
         "--target: expected rgba16f, rgba8 or rgba32f, got 'rgb565'");
   CHECK(error_of([] { (void)parse_float16_remedy("Auto", "s.json: renderer.float16_remedy"); }) ==
         "s.json: renderer.float16_remedy: expected auto or off, got 'Auto'");
-  CHECK(error_of([] { (void)check_gpu_memory_budget_mib(0.0, "--gpu-memory-budget"); })
-            .find("--gpu-memory-budget: expected a positive number of MiB, got 0") == 0);
-  CHECK(error_of([] { (void)check_gpu_timeout_s(-1.0, "--gpu-timeout"); }).find("--gpu-timeout: expected") == 0);
-  CHECK(error_of([] { (void)check_linear_steps(0, "--linear-steps"); }).find("--linear-steps: expected 1..1024") == 0);
-  CHECK(error_of([] { (void)check_threads(-1, "--threads"); }).find("--threads: expected a thread count") == 0);
+  CHECK(error_of([] {
+          (void)check_gpu_memory_budget_mib(0.0, "--gpu-memory-budget");
+        }).find("--gpu-memory-budget: expected a positive number of MiB, got 0") == 0);
+  CHECK(error_of([] {
+          (void)check_gpu_timeout_s(-1.0, "--gpu-timeout");
+        }).find("--gpu-timeout: expected") == 0);
+  CHECK(error_of([] {
+          (void)check_linear_steps(0, "--linear-steps");
+        }).find("--linear-steps: expected 1..1024") == 0);
+  CHECK(error_of([] {
+          (void)check_threads(-1, "--threads");
+        }).find("--threads: expected a thread count") == 0);
   CHECK(check_threads(0, "--threads") == 0);
   CHECK(check_gpu_timeout_s(0.0, "--gpu-timeout") == 0.0);
 }
@@ -66,14 +75,18 @@ TEST_CASE("renderer settings: the scene's settings reach the CPU renderer's opti
   CHECK(cpu_options(RendererSettings{}).integration == CpuIntegration::Exact);
 }
 
-TEST_CASE("renderer settings: each one given to `render` reaches the scene it renders, away from its default") {
+TEST_CASE("renderer settings: each one given to `render` reaches the scene it renders, away from "
+          "its default") {
   test::TempDir dir("amrvr-settings");
   const std::string scene_file = (dir / "s.json").string();
   std::string out;
   const int rc = test::run_command(
-      std::string(AMRVR_BINARY) + " render preset:small --size 16 --quiet --out " + (dir / "x.png").string() +
-          " --renderer cpu --target rgba32f --volume-precision half --gpu-memory-budget 77 --cpu-integration slice"
-          " --linear-steps 3 --threads 2 --float16-remedy off --gpu-timeout 5 --save-scene " + scene_file + " 2>&1",
+      std::string(AMRVR_BINARY) + " render preset:small --size 16 --quiet --out " +
+          (dir / "x.png").string() +
+          " --renderer cpu --target rgba32f --volume-precision half --gpu-memory-budget 77 "
+          "--cpu-integration slice"
+          " --linear-steps 3 --threads 2 --float16-remedy off --gpu-timeout 5 --save-scene " +
+          scene_file + " 2>&1",
       &out);
   INFO(out);
   REQUIRE(rc == 0);

@@ -20,7 +20,8 @@ using render::Scene;
 
 namespace {
 
-render::TfSpec tf_spec(const std::string& preset, const std::string& file = "", const std::string& inline_json = "") {
+render::TfSpec tf_spec(const std::string& preset, const std::string& file = "",
+                       const std::string& inline_json = "") {
   render::TfSpec t;
   t.preset = preset;
   t.file = file;
@@ -117,7 +118,8 @@ void check_same_tf(const render::TransferFunction& a, const render::TransferFunc
   CHECK(a.scale() == b.scale());
   REQUIRE(a.entries() == b.entries());
   for (int i = 0; i < a.entries(); ++i)
-    for (int c = 0; c < 4; ++c) CHECK(a.table()[i][c] == b.table()[i][c]);
+    for (int c = 0; c < 4; ++c)
+      CHECK(a.table()[i][c] == b.table()[i][c]);
 }
 
 } // namespace
@@ -144,8 +146,9 @@ TEST_CASE("scene: scene_to_json then scene_from_json gives the same scene") {
     Scene s = full_scene(); // perspective looking at the domain centre; inline TF
     s.camera_from_data.center = true;
     s.frame.camera->center = {0, 0, 0};
-    s.tf = tf_spec("", "", R"({"range":[0.0,2.0],"scale":"linear","entries":64,)"
-                           R"("points":[{"value":0.5,"r":1.0,"g":0.0,"b":0.0,"a":0.5}]})");
+    s.tf = tf_spec("", "",
+                   R"({"range":[0.0,2.0],"scale":"linear","entries":64,)"
+                   R"("points":[{"value":0.5,"r":1.0,"g":0.0,"b":0.0,"a":0.5}]})");
     scenes.push_back(s);
   }
   for (const Scene& s : scenes) {
@@ -157,9 +160,9 @@ TEST_CASE("scene: scene_to_json then scene_from_json gives the same scene") {
   }
   // Every key is written, null included (the documented "defaults too").
   const std::string text = render::scene_to_json(scenes[1]);
-  for (const char* key : {"\"format_version\"", "\"field\": null", "\"camera\": null",
-                          "\"transfer_function\": null", "\"renderer\"", "\"cpu_integration\"",
-                          "\"effects\": []"})
+  for (const char* key :
+       {"\"format_version\"", "\"field\": null", "\"camera\": null", "\"transfer_function\": null",
+        "\"renderer\"", "\"cpu_integration\"", "\"effects\": []"})
     CHECK_MESSAGE(text.find(key) != std::string::npos, key);
 }
 
@@ -183,40 +186,66 @@ TEST_CASE("scene: every bad key is an error naming the file and the key path") {
       {"{" + d + R"(, "camera": {"eye": [1,2,3]}})", "camera.projection: missing"},
       {"{" + d + R"(, "camera": {"projection": "fisheye"}})", "camera.projection: expected"},
       {"{" + d + R"(, "camera": {"projection": "perspective"}})", "camera.eye: missing"},
-      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1, 2]}})", "camera.eye: expected 3 numbers"},
-      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1,2,3], "fvo": 3}})", "camera.fvo: unknown key"},
-      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1,2,3], "dir": [1,0,0]}})", "camera.dir: unknown key"},
-      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1,2,3], "fov": 200}})", "camera.fov: expected degrees"},
-      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1,2,3], "up": [0,0,0]}})", "camera.up: the up vector must not be zero"},
-      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1,1,1], "center": [1,1,1]}})", "coincide"},
-      {"{" + d + R"(, "camera": {"projection": "orthographic", "dir": [0,0,0]}})", "camera.dir: the view direction must not be zero"},
-      {"{" + d + R"(, "camera": {"projection": "orthographic", "width": -1}})", "camera.width: expected a positive width"},
+      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1, 2]}})",
+       "camera.eye: expected 3 numbers"},
+      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1,2,3], "fvo": 3}})",
+       "camera.fvo: unknown key"},
+      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1,2,3], "dir": [1,0,0]}})",
+       "camera.dir: unknown key"},
+      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1,2,3], "fov": 200}})",
+       "camera.fov: expected degrees"},
+      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1,2,3], "up": [0,0,0]}})",
+       "camera.up: the up vector must not be zero"},
+      {"{" + d + R"(, "camera": {"projection": "perspective", "eye": [1,1,1], "center": [1,1,1]}})",
+       "coincide"},
+      {"{" + d + R"(, "camera": {"projection": "orthographic", "dir": [0,0,0]}})",
+       "camera.dir: the view direction must not be zero"},
+      {"{" + d + R"(, "camera": {"projection": "orthographic", "width": -1}})",
+       "camera.width: expected a positive width"},
       {"{" + d + R"(, "camera": {"projection": "orthographic", "height": -1}})", "camera.height"},
-      {"{" + d + R"(, "camera": {"projection": "orthographic", "eye": [1,2,3]}})", "camera.eye: unknown key"},
-      {"{" + d + R"(, "transfer_function": {"range": [0, 1]}})", "transfer_function: expected \"preset\", \"file\" or \"points\""},
-      {"{" + d + R"(, "transfer_function": {"preset": "jet"}})", "transfer_function.preset: unknown preset \"jet\""},
-      {"{" + d + R"(, "transfer_function": {"preset": "grey", "range": [2, 1]}})", "transfer_function.range: max < min"},
-      {"{" + d + R"(, "transfer_function": {"preset": "grey", "range": [0]}})", "transfer_function.range: expected 2 numbers"},
-      {"{" + d + R"(, "transfer_function": {"preset": "grey", "scale": "ln"}})", "transfer_function.scale: expected \"linear\" or \"log\""},
-      {"{" + d + R"(, "transfer_function": {"preset": "grey", "opacity": 2}})", "transfer_function.opacity: expected a value in [0, 1]"},
-      {"{" + d + R"(, "transfer_function": {"preset": "grey", "file": "x.json"}})", "transfer_function.file: unknown key"},
-      {"{" + d + R"(, "transfer_function": {"file": 3}})", "transfer_function.file: expected a string"},
+      {"{" + d + R"(, "camera": {"projection": "orthographic", "eye": [1,2,3]}})",
+       "camera.eye: unknown key"},
+      {"{" + d + R"(, "transfer_function": {"range": [0, 1]}})",
+       "transfer_function: expected \"preset\", \"file\" or \"points\""},
+      {"{" + d + R"(, "transfer_function": {"preset": "jet"}})",
+       "transfer_function.preset: unknown preset \"jet\""},
+      {"{" + d + R"(, "transfer_function": {"preset": "grey", "range": [2, 1]}})",
+       "transfer_function.range: max < min"},
+      {"{" + d + R"(, "transfer_function": {"preset": "grey", "range": [0]}})",
+       "transfer_function.range: expected 2 numbers"},
+      {"{" + d + R"(, "transfer_function": {"preset": "grey", "scale": "ln"}})",
+       "transfer_function.scale: expected \"linear\" or \"log\""},
+      {"{" + d + R"(, "transfer_function": {"preset": "grey", "opacity": 2}})",
+       "transfer_function.opacity: expected a value in [0, 1]"},
+      {"{" + d + R"(, "transfer_function": {"preset": "grey", "file": "x.json"}})",
+       "transfer_function.file: unknown key"},
+      {"{" + d + R"(, "transfer_function": {"file": 3}})",
+       "transfer_function.file: expected a string"},
       {"{" + d + R"(, "transfer_function": {"points": []}})", "transfer_function"},
-      {"{" + d + R"(, "transfer_function": {"points": [{"value": 1, "r": 1, "g": 1, "b": 1, "a": 1}], "colour": 1}})", "transfer_function"},
+      {"{" + d +
+           R"(, "transfer_function": {"points": [{"value": 1, "r": 1, "g": 1, "b": 1, "a": 1}], "colour": 1}})",
+       "transfer_function"},
       {"{" + d + R"(, "mode": "xray"})", "mode: expected dvr, emission or mip"},
       {"{" + d + R"(, "sampling": "cubic"})", "sampling: expected nearest or linear"},
       {"{" + d + R"(, "max_level": -2})", "max_level: expected an integer"},
       {"{" + d + R"(, "samples_per_cell": 0})", "samples_per_cell: expected a number in (0, 1024]"},
       {"{" + d + R"(, "reference_length": -1})", "reference_length: expected a positive length"},
       {"{" + d + R"(, "background": [0, 0]})", "background: expected 3 numbers"},
-      {"{" + d + R"(, "renderer": {"name": "opengl"}})", "renderer.name: expected vulkan or cpu, got 'opengl'"},
-      {"{" + d + R"(, "renderer": {"target": "rgb565"}})", "renderer.target: expected rgba16f, rgba8 or rgba32f"},
+      {"{" + d + R"(, "renderer": {"name": "opengl"}})",
+       "renderer.name: expected vulkan or cpu, got 'opengl'"},
+      {"{" + d + R"(, "renderer": {"target": "rgb565"}})",
+       "renderer.target: expected rgba16f, rgba8 or rgba32f"},
       {"{" + d + R"(, "renderer": {"volume_precision": "double"}})", "renderer.volume_precision"},
-      {"{" + d + R"(, "renderer": {"gpu_memory_budget_mib": 0}})", "renderer.gpu_memory_budget_mib: expected a positive"},
-      {"{" + d + R"(, "renderer": {"cpu_integration": "fast"}})", "renderer.cpu_integration: expected exact or slice"},
-      {"{" + d + R"(, "renderer": {"float16_remedy": "sometimes"}})", "renderer.float16_remedy: expected auto or off"},
-      {"{" + d + R"(, "renderer": {"linear_steps": 0}})", "renderer.linear_steps: expected 1..1024 sub-steps per cell, got 0"},
-      {"{" + d + R"(, "renderer": {"threads": 5000}})", "renderer.threads: expected a thread count in 0..1024 (0: all cores), got 5000"},
+      {"{" + d + R"(, "renderer": {"gpu_memory_budget_mib": 0}})",
+       "renderer.gpu_memory_budget_mib: expected a positive"},
+      {"{" + d + R"(, "renderer": {"cpu_integration": "fast"}})",
+       "renderer.cpu_integration: expected exact or slice"},
+      {"{" + d + R"(, "renderer": {"float16_remedy": "sometimes"}})",
+       "renderer.float16_remedy: expected auto or off"},
+      {"{" + d + R"(, "renderer": {"linear_steps": 0}})",
+       "renderer.linear_steps: expected 1..1024 sub-steps per cell, got 0"},
+      {"{" + d + R"(, "renderer": {"threads": 5000}})",
+       "renderer.threads: expected a thread count in 0..1024 (0: all cores), got 5000"},
       {"{" + d + R"(, "renderer": {"device": 1}})", "renderer.device: expected a string"},
       {"{" + d + R"(, "renderer": {"gpu": 1}})", "renderer.gpu: unknown key"},
       {"{" + d + R"(, "effects": {}})", "effects: expected an array"},
@@ -246,12 +275,14 @@ TEST_CASE("scene: relative paths are relative to the scene file's folder") {
   REQUIRE(s.tf.has_value());
   CHECK(s.tf->file == (dir / "scenes/tf/t.json").lexically_normal().string());
   // Absolute paths and presets are kept; without a base folder nothing is rewritten.
-  const Scene abs = render::scene_from_json(R"({"dataset": "/abs/plt", "transfer_function": {"file": "/abs/t.json"}})",
-                                            "x.json", dir.path());
+  const Scene abs = render::scene_from_json(
+      R"({"dataset": "/abs/plt", "transfer_function": {"file": "/abs/t.json"}})", "x.json",
+      dir.path());
   CHECK(abs.dataset == "/abs/plt");
   CHECK(abs.tf->file == "/abs/t.json");
-  CHECK(render::scene_from_json(R"({"dataset": "preset:bubble:3"})", "x.json", dir.path()).dataset ==
-        "preset:bubble:3");
+  CHECK(
+      render::scene_from_json(R"({"dataset": "preset:bubble:3"})", "x.json", dir.path()).dataset ==
+      "preset:bubble:3");
   CHECK(render::scene_from_json(R"({"dataset": "rel/plt"})", "x.json").dataset == "rel/plt");
   // A missing scene file names itself.
   CHECK_THROWS_WITH_AS((void)render::read_scene(dir / "nope.json"),
@@ -268,21 +299,26 @@ TEST_CASE("scene: frame_of builds the transfer function and the camera from the 
   s.tf->opacity = 0.4;
   auto f = render::frame_of(s, h);
   REQUIRE(f.tf.has_value());
-  check_same_tf(*f.tf, render::TransferFunction::preset("magma", range.min, range.max, render::TfScale::Linear, 0.4));
+  check_same_tf(*f.tf, render::TransferFunction::preset("magma", range.min, range.max,
+                                                        render::TfScale::Linear, 0.4));
   // ... or the scene's range; log scale.
   s.tf->range = std::array<double, 2>{1.5, 2.5};
   s.tf->scale = render::TfScale::Log;
   f = render::frame_of(s, h);
-  check_same_tf(*f.tf, render::TransferFunction::preset("magma", 1.5, 2.5, render::TfScale::Log, 0.4));
+  check_same_tf(*f.tf,
+                render::TransferFunction::preset("magma", 1.5, 2.5, render::TfScale::Log, 0.4));
   // A file, with the range override stretching its points (TransferFunction::with_range).
   const std::string file = std::string(AMRVR_TEST_DATA_DIR) + "/tf/density_ramp.json";
   s.tf = tf_spec("", file);
   check_same_tf(*render::frame_of(s, h).tf, render::TransferFunction::from_file(file));
   s.tf->range = std::array<double, 2>{1.0, 3.0};
-  check_same_tf(*render::frame_of(s, h).tf, render::TransferFunction::from_file(file).with_range(1.0, 3.0));
+  check_same_tf(*render::frame_of(s, h).tf,
+                render::TransferFunction::from_file(file).with_range(1.0, 3.0));
   // Inline: the TF file format itself.
-  s.tf = tf_spec("", "", R"({"range": [1, 3], "points": [{"value": 2, "r": 1, "g": 0, "b": 0, "a": 0.3}]})");
-  check_same_tf(*render::frame_of(s, h).tf, render::TransferFunction::from_json(s.tf->inline_json, "x"));
+  s.tf = tf_spec(
+      "", "", R"({"range": [1, 3], "points": [{"value": 2, "r": 1, "g": 0, "b": 0, "a": 0.3}]})");
+  check_same_tf(*render::frame_of(s, h).tf,
+                render::TransferFunction::from_json(s.tf->inline_json, "x"));
   // No TF stays none (resolve() gives dvr its default).
   s.tf.reset();
   CHECK_FALSE(render::frame_of(s, h).tf.has_value());
@@ -291,9 +327,11 @@ TEST_CASE("scene: frame_of builds the transfer function and the camera from the 
   s.frame.camera = render::Camera::orthographic({0, 0, 0}, {0, 0, -1}, {0, 1, 0}, 1.0);
   s.camera_from_data = {.center = true, .width = true};
   f = render::frame_of(s, h);
-  CHECK(f.camera->center == render::Vec3{0.5 * (h.prob_lo[0] + h.prob_hi[0]), 0.5 * (h.prob_lo[1] + h.prob_hi[1]),
-                                          0.5 * (h.prob_lo[2] + h.prob_hi[2])});
-  CHECK(f.camera->width == doctest::Approx(render::length(render::operator-(h.prob_hi, h.prob_lo))));
+  CHECK(f.camera->center == render::Vec3{0.5 * (h.prob_lo[0] + h.prob_hi[0]),
+                                         0.5 * (h.prob_lo[1] + h.prob_hi[1]),
+                                         0.5 * (h.prob_lo[2] + h.prob_hi[2])});
+  CHECK(f.camera->width ==
+        doctest::Approx(render::length(render::operator-(h.prob_hi, h.prob_lo))));
   // A perspective eye at the domain centre is caught once the centre is known.
   s.frame.camera = render::Camera::perspective({0.5, 0.5, 0.5}, {0, 0, 0}, {0, 0, 1}, 30);
   s.camera_from_data = {.center = true, .width = false};
@@ -316,7 +354,8 @@ TEST_CASE("scene: every example in docs/scenes parses and resolves against its d
     const render::ResolvedFrame rf = render::resolve(render::frame_of(s, bubble), bubble);
     CHECK(rf.desc.tf.has_value());
     modes[static_cast<int>(s.frame.mode)] = true;
-    ortho = ortho || (s.frame.camera && s.frame.camera->projection == render::Projection::Orthographic);
+    ortho =
+        ortho || (s.frame.camera && s.frame.camera->projection == render::Projection::Orthographic);
     // Written back and read again: the same text (the documented round trip).
     const std::string text = render::scene_to_json(s);
     CHECK(render::scene_to_json(render::scene_from_json(text, p.string())) == text);
@@ -334,6 +373,7 @@ TEST_CASE("scene: every example in docs/scenes parses and resolves against its d
   s.tf->scale = render::TfScale::Log;
   const auto r = render::field_range(bubble, bubble.field_index("vorticity"));
   REQUIRE(r.min <= 0.0);
-  check_same_tf(*render::frame_of(s, bubble).tf,
-                render::TransferFunction::preset("grey", r.max * 1e-6, r.max, render::TfScale::Log, 0.2));
+  check_same_tf(
+      *render::frame_of(s, bubble).tf,
+      render::TransferFunction::preset("grey", r.max * 1e-6, r.max, render::TfScale::Log, 0.2));
 }

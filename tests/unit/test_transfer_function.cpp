@@ -30,15 +30,17 @@ std::string message_of(const std::string& json) {
 
 TEST_CASE("Transfer function: table entries at texel centres, linear between them, clamp to edge") {
   // A ramp 0 -> 1 in every channel over u in [0, 1], 4 entries: entry i = (i + 0.5) / 4.
-  const TransferFunction tf({{0.0, {0, 0, 0, 0}}, {1.0, {1, 1, 1, 1}}}, 10.0, 20.0, TfScale::Linear, 4);
+  const TransferFunction tf({{0.0, {0, 0, 0, 0}}, {1.0, {1, 1, 1, 1}}}, 10.0, 20.0, TfScale::Linear,
+                            4);
   REQUIRE(tf.entries() == 4);
-  for (int i = 0; i < 4; ++i) CHECK(tf.table()[static_cast<std::size_t>(i)][0] == doctest::Approx((i + 0.5) / 4));
-  CHECK(tf.lookup(10.0)[0] == doctest::Approx(0.125));   // below the first centre: clamped
-  CHECK(tf.lookup(-1e30)[3] == doctest::Approx(0.125));  // far below
-  CHECK(tf.lookup(11.25)[0] == doctest::Approx(0.125));  // exactly at centre 0 (u = 0.125)
-  CHECK(tf.lookup(12.5)[0] == doctest::Approx(0.25));    // halfway between entries 0 and 1
+  for (int i = 0; i < 4; ++i)
+    CHECK(tf.table()[static_cast<std::size_t>(i)][0] == doctest::Approx((i + 0.5) / 4));
+  CHECK(tf.lookup(10.0)[0] == doctest::Approx(0.125));  // below the first centre: clamped
+  CHECK(tf.lookup(-1e30)[3] == doctest::Approx(0.125)); // far below
+  CHECK(tf.lookup(11.25)[0] == doctest::Approx(0.125)); // exactly at centre 0 (u = 0.125)
+  CHECK(tf.lookup(12.5)[0] == doctest::Approx(0.25));   // halfway between entries 0 and 1
   CHECK(tf.lookup(15.0)[1] == doctest::Approx(0.5));
-  CHECK(tf.lookup(20.0)[2] == doctest::Approx(0.875));   // above the last centre: clamped
+  CHECK(tf.lookup(20.0)[2] == doctest::Approx(0.875)); // above the last centre: clamped
   CHECK(tf.lookup(1e300)[0] == doctest::Approx(0.875));
   // Non-finite values are transparent.
   CHECK(tf.lookup(std::nan(""))[3] == 0.0);
@@ -49,7 +51,8 @@ TEST_CASE("Transfer function: table entries at texel centres, linear between the
 }
 
 TEST_CASE("Transfer function: log scale, zero range and presets") {
-  const TransferFunction tf({{0.0, {0, 0, 0, 0}}, {1.0, {1, 1, 1, 1}}}, 1e-30, 1e30, TfScale::Log, 1024);
+  const TransferFunction tf({{0.0, {0, 0, 0, 0}}, {1.0, {1, 1, 1, 1}}}, 1e-30, 1e30, TfScale::Log,
+                            1024);
   CHECK(tf.coordinate(1.0) == doctest::Approx(0.5));
   CHECK(tf.coordinate(1e-20) == doctest::Approx(10.0 / 60));
   CHECK(tf.lookup(1.0)[0] == doctest::Approx(0.5).epsilon(1e-12));
@@ -57,7 +60,8 @@ TEST_CASE("Transfer function: log scale, zero range and presets") {
   CHECK(tf.lookup(-5.0)[0] == doctest::Approx(0.5 / 1024));
   CHECK_THROWS_AS(TransferFunction({{0.0, {0, 0, 0, 0}}}, 0.0, 1.0, TfScale::Log), DataError);
 
-  const TransferFunction zero({{0.0, {0, 0, 0, 0}}, {1.0, {1, 1, 1, 1}}}, 3.0, 3.0, TfScale::Linear, 2);
+  const TransferFunction zero({{0.0, {0, 0, 0, 0}}, {1.0, {1, 1, 1, 1}}}, 3.0, 3.0, TfScale::Linear,
+                              2);
   CHECK(zero.lookup(3.0)[0] == doctest::Approx(0.5)); // u = 0.5: between the two entries
   CHECK(zero.lookup(2.0)[0] == doctest::Approx(0.25));
   CHECK(zero.lookup(4.0)[0] == doctest::Approx(0.75));
@@ -109,14 +113,17 @@ TEST_CASE("Transfer function: JSON files parse, and errors name the file and the
       {R"({"points": [{"value": 0, "r": 0, "g": 0, "b": 0}]})", "points[0].a"},
       {R"({"points": [{"value": 0, "r": 0, "g": 2, "b": 0, "a": 0}]})", "points[0].g"},
       {R"({"points": [{"value": "x", "r": 0, "g": 0, "b": 0, "a": 0}]})", "points[0].value"},
-      {R"({"points": [{"value": 0, "r": 0, "g": 0, "b": 0, "a": 0, "alpha": 1}]})", "points[0].alpha: unknown key"},
+      {R"({"points": [{"value": 0, "r": 0, "g": 0, "b": 0, "a": 0, "alpha": 1}]})",
+       "points[0].alpha: unknown key"},
       {R"({"points": [{"value": 2, "r": 0, "g": 0, "b": 0, "a": 0},
-                      {"value": 1, "r": 0, "g": 0, "b": 0, "a": 0}]})", "points[1].value"},
+                      {"value": 1, "r": 0, "g": 0, "b": 0, "a": 0}]})",
+       "points[1].value"},
       {R"({"scale": "exp", )" + pts + "}", "scale: expected"},
       {R"({"entries": 1, )" + pts + "}", "entries: expected an integer in 2..65536"},
       {R"({"range": [1], )" + pts + "}", "range: expected 2 numbers"},
       {R"({"range": [2, 1], )" + pts + "}", "range: range [2, 1] has max < min"},
-      {R"({"scale": "log", "range": [0, 1], "points": [{"value": 1, "r": 0, "g": 0, "b": 0, "a": 0}]})", "range"},
+      {R"({"scale": "log", "range": [0, 1], "points": [{"value": 1, "r": 0, "g": 0, "b": 0, "a": 0}]})",
+       "range"},
       {R"({"colour": 1, )" + pts + "}", "colour: unknown key"},
   };
   for (const auto& b : bad) {
@@ -130,7 +137,8 @@ TEST_CASE("Transfer function: JSON files parse, and errors name the file and the
 
 TEST_CASE("Transfer function: the example files in tests/data/tf parse") {
   int n = 0;
-  for (const auto& e : std::filesystem::directory_iterator(std::string(AMRVR_TEST_DATA_DIR) + "/tf")) {
+  for (const auto& e :
+       std::filesystem::directory_iterator(std::string(AMRVR_TEST_DATA_DIR) + "/tf")) {
     if (e.path().extension() != ".json") continue;
     CAPTURE(e.path().string());
     const auto tf = TransferFunction::from_file(e.path());
@@ -140,7 +148,8 @@ TEST_CASE("Transfer function: the example files in tests/data/tf parse") {
   CHECK(n >= 2);
 }
 
-TEST_CASE("Transfer function: segment opacity is stable from tiny exponents to near-opaque alphas") {
+TEST_CASE(
+    "Transfer function: segment opacity is stable from tiny exponents to near-opaque alphas") {
   // Against the same closed form in long double (1 - (1 - a)^e with pow would itself cancel),
   // relative error <= 1e-12 (issue 7 asks <= 1e-5).
   for (double a : {1e-7, 1e-4, 0.01, 0.3, 0.9, 1 - 1e-4, 1 - 1e-7})
@@ -157,10 +166,11 @@ TEST_CASE("Transfer function: segment opacity is stable from tiny exponents to n
   CHECK(render::segment_opacity(0.0, 5.0, 1.0) == 0.0);
 }
 
-TEST_CASE("Transfer function: one rule says which grids are invisible, also without a range or a TF") {
+TEST_CASE(
+    "Transfer function: one rule says which grids are invisible, also without a range or a TF") {
   // Opacity 0 below u = 0.5 of [0, 10], rising to 1 at u = 1.
-  const TransferFunction tf({{0.0, {1, 1, 1, 0}}, {0.5, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 1}}}, 0.0, 10.0,
-                            TfScale::Linear);
+  const TransferFunction tf({{0.0, {1, 1, 1, 0}}, {0.5, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 1}}}, 0.0,
+                            10.0, TfScale::Linear);
   render::ResolvedFrame rf;
   rf.desc.tf = tf;
   amr::Grid low, high, unknown;
@@ -172,7 +182,8 @@ TEST_CASE("Transfer function: one rule says which grids are invisible, also with
   // No recorded range: the whole table decides (this TF reaches 1 somewhere).
   CHECK(render::max_grid_opacity(rf, unknown) == tf.max_opacity_in(0.0, 10.0));
   CHECK(render::max_grid_opacity(rf, unknown) > 0.99);
-  const TransferFunction zero({{0.0, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0}}}, 0.0, 10.0, TfScale::Linear);
+  const TransferFunction zero({{0.0, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0}}}, 0.0, 10.0,
+                              TfScale::Linear);
   rf.desc.tf = zero;
   CHECK(render::invisible_under_tf(rf, unknown));
   // No TF, or an empty one (which resolve() drops): raw values, nothing is skipped.

@@ -41,27 +41,34 @@ TEST_CASE("back_to_front orders patches correctly along rays from any eye (brute
     const auto& patches = t.patches();
     if (patches.empty()) continue;
     Vec3d ext{};
-    for (std::size_t a = 0; a < 3; ++a) ext[a] = h.prob_hi[a] - h.prob_lo[a];
+    for (std::size_t a = 0; a < 3; ++a)
+      ext[a] = h.prob_hi[a] - h.prob_lo[a];
     for (int e = 0; e < 24; ++e) {
       Vec3d eye{};
       const int kind = e % 4;
       if (kind == 0) { // anywhere, mostly outside
-        for (std::size_t a = 0; a < 3; ++a) eye[a] = h.prob_lo[a] + (3.0 * u(rng) - 1.0) * ext[a];
+        for (std::size_t a = 0; a < 3; ++a)
+          eye[a] = h.prob_lo[a] + (3.0 * u(rng) - 1.0) * ext[a];
       } else if (kind == 1) { // inside
-        for (std::size_t a = 0; a < 3; ++a) eye[a] = h.prob_lo[a] + u(rng) * ext[a];
+        for (std::size_t a = 0; a < 3; ++a)
+          eye[a] = h.prob_lo[a] + u(rng) * ext[a];
       } else if (kind == 2) { // exactly on a split plane
-        for (std::size_t a = 0; a < 3; ++a) eye[a] = h.prob_lo[a] + (1.4 * u(rng) - 0.2) * ext[a];
+        for (std::size_t a = 0; a < 3; ++a)
+          eye[a] = h.prob_lo[a] + (1.4 * u(rng) - 0.2) * ext[a];
         std::vector<int> interior;
         for (std::size_t i = 0; i < nodes.size(); ++i)
           if (nodes[i].axis >= 0) interior.push_back(static_cast<int>(i));
         if (!interior.empty()) {
-          const int n = interior[std::uniform_int_distribution<std::size_t>(0, interior.size() - 1)(rng)];
+          const int n =
+              interior[std::uniform_int_distribution<std::size_t>(0, interior.size() - 1)(rng)];
           eye[static_cast<std::size_t>(nodes[static_cast<std::size_t>(n)].axis)] = t.split_world(n);
         }
       } else { // on a patch corner
-        const auto& p = patches[std::uniform_int_distribution<std::size_t>(0, patches.size() - 1)(rng)];
+        const auto& p =
+            patches[std::uniform_int_distribution<std::size_t>(0, patches.size() - 1)(rng)];
         const auto [lo, hi] = h.world_bounds(t.max_level(), p.fine_box);
-        for (std::size_t a = 0; a < 3; ++a) eye[a] = u(rng) < 0.5 ? lo[a] : hi[a];
+        for (std::size_t a = 0; a < 3; ++a)
+          eye[a] = u(rng) < 0.5 ? lo[a] : hi[a];
       }
       std::vector<Vec3d> origins, dirs;
       for (int r = 0; r < 40; ++r) {
@@ -69,10 +76,12 @@ TEST_CASE("back_to_front orders patches correctly along rays from any eye (brute
         if (r % 2 == 0) {
           dirs.push_back(random_dir(rng));
         } else { // aimed at a random point in a random patch, so most rays hit something
-          const auto& p = patches[std::uniform_int_distribution<std::size_t>(0, patches.size() - 1)(rng)];
+          const auto& p =
+              patches[std::uniform_int_distribution<std::size_t>(0, patches.size() - 1)(rng)];
           const auto [lo, hi] = h.world_bounds(t.max_level(), p.fine_box);
           Vec3d d{};
-          for (std::size_t a = 0; a < 3; ++a) d[a] = lo[a] + u(rng) * (hi[a] - lo[a]) - eye[a];
+          for (std::size_t a = 0; a < 3; ++a)
+            d[a] = lo[a] + u(rng) * (hi[a] - lo[a]) - eye[a];
           dirs.push_back(d);
         }
       }
@@ -92,7 +101,8 @@ TEST_CASE("back_to_front_ortho orders patches correctly along parallel rays (bru
     const Hierarchy h = amrvr::test::random_hierarchy(rng);
     const KdTree t = KdTree::build(h);
     Vec3d ext{};
-    for (std::size_t a = 0; a < 3; ++a) ext[a] = h.prob_hi[a] - h.prob_lo[a];
+    for (std::size_t a = 0; a < 3; ++a)
+      ext[a] = h.prob_hi[a] - h.prob_lo[a];
     const double far = 10.0 * (ext[0] + ext[1] + ext[2]);
     for (int v = 0; v < 12; ++v) {
       const Vec3d d = random_dir(rng);
@@ -130,7 +140,8 @@ TEST_CASE("back_to_front visits the far child first at every split") {
     dir[a] = -1.0;
     CHECK_FALSE(t.right_first(n, amrvr::spatial::Viewpoint::direction(dir)));
     // The plane coordinate is the one world_bounds gives the right child's low face.
-    const auto rb = h.world_bounds(t.max_level(), nodes[static_cast<std::size_t>(nodes[i].right)].fine_box);
+    const auto rb =
+        h.world_bounds(t.max_level(), nodes[static_cast<std::size_t>(nodes[i].right)].fine_box);
     CHECK(t.split_world(n) == rb.first[a]);
   }
 }

@@ -18,7 +18,8 @@ bool has(const std::vector<std::string>& v, const std::string& s) {
 
 std::string joined(const std::vector<std::string>& v) {
   std::string s;
-  for (const auto& m : v) s += m + "\n";
+  for (const auto& m : v)
+    s += m + "\n";
   return s;
 }
 
@@ -34,7 +35,8 @@ TEST_CASE("validate reports overlapping grids of one level") {
   amr::Hierarchy h = test::mixed_ratio_hierarchy();
   h.levels[1].grids[1].box = Box{{4, 2, 2}, {9, 9, 9}};
   const auto v = amr::find_violations(h);
-  CHECK_MESSAGE(has(v, "level 1: grids 0 and 1 overlap: ((2,2,2) (5,9,9)) and ((4,2,2) (9,9,9))"), joined(v));
+  CHECK_MESSAGE(has(v, "level 1: grids 0 and 1 overlap: ((2,2,2) (5,9,9)) and ((4,2,2) (9,9,9))"),
+                joined(v));
   try {
     amr::validate(h);
     FAIL("no throw");
@@ -47,7 +49,8 @@ TEST_CASE("validate reports partially refined coarse cells") {
   amr::Hierarchy h = test::mixed_ratio_hierarchy();
   h.levels[1].grids[0].box = Box{{3, 2, 2}, {5, 9, 9}};
   const auto v = amr::find_violations(h);
-  CHECK_MESSAGE(has(v, "level 1 grid 0: box ((3,2,2) (5,9,9)) partially refines level 0 cells (not aligned to ratio 2)"),
+  CHECK_MESSAGE(has(v, "level 1 grid 0: box ((3,2,2) (5,9,9)) partially refines level 0 cells (not "
+                       "aligned to ratio 2)"),
                 joined(v));
 }
 
@@ -55,7 +58,8 @@ TEST_CASE("validate reports grids not nested in the next coarser level") {
   amr::Hierarchy h = test::mixed_ratio_hierarchy();
   h.levels[2].grids[1].box = Box{{36, 8, 12}, {43, 15, 19}};
   const auto v = amr::find_violations(h);
-  CHECK_MESSAGE(has(v, "level 2 grid 1: box ((36,8,12) (43,15,19)) is not nested in level 1 (4 of 8 underlying coarse cells have no level 1 grid)"),
+  CHECK_MESSAGE(has(v, "level 2 grid 1: box ((36,8,12) (43,15,19)) is not nested in level 1 (4 of "
+                       "8 underlying coarse cells have no level 1 grid)"),
                 joined(v));
 }
 
@@ -63,19 +67,23 @@ TEST_CASE("validate reports bad ratios, domains and boxes outside the domain") {
   amr::Hierarchy h = test::mixed_ratio_hierarchy();
   h.levels[0].ratio_to_next = 1;
   auto v = amr::find_violations(h);
-  CHECK_MESSAGE(has(v, "level 0: refinement ratio to level 1 is 1, must be an integer >= 2"), joined(v));
+  CHECK_MESSAGE(has(v, "level 0: refinement ratio to level 1 is 1, must be an integer >= 2"),
+                joined(v));
 
   h = test::mixed_ratio_hierarchy();
   h.levels[2].domain = Box{{0, 0, 0}, {31, 31, 31}};
   v = amr::find_violations(h);
-  CHECK_MESSAGE(has(v, "level 2: domain ((0,0,0) (31,31,31)) is not level 1's domain ((0,0,0) (15,15,15)) refined by 4"),
+  CHECK_MESSAGE(has(v, "level 2: domain ((0,0,0) (31,31,31)) is not level 1's domain ((0,0,0) "
+                       "(15,15,15)) refined by 4"),
                 joined(v));
 
   h = test::mixed_ratio_hierarchy();
   h.levels[0].grids[1].box = Box{{4, 0, 0}, {8, 7, 7}};
   v = amr::find_violations(h);
-  CHECK_MESSAGE(has(v, "level 0 grid 1: box ((4,0,0) (8,7,7)) lies outside the level domain ((0,0,0) (7,7,7))"),
-                joined(v));
+  CHECK_MESSAGE(
+      has(v,
+          "level 0 grid 1: box ((4,0,0) (8,7,7)) lies outside the level domain ((0,0,0) (7,7,7))"),
+      joined(v));
 
   h = test::mixed_ratio_hierarchy();
   h.levels[1].grids.clear();

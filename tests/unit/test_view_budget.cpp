@@ -14,8 +14,8 @@ using namespace amrvr;
 
 namespace {
 
-render::FrontPoint point(const char* renderer, const char* device, int level, double spc, const char* sampling,
-                         double ms, double rmse) {
+render::FrontPoint point(const char* renderer, const char* device, int level, double spc,
+                         const char* sampling, double ms, double rmse) {
   render::FrontPoint p;
   p.renderer = renderer;
   p.device = device;
@@ -51,7 +51,8 @@ view::TransientRequest request(double budget_ms, int still = 2) {
 
 } // namespace
 
-TEST_CASE("view budget: the most accurate point that fits at the moving scale, spare budget buys resolution") {
+TEST_CASE("view budget: the most accurate point that fits at the moving scale, spare budget buys "
+          "resolution") {
   // 50 ms: at 0.5 (10^4 px) level 1 takes 40 ms and fits, level 2 (160) does not; at 0.71
   // (141^2 px) level 1 would take 79.5 ms: the scale stays.
   auto c = view::choose_transient(kFront, request(50));
@@ -61,7 +62,8 @@ TEST_CASE("view budget: the most accurate point that fits at the moving scale, s
   CHECK(c->point.samples_per_cell == 1.0);
   CHECK(c->scale == 0.5);
   CHECK(c->predicted_ms == doctest::Approx(40));
-  // 100 ms: level 1 still the most accurate that fits at 0.5; it fits at 0.71 (79.5 ms), not at 1 (160).
+  // 100 ms: level 1 still the most accurate that fits at 0.5; it fits at 0.71 (79.5 ms), not at 1
+  // (160).
   c = view::choose_transient(kFront, request(100));
   REQUIRE(c);
   CHECK(c->point.max_level == 1);
@@ -80,7 +82,8 @@ TEST_CASE("view budget: the most accurate point that fits at the moving scale, s
   CHECK(c->predicted_ms == doctest::Approx(160));
 }
 
-TEST_CASE("view budget: a tight budget lowers the resolution, nothing fits -> the fastest at the smallest scale") {
+TEST_CASE("view budget: a tight budget lowers the resolution, nothing fits -> the fastest at the "
+          "smallest scale") {
   // 5 ms: level 0 takes 10 ms at 0.5, 5.04 ms at 0.35 (71^2 px), 2.5 ms at 0.25: it fits there.
   auto c = view::choose_transient(kFront, request(5));
   REQUIRE(c);

@@ -20,7 +20,9 @@ using render::operator*;
 
 namespace {
 
-Camera home() { return Camera::perspective({0, -4, 0}, {0, 0, 0}, {0, 0, 1}, 30.0); }
+Camera home() {
+  return Camera::perspective({0, -4, 0}, {0, 0, 0}, {0, 0, 1}, 30.0);
+}
 
 double angle_between(const Vec3& a, const Vec3& b) {
   return std::acos(std::clamp(render::dot(render::normalize(a), render::normalize(b)), -1.0, 1.0));
@@ -44,7 +46,8 @@ TEST_CASE("view camera: a horizontal drag of half the viewport height orbits 90 
   c.orbit(50.0, 0.0, 100); // pi/100 per pixel -> 90 degrees
   const auto after = c.camera();
   CHECK(render::length(after.eye - after.center) == doctest::Approx(4.0));
-  CHECK(angle_between(before.eye - before.center, after.eye - after.center) == doctest::Approx(std::numbers::pi / 2));
+  CHECK(angle_between(before.eye - before.center, after.eye - after.center) ==
+        doctest::Approx(std::numbers::pi / 2));
   CHECK(after.eye[2] == doctest::Approx(0.0).epsilon(1e-12)); // stayed in the horizontal plane
   CHECK(after.center == before.center);
   CHECK(c.revision() == 1);

@@ -20,7 +20,8 @@ TEST_CASE("viewer frame source: the CPU source draws the frame's tree as render_
   view::CpuFrameSource source(h, options);
   int tree_calls = 0;
   const render::Scene scene;
-  const view::SourceFrame f = source.render({rf, [&]() -> const spatial::KdTree& {
+  const view::SourceFrame f = source.render({rf,
+                                             [&]() -> const spatial::KdTree& {
                                                ++tree_calls;
                                                return tree;
                                              },

@@ -57,7 +57,8 @@ TEST_CASE("grid overlay: an orthographic box is an exact square outline, blended
   const amr::Hierarchy h = one_box();
   const int n = 64;
   // Width 2 centred on the box: the unit box spans pixels 16..48.
-  const auto f = frame_for(Camera::orthographic({0.5, 0.5, 0.5}, {0, 0, -1}, {0, 1, 0}, 2.0), n, n, 0);
+  const auto f =
+      frame_for(Camera::orthographic({0.5, 0.5, 0.5}, {0, 0, -1}, {0, 1, 0}, 2.0), n, n, 0);
   render::Image img{n, n, std::vector<double>(static_cast<std::size_t>(n * n * 4), 0.0)};
   for (std::size_t k = 0; k < img.rgba.size(); k += 4) {
     img.rgba[k] = 0.1;
@@ -109,7 +110,8 @@ TEST_CASE("grid overlay: perspective views write only next to projected edges an
           for (int bit = 1; bit < 8; bit <<= 1)
             if ((k & bit) == 0) {
               const auto corner = [&](int m) {
-                return Vec3{(m & 1) ? hi[0] : lo[0], (m & 2) ? hi[1] : lo[1], (m & 4) ? hi[2] : lo[2]};
+                return Vec3{(m & 1) ? hi[0] : lo[0], (m & 2) ? hi[1] : lo[1],
+                            (m & 4) ? hi[2] : lo[2]};
               };
               segs.push_back({project(cf, corner(k)), project(cf, corner(k | bit))});
             }
@@ -119,7 +121,8 @@ TEST_CASE("grid overlay: perspective views write only next to projected edges an
       for (int i = 0; i < w; ++i) {
         if (img.pixel(i, j)[3] == 0.0) continue;
         double d = 1e9;
-        for (const auto& s : segs) d = std::min(d, distance_to_segment(i + 0.5, j + 0.5, s[0], s[1]));
+        for (const auto& s : segs)
+          d = std::min(d, distance_to_segment(i + 0.5, j + 0.5, s[0], s[1]));
         if (d > 1.0) ++stray; // a written pixel's centre is within a pixel of some edge
       }
     CHECK(stray == 0);
@@ -131,7 +134,8 @@ TEST_CASE("grid overlay: perspective views write only next to projected edges an
         if (i < 1 || j < 1 || i >= w - 1 || j >= hh - 1) continue;
         bool near = false;
         for (int dj = -1; dj <= 1; ++dj)
-          for (int di = -1; di <= 1; ++di) near = near || img.pixel(i + di, j + dj)[3] > 0.0;
+          for (int di = -1; di <= 1; ++di)
+            near = near || img.pixel(i + di, j + dj)[3] > 0.0;
         missed += near ? 0 : 1;
       }
     CHECK(missed == 0);
@@ -145,5 +149,6 @@ TEST_CASE("grid overlay: an eye inside the domain clips edges behind it") {
   render::Image img{64, 48, std::vector<double>(64 * 48 * 4, 0.0)};
   const std::size_t written = render::draw_grid_overlay(img, h, f);
   CHECK(written > 0);
-  for (const double v : img.rgba) CHECK(std::isfinite(v));
+  for (const double v : img.rgba)
+    CHECK(std::isfinite(v));
 }

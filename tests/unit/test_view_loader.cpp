@@ -24,14 +24,17 @@ namespace {
 // Wraps a source: records the order of reads, can fail at one grid.
 class RecordingSource final : public amr::GridSource {
 public:
-  explicit RecordingSource(std::shared_ptr<const amr::GridSource> inner, amr::GridRef fail_at = {-1, -1})
+  explicit RecordingSource(std::shared_ptr<const amr::GridSource> inner,
+                           amr::GridRef fail_at = {-1, -1})
       : inner_(std::move(inner)), fail_at_(fail_at) {}
   [[nodiscard]] std::vector<double> read(amr::GridRef g, int component) const override {
     {
       std::lock_guard lock(mutex_);
       order_.push_back(g);
     }
-    if (g == fail_at_) throw DataError("level " + std::to_string(g.level) + " grid " + std::to_string(g.index) + ": short FAB");
+    if (g == fail_at_)
+      throw DataError("level " + std::to_string(g.level) + " grid " + std::to_string(g.index) +
+                      ": short FAB");
     return inner_->read(g, component);
   }
   [[nodiscard]] std::vector<amr::GridRef> order() const {
@@ -48,7 +51,8 @@ private:
 
 } // namespace
 
-TEST_CASE("loader: every level arrives, coarse first, and is served from memory with the file's values") {
+TEST_CASE(
+    "loader: every level arrives, coarse first, and is served from memory with the file's values") {
   amr::Hierarchy h = gen::make_preset("small");
   REQUIRE(h.num_levels() >= 3);
   const auto file = h.source();
@@ -56,12 +60,14 @@ TEST_CASE("loader: every level arrives, coarse first, and is served from memory 
   h.set_source(recording);
   view::ProgressiveLoader loader(h, {});
   CHECK(loader.progress().usable_level() == -1);
-  CHECK(loader.progress().describe() == "loading level 1/" + std::to_string(h.num_levels()) + ", 0 %");
+  CHECK(loader.progress().describe() ==
+        "loading level 1/" + std::to_string(h.num_levels()) + ", 0 %");
   h.set_source(loader.source());
   loader.start();
   REQUIRE(loader.wait_for_level(h.finest_level(), 20s));
   // done is set just after the last level; wait for it too.
-  for (int i = 0; i < 2000 && !loader.progress().done; ++i) std::this_thread::sleep_for(1ms);
+  for (int i = 0; i < 2000 && !loader.progress().done; ++i)
+    std::this_thread::sleep_for(1ms);
   const view::LoadProgress p = loader.progress();
   CHECK(p.done);
   CHECK_FALSE(p.stopped);
@@ -75,7 +81,8 @@ TEST_CASE("loader: every level arrives, coarse first, and is served from memory 
   // Read order: level by level, and each grid exactly once.
   const auto order = recording->order();
   REQUIRE(static_cast<std::int64_t>(order.size()) == h.num_grids());
-  for (std::size_t i = 1; i < order.size(); ++i) CHECK(order[i - 1].level <= order[i].level);
+  for (std::size_t i = 1; i < order.size(); ++i)
+    CHECK(order[i - 1].level <= order[i].level);
 
   // Served values equal the file's; none of these reads went to the file.
   for (int l = 0; l < h.num_levels(); ++l)
@@ -108,7 +115,8 @@ TEST_CASE("loader: stop mid-load ends between grids, readers see only published 
   });
   REQUIRE(loader.wait_for_level(0, 20s));
   // The reader has read while the load goes on (a bound so a starved thread cannot hang this).
-  for (int i = 0; i < 20000 && reads.load() == 0; ++i) std::this_thread::sleep_for(1ms);
+  for (int i = 0; i < 20000 && reads.load() == 0; ++i)
+    std::this_thread::sleep_for(1ms);
   CHECK(reads.load() > 0);
   loader.stop();
   reading = false;
@@ -128,7 +136,8 @@ TEST_CASE("loader: stop mid-load ends between grids, readers see only published 
   loader.stop(); // idempotent
 }
 
-TEST_CASE("loader: a read error ends the loading with the file's message, levels before it stay usable") {
+TEST_CASE(
+    "loader: a read error ends the loading with the file's message, levels before it stay usable") {
   amr::Hierarchy h = gen::make_preset("small");
   h.set_source(std::make_shared<RecordingSource>(h.source(), amr::GridRef{1, 0}));
   view::ProgressiveLoader loader(h, {});

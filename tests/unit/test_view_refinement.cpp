@@ -9,7 +9,8 @@
 using namespace amrvr;
 using view::RenderRequest;
 
-TEST_CASE("refinement: moving -> transient level at reduced resolution, rest -> full quality, then idle") {
+TEST_CASE("refinement: moving -> transient level at reduced resolution, rest -> full quality, then "
+          "idle") {
   view::RefinementSettings s;
   s.still_level = 2;
   s.transient_level = 0;
@@ -90,7 +91,8 @@ TEST_CASE("refinement: without the intermediate stage a rest goes straight to fu
   CHECK(*r.next(1.5) == RenderRequest{2, 1.0, true});
 }
 
-TEST_CASE("refinement: while levels stream in, requests are capped at the loaded level, full quality at the still") {
+TEST_CASE("refinement: while levels stream in, requests are capped at the loaded level, full "
+          "quality at the still") {
   view::RefinementSettings s;
   s.still_level = 2;
   s.transient_level = 0;

@@ -67,33 +67,42 @@ TEST_CASE("camera path: the center moves linearly and the distance changes linea
 
 TEST_CASE("camera path: bad files name the field") {
   CHECK(error_of("[1]").find("p.json: expected a JSON object") == 0);
-  CHECK(error_of(R"({"format_version": 2, "keyframes": []})").find("format_version") != std::string::npos);
-  CHECK(error_of(R"({"format_version": 1, "keyframes": []})").find("at least one") != std::string::npos);
-  CHECK(error_of(R"({"format_version": 1, "keyframes": [{"frame": 0, "eye": [1, 0], "center": [0, 0, 0]}]})")
-            .find("keyframes[0].eye: expected 3 numbers") != std::string::npos);
-  CHECK(error_of(R"({"format_version": 1, "keyframes": [{"frame": 0, "eye": [1, 0, 0], "center": [0, 0, 0], "zoom": 1}]})")
-            .find("keyframes[0].zoom: unknown key") != std::string::npos);
-  CHECK(error_of(R"({"format_version": 1, "keyframes": [{"frame": 3, "eye": [1, 0, 0], "center": [0, 0, 0]},
+  CHECK(error_of(R"({"format_version": 2, "keyframes": []})").find("format_version") !=
+        std::string::npos);
+  CHECK(error_of(R"({"format_version": 1, "keyframes": []})").find("at least one") !=
+        std::string::npos);
+  CHECK(
+      error_of(
+          R"({"format_version": 1, "keyframes": [{"frame": 0, "eye": [1, 0], "center": [0, 0, 0]}]})")
+          .find("keyframes[0].eye: expected 3 numbers") != std::string::npos);
+  CHECK(
+      error_of(
+          R"({"format_version": 1, "keyframes": [{"frame": 0, "eye": [1, 0, 0], "center": [0, 0, 0], "zoom": 1}]})")
+          .find("keyframes[0].zoom: unknown key") != std::string::npos);
+  CHECK(
+      error_of(
+          R"({"format_version": 1, "keyframes": [{"frame": 3, "eye": [1, 0, 0], "center": [0, 0, 0]},
                     {"frame": 3, "eye": [2, 0, 0], "center": [0, 0, 0]}]})")
-            .find("keyframes[1].frame: frames must increase") != std::string::npos);
-  CHECK(error_of(R"({"format_version": 1, "keyframes": [{"frame": 0, "eye": [0, 0, 0], "center": [0, 0, 0]}]})")
-            .find("keyframes[0]") != std::string::npos);
+          .find("keyframes[1].frame: frames must increase") != std::string::npos);
+  CHECK(
+      error_of(
+          R"({"format_version": 1, "keyframes": [{"frame": 0, "eye": [0, 0, 0], "center": [0, 0, 0]}]})")
+          .find("keyframes[0]") != std::string::npos);
   CHECK(error_of("{").find("not valid JSON") != std::string::npos);
   CHECK_THROWS_AS(view::CameraPath::read("/nonexistent/path.json"), DataError);
 }
 
 TEST_CASE("input script: every event kind, comments, shift, default steps") {
-  const auto ev = view::parse_input_script(
-      "# a comment\n"
-      "0 key R\n"
-      "0 key shift+x   # look along +x\n"
-      "2 drag left 10 20 110 20\n"
-      "2 drag right 0 0 5 5 3\n"
-      "3 scroll -1.5\n"
-      "4 resize 320 200\n"
-      "\n"
-      "9 quit\n",
-      "s.txt");
+  const auto ev = view::parse_input_script("# a comment\n"
+                                           "0 key R\n"
+                                           "0 key shift+x   # look along +x\n"
+                                           "2 drag left 10 20 110 20\n"
+                                           "2 drag right 0 0 5 5 3\n"
+                                           "3 scroll -1.5\n"
+                                           "4 resize 320 200\n"
+                                           "\n"
+                                           "9 quit\n",
+                                           "s.txt");
   REQUIRE(ev.size() == 7);
   CHECK(ev[0].kind == view::InputKind::Key);
   CHECK(ev[0].key == "r");
@@ -116,7 +125,8 @@ TEST_CASE("input script: every event kind, comments, shift, default steps") {
 TEST_CASE("input script: errors name the line") {
   CHECK(script_error_of("x key r").find("s.txt line 1: expected a frame number") == 0);
   CHECK(script_error_of("1 key r\n0 key r").find("s.txt line 2: frame 0 comes after frame 1") == 0);
-  CHECK(script_error_of("0 key nosuchkey").find("unknown key name 'nosuchkey'") != std::string::npos);
+  CHECK(script_error_of("0 key nosuchkey").find("unknown key name 'nosuchkey'") !=
+        std::string::npos);
   CHECK(script_error_of("0 drag left 1 2 3").find("drag: expected BUTTON") != std::string::npos);
   CHECK(script_error_of("0 drag top 1 2 3 4").find("expected button left") != std::string::npos);
   CHECK(script_error_of("0 resize 0 10").find("resize: expected W H") != std::string::npos);

@@ -5,8 +5,8 @@
 
 #include <algorithm>
 #include <random>
-#include <vector>
 #include <stdexcept>
+#include <vector>
 
 using amrvr::amr::Box;
 using amrvr::vk::split_box;
@@ -46,11 +46,14 @@ TEST_CASE("vk split_box: random boxes, every cell owned once, stored boxes fit")
     std::vector<int> owners(static_cast<std::size_t>(b.num_cells()), 0);
     int bad = 0;
     for (const auto& p : pieces) {
-      bad += !b.contains(p.stored) || !p.stored.contains(p.owned) || p.stored != p.owned.grow(overlap).intersect(b);
-      for (int d = 0; d < 3; ++d) bad += p.stored.length(d) > max_dim;
+      bad += !b.contains(p.stored) || !p.stored.contains(p.owned) ||
+             p.stored != p.owned.grow(overlap).intersect(b);
+      for (int d = 0; d < 3; ++d)
+        bad += p.stored.length(d) > max_dim;
       for (int z = p.owned.lo[2]; z <= p.owned.hi[2]; ++z)
         for (int y = p.owned.lo[1]; y <= p.owned.hi[1]; ++y)
-          for (int x = p.owned.lo[0]; x <= p.owned.hi[0]; ++x) ++owners[static_cast<std::size_t>(b.offset({x, y, z}))];
+          for (int x = p.owned.lo[0]; x <= p.owned.hi[0]; ++x)
+            ++owners[static_cast<std::size_t>(b.offset({x, y, z}))];
     }
     CHECK(bad == 0);
     CHECK(std::all_of(owners.begin(), owners.end(), [](int n) { return n == 1; })); // a tiling

@@ -21,13 +21,16 @@ DeviceInfo dev(int index, const std::string& name, DeviceKind kind, std::uint32_
   return d;
 }
 
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
 
 } // namespace
 
 TEST_CASE("vk device choice: discrete, then integrated, then virtual, then CPU") {
-  std::vector<DeviceInfo> ds{dev(0, "llvmpipe (LLVM 15)", DeviceKind::Cpu), dev(1, "Intel UHD", DeviceKind::Integrated),
-                             dev(2, "NVIDIA H100", DeviceKind::Discrete), dev(3, "virgl", DeviceKind::Virtual)};
+  std::vector<DeviceInfo> ds{
+      dev(0, "llvmpipe (LLVM 15)", DeviceKind::Cpu), dev(1, "Intel UHD", DeviceKind::Integrated),
+      dev(2, "NVIDIA H100", DeviceKind::Discrete), dev(3, "virgl", DeviceKind::Virtual)};
   auto c = choose_device(ds, "");
   CHECK(c.chosen == 2);
   CHECK(ds[2].chosen);
@@ -41,7 +44,8 @@ TEST_CASE("vk device choice: discrete, then integrated, then virtual, then CPU")
 }
 
 TEST_CASE("vk device choice: unsuitable devices are rejected with their reasons") {
-  std::vector<DeviceInfo> ds{dev(0, "Old GPU", DeviceKind::Discrete, 1), dev(1, "llvmpipe", DeviceKind::Cpu)};
+  std::vector<DeviceInfo> ds{dev(0, "Old GPU", DeviceKind::Discrete, 1),
+                             dev(1, "llvmpipe", DeviceKind::Cpu)};
   ds[0].missing = {"Vulkan 1.1.0 < required 1.3", "feature dynamicRendering"};
   const auto c = choose_device(ds, "");
   CHECK(c.chosen == 1);
@@ -55,7 +59,8 @@ TEST_CASE("vk device choice: unsuitable devices are rejected with their reasons"
 }
 
 TEST_CASE("vk device choice: --device by index or name substring") {
-  std::vector<DeviceInfo> ds{dev(0, "NVIDIA H100", DeviceKind::Discrete), dev(1, "llvmpipe (LLVM 15)", DeviceKind::Cpu)};
+  std::vector<DeviceInfo> ds{dev(0, "NVIDIA H100", DeviceKind::Discrete),
+                             dev(1, "llvmpipe (LLVM 15)", DeviceKind::Cpu)};
   CHECK(choose_device(ds, "1").chosen == 1);
   CHECK(contains(ds[1].verdict, "selected by --device 1"));
   CHECK(contains(ds[0].verdict, "not selected"));

@@ -24,7 +24,8 @@ TEST_CASE("vk lru budget: evicts least recently used, never the current frame") 
   b.begin_frame();
   CHECK(b.touch(0)); // 0 becomes most recently used
   CHECK_FALSE(b.touch(99));
-  const auto ev = b.make_room(40); // 125 resident: free 65 -> evict 1, 2, 3 (LRU order after the touch)
+  const auto ev =
+      b.make_room(40); // 125 resident: free 65 -> evict 1, 2, 3 (LRU order after the touch)
   CHECK(ev == std::vector<int>{1, 2, 3});
   CHECK(b.resident_bytes() == 50);
   b.insert(5, 40);
@@ -49,5 +50,6 @@ TEST_CASE("vk parse_byte_size") {
   CHECK_THROWS_AS(parse_byte_size("lots"), amrvr::DataError);
   CHECK_THROWS_AS(parse_byte_size("12X"), amrvr::DataError);
   CHECK_THROWS_AS(parse_byte_size("-5M"), amrvr::DataError);
-  CHECK_THROWS_WITH_AS(parse_byte_size(""), doctest::Contains("--gpu-memory-budget"), amrvr::DataError);
+  CHECK_THROWS_WITH_AS(parse_byte_size(""), doctest::Contains("--gpu-memory-budget"),
+                       amrvr::DataError);
 }

@@ -13,9 +13,9 @@ using amrvr::vk::OffsetAllocator;
 TEST_CASE("vk offset allocator: first fit with alignment, known answers") {
   OffsetAllocator a(1000);
   CHECK(a.allocate(100, 1) == 0U);
-  CHECK(a.allocate(50, 64) == 128U);  // free [100,1000) aligned up to 128, leaving [100,128)
-  CHECK(a.allocate(20, 4) == 100U);   // first fit reuses the alignment hole
-  CHECK(a.allocate(8, 4) == 120U); // [120,128) is the next hole
+  CHECK(a.allocate(50, 64) == 128U); // free [100,1000) aligned up to 128, leaving [100,128)
+  CHECK(a.allocate(20, 4) == 100U);  // first fit reuses the alignment hole
+  CHECK(a.allocate(8, 4) == 120U);   // [120,128) is the next hole
   CHECK(a.used_bytes() == 178U);
   CHECK(a.allocation_count() == 4U);
   CHECK(a.check_invariants());
@@ -48,7 +48,9 @@ TEST_CASE("vk offset allocator: random sequences match a byte-map model") {
     const std::uint64_t cap = 512 + rng() % 4096;
     OffsetAllocator a(cap);
     std::vector<int> owner(cap, -1); // model: which allocation owns each byte
-    struct Live { std::uint64_t offset, size; };
+    struct Live {
+      std::uint64_t offset, size;
+    };
     std::vector<Live> live;
     for (int step = 0; step < 400; ++step) {
       if (live.empty() || rng() % 3 != 0) {
@@ -57,9 +59,13 @@ TEST_CASE("vk offset allocator: random sequences match a byte-map model") {
         // Model first fit: free runs in offset order, each tried at its aligned start.
         std::optional<std::uint64_t> expect;
         for (std::uint64_t s = 0; s < cap && !expect;) {
-          if (owner[s] >= 0) { ++s; continue; }
+          if (owner[s] >= 0) {
+            ++s;
+            continue;
+          }
           std::uint64_t e = s;
-          while (e < cap && owner[e] < 0) ++e;
+          while (e < cap && owner[e] < 0)
+            ++e;
           const std::uint64_t at = (s + align - 1) / align * align;
           if (at < e && e - at >= size) expect = at;
           s = e;
@@ -68,22 +74,26 @@ TEST_CASE("vk offset allocator: random sequences match a byte-map model") {
         REQUIRE(got == expect);
         if (got) {
           CHECK(*got % align == 0);
-          for (std::uint64_t i = *got; i < *got + size; ++i) owner[i] = static_cast<int>(live.size());
+          for (std::uint64_t i = *got; i < *got + size; ++i)
+            owner[i] = static_cast<int>(live.size());
           live.push_back({*got, size});
         }
       } else {
         const std::size_t k = rng() % live.size();
         a.free(live[k].offset);
-        for (std::uint64_t i = live[k].offset; i < live[k].offset + live[k].size; ++i) owner[i] = -1;
+        for (std::uint64_t i = live[k].offset; i < live[k].offset + live[k].size; ++i)
+          owner[i] = -1;
         live[k] = live.back();
         live.pop_back();
         for (std::size_t j = 0; j < live.size(); ++j)
-          for (std::uint64_t i = live[j].offset; i < live[j].offset + live[j].size; ++i) owner[i] = static_cast<int>(j);
+          for (std::uint64_t i = live[j].offset; i < live[j].offset + live[j].size; ++i)
+            owner[i] = static_cast<int>(j);
       }
       REQUIRE(a.check_invariants());
     }
     std::uint64_t used = 0;
-    for (const auto& l : live) used += l.size;
+    for (const auto& l : live)
+      used += l.size;
     CHECK(a.used_bytes() == used);
   }
 }

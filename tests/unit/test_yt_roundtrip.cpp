@@ -25,11 +25,11 @@ TEST_CASE("yt loads an amrvr plotfile with the same grids, cells and data (mixed
   std::string out;
   const std::string script = std::string(AMRVR_SOURCE_DIR) + "/tests/support/yt_check.py";
   // stderr is merged into `out`; yt's own log is silenced by the script.
-  const int rc = test::run_command(std::string(python) + " " + script + " " + plt.string() +
-                                       " density",
-                                   &out);
+  const int rc =
+      test::run_command(std::string(python) + " " + script + " " + plt.string() + " density", &out);
   REQUIRE_MESSAGE(rc == 0, "yt_check.py failed (exit " << rc << "); is python3-yt installed? "
-                                                      << "output:\n" << out);
+                                                       << "output:\n"
+                                                       << out);
   const auto json_start = out.find('{');
   REQUIRE(json_start != std::string::npos);
   const auto yt = nlohmann::json::parse(out.substr(json_start));
@@ -49,8 +49,11 @@ TEST_CASE("yt loads an amrvr plotfile with the same grids, cells and data (mixed
     Seen s{};
     for (int d = 0; d < 3; ++d) {
       const auto i = static_cast<std::size_t>(d);
-      s.box.lo[i] = static_cast<int>(std::lround((g.at("left_edge")[i].get<double>() - h.prob_lo[i]) / dxf[i]));
-      s.box.hi[i] = static_cast<int>(std::lround((g.at("right_edge")[i].get<double>() - h.prob_lo[i]) / dxf[i])) - 1;
+      s.box.lo[i] = static_cast<int>(
+          std::lround((g.at("left_edge")[i].get<double>() - h.prob_lo[i]) / dxf[i]));
+      s.box.hi[i] = static_cast<int>(std::lround(
+                        (g.at("right_edge")[i].get<double>() - h.prob_lo[i]) / dxf[i])) -
+                    1;
     }
     const auto dims = g.at("active_dimensions").get<std::vector<std::int64_t>>();
     REQUIRE(dims.size() == 3);
@@ -60,7 +63,8 @@ TEST_CASE("yt loads an amrvr plotfile with the same grids, cells and data (mixed
   }
   CHECK(static_cast<std::int64_t>(seen.size()) == h.num_grids());
   std::int64_t yt_cells = 0;
-  for (const auto& s : seen) yt_cells += s.cells;
+  for (const auto& s : seen)
+    yt_cells += s.cells;
   CHECK(yt_cells == h.num_cells());
   for (int l = 0; l <= finest; ++l)
     for (int g = 0; g < static_cast<int>(h.levels[static_cast<std::size_t>(l)].grids.size()); ++g) {
@@ -70,7 +74,8 @@ TEST_CASE("yt loads an amrvr plotfile with the same grids, cells and data (mixed
       const double sum = std::accumulate(v.begin(), v.end(), 0.0);
       CAPTURE(l);
       CAPTURE(g);
-      const auto it = std::find_if(seen.begin(), seen.end(), [&](const Seen& s) { return s.box == fine; });
+      const auto it =
+          std::find_if(seen.begin(), seen.end(), [&](const Seen& s) { return s.box == fine; });
       REQUIRE_MESSAGE(it != seen.end(), "yt has no grid covering " << fine.str());
       CHECK(it->cells == b.num_cells());
       CHECK(it->sum == doctest::Approx(sum).epsilon(1e-12));
