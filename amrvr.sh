@@ -2,7 +2,9 @@
 # amrvr's two set-up commands on a fresh Debian 12 machine:
 #   ./amrvr.sh demo   install what is missing, build Release into build/, generate the bubble
 #                     sample, print its info and render it to demo.png
-#   ./amrvr.sh test   same set-up, then the whole test suite (and the sanitizer build's unit tests)
+#   ./amrvr.sh test   same set-up, then the whole test suite (and the sanitizer build's unit tests);
+#                     it fails first on a C++ file that clang-format would change
+#   ./amrvr.sh format clang-format every C++ file in place (the repo's .clang-format)
 #   ./amrvr.sh fuzz [SECONDS]   build the libFuzzer targets with clang and run them
 # Idempotent: a second run with nothing changed only re-checks.
 set -euo pipefail
@@ -10,7 +12,7 @@ cd "$(dirname "$0")"
 
 PACKAGES=(cmake g++ pkg-config libvulkan-dev mesa-vulkan-drivers glslang-tools libglm-dev
   libglfw3-dev libzmq3-dev cppzmq-dev doctest-dev vulkan-validationlayers libpng-dev
-  nlohmann-json3-dev libcli11-dev python3-yt xvfb libjpeg62-turbo-dev)
+  nlohmann-json3-dev libcli11-dev python3-yt xvfb libjpeg62-turbo-dev clang-format)
 FUZZ_PACKAGES=(clang libclang-rt-14-dev)
 JOBS=${AMRVR_JOBS:-$(nproc)}
 
@@ -41,6 +43,28 @@ configure_and_build() { # dir, extra cmake args...
   cmake --build "$dir" -j "$JOBS"
 }
 
+# The C++ sources clang-format keeps: tracked files in a clone, every source otherwise.
+cxx_sources() {
+  if git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
+    git ls-files -- '*.cpp' '*.hpp' '*.h'
+  else
+    find engine apps cluster tests fuzz shaders/include \( -name '*.cpp' -o -name '*.hpp' -o -name '*.h' \) -type f
+  fi
+}
+
+# Fails naming each C++ file that clang-format (Debian 12's, version 14) would change.
+check_format() {
+  local bad=()
+  while IFS= read -r f; do
+    clang-format --style=file "$f" | cmp -s - "$f" || bad+=("$f")
+  done < <(cxx_sources)
+  if ((${#bad[@]} > 0)); then
+    echo "amrvr.sh: ${#bad[@]} file(s) not formatted as .clang-format says (./amrvr.sh format fixes them):"
+    printf '  %s\n' "${bad[@]}"
+    exit 1
+  fi
+}
+
 # lavapipe: keep its threads to what the machine has, and give it a runtime dir.
 export LP_NUM_THREADS=${LP_NUM_THREADS:-$(nproc)}
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp/amrvr-runtime-$(id -u)}
@@ -61,6 +85,7 @@ demo)
   ;;
 test)
   ensure_packages "${PACKAGES[@]}"
+  check_format
   configure_and_build build
   (cd build && ctest --output-on-failure -j "$JOBS")
   # Memory errors fail CI, not users: every non-GPU test (unit, cluster) again under ASan and UBSan.
@@ -70,6 +95,10 @@ test)
     -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1"
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --output-on-failure -j "$JOBS")
+  ;;
+format)
+  ensure_packages clang-format
+  cxx_sources | xargs -d '\n' clang-format --style=file -i
   ;;
 fuzz)
   ensure_packages "${PACKAGES[@]}" "${FUZZ_PACKAGES[@]}"
@@ -86,7 +115,7 @@ fuzz)
   done
   ;;
 *)
-  echo "usage: ./amrvr.sh demo|test|fuzz [SECONDS]" >&2
+  echo "usage: ./amrvr.sh demo|test|format|fuzz [SECONDS]" >&2
   exit 2
   ;;
 esac
