@@ -185,8 +185,10 @@ TEST_CASE_FIXTURE(
       const auto d = static_cast<double>(ulp_distance(gpu[0], cpu[0]));
       note(0, d, d <= 1, i, gpu[0], cpu[0]);
     } else {
-      const double rel = cpu[0] == 0.0F ? (gpu[0] == 0.0F ? 0.0 : 1.0)
-                                        : std::abs(static_cast<double>(gpu[0]) - cpu[0]) / cpu[0];
+      const double rel = cpu[0] == 0.0F
+                             ? (gpu[0] == 0.0F ? 0.0 : 1.0)
+                             : std::abs(static_cast<double>(gpu[0]) - static_cast<double>(cpu[0])) /
+                                   static_cast<double>(cpu[0]);
       note(3, rel, rel <= 2e-5, i, gpu[0], cpu[0]);
     }
     if (a < kSeries) {
@@ -195,7 +197,7 @@ TEST_CASE_FIXTURE(
     } else if (a < 1.0F) {
       const double u = 1.0 - static_cast<double>(a);
       const double bound = (u >= 0.5 ? 0x1p-21 : 3.0 * ulp_of(cpu[1])) + ulp_of(cpu[1]);
-      const double err = std::abs(static_cast<double>(gpu[1]) - cpu[1]);
+      const double err = std::abs(static_cast<double>(gpu[1]) - static_cast<double>(cpu[1]));
       note(4, err / bound, err <= bound, i, gpu[1], cpu[1]);
     }
     if (std::abs(x) < kSeries) {
@@ -204,8 +206,9 @@ TEST_CASE_FIXTURE(
     } else {
       // Vulkan's exp bound and the mirror's ulp, on exp(x); then the rounding of exp(x) - 1,
       // which both sides do but may round apart once their exp differs.
-      const double bound = (4.0 + 2.0 * std::abs(x)) * ulp_of(std::exp(x)) + ulp_of(cpu[2]);
-      const double err = std::abs(static_cast<double>(gpu[2]) - cpu[2]);
+      const double bound =
+          (4.0 + 2.0 * std::abs(static_cast<double>(x))) * ulp_of(std::exp(x)) + ulp_of(cpu[2]);
+      const double err = std::abs(static_cast<double>(gpu[2]) - static_cast<double>(cpu[2]));
       note(5, err / bound, err <= bound, i, gpu[2], cpu[2]);
     }
   }

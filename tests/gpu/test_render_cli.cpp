@@ -14,7 +14,10 @@
 #include <string>
 #include <vector>
 
-using namespace amrvr;
+// Aliases rather than `using namespace amrvr`: in a unity batch that would make ::vk ambiguous for
+// the Vulkan headers of the files after this one.
+namespace io = amrvr::io;
+namespace test = amrvr::test;
 
 namespace {
 
@@ -65,7 +68,7 @@ TEST_CASE(
     REQUIRE(b.shape == a.shape);
     double max_abs = 0.0, sum_sq = 0.0, signal = 0.0;
     for (std::size_t i = 0; i < a.data.size(); ++i) {
-      const double d = std::abs(static_cast<double>(a.data[i]) - b.data[i]);
+      const double d = std::abs(static_cast<double>(a.data[i]) - static_cast<double>(b.data[i]));
       max_abs = std::max(max_abs, d);
       sum_sq += d * d;
       signal = std::max(signal, std::abs(static_cast<double>(b.data[i])));
