@@ -49,10 +49,6 @@ const Json& JsonReader::at(const char* key) const {
   return j_.at(key);
 }
 
-void JsonReader::require(const char* key) const {
-  (void)at(key);
-}
-
 std::string JsonReader::string(const char* key) const {
   const Json& v = at(key);
   if (!v.is_string()) fail(key, "expected a string, got " + v.dump());

@@ -37,8 +37,6 @@ public:
   // Present and not null.
   [[nodiscard]] bool has(const char* key) const;
   [[nodiscard]] const Json& at(const char* key) const;
-  // Present (null counts as absent); else "<path>: missing".
-  void require(const char* key) const;
 
   [[nodiscard]] std::string string(const char* key) const;
   [[nodiscard]] double number(const char* key) const; // finite

@@ -129,30 +129,30 @@ TfSpec read_tf(const Reader& t, const std::filesystem::path& base_dir) {
 void read_renderer(const Reader& r, RendererSettings& s) {
   r.only({"name", "target", "volume_precision", "gpu_memory_budget_mib", "cpu_integration",
           "linear_steps", "threads", "device", "float16_remedy", "gpu_timeout_s"});
-  // r.where(key) for renderer_settings.hpp's parsers and checks: "scene.json: renderer.target".
-  const auto where = [&](const char* key) { return r.where(key); };
-  if (r.has("name")) s.name = parse_renderer_kind(r.string("name"), where("name"));
-  if (r.has("target")) s.target = parse_target_format(r.string("target"), where("target"));
+  // r.where(key) names the place for renderer_settings.hpp's parsers and checks:
+  // "scene.json: renderer.target".
+  if (r.has("name")) s.name = parse_renderer_kind(r.string("name"), r.where("name"));
+  if (r.has("target")) s.target = parse_target_format(r.string("target"), r.where("target"));
   if (r.has("volume_precision"))
     s.volume_precision =
-        parse_volume_precision(r.string("volume_precision"), where("volume_precision"));
+        parse_volume_precision(r.string("volume_precision"), r.where("volume_precision"));
   if (r.has("cpu_integration"))
     s.cpu_integration =
-        parse_cpu_integration(r.string("cpu_integration"), where("cpu_integration"));
+        parse_cpu_integration(r.string("cpu_integration"), r.where("cpu_integration"));
   if (r.has("float16_remedy"))
-    s.float16_remedy = parse_float16_remedy(r.string("float16_remedy"), where("float16_remedy"));
+    s.float16_remedy = parse_float16_remedy(r.string("float16_remedy"), r.where("float16_remedy"));
   if (r.has("gpu_memory_budget_mib"))
     s.gpu_memory_budget_mib = check_gpu_memory_budget_mib(r.number("gpu_memory_budget_mib"),
-                                                          where("gpu_memory_budget_mib"));
+                                                          r.where("gpu_memory_budget_mib"));
   if (r.has("gpu_timeout_s"))
-    s.gpu_timeout_s = check_gpu_timeout_s(r.number("gpu_timeout_s"), where("gpu_timeout_s"));
+    s.gpu_timeout_s = check_gpu_timeout_s(r.number("gpu_timeout_s"), r.where("gpu_timeout_s"));
   // Integers: the reader refuses a non-integer, the setting's rule its range.
   constexpr long kIntLo = std::numeric_limits<int>::min(), kIntHi = std::numeric_limits<int>::max();
   if (r.has("linear_steps"))
     s.linear_steps =
-        check_linear_steps(r.integer("linear_steps", kIntLo, kIntHi), where("linear_steps"));
+        check_linear_steps(r.integer("linear_steps", kIntLo, kIntHi), r.where("linear_steps"));
   if (r.has("threads"))
-    s.threads = check_threads(r.integer("threads", kIntLo, kIntHi), where("threads"));
+    s.threads = check_threads(r.integer("threads", kIntLo, kIntHi), r.where("threads"));
   if (r.has("device")) s.device = r.string("device");
 }
 

@@ -141,7 +141,7 @@ TEST_CASE("hard case 2: the slicer's float32 log1p_ and expm1_ (opacity.glsl, mi
 TEST_CASE("hard case 2: the slicer's float32 opacity slice_dvr_opacity_f32 (opacity.glsl in C++ "
           "float) within 1e-5 relative") {
   // -expm1_(s * log1p_(-a) / ref) in float, as slice.frag evaluates it (the GPU runs the same
-  // function, held to 1 ulp of this one by tests/gpu/test_opacity_mirror.cpp), against long
+  // function, checked against this one by tests/gpu/test_opacity_mirror.cpp), against long
   // double at the SAME float inputs (rounding α to float is not the formula's fault); and the
   // naive float form, which fails.
   double worst = 0.0, worst_naive = 0.0, worst_a = 0.0, worst_e = 0.0;
