@@ -62,9 +62,6 @@ std::vector<std::string> split(const std::string& s) {
 }
 
 using Clock = std::chrono::steady_clock;
-using render::operator+;
-using render::operator-;
-using render::operator*;
 
 double secs(Clock::time_point a) {
   return std::chrono::duration<double>(Clock::now() - a).count();

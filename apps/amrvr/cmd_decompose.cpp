@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
+#include "io/json_reader.hpp" // GLM vectors as JSON arrays
 #include "spatial/decomposition.hpp"
 
 #include <nlohmann/json.hpp>

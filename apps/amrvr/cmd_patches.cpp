@@ -5,6 +5,7 @@
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
+#include "io/json_reader.hpp" // GLM vectors as JSON arrays
 #include "spatial/kd_tree.hpp"
 
 #include <nlohmann/json.hpp>

@@ -51,9 +51,6 @@ struct FrameOptions {
 
 namespace {
 
-using render::operator+;
-using render::operator*;
-
 bool given(const CLI::Option* o) {
   return o != nullptr && o->count() > 0;
 }

@@ -4,6 +4,8 @@
 // through a GridSource and cached (with accounting) by a GridCache.
 #include "amr/box.hpp"
 
+#include <glm/vec3.hpp>
+
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -13,7 +15,10 @@
 
 namespace amrvr::amr {
 
-using Vec3d = std::array<double, 3>;
+// World coordinates (prob_lo/prob_hi units). GLM's vector: its operators and glm::dot, cross,
+// length and normalize are found by argument lookup. Beware: the member v.length() is GLSL's
+// component count (3); the Euclidean length is glm::length(v).
+using Vec3d = glm::dvec3;
 
 struct FieldRange {
   double min = 0.0;

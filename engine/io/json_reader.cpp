@@ -87,7 +87,7 @@ std::vector<double> JsonReader::numbers(const char* key, std::size_t n) const {
   return out;
 }
 
-std::array<double, 3> JsonReader::vec3(const char* key) const {
+glm::dvec3 JsonReader::vec3(const char* key) const {
   const auto v = numbers(key, 3);
   return {v[0], v[1], v[2]};
 }

@@ -3,6 +3,7 @@
 // error for all of them, "<file>: <key path>: <what was expected>, got <value>", with key paths
 // like "camera.eye" or "points[2].a", and unknown keys refused at every level so a typo never
 // silently changes a picture.
+#include <glm/vec3.hpp>
 #include <nlohmann/json.hpp>
 
 #include <array>
@@ -10,6 +11,14 @@
 #include <initializer_list>
 #include <string>
 #include <vector>
+
+// GLM vectors (world coordinates, colours) are written as JSON arrays [x, y, z]. Reading goes
+// through JsonReader::vec3, which also checks the count and that the numbers are finite.
+template <> struct nlohmann::adl_serializer<glm::dvec3> {
+  template <typename BasicJson> static void to_json(BasicJson& j, const glm::dvec3& v) {
+    j = BasicJson::array({v.x, v.y, v.z});
+  }
+};
 
 namespace amrvr::io {
 
@@ -42,7 +51,7 @@ public:
   [[nodiscard]] double number(const char* key) const; // finite
   [[nodiscard]] int integer(const char* key, long lo, long hi) const;
   [[nodiscard]] std::vector<double> numbers(const char* key, std::size_t n) const; // finite
-  [[nodiscard]] std::array<double, 3> vec3(const char* key) const;
+  [[nodiscard]] glm::dvec3 vec3(const char* key) const;
   [[nodiscard]] JsonReader object(const char* key) const;
   // The elements of an array (non-empty where `non_empty`), each a reader at "key[i]".
   [[nodiscard]] std::vector<JsonReader> array(const char* key, bool non_empty = false) const;

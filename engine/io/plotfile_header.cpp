@@ -117,12 +117,11 @@ std::string format_plotfile_header(const PlotfileHeader& h) {
   for (const auto& f : h.fields)
     s += f + "\n";
   s += "3\n" + format_real(h.time) + "\n" + std::to_string(h.levels.size() - 1) + "\n";
-  for (double v : h.prob_lo)
-    s += format_real(v) + " ";
-  s += "\n";
-  for (double v : h.prob_hi)
-    s += format_real(v) + " ";
-  s += "\n";
+  for (const amr::Vec3d& corner : {h.prob_lo, h.prob_hi}) {
+    for (int d = 0; d < 3; ++d)
+      s += format_real(corner[d]) + " ";
+    s += "\n";
+  }
   for (int r : h.ratios)
     s += std::to_string(r) + " ";
   s += "\n";
@@ -135,8 +134,8 @@ std::string format_plotfile_header(const PlotfileHeader& h) {
     s += std::to_string(st) + " ";
   s += "\n";
   for (const auto& dx : h.dx) {
-    for (double v : dx)
-      s += format_real(v) + " ";
+    for (int d = 0; d < 3; ++d)
+      s += format_real(dx[d]) + " ";
     s += "\n";
   }
   s += std::to_string(h.coord_sys) + "\n0\n";

@@ -30,7 +30,7 @@
 // sphere (radius R = half the diagonal) just fits the smaller of the vertical and horizontal
 // fields of view: D = R / sin(min(fov_y, fov_x) / 2).
 //
-// Matrices for a GPU (column-major, element (row, col) at m[col * 4 + row], like GLM):
+// Matrices for a GPU (GLM's column-major dmat4, element (row, col) at m[col][row]):
 //   view_matrix(): world → eye space, right-handed, the camera looks down -z_eye, +y_eye = u,
 //     +x_eye = r; for orthographic the eye-space origin is `center`.
 //   projection_matrix(near, far): eye → Vulkan clip space: x_ndc -1 left .. +1 right,
@@ -40,13 +40,13 @@
 //     views near and far may be negative (distances along f from the centre plane).
 #include "amr/hierarchy.hpp"
 
-#include <array>
-#include <limits>
+#include <glm/geometric.hpp>
+#include <glm/mat4x4.hpp>
 
 namespace amrvr::render {
 
 using Vec3 = amr::Vec3d;
-using Mat4 = std::array<double, 16>; // column-major: element (row, col) at [col * 4 + row]
+using Mat4 = glm::dmat4; // column-major: element (row, col) at m[col][row]
 
 enum class Projection { Perspective, Orthographic };
 
@@ -113,28 +113,5 @@ private:
   Vec3 f_{}, r_{}, u_{}, o_{};
   double half_w_ = 0.0, half_h_ = 0.0;
 };
-
-// Small vector helpers shared by the renderers.
-inline Vec3 operator+(const Vec3& a, const Vec3& b) {
-  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
-}
-inline Vec3 operator-(const Vec3& a, const Vec3& b) {
-  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
-}
-inline Vec3 operator*(double s, const Vec3& a) {
-  return {s * a[0], s * a[1], s * a[2]};
-}
-inline double dot(const Vec3& a, const Vec3& b) {
-  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-inline Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double length(const Vec3& a);
-Vec3 normalize(const Vec3& a); // AMRVR_ASSERTs a non-zero finite length
-
-// Column-major 4×4 helpers (for tests and GPU setup).
-Mat4 multiply(const Mat4& a, const Mat4& b);
-std::array<double, 4> transform(const Mat4& m, const std::array<double, 4>& v);
 
 } // namespace amrvr::render

@@ -239,8 +239,8 @@ private:
   void slice_patch(const Ray& ray, const PatchSegment& seg, const PatchData& pd, Pixel& px,
                    ThreadStats& st) const {
     const double delta = planes_.spacing[static_cast<std::size_t>(pd.level)];
-    const double d0 = dot(ray.origin - planes_.reference_point, planes_.normal);
-    const double g = dot(ray.dir, planes_.normal);
+    const double d0 = glm::dot(ray.origin - planes_.reference_point, planes_.normal);
+    const double g = glm::dot(ray.dir, planes_.normal);
     AMRVR_ASSERT(g > 0.0);
     auto t_of = [&](double k) { return (k * delta - d0) / g; };
     double k = std::ceil((d0 + seg.t0 * g) / delta);

@@ -36,14 +36,15 @@ std::size_t draw_grid_overlay(Image& img, const amr::Hierarchy& h, const Resolve
   AMRVR_ASSERT(f.desc.camera.has_value());
   const CameraFrame cam(*f.desc.camera, img.width, img.height);
   const bool persp = f.desc.camera->projection == Projection::Perspective;
-  const double diag = length(h.prob_hi - h.prob_lo);
+  const double diag = glm::length(h.prob_hi - h.prob_lo);
   const double z_near = persp ? 1e-6 * (diag > 0 ? diag : 1.0) : -1e300;
   const double W = img.width, H = img.height;
   std::size_t written = 0;
 
   const auto to_eye = [&](const Vec3& p) {
     const Vec3 v = p - cam.origin();
-    return EyePoint{dot(v, cam.right()), dot(v, cam.true_up()), dot(v, cam.forward())};
+    return EyePoint{glm::dot(v, cam.right()), glm::dot(v, cam.true_up()),
+                    glm::dot(v, cam.forward())};
   };
   // Continuous pixel coordinates of an eye point in front of the near plane.
   const auto to_pixel = [&](const EyePoint& e, double& px, double& py) {

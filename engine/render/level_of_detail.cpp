@@ -32,7 +32,7 @@ spatial::KdTree::GridMask lod_grids(const amr::Hierarchy& h, const CameraFrame& 
         for (int c = 0; c < 8; ++c) {
           const Vec3 p{(c & 1) != 0 ? hi[0] : lo[0], (c & 2) != 0 ? hi[1] : lo[1],
                        (c & 4) != 0 ? hi[2] : lo[2]};
-          depth = std::min(depth, dot(p - cam.origin(), cam.forward()));
+          depth = std::min(depth, glm::dot(p - cam.origin(), cam.forward()));
         }
       }
       k[i] = depth <= 0.0 || cell * px_per_unit / depth > lod_pixels ? 1 : 0;

@@ -156,10 +156,6 @@ void read_renderer(const Reader& r, RendererSettings& s) {
   if (r.has("device")) s.device = r.string("device");
 }
 
-Json vec_json(const Vec3& v) {
-  return Json::array({v[0], v[1], v[2]});
-}
-
 const char* scale_name(TfScale s) {
   return s == TfScale::Log ? "log" : "linear";
 }
@@ -312,18 +308,18 @@ std::string scene_to_json(const Scene& s) {
     j["camera"] = nullptr;
   } else {
     const Camera& c = *s.frame.camera;
-    const Json center = s.camera_from_data.center ? Json(nullptr) : vec_json(c.center);
+    const Json center = s.camera_from_data.center ? Json(nullptr) : Json(c.center);
     if (c.projection == Projection::Perspective) {
       j["camera"] = {{"projection", "perspective"},
-                     {"eye", vec_json(c.eye)},
+                     {"eye", Json(c.eye)},
                      {"center", center},
-                     {"up", vec_json(c.up)},
+                     {"up", Json(c.up)},
                      {"fov", c.fov_y_deg}};
     } else {
       j["camera"] = {{"projection", "orthographic"},
                      {"center", center},
-                     {"dir", vec_json(c.view_dir)},
-                     {"up", vec_json(c.up)},
+                     {"dir", Json(c.view_dir)},
+                     {"up", Json(c.up)},
                      {"width", s.camera_from_data.width ? Json(nullptr) : Json(c.width)},
                      {"height", c.height}};
     }
@@ -354,7 +350,7 @@ std::string scene_to_json(const Scene& s) {
   j["lod_pixels"] = s.frame.lod_pixels;
   j["samples_per_cell"] = s.frame.samples_per_cell;
   j["reference_length"] = s.frame.reference_length;
-  j["background"] = vec_json(s.frame.background);
+  j["background"] = Json(s.frame.background);
   const RendererSettings& r = s.renderer;
   j["renderer"] = {{"name", to_string(r.name)},
                    {"target", to_string(r.target)},
@@ -387,7 +383,7 @@ FrameDescription frame_of(const Scene& scene, const amr::Hierarchy& h) {
   if (f.camera) {
     if (scene.camera_from_data.center) f.camera->center = 0.5 * (h.prob_lo + h.prob_hi);
     if (scene.camera_from_data.width && f.camera->projection == Projection::Orthographic)
-      f.camera->width = length(h.prob_hi - h.prob_lo);
+      f.camera->width = glm::length(h.prob_hi - h.prob_lo);
     f.camera->validate(f.camera->projection == Projection::Perspective ? "perspective camera"
                                                                        : "orthographic camera");
   }

@@ -13,7 +13,7 @@ std::vector<SliceRun> slice_runs_along(const amr::Hierarchy& h, const spatial::K
   const RayWalker walker(h, tree);
   const CameraFrame cam(*rf.desc.camera, rf.desc.width, rf.desc.height);
   const SlicePlanes planes = slice_planes(h, cam, rf.desc.samples_per_cell);
-  const double g = dot(ray.dir, planes.normal);
+  const double g = glm::dot(ray.dir, planes.normal);
   if (!(g > 0.0)) return runs;
   std::vector<PatchSegment> segs;
   walker.patches_along(ray, segs);

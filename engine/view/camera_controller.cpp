@@ -10,26 +10,22 @@ namespace amrvr::view {
 
 namespace {
 
-using render::operator+;
-using render::operator-;
-using render::operator*;
-
 // Rodrigues rotation of v about the unit axis k by angle a.
 Vec3 rotate(const Vec3& v, const Vec3& k, double a) {
   const double c = std::cos(a), s = std::sin(a);
-  return c * v + s * render::cross(k, v) + (render::dot(k, v) * (1.0 - c)) * k;
+  return c * v + s * glm::cross(k, v) + (glm::dot(k, v) * (1.0 - c)) * k;
 }
 
 // The view direction (from the viewer into the scene) of either projection.
 Vec3 view_dir(const render::Camera& c) {
-  return c.projection == render::Projection::Perspective ? render::normalize(c.center - c.eye)
-                                                         : render::normalize(c.view_dir);
+  return c.projection == render::Projection::Perspective ? glm::normalize(c.center - c.eye)
+                                                         : glm::normalize(c.view_dir);
 }
 
 } // namespace
 
 CameraController::CameraController(const render::Camera& home, const Vec3& lo, const Vec3& hi)
-    : camera_(home), home_(home), lo_(lo), hi_(hi), diagonal_(render::length(hi - lo)) {
+    : camera_(home), home_(home), lo_(lo), hi_(hi), diagonal_(glm::length(hi - lo)) {
   home.validate("viewer camera");
   if (!(diagonal_ > 0.0)) throw DataError("viewer: the domain has zero extent");
 }
@@ -42,25 +38,25 @@ void CameraController::set_camera(const render::Camera& c) {
 
 double CameraController::distance() const {
   if (camera_.projection == render::Projection::Perspective)
-    return render::length(camera_.center - camera_.eye);
+    return glm::length(camera_.center - camera_.eye);
   return camera_.width;
 }
 
 void CameraController::orbit(double dx_px, double dy_px, int viewport_h) {
   if (viewport_h <= 0 || (dx_px == 0.0 && dy_px == 0.0)) return;
   const double per_px = std::numbers::pi / viewport_h;
-  const Vec3 up = render::normalize(camera_.up);
+  const Vec3 up = glm::normalize(camera_.up);
   Vec3 f = view_dir(camera_);
   // Turntable: dragging right turns the scene right, i.e. the viewer moves left around it.
   f = rotate(f, up, -dx_px * per_px);
-  const Vec3 right = render::normalize(render::cross(f, up));
+  const Vec3 right = glm::normalize(glm::cross(f, up));
   // Elevation, clamped one degree short of either pole.
   const double limit = std::numbers::pi / 2.0 - std::numbers::pi / 180.0;
-  const double elevation = std::asin(std::clamp(-render::dot(f, up), -1.0, 1.0)); // eye above: > 0
+  const double elevation = std::asin(std::clamp(-glm::dot(f, up), -1.0, 1.0)); // eye above: > 0
   const double target = std::clamp(elevation + dy_px * per_px, -limit, limit);
-  f = render::normalize(rotate(f, right, -(target - elevation)));
+  f = glm::normalize(rotate(f, right, -(target - elevation)));
   if (camera_.projection == render::Projection::Perspective) {
-    const double d = render::length(camera_.center - camera_.eye);
+    const double d = glm::length(camera_.center - camera_.eye);
     camera_.eye = camera_.center - d * f;
   } else {
     camera_.view_dir = f;
@@ -74,7 +70,7 @@ void CameraController::pan(double dx_px, double dy_px, int viewport_w, int viewp
   // World length of one pixel at the center's depth.
   double per_px = 0.0;
   if (camera_.projection == render::Projection::Perspective)
-    per_px = 2.0 * render::length(camera_.center - camera_.eye) * frame.half_h() / viewport_h;
+    per_px = 2.0 * glm::length(camera_.center - camera_.eye) * frame.half_h() / viewport_h;
   else
     per_px = 2.0 * frame.half_h() / viewport_h;
   // The scene follows the cursor: the camera moves the other way (screen y grows downwards).
@@ -89,10 +85,10 @@ void CameraController::zoom(double steps) {
   const double factor = std::pow(0.9, steps);
   if (camera_.projection == render::Projection::Perspective) {
     const Vec3 offset = camera_.eye - camera_.center;
-    const double d = render::length(offset) * factor;
+    const double d = glm::length(offset) * factor;
     // Never onto the center (the view direction would vanish) nor absurdly far out.
     const double clamped = std::clamp(d, diagonal_ * 1e-4, diagonal_ * 1e3);
-    camera_.eye = camera_.center + (clamped / render::length(offset)) * offset;
+    camera_.eye = camera_.center + (clamped / glm::length(offset)) * offset;
   } else {
     camera_.width = std::clamp(camera_.width * factor, diagonal_ * 1e-4, diagonal_ * 1e3);
     if (camera_.height > 0.0) camera_.height *= factor;
@@ -103,8 +99,8 @@ void CameraController::zoom(double steps) {
 void CameraController::fly(double right, double up, double forward) {
   if (right == 0.0 && up == 0.0 && forward == 0.0) return;
   const Vec3 f = view_dir(camera_);
-  const Vec3 r = render::normalize(render::cross(f, camera_.up));
-  const Vec3 u = render::cross(r, f);
+  const Vec3 r = glm::normalize(glm::cross(f, camera_.up));
+  const Vec3 u = glm::cross(r, f);
   const Vec3 move = diagonal_ * (right * r + up * u + forward * f);
   camera_.eye = camera_.eye + move;
   camera_.center = camera_.center + move;
@@ -126,7 +122,7 @@ void CameraController::snap_to_axis(int axis, bool negative) {
   camera_.center = c;
   camera_.up = up;
   if (camera_.projection == render::Projection::Perspective) {
-    const double d = render::length(home_.center - home_.eye);
+    const double d = glm::length(home_.center - home_.eye);
     camera_.eye = c - d * dir;
   } else {
     camera_.view_dir = dir;

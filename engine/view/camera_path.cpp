@@ -12,19 +12,15 @@
 namespace amrvr::view {
 
 namespace {
-
-using render::operator+;
-using render::operator-;
-using render::operator*;
 using render::Vec3;
 
 // Spherical interpolation of unit vectors; nearly opposite vectors fall back to linear+normalize
 // (an orbit key-framed half a turn apart is ambiguous anyway).
 Vec3 slerp(const Vec3& a, const Vec3& b, double t) {
-  const double c = std::clamp(render::dot(a, b), -1.0, 1.0);
+  const double c = std::clamp(glm::dot(a, b), -1.0, 1.0);
   const double angle = std::acos(c);
   if (angle < 1e-9) return a;
-  if (std::sin(angle) < 1e-6) return render::normalize((1.0 - t) * a + t * b);
+  if (std::sin(angle) < 1e-6) return glm::normalize((1.0 - t) * a + t * b);
   const double s = std::sin(angle);
   return (std::sin((1.0 - t) * angle) / s) * a + (std::sin(t * angle) / s) * b;
 }
@@ -89,11 +85,11 @@ render::Camera CameraPath::at(double frame) const {
   const double t = (frame - a.frame) / static_cast<double>(b.frame - a.frame);
   const Vec3 center = (1.0 - t) * a.center + t * b.center;
   const Vec3 oa = a.eye - a.center, ob = b.eye - b.center;
-  const double dist = (1.0 - t) * render::length(oa) + t * render::length(ob);
-  const Vec3 dir = render::normalize(slerp(render::normalize(oa), render::normalize(ob), t));
-  Vec3 up = render::normalize(slerp(render::normalize(a.up), render::normalize(b.up), t));
+  const double dist = (1.0 - t) * glm::length(oa) + t * glm::length(ob);
+  const Vec3 dir = glm::normalize(slerp(glm::normalize(oa), glm::normalize(ob), t));
+  Vec3 up = glm::normalize(slerp(glm::normalize(a.up), glm::normalize(b.up), t));
   // Keep up usable: if it ended up parallel to the view direction, take the key frame's.
-  if (render::length(render::cross(up, dir)) < 1e-6) up = a.up;
+  if (glm::length(glm::cross(up, dir)) < 1e-6) up = a.up;
   return render::Camera::perspective(center + dist * dir, center, up,
                                      (1.0 - t) * a.fov_deg + t * b.fov_deg);
 }

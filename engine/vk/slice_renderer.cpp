@@ -9,6 +9,8 @@
 #include "vk/residency.hpp"
 #include "vk/resources.hpp"
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include "amrvr/spirv/slice_frag.h"
 #include "amrvr/spirv/slice_frag_amrvr_nonuniform.h"
 #include "amrvr/spirv/slice_geometry_comp.h"
@@ -32,9 +34,6 @@
 namespace amrvr::vk {
 
 namespace sh = amrvr::shader;
-using render::operator-;
-using render::operator+;
-using render::operator*;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -181,11 +180,11 @@ bool covers_no_pixel_centre(const render::CameraFrame& cam, bool ortho, int widt
     const render::Vec3 q = corner(lo, hi, c) - eye_rel;
     double z = 1.0;
     if (!ortho) {
-      z = render::dot(q, f);
+      z = glm::dot(q, f);
       if (!(z > 0.0)) return false;
     }
-    const double nx = render::dot(q, cam.right()) / (z * cam.half_w());
-    const double ny = render::dot(q, cam.true_up()) / (z * cam.half_h());
+    const double nx = glm::dot(q, cam.right()) / (z * cam.half_w());
+    const double ny = glm::dot(q, cam.true_up()) / (z * cam.half_h());
     const double px = (nx + 1.0) * 0.5 * width, py = (1.0 - ny) * 0.5 * height;
     xmin = std::min(xmin, px);
     xmax = std::max(xmax, px);
@@ -208,7 +207,7 @@ std::pair<double, double> depth_range(const amr::Hierarchy& h, const render::Cam
   double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
   const render::Vec3 o = cam.origin();
   for (int c = 0; c < 8; ++c) {
-    const double d = render::dot(corner(lo, hi, c) - o, f);
+    const double d = glm::dot(corner(lo, hi, c) - o, f);
     dmin = std::min(dmin, d);
     dmax = std::max(dmax, d);
   }
@@ -250,7 +249,7 @@ FrameView::FrameView(const amr::Hierarchy& h, int fine_level, const render::Reso
   // The domain and the eye bound the coordinates the shaders handle.
   ulp_margin = 16.0 * std::ldexp(1.0, -23) *
                std::max({h.prob_hi[0] - h.prob_lo[0], h.prob_hi[1] - h.prob_lo[1],
-                         h.prob_hi[2] - h.prob_lo[2], std::sqrt(render::dot(eye_rel, eye_rel))});
+                         h.prob_hi[2] - h.prob_lo[2], std::sqrt(glm::dot(eye_rel, eye_rel))});
   std::tie(near_d, far_d) = depth_range(h, cam, f, ortho);
 }
 
@@ -264,17 +263,16 @@ bool log_scale(const render::TransferFunction* tf) {
 sh::SliceFrame frame_uniforms(const FrameView& v, bool cull_subpixel, double reference_length,
                               const render::TransferFunction* tf) {
   sh::SliceFrame fr{};
-  const render::Mat4 translate{1, 0, 0, 0, 0,           1,           0,           0,
-                               0, 0, 1, 0, v.centre[0], v.centre[1], v.centre[2], 1};
-  const render::Mat4 clip = render::multiply(v.cam.world_to_clip(v.near_d, v.far_d), translate);
+  const render::Mat4 clip = glm::translate(v.cam.world_to_clip(v.near_d, v.far_d), v.centre);
   // Constant NDC depth 0.5: with no depth buffer, depth only decides clipping, and a far plane
   // at 1 - near/w from 1 would clip distant slices by rounding. The compute shader already
   // clipped every polygon to the frustum (near plane included), so nothing is clipped here.
   render::Mat4 flat = clip;
-  for (std::size_t col = 0; col < 4; ++col)
-    flat[col * 4 + 2] = 0.5 * clip[col * 4 + 3];
-  for (std::size_t i = 0; i < 16; ++i)
-    fr.clip[i] = static_cast<float>(flat[i]);
+  for (int col = 0; col < 4; ++col)
+    flat[col][2] = 0.5 * clip[col][3];
+  for (int col = 0; col < 4; ++col)
+    for (int row = 0; row < 4; ++row)
+      fr.clip[col * 4 + row] = static_cast<float>(flat[col][row]);
   put(fr.origin, v.eye_rel, v.ortho ? 1.0 : 0.0);
   put(fr.forward, v.f, v.fine_delta);
   put(fr.right, v.cam.right(), v.cam.half_w());
@@ -326,7 +324,7 @@ WorldBox world_box(const FrameView& v, const amr::Box& fine_box) {
 double pixel_at_far_side(const FrameView& v, const WorldBox& b) {
   double far_dist = 0.0;
   for (int c = 0; c < 8; ++c)
-    far_dist = std::max(far_dist, std::abs(render::dot(corner(b.lo, b.hi, c) - v.eye_rel, v.f)));
+    far_dist = std::max(far_dist, std::abs(glm::dot(corner(b.lo, b.hi, c) - v.eye_rel, v.f)));
   return v.ortho ? 2.0 * v.cam.half_h() / v.height : 2.0 * far_dist * v.cam.half_h() / v.height;
 }
 
@@ -433,8 +431,8 @@ PieceRecord piece_record(const FrameView& v, const PlacedPatch& p, const DrawnPi
   double dmin = std::numeric_limits<double>::infinity(), dmax = -dmin;
   for (int c = 0; c < 8; ++c) {
     const render::Vec3 q = corner(glo, ghi, c);
-    dmin = std::min(dmin, render::dot(q, v.f));
-    dmax = std::max(dmax, render::dot(q, v.f));
+    dmin = std::min(dmin, glm::dot(q, v.f));
+    dmax = std::max(dmax, glm::dot(q, v.f));
   }
   const double delta_level = v.fine_delta * p.step;
   const double k_lo = std::ceil(dmin / delta_level), k_hi = std::floor(dmax / delta_level);
@@ -516,13 +514,13 @@ sh::SliceGeometryPush geometry_push(const FrameView& v, std::size_t n_patches, s
   if (!v.ortho) {
     for (const auto& nrm : {r + (mw * cam.half_w()) * f, (mw * cam.half_w()) * f - r,
                             u + (mh * cam.half_h()) * f, (mh * cam.half_h()) * f - u})
-      clips.emplace_back(nrm, -render::dot(eye_rel, nrm));
-    clips.emplace_back(f, -render::dot(eye_rel, f) - 2.0 * v.near_d);
+      clips.emplace_back(nrm, -glm::dot(eye_rel, nrm));
+    clips.emplace_back(f, -glm::dot(eye_rel, f) - 2.0 * v.near_d);
   } else {
-    clips.emplace_back(r, -render::dot(eye_rel, r) + mw * cam.half_w());
-    clips.emplace_back(-1.0 * r, render::dot(eye_rel, r) + mw * cam.half_w());
-    clips.emplace_back(u, -render::dot(eye_rel, u) + mh * cam.half_h());
-    clips.emplace_back(-1.0 * u, render::dot(eye_rel, u) + mh * cam.half_h());
+    clips.emplace_back(r, -glm::dot(eye_rel, r) + mw * cam.half_w());
+    clips.emplace_back(-1.0 * r, glm::dot(eye_rel, r) + mw * cam.half_w());
+    clips.emplace_back(u, -glm::dot(eye_rel, u) + mh * cam.half_h());
+    clips.emplace_back(-1.0 * u, glm::dot(eye_rel, u) + mh * cam.half_h());
   }
   for (std::size_t i = 0; i < clips.size(); ++i)
     put(gp.clip[i], clips[i].first, clips[i].second);

@@ -28,9 +28,6 @@ using amrvr::test::path_length;
 namespace avk = amrvr::vk;
 namespace render = amrvr::render;
 namespace amr = amrvr::amr;
-using render::operator+;
-using render::operator-;
-using render::operator*;
 
 namespace {
 
@@ -70,7 +67,7 @@ std::vector<render::SliceRun> slice_runs(const amr::Hierarchy& h,
   std::vector<render::PatchSegment> segs;
   walker.patches_along(ray, segs);
   std::vector<render::SliceRun> runs;
-  const double g = render::dot(ray.dir, planes.normal);
+  const double g = glm::dot(ray.dir, planes.normal);
   for (auto it = segs.rbegin(); it != segs.rend(); ++it) {
     const int level = tree.patches()[static_cast<std::size_t>(it->patch)].grid.level;
     const double delta = planes.spacing[static_cast<std::size_t>(level)];

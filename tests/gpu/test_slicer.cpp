@@ -20,7 +20,6 @@
 using amrvr::test::GpuFixture;
 namespace avk = amrvr::vk;
 namespace render = amrvr::render;
-using amrvr::render::operator-;
 
 namespace {
 
@@ -202,8 +201,8 @@ std::int64_t expected_samples(const render::RayWalker& walker, const render::Sli
                               const render::Ray& ray) {
   std::vector<render::PatchSegment> segs;
   walker.patches_along(ray, segs);
-  const double d0 = render::dot(ray.origin - planes.reference_point, planes.normal);
-  const double g = render::dot(ray.dir, planes.normal);
+  const double d0 = glm::dot(ray.origin - planes.reference_point, planes.normal);
+  const double g = glm::dot(ray.dir, planes.normal);
   std::int64_t n = 0;
   for (const auto& seg : segs) {
     const int level = walker.tree().patches()[static_cast<std::size_t>(seg.patch)].grid.level;

@@ -24,9 +24,6 @@ using amrvr::test::GpuFixture;
 namespace avk = amrvr::vk;
 namespace render = amrvr::render;
 namespace amr = amrvr::amr;
-using amrvr::render::operator-;
-using amrvr::render::operator+;
-using amrvr::render::operator*;
 
 namespace {
 
@@ -110,7 +107,7 @@ bool has_planeless_crossing(const amr::Hierarchy& h, const amrvr::spatial::KdTre
     if (miss || !(t1 > t0)) continue;
     const double delta = planes.spacing[static_cast<std::size_t>(p.grid.level)];
     const auto d = [&](double t) {
-      return render::dot(r.origin + t * r.dir - planes.reference_point, planes.normal) / delta;
+      return glm::dot(r.origin + t * r.dir - planes.reference_point, planes.normal) / delta;
     };
     const double eps = 1e-4;
     if (std::ceil(d(t0) + eps) > std::floor(d(t1) - eps)) return true;
@@ -321,7 +318,7 @@ std::vector<std::pair<std::string, render::Camera>> box_views(const amr::Hierarc
                                     a[2] != 0 ? amr::Vec3d{0, 1, 0} : amr::Vec3d{0, 0, 1}, 40.0));
   }
   for (int k = 0; k < 4; ++k) {
-    const amr::Vec3d d = render::normalize({u(rng), u(rng), u(rng)});
+    const amr::Vec3d d = glm::normalize(amr::Vec3d{u(rng), u(rng), u(rng)});
     cams.emplace_back("ortho random", render::Camera::orthographic(c, d, {0, 0, 1}, 1.8 * ext));
     cams.emplace_back("perspective random", render::Camera::perspective(
                                                 c - (2.2 + u(rng)) * ext * d, c, {0, 0, 1}, 45.0));

@@ -11,16 +11,13 @@ using namespace amrvr;
 using render::Camera;
 using render::CameraFrame;
 using render::Vec3;
-using render::operator+;
-using render::operator-;
-using render::operator*;
 
 namespace {
 
 // Pixel coordinates of world point p through world_to_clip (Vulkan viewport 0,0,W,H).
 std::array<double, 3> project(const CameraFrame& cam, const Vec3& p, double n, double f) {
   const auto m = cam.world_to_clip(n, f);
-  const auto c = render::transform(m, {p[0], p[1], p[2], 1.0});
+  const auto c = m * glm::dvec4(p, 1.0);
   const double x = c[0] / c[3], y = c[1] / c[3], z = c[2] / c[3];
   return {(x + 1) / 2 * cam.width_px(), (y + 1) / 2 * cam.height_px(), z};
 }
@@ -94,7 +91,7 @@ TEST_CASE("Camera: the default view frames the whole domain") {
     const CameraFrame cam(c, size[0], size[1]);
     CHECK(c.fov_y_deg == 30.0);
     CHECK(c.center == 0.5 * (lo + hi));
-    const Vec3 d = render::normalize(c.eye - c.center);
+    const Vec3 d = glm::normalize(c.eye - c.center);
     CHECK(d[0] == doctest::Approx(1 / std::sqrt(2.0)));
     for (int k = 0; k < 8; ++k) {
       const Vec3 p{(k & 1) ? hi[0] : lo[0], (k & 2) ? hi[1] : lo[1], (k & 4) ? hi[2] : lo[2]};

@@ -23,9 +23,6 @@ using render::FrameDescription;
 using render::RenderMode;
 using render::Sampling;
 using render::TransferFunction;
-using render::operator+;
-using render::operator-;
-using render::operator*;
 
 namespace {
 
@@ -226,7 +223,7 @@ TEST_CASE("CPU render: two cells with hand-computed dvr, emission and mip answer
   }
   // An oblique ray: lengths s0 in cell 0 and s1 in cell 1 from the geometry.
   FrameDescription f;
-  const render::Vec3 dir = render::normalize({1.0, 0.3, 0.2});
+  const render::Vec3 dir = glm::normalize(render::Vec3{1.0, 0.3, 0.2});
   f.camera =
       Camera::perspective(render::Vec3{1.0, 0.5, 0.5} - 1.0 * dir, {1.0, 0.5, 0.5}, {0, 0, 1}, 1.0);
   f.width = f.height = 1;
@@ -395,7 +392,7 @@ TEST_CASE(
   const std::vector<Camera> cams = {
       Camera::perspective(c + 1.7 * size, c, {0, 0, 1}, 35.0),
       Camera::perspective(c + 0.23 * size, c - 0.3 * size, {0, 0, 1}, 110.0),
-      Camera::orthographic(c, {0.4, -0.7, -0.2}, {0, 0, 1}, 2.0 * render::length(size)),
+      Camera::orthographic(c, {0.4, -0.7, -0.2}, {0, 0, 1}, 2.0 * glm::length(size)),
       Camera::orthographic(c, {1, 0, 0}, {0, 0, 1}, 1.2 * size[1]),
   };
   for (std::size_t k = 0; k < cams.size(); ++k) {

@@ -12,9 +12,6 @@
 #include <random>
 
 using namespace amrvr;
-using render::operator+;
-using render::operator-;
-using render::operator*;
 
 namespace {
 
@@ -46,8 +43,8 @@ void check_walks(const amr::Hierarchy& h, int rays, std::uint32_t seed) {
     if (r % 7 == 0) ray.origin[0] = h.prob_lo[0] + 0.5 * size[0]; // on a likely split plane
     render::Vec3 d{dir(rng), dir(rng), dir(rng)};
     if (r % 11 == 0) d = {0.0, 0.0, 1.0}; // along an axis
-    if (render::length(d) < 1e-3) continue;
-    ray.dir = render::normalize(d);
+    if (glm::length(d) < 1e-3) continue;
+    ray.dir = glm::normalize(d);
     const bool ortho = r % 3 == 0;
     ray.t_min = ortho ? -std::numeric_limits<double>::infinity() : 0.0;
     walker.patches_along(ray, segs);
@@ -74,7 +71,7 @@ void check_walks(const amr::Hierarchy& h, int rays, std::uint32_t seed) {
       }
       const auto& patch = tree.patches()[static_cast<std::size_t>(s.patch)];
       const render::Vec3 mid = ray.origin + (0.5 * (s.t0 + s.t1)) * ray.dir;
-      if (s.t1 - s.t0 > 1e-9 * render::length(size))
+      if (s.t1 - s.t0 > 1e-9 * glm::length(size))
         CHECK(finest_level_at(h, mid) == patch.grid.level);
       walker.cells_along(ray, s.patch, s.t0, s.t1, cells);
       REQUIRE(!cells.empty());
@@ -86,7 +83,7 @@ void check_walks(const amr::Hierarchy& h, int rays, std::uint32_t seed) {
         const render::Vec3 cm = ray.origin + (0.5 * (cells[c].t0 + cells[c].t1)) * ray.dir;
         const auto [lo, hi] =
             h.world_bounds(patch.grid.level, amr::Box{cells[c].cell, cells[c].cell});
-        const double tol = 1e-9 * render::length(size);
+        const double tol = 1e-9 * glm::length(size);
         for (int a = 0; a < 3; ++a) {
           CHECK(cm[a] >= lo[a] - tol);
           CHECK(cm[a] <= hi[a] + tol);

@@ -29,9 +29,6 @@ using render::FrameDescription;
 using render::RenderMode;
 using render::Sampling;
 using render::TransferFunction;
-using render::operator+;
-using render::operator-;
-using render::operator*;
 
 namespace {
 
@@ -279,7 +276,7 @@ TEST_CASE("hard case 1: the per-frame float16 check flags many thin slices, not 
       slices += static_cast<double>(r.count);
     const double L = test::path_length(ray, h.prob_lo, h.prob_hi);
     const double step =
-        (1.0 / 16 / spc) / render::dot(ray.dir, render::normalize({0.1, 0.15, 1.0}));
+        (1.0 / 16 / spc) / glm::dot(ray.dir, glm::normalize(render::Vec3{0.1, 0.15, 1.0}));
     CHECK(std::abs(slices - L / step) <= static_cast<double>(runs.size())); // rounding per crossing
   }
   FrameDescription e;
@@ -378,7 +375,7 @@ TEST_CASE("hard case 3: views along axes, 1e-6 rad off, the diagonal and grazing
       const render::Vec3 d = sgn * axes[a];
       views.push_back({"along axis " + std::to_string(a) + (sgn > 0 ? "+" : "-"),
                        Camera::orthographic(c, d, ups[a], 2.6, 2.2)});
-      const render::Vec3 off = render::normalize(d + eps * ups[a]);
+      const render::Vec3 off = glm::normalize(d + eps * ups[a]);
       views.push_back(
           {"1e-6 off axis " + std::to_string(a), Camera::orthographic(c, off, ups[a], 2.6, 2.2)});
       views.push_back({"perspective along axis " + std::to_string(a),

@@ -1,5 +1,6 @@
 // The kd-tree and its traversal on the built-in presets (gen::make_preset), against brute force.
 #include "gen/presets.hpp"
+#include "io/json_reader.hpp"
 #include "spatial/decomposition.hpp"
 #include "spatial/kd_tree.hpp"
 #include "support/temp_dir.hpp"
@@ -105,8 +106,8 @@ TEST_CASE("amrvr patches and amrvr decompose print the tree's patches and decomp
     CHECK(jp["lo"].get<std::array<int, 3>>() == p.box.lo);
     CHECK(jp["hi"].get<std::array<int, 3>>() == p.box.hi);
     const auto [wlo, whi] = h.world_bounds(p.grid.level, p.box);
-    CHECK(jp["world_lo"].get<Vec3d>() == wlo);
-    CHECK(jp["world_hi"].get<Vec3d>() == whi);
+    CHECK(jp["world_lo"] == nlohmann::json(wlo));
+    CHECK(jp["world_hi"] == nlohmann::json(whi));
   }
 
   REQUIRE(amrvr::test::run_command(std::string(AMRVR_BINARY) +

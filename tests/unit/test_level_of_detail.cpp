@@ -49,8 +49,8 @@ TEST_CASE("level of detail: kept grids follow projected cell size, and the tree 
         for (int c = 0; c < 8; ++c) {
           const render::Vec3 p{(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1],
                                (c & 4) ? hi[2] : lo[2]};
-          depth = std::min(depth,
-                           render::dot(render::Vec3{p[0] - cam.origin()[0], p[1] - cam.origin()[1],
+          depth =
+              std::min(depth, glm::dot(render::Vec3{p[0] - cam.origin()[0], p[1] - cam.origin()[1],
                                                     p[2] - cam.origin()[2]},
                                        cam.forward()));
         }

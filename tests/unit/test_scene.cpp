@@ -330,8 +330,7 @@ TEST_CASE("scene: frame_of builds the transfer function and the camera from the 
   CHECK(f.camera->center == render::Vec3{0.5 * (h.prob_lo[0] + h.prob_hi[0]),
                                          0.5 * (h.prob_lo[1] + h.prob_hi[1]),
                                          0.5 * (h.prob_lo[2] + h.prob_hi[2])});
-  CHECK(f.camera->width ==
-        doctest::Approx(render::length(render::operator-(h.prob_hi, h.prob_lo))));
+  CHECK(f.camera->width == doctest::Approx(glm::length(h.prob_hi - h.prob_lo)));
   // A perspective eye at the domain centre is caught once the centre is known.
   s.frame.camera = render::Camera::perspective({0.5, 0.5, 0.5}, {0, 0, 0}, {0, 0, 1}, 30);
   s.camera_from_data = {.center = true, .width = false};

@@ -14,9 +14,6 @@
 using namespace amrvr;
 using render::Camera;
 using render::Vec3;
-using render::operator+;
-using render::operator-;
-using render::operator*;
 
 namespace {
 
@@ -25,16 +22,16 @@ Camera home() {
 }
 
 double angle_between(const Vec3& a, const Vec3& b) {
-  return std::acos(std::clamp(render::dot(render::normalize(a), render::normalize(b)), -1.0, 1.0));
+  return std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0));
 }
 
 // Pixel x, y of world point p (ray-based inverse of CameraFrame::ray for a perspective camera).
 std::array<double, 2> pixel_of(const Camera& c, int w, int h, const Vec3& p) {
   const render::CameraFrame f(c, w, h);
   const Vec3 v = p - f.origin();
-  const double z = render::dot(v, f.forward());
-  const double x = render::dot(v, f.right()) / z / f.half_w();
-  const double y = render::dot(v, f.true_up()) / z / f.half_h();
+  const double z = glm::dot(v, f.forward());
+  const double x = glm::dot(v, f.right()) / z / f.half_w();
+  const double y = glm::dot(v, f.true_up()) / z / f.half_h();
   return {(x + 1) / 2 * w, (1 - y) / 2 * h};
 }
 
@@ -45,7 +42,7 @@ TEST_CASE("view camera: a horizontal drag of half the viewport height orbits 90 
   const auto before = c.camera();
   c.orbit(50.0, 0.0, 100); // pi/100 per pixel -> 90 degrees
   const auto after = c.camera();
-  CHECK(render::length(after.eye - after.center) == doctest::Approx(4.0));
+  CHECK(glm::length(after.eye - after.center) == doctest::Approx(4.0));
   CHECK(angle_between(before.eye - before.center, after.eye - after.center) ==
         doctest::Approx(std::numbers::pi / 2));
   CHECK(after.eye[2] == doctest::Approx(0.0).epsilon(1e-12)); // stayed in the horizontal plane
@@ -62,7 +59,7 @@ TEST_CASE("view camera: vertical orbit raises the eye and stops short of the pol
   CHECK(std::asin(a.eye[2] / 4.0) == doctest::Approx(std::numbers::pi / 4));
   c.orbit(0.0, 1000.0, 100); // far past the pole
   const auto b = c.camera();
-  const double elevation = std::asin(b.eye[2] / render::length(b.eye - b.center));
+  const double elevation = std::asin(b.eye[2] / glm::length(b.eye - b.center));
   CHECK(elevation == doctest::Approx(std::numbers::pi / 2 - std::numbers::pi / 180));
   CHECK_NOTHROW(b.validate());
 }
@@ -76,7 +73,7 @@ TEST_CASE("view camera: pan keeps the point at the center's depth under the curs
   const auto px1 = pixel_of(c.camera(), w, h, p);
   CHECK(px1[0] - px0[0] == doctest::Approx(30.0));
   CHECK(px1[1] - px0[1] == doctest::Approx(-12.0));
-  CHECK(render::length(c.camera().eye - c.camera().center) == doctest::Approx(4.0));
+  CHECK(glm::length(c.camera().eye - c.camera().center) == doctest::Approx(4.0));
 }
 
 TEST_CASE("view camera: zoom, fly, reset and snap") {

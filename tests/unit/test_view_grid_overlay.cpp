@@ -39,7 +39,7 @@ render::ResolvedFrame frame_for(const Camera& c, int w, int h, int max_level) {
 
 std::array<double, 2> project(const render::CameraFrame& cam, const Vec3& p) {
   const auto m = cam.world_to_clip(1e-3, 100.0);
-  const auto c = render::transform(m, {p[0], p[1], p[2], 1.0});
+  const auto c = m * glm::dvec4(p, 1.0);
   return {(c[0] / c[3] + 1) / 2 * cam.width_px(), (c[1] / c[3] + 1) / 2 * cam.height_px()};
 }
 

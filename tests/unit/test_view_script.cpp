@@ -62,7 +62,7 @@ TEST_CASE("camera path: the center moves linearly and the distance changes linea
   const auto c = p.at(2);
   CHECK(c.center[0] == doctest::Approx(0.5));
   CHECK(c.center[2] == doctest::Approx(0.5));
-  CHECK(render::length(render::operator-(c.eye, c.center)) == doctest::Approx(2.0));
+  CHECK(glm::length(c.eye - c.center) == doctest::Approx(2.0));
 }
 
 TEST_CASE("camera path: bad files name the field") {
