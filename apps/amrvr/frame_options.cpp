@@ -324,11 +324,7 @@ render::Scene scene_from_command_line(const FrameOptions& o) {
   if (given(o.o_sampling)) f.sampling = render::parse_sampling(o.sampling);
   if (given(o.o_field)) f.field = o.field;
   if (given(o.o_max_level)) f.max_level = o.max_level;
-  if (given(o.o_lod)) {
-    if (!(o.lod_pixels >= 0.0) || !std::isfinite(o.lod_pixels))
-      throw DataError("--lod: expected a number of pixels >= 0 (0: off)");
-    f.lod_pixels = o.lod_pixels;
-  }
+  if (given(o.o_lod)) f.lod_pixels = render::check_lod_pixels(o.lod_pixels, "--lod");
   if (given(o.o_spc)) f.samples_per_cell = o.samples_per_cell;
   if (given(o.o_ref)) f.reference_length = o.reference_length;
   if (given(o.o_background)) f.background = parse_vec3(o.background, "--background");

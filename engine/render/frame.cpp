@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 namespace amrvr::render {
 
@@ -31,6 +32,15 @@ const char* to_string(RenderMode m) {
     return "mip";
   }
   return "?";
+}
+
+double check_lod_pixels(double pixels, const std::string& where) {
+  if (!(pixels >= 0.0 && std::isfinite(pixels))) {
+    std::ostringstream got;
+    got << pixels;
+    throw DataError(where + ": expected a number of pixels >= 0 (0: off), got " + got.str());
+  }
+  return pixels;
 }
 
 const char* to_string(Sampling s) {
@@ -92,9 +102,7 @@ ResolvedFrame resolve(const FrameDescription& frame, const amr::Hierarchy& h) {
   if (!(d.samples_per_cell > 0.0 && d.samples_per_cell <= 1024.0))
     throw DataError("samples per cell must be in (0, 1024], got " +
                     std::to_string(d.samples_per_cell));
-  if (!(d.lod_pixels >= 0.0 && std::isfinite(d.lod_pixels)))
-    throw DataError("level of detail: expected a number of pixels >= 0 (0: off), got " +
-                    std::to_string(d.lod_pixels));
+  check_lod_pixels(d.lod_pixels, "level of detail");
   if (d.reference_length == 0.0) d.reference_length = base_cell_size(h);
   if (!(d.reference_length > 0.0 && std::isfinite(d.reference_length)))
     throw DataError("reference length must be positive, got " + std::to_string(d.reference_length));

@@ -47,6 +47,10 @@ enum class Sampling { Nearest, Linear };
 [[nodiscard]] Sampling parse_sampling(const std::string& s);
 [[nodiscard]] const char* to_string(RenderMode m);
 [[nodiscard]] const char* to_string(Sampling s);
+// The level-of-detail rule (FrameDescription::lod_pixels) for scene files, --lod, the viewer's
+// --moving-lod and resolve(): returns `pixels` or throws DataError "<where>: expected a number of
+// pixels >= 0 (0: off), got v".
+double check_lod_pixels(double pixels, const std::string& where);
 
 struct FrameDescription {
   std::optional<Camera> camera; // none: Camera::default_view of the domain

@@ -257,12 +257,8 @@ Scene scene_from_json(const std::string& text, const std::string& origin,
     throw DataError(origin + ": " + e.what()); // "mode: expected dvr, emission or mip, got 'x'"
   }
   if (r.has("max_level")) s.frame.max_level = r.integer("max_level", -1, 1 << 20);
-  if (r.has("lod_pixels")) {
-    s.frame.lod_pixels = r.number("lod_pixels");
-    if (!(s.frame.lod_pixels >= 0.0 && std::isfinite(s.frame.lod_pixels)))
-      r.fail("lod_pixels",
-             "expected a number of pixels >= 0 (0: off), got " + r.at("lod_pixels").dump());
-  }
+  if (r.has("lod_pixels"))
+    s.frame.lod_pixels = check_lod_pixels(r.number("lod_pixels"), r.where("lod_pixels"));
   if (r.has("samples_per_cell")) {
     s.frame.samples_per_cell = r.number("samples_per_cell");
     if (!(s.frame.samples_per_cell > 0.0 && s.frame.samples_per_cell <= 1024.0))
