@@ -8,6 +8,8 @@
 // front (view/transient_budget.hpp). Every frame is made by Viewer::render_frame. Scripted runs
 // (--camera-path, --frames, --input-script, --screenshot, --frame-times) end by themselves, for
 // tests and benchmarks; the scripted input goes through the same handlers as real GLFW events.
+// What each key does, the title's text and the rules of the viewer's options are engine/view's
+// (key_map, window_title, viewer_options); this file wires them to GLFW and runs them.
 #include "commands.hpp"
 
 #ifdef AMRVR_WITH_VULKAN
@@ -29,10 +31,13 @@
 #include "view/camera_path.hpp"
 #include "view/frame_source.hpp"
 #include "view/input_script.hpp"
+#include "view/key_map.hpp"
 #include "view/progressive_loader.hpp"
 #include "view/refinement.hpp"
 #include "view/tf_state.hpp"
 #include "view/transient_budget.hpp"
+#include "view/viewer_options.hpp"
+#include "view/window_title.hpp"
 #include "vk/context.hpp"
 #include "vk/renderer_settings.hpp"
 #include "vk/slice_renderer.hpp"
@@ -59,82 +64,36 @@ namespace amrvr::app {
 #ifdef AMRVR_WITH_VULKAN
 namespace {
 
-struct ViewOptions {
-  std::shared_ptr<FrameOptions> frame;
-  std::string camera_path, input_script, screenshot, frame_times;
-  int frames = 0;
-  int transient_level = -1;
-  int load_delay_ms = 0; // hidden: a slow disk made deterministic, for tests of streamed loading
-  std::string remote;    // --remote ENDPOINT: frames from `amrvr coordinator --serve`
-  int jpeg_quality = 0;  // moving remote frames; 0: the server's default
-  double remote_timeout_s = 30.0;
-  CurveCli curve;
-  double moving_scale = 0.5;
-  double moving_lod = 0.0; // level of detail while moving (pixels; 0: the scene's lod_pixels)
-  double rest_ms = 200.0;
-  bool no_vsync = false;
-  bool validation = false;
-  bool grid = false;
-  bool intermediate = false;
-  bool hidden_help = false;
-};
+// The key map (view/key_map.hpp) holds GLFW's codes as plain numbers; here, where GLFW's header
+// is included, each is checked against GLFW's own constant.
+static_assert(view::keys::kSpace == GLFW_KEY_SPACE && view::keys::kMinus == GLFW_KEY_MINUS &&
+              view::keys::kEqual == GLFW_KEY_EQUAL &&
+              view::keys::kLeftBracket == GLFW_KEY_LEFT_BRACKET &&
+              view::keys::kRightBracket == GLFW_KEY_RIGHT_BRACKET);
+static_assert(view::keys::kEscape == GLFW_KEY_ESCAPE && view::keys::kTab == GLFW_KEY_TAB &&
+              view::keys::kRight == GLFW_KEY_RIGHT && view::keys::kLeft == GLFW_KEY_LEFT &&
+              view::keys::kDown == GLFW_KEY_DOWN && view::keys::kUp == GLFW_KEY_UP &&
+              view::keys::kPageUp == GLFW_KEY_PAGE_UP &&
+              view::keys::kPageDown == GLFW_KEY_PAGE_DOWN);
+static_assert(view::keys::kKeypadSubtract == GLFW_KEY_KP_SUBTRACT &&
+              view::keys::kKeypadAdd == GLFW_KEY_KP_ADD);
+static_assert(view::keys::letter('a') == GLFW_KEY_A && view::keys::letter('z') == GLFW_KEY_Z &&
+              view::keys::digit('0') == GLFW_KEY_0 && view::keys::digit('9') == GLFW_KEY_9);
+static_assert(view::keys::kModShift == GLFW_MOD_SHIFT &&
+              view::keys::kMouseLeft == GLFW_MOUSE_BUTTON_LEFT &&
+              view::keys::kMouseRight == GLFW_MOUSE_BUTTON_RIGHT &&
+              view::keys::kMouseMiddle == GLFW_MOUSE_BUTTON_MIDDLE);
 
-// One row of the key list; `H` prints them, and they are printed at start.
-struct KeyHelp {
-  const char* keys;
-  const char* what;
-};
-constexpr KeyHelp kKeyHelp[] = {
-    {"left drag", "orbit around the look-at point"},
-    {"right drag, shift+left drag", "pan"},
-    {"middle drag, wheel", "zoom"},
-    {"up/down arrows", "fly forward/back"},
-    {"left/right arrows", "fly left/right"},
-    {"page up/page down", "fly up/down"},
-    {"r", "reset the view"},
-    {"x y z", "look along -x, -y, -z (shift: +x, +y, +z)"},
-    {"+ / -", "still (max) level up/down (the transient level follows)"},
-    {"t / shift+t", "next/previous transfer-function preset"},
-    {"] / [", "opacity x1.25 / /1.25 (presets)"},
-    {"m", "mode dvr -> emission -> mip"},
-    {"f", "target format rgba16f -> rgba8 -> rgba32f (Vulkan renderer)"},
-    {"l", "sampling nearest <-> linear"},
-    {"g", "AMR grid overlay on/off"},
-    {"v", "vsync on/off"},
-    {"s", "write a full-quality PNG of the view (view_NNN.png)"},
-    {"c", "print the view as a scene file (`render --scene` reproduces it)"},
-    {"h", "print this list"},
-    {"q, escape", "quit"},
+// The viewer's own options (engine/view/viewer_options.hpp) and the options it shares with other
+// commands.
+struct ViewOptions : view::ViewerOptions {
+  std::shared_ptr<FrameOptions> frame;
+  CurveCli curve;
 };
 
 void print_keys() {
-  std::printf("amrvr view keys:\n");
-  for (const auto& k : kKeyHelp)
-    std::printf("  %-28s %s\n", k.keys, k.what);
+  std::fputs(view::key_help().c_str(), stdout);
   std::fflush(stdout);
-}
-
-// GLFW key code of a script key name (view/input_script.hpp).
-int glfw_key_of(const std::string& name) {
-  if (name.size() == 1) {
-    const char c = name[0];
-    if (c >= 'a' && c <= 'z') return GLFW_KEY_A + (c - 'a');
-    if (c >= '0' && c <= '9') return GLFW_KEY_0 + (c - '0');
-  }
-  if (name == "up") return GLFW_KEY_UP;
-  if (name == "down") return GLFW_KEY_DOWN;
-  if (name == "left") return GLFW_KEY_LEFT;
-  if (name == "right") return GLFW_KEY_RIGHT;
-  if (name == "pageup") return GLFW_KEY_PAGE_UP;
-  if (name == "pagedown") return GLFW_KEY_PAGE_DOWN;
-  if (name == "escape") return GLFW_KEY_ESCAPE;
-  if (name == "plus") return GLFW_KEY_KP_ADD;
-  if (name == "minus") return GLFW_KEY_MINUS;
-  if (name == "leftbracket") return GLFW_KEY_LEFT_BRACKET;
-  if (name == "rightbracket") return GLFW_KEY_RIGHT_BRACKET;
-  if (name == "space") return GLFW_KEY_SPACE;
-  if (name == "tab") return GLFW_KEY_TAB;
-  throw DataError("input script: no key '" + name + "'");
 }
 
 double now_seconds() {
@@ -147,18 +106,16 @@ constexpr render::TargetFormat kTargets[] = {
 
 class Viewer {
 public:
+  // The viewer's state from the options (the data set's structure, the frame, the camera, the
+  // refinement); no thread, window or device yet, so --print-scene ends before any comes up.
   Viewer(const ViewOptions& o, render::Scene scene)
       : o_(o), scene_(std::move(scene)), h_(io::open_dataset(scene_.dataset)), trees_(h_) {
     if (h_.num_levels() == 0 || h_.fields.empty())
       throw DataError(h_.name + ": no levels or no fields");
     if (!o.camera_path.empty()) path_ = view::CameraPath::read(o.camera_path);
     if (!o.input_script.empty()) script_ = view::read_input_script(o.input_script);
-    if (o.frames < 0) throw DataError("--frames: expected a number >= 0");
-    if (o.load_delay_ms < 0) throw DataError("--load-delay-ms: expected a number >= 0");
     const OutputOptions out = output_options(*o.frame);
-    budget_ms_ = out.budget_ms;
-    if (budget_ms_ < 0.0)
-      throw DataError("--budget-ms: expected a positive number of milliseconds");
+    budget_ms_ = out.budget_ms; // >= 0: add_budget_options checks it
     if (budget_ms_ > 0.0) {
       front_file_ = out.accuracy_front;
       front_ = render::read_accuracy_front(
@@ -189,14 +146,13 @@ public:
     grid_ = o.grid;
 
     controller_ = std::make_unique<view::CameraController>(home_, h_.prob_lo, h_.prob_hi);
-    view::RefinementSettings rs;
-    rs.still_level = base_.max_level;
-    rs.transient_level = o.transient_level;
-    rs.moving_scale = o.moving_scale;
-    rs.rest_seconds = o.rest_ms / 1000.0;
-    rs.intermediate_stage = o.intermediate;
-    refinement_ = std::make_unique<view::Refinement>(rs, h_.finest_level());
+    refinement_ = std::make_unique<view::Refinement>(view::refinement_settings(o, base_.max_level),
+                                                     h_.finest_level());
+  }
 
+  // The frame source, the device and the window.
+  void open() {
+    const ViewOptions& o = o_;
     // Streamed loading: from here on every reader of cell data (both renderers) goes through the
     // loader's store; it starts now, so the data arrives while the window and device come up.
     if (o.remote.empty()) {
@@ -207,13 +163,6 @@ public:
       refinement_->set_available_level(-1);
     } else {
       // Remote: the cluster holds the cell data; here only the structure (domain, levels) is used.
-      if (scene_.renderer.name != render::RendererKind::Vulkan)
-        throw DataError("view --remote: the coordinator renders with its Vulkan nodes; --renderer "
-                        "cpu is local only");
-      if (scene_.tf && !scene_.tf->file.empty())
-        throw DataError("view --remote: transfer-function files stay local; use a TF preset (--tf "
-                        "NAME) or a scene "
-                        "with inline \"points\"");
       cluster::RemoteClientOptions ro;
       ro.jpeg_quality = o.jpeg_quality;
       ro.timeout = std::chrono::milliseconds(static_cast<long long>(o.remote_timeout_s * 1000.0));
@@ -377,6 +326,16 @@ public:
     ctx_.reset();
   }
 
+  // The view as a scene file (`C`, --print-scene): the scene every frame of the still level hands
+  // the frame source, at the window's size (the frame's before the window opens).
+  void print_scene() {
+    int fw = base_.width, fh = base_.height;
+    if (window_) window_->framebuffer_size(fw, fh);
+    const render::Scene s = scene_of(current_frame(refinement_->still_level(), fw, fh));
+    std::printf("%s\n", render::scene_to_json(s).c_str());
+    std::fflush(stdout);
+  }
+
 private:
   static Viewer* self(GLFWwindow* w) { return static_cast<Viewer*>(glfwGetWindowUserPointer(w)); }
 
@@ -398,7 +357,7 @@ private:
 
   [[nodiscard]] bool quit_queued() const {
     return std::any_of(window_events_.begin(), window_events_.end(), [](const WindowEvent& e) {
-      return e.kind == WindowEvent::Key && (e.a == GLFW_KEY_ESCAPE || e.a == GLFW_KEY_Q);
+      return e.kind == WindowEvent::Key && view::key_action(e.a, e.b) == view::ViewerAction::Quit;
     });
   }
 
@@ -449,14 +408,21 @@ private:
   void make_local_source() {
     if (remote_) return;
     source_.reset();
-    if (scene_.renderer.name == render::RendererKind::Cpu) {
-      source_ = std::make_unique<view::CpuFrameSource>(h_, render::cpu_options(scene_.renderer));
+    const render::RendererSettings r = renderer_settings();
+    if (r.name == render::RendererKind::Cpu) {
+      source_ = std::make_unique<view::CpuFrameSource>(h_, render::cpu_options(r));
       return;
     }
     ctx_->wait_idle();
-    vk::SliceRendererOptions so = vk::slicer_options(scene_.renderer);
-    so.target = kTargets[target_];
-    source_ = std::make_unique<vk::SlicerFrameSource>(*ctx_, h_, so);
+    source_ = std::make_unique<vk::SlicerFrameSource>(*ctx_, h_, vk::slicer_options(r));
+  }
+
+  // The scene's renderer settings with the target the F key chose: what the local source is made
+  // with and what every frame's scene says (`C`, --print-scene, --remote).
+  [[nodiscard]] render::RendererSettings renderer_settings() const {
+    render::RendererSettings r = scene_.renderer;
+    r.target = kTargets[target_];
+    return r;
   }
 
   [[nodiscard]] bool on_slicer() const { return source_ && source_->name() == "vulkan"; }
@@ -513,7 +479,7 @@ private:
     s.frame = f;
     s.frame.tf.reset();
     s.camera_from_data = {};
-    s.renderer.target = kTargets[target_];
+    s.renderer = renderer_settings();
     if (auto spec = tf_->spec()) s.tf = std::move(spec);
     return s;
   }
@@ -561,10 +527,8 @@ private:
 
   // The last frame's line (or "structure only" before the first), then the loading progress.
   void set_title() {
-    std::string title =
-        frame_title_.empty() ? "amrvr view: " + h_.name + " | structure only" : frame_title_;
-    if (!loading_text_.empty()) title += " | " + loading_text_;
-    glfwSetWindowTitle(window_->handle(), title.c_str());
+    glfwSetWindowTitle(window_->handle(),
+                       view::window_title(h_.name, title_frame_, loading_text_).c_str());
   }
 
   // --budget-ms: the moving setting for the current window size and still level.
@@ -597,106 +561,132 @@ private:
   }
 
   void update_title(double dt, const view::RenderRequest& req, int fw, int fh) {
-    char title[512];
-    std::snprintf(title, sizeof title,
-                  "amrvr view: %s | %.0f ms | level %d of %d%s | %d%% of %dx%d | %d patches | %.0f "
-                  "MiB resident | %s %s %s",
-                  h_.name.c_str(), dt * 1000.0, req.max_level, h_.finest_level(),
-                  req.full_quality ? " (full)" : "", static_cast<int>(std::lround(req.scale * 100)),
-                  fw, fh, last_patches_, static_cast<double>(last_resident_) / 1048576.0,
-                  render::to_string(mode_), render::to_string(sampling_),
-                  source_->status().c_str());
-    frame_title_ = title;
+    title_frame_ = view::TitleFrame{.seconds = dt,
+                                    .level = req.max_level,
+                                    .finest_level = h_.finest_level(),
+                                    .full_quality = req.full_quality,
+                                    .scale = req.scale,
+                                    .window_width = fw,
+                                    .window_height = fh,
+                                    .patches = last_patches_,
+                                    .resident_bytes = last_resident_,
+                                    .mode = mode_,
+                                    .sampling = sampling_,
+                                    .source_status = source_->status()};
     set_title();
   }
 
   void settings_changed() { refinement_->changed(now_seconds(), false); }
   void camera_moved() { refinement_->changed(now_seconds(), true); }
 
+  void print_levels() const {
+    std::printf("levels: still %d, transient %d\n", refinement_->still_level(),
+                refinement_->transient_level());
+  }
+
+  void change_still_level(int step) {
+    refinement_->set_still_level(refinement_->still_level() + step);
+    apply_budget();
+    print_levels();
+    settings_changed();
+  }
+
+  void snap_to_axis(int axis, bool negative) {
+    controller_->snap_to_axis(axis, negative);
+    settings_changed();
+  }
+
+  void fly(double right, double up, double forward) {
+    controller_->fly(right, up, forward);
+    camera_moved();
+  }
+
+  void cycle_preset(int step) {
+    tf_->cycle_preset(step);
+    std::printf("%s\n", tf_->describe().c_str());
+    settings_changed();
+  }
+
+  void scale_opacity(double factor) {
+    if (!tf_->scale_opacity(factor)) {
+      std::printf("opacity scaling works on presets: press t to pick one\n");
+      return;
+    }
+    std::printf("%s\n", tf_->describe().c_str());
+    settings_changed();
+  }
+
+  // What a key does is the key map's (view/key_map.hpp); how is here.
   void on_key(int key, int mods) {
-    const bool shift = (mods & GLFW_MOD_SHIFT) != 0;
+    using view::ViewerAction;
     const double step = 0.02; // fly: 2% of the domain diagonal per key event
-    switch (key) {
-    case GLFW_KEY_UP:
-      controller_->fly(0, 0, step);
-      camera_moved();
+    switch (view::key_action(key, mods)) {
+    case ViewerAction::FlyForward:
+      fly(0, 0, step);
       return;
-    case GLFW_KEY_DOWN:
-      controller_->fly(0, 0, -step);
-      camera_moved();
+    case ViewerAction::FlyBack:
+      fly(0, 0, -step);
       return;
-    case GLFW_KEY_LEFT:
-      controller_->fly(-step, 0, 0);
-      camera_moved();
+    case ViewerAction::FlyLeft:
+      fly(-step, 0, 0);
       return;
-    case GLFW_KEY_RIGHT:
-      controller_->fly(step, 0, 0);
-      camera_moved();
+    case ViewerAction::FlyRight:
+      fly(step, 0, 0);
       return;
-    case GLFW_KEY_PAGE_UP:
-      controller_->fly(0, step, 0);
-      camera_moved();
+    case ViewerAction::FlyUp:
+      fly(0, step, 0);
       return;
-    case GLFW_KEY_PAGE_DOWN:
-      controller_->fly(0, -step, 0);
-      camera_moved();
+    case ViewerAction::FlyDown:
+      fly(0, -step, 0);
       return;
-    case GLFW_KEY_R:
+    case ViewerAction::ResetView:
       controller_->reset();
       settings_changed();
       return;
-    case GLFW_KEY_X:
-      controller_->snap_to_axis(0, shift);
-      settings_changed();
+    case ViewerAction::LookAlongMinusX:
+      snap_to_axis(0, false);
       return;
-    case GLFW_KEY_Y:
-      controller_->snap_to_axis(1, shift);
-      settings_changed();
+    case ViewerAction::LookAlongPlusX:
+      snap_to_axis(0, true);
       return;
-    case GLFW_KEY_Z:
-      controller_->snap_to_axis(2, shift);
-      settings_changed();
+    case ViewerAction::LookAlongMinusY:
+      snap_to_axis(1, false);
       return;
-    case GLFW_KEY_EQUAL:
-      if (!shift) break;
-      [[fallthrough]];
-    case GLFW_KEY_KP_ADD:
-      refinement_->set_still_level(refinement_->still_level() + 1);
-      apply_budget();
-      std::printf("levels: still %d, transient %d\n", refinement_->still_level(),
-                  refinement_->transient_level());
-      settings_changed();
+    case ViewerAction::LookAlongPlusY:
+      snap_to_axis(1, true);
       return;
-    case GLFW_KEY_MINUS:
-    case GLFW_KEY_KP_SUBTRACT:
-      refinement_->set_still_level(refinement_->still_level() - 1);
-      apply_budget();
-      std::printf("levels: still %d, transient %d\n", refinement_->still_level(),
-                  refinement_->transient_level());
-      settings_changed();
+    case ViewerAction::LookAlongMinusZ:
+      snap_to_axis(2, false);
       return;
-    case GLFW_KEY_T:
-      tf_->cycle_preset(shift ? -1 : 1);
-      std::printf("%s\n", tf_->describe().c_str());
-      settings_changed();
+    case ViewerAction::LookAlongPlusZ:
+      snap_to_axis(2, true);
       return;
-    case GLFW_KEY_RIGHT_BRACKET:
-    case GLFW_KEY_LEFT_BRACKET:
-      if (!tf_->scale_opacity(key == GLFW_KEY_RIGHT_BRACKET ? 1.25 : 1.0 / 1.25)) {
-        std::printf("opacity scaling works on presets: press t to pick one\n");
-        return;
-      }
-      std::printf("%s\n", tf_->describe().c_str());
-      settings_changed();
+    case ViewerAction::StillLevelUp:
+      change_still_level(1);
       return;
-    case GLFW_KEY_M:
+    case ViewerAction::StillLevelDown:
+      change_still_level(-1);
+      return;
+    case ViewerAction::NextTfPreset:
+      cycle_preset(1);
+      return;
+    case ViewerAction::PreviousTfPreset:
+      cycle_preset(-1);
+      return;
+    case ViewerAction::OpacityUp:
+      scale_opacity(1.25);
+      return;
+    case ViewerAction::OpacityDown:
+      scale_opacity(1.0 / 1.25);
+      return;
+    case ViewerAction::CycleMode:
       mode_ = mode_ == render::RenderMode::Dvr        ? render::RenderMode::Emission
               : mode_ == render::RenderMode::Emission ? render::RenderMode::Mip
                                                       : render::RenderMode::Dvr;
       std::printf("mode: %s\n", render::to_string(mode_));
       settings_changed();
       return;
-    case GLFW_KEY_F:
+    case ViewerAction::CycleTarget:
       if (!on_slicer()) {
         std::printf(
             "target formats are a Vulkan renderer setting (this view uses the %s renderer)\n",
@@ -708,36 +698,38 @@ private:
       std::printf("target: %s\n", render::to_string(kTargets[target_]));
       settings_changed();
       return;
-    case GLFW_KEY_L:
+    case ViewerAction::ToggleSampling:
       sampling_ = sampling_ == render::Sampling::Nearest ? render::Sampling::Linear
                                                          : render::Sampling::Nearest;
       std::printf("sampling: %s\n", render::to_string(sampling_));
       settings_changed();
       return;
-    case GLFW_KEY_G:
+    case ViewerAction::ToggleGridOverlay:
       grid_ = !grid_;
       settings_changed();
       return;
-    case GLFW_KEY_V:
+    case ViewerAction::ToggleVsync:
       window_->set_vsync(!window_->vsync());
       std::printf("vsync: %s\n", window_->vsync() ? "on" : "off");
       settings_changed();
       return;
-    case GLFW_KEY_S:
+    case ViewerAction::SavePng:
       save_png();
       return;
-    case GLFW_KEY_C:
+    case ViewerAction::PrintScene:
       print_scene();
       return;
-    case GLFW_KEY_H:
+    case ViewerAction::PrintKeys:
       print_keys();
       return;
-    case GLFW_KEY_Q:
-    case GLFW_KEY_ESCAPE:
+    case ViewerAction::Quit:
       glfwSetWindowShouldClose(window_->handle(), GLFW_TRUE);
       return;
-    default:
-      break;
+    case ViewerAction::None:
+    case ViewerAction::Orbit: // mouse actions: no key has them
+    case ViewerAction::Pan:
+    case ViewerAction::Zoom:
+      return;
     }
   }
 
@@ -746,12 +738,19 @@ private:
       drag_ = Drag::None;
       return;
     }
-    if (button == GLFW_MOUSE_BUTTON_LEFT)
-      drag_ = (mods & GLFW_MOD_SHIFT) ? Drag::Pan : Drag::Orbit;
-    else if (button == GLFW_MOUSE_BUTTON_RIGHT)
+    switch (view::button_action(button, mods)) {
+    case view::ViewerAction::Orbit:
+      drag_ = Drag::Orbit;
+      return;
+    case view::ViewerAction::Pan:
       drag_ = Drag::Pan;
-    else if (button == GLFW_MOUSE_BUTTON_MIDDLE)
+      return;
+    case view::ViewerAction::Zoom:
       drag_ = Drag::Zoom;
+      return;
+    default: // other buttons leave the drag as it is
+      return;
+    }
   }
 
   void on_cursor(double x, double y) {
@@ -771,6 +770,7 @@ private:
   }
 
   void on_scroll(double dy) {
+    if (view::wheel_action() != view::ViewerAction::Zoom) return;
     controller_->zoom(dy);
     camera_moved();
   }
@@ -783,13 +783,14 @@ private:
   // Scripted events go through the same handlers as GLFW's callbacks.
   void deliver(const view::InputEvent& e) {
     switch (e.kind) {
-    case view::InputKind::Key:
-      on_key(glfw_key_of(e.key), e.shift ? GLFW_MOD_SHIFT : 0);
+    case view::InputKind::Key: {
+      const std::optional<int> key = view::script_key_code(e.key);
+      if (!key) throw DataError("input script: no key '" + e.key + "'");
+      on_key(*key, e.shift ? view::keys::kModShift : 0);
       break;
+    }
     case view::InputKind::Drag: {
-      const int button = e.button == view::MouseButton::Left    ? GLFW_MOUSE_BUTTON_LEFT
-                         : e.button == view::MouseButton::Right ? GLFW_MOUSE_BUTTON_RIGHT
-                                                                : GLFW_MOUSE_BUTTON_MIDDLE;
+      const int button = view::script_button_code(e.button);
       on_cursor(e.x0, e.y0);
       on_mouse_button(button, true, 0);
       for (int s = 1; s <= e.steps; ++s) {
@@ -840,14 +841,6 @@ private:
     std::fflush(stdout);
   }
 
-  void print_scene() {
-    int fw = 0, fh = 0;
-    window_->framebuffer_size(fw, fh);
-    const render::Scene s = scene_of(current_frame(refinement_->still_level(), fw, fh));
-    std::printf("%s\n", render::scene_to_json(s).c_str());
-    std::fflush(stdout);
-  }
-
   enum class Drag { None, Orbit, Pan, Zoom };
 
   const ViewOptions& o_;
@@ -868,7 +861,7 @@ private:
   std::unique_ptr<view::ProgressiveLoader> loader_;
   std::string loading_text_; // "loading level 2/3, 45 %" while loading, for the title
   double last_title_ = 0.0;
-  std::string frame_title_; // the last frame's part of the title
+  std::optional<view::TitleFrame> title_frame_; // the last presented frame, for the title
   double budget_ms_ = 0.0;
   std::string front_file_;
   std::vector<render::FrontPoint> front_;
@@ -901,12 +894,15 @@ void run_view(const ViewOptions& o) {
     throw DataError("view: --out/--raw are for `render`; use --screenshot FILE (with --frames or "
                     "--camera-path) or the S key");
   render::Scene scene = scene_from_command_line(*o.frame);
-  if (!o.screenshot.empty() && o.frames == 0 && o.camera_path.empty() && o.input_script.empty())
-    throw DataError("--screenshot needs a scripted run that ends by itself: add --frames N or "
-                    "--camera-path FILE");
+  view::check_viewer_options(o, scene);
   std::shared_ptr<const vk::ValidationLog> log;
   {
     Viewer viewer(o, std::move(scene));
+    if (o.print_scene) {
+      viewer.print_scene();
+      return;
+    }
+    viewer.open();
     log = viewer.validation_log();
     viewer.run();
     viewer.close_gpu();
@@ -944,8 +940,7 @@ void add_view_command(CLI::App& app) {
                   "level of detail while the camera moves: each region at the coarsest level whose "
                   "cells project "
                   "to at most PIXELS pixels of the moving frame (0: as still frames, see --lod)")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->capture_default_str();
   cmd->add_option("--rest-ms", o->rest_ms, "rest time before refining to full quality, ms")
       ->capture_default_str();
   cmd->add_flag("--intermediate-stage", o->intermediate,
@@ -972,14 +967,16 @@ void add_view_command(CLI::App& app) {
                   "moving, PNG at rest); "
                   "the data set argument only gives the structure the camera works in");
   cmd->add_option("--jpeg-quality", o->jpeg_quality,
-                  "--remote: JPEG quality 1..100 of moving frames (0: the server's)")
-      ->check(CLI::Range(0, 100));
+                  "--remote: JPEG quality 1..100 of moving frames (0: the server's)");
   cmd->add_option("--remote-timeout", o->remote_timeout_s,
                   "--remote: seconds without an answer before the server counts as gone")
       ->capture_default_str();
   add_node_curve_options(*cmd, o->curve);
   // Hidden (no group): a deterministic slow disk for the tests of streamed loading.
   cmd->add_option("--load-delay-ms", o->load_delay_ms, "wait this long before reading each grid")
+      ->group("");
+  cmd->add_flag("--print-scene", o->print_scene,
+                "print the scene the viewer would render and end before any window opens")
       ->group("");
   cmd->callback([o] { run_view(*o); });
 #else

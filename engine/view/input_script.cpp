@@ -1,9 +1,9 @@
 #include "view/input_script.hpp"
 
 #include "core/error.hpp"
+#include "view/key_map.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cctype>
 #include <cmath>
 #include <fstream>
@@ -12,10 +12,6 @@
 namespace amrvr::view {
 
 namespace {
-
-constexpr std::array<const char*, 13> kNamedKeys = {
-    "up",   "down",  "left",        "right",        "pageup", "pagedown", "escape",
-    "plus", "minus", "leftbracket", "rightbracket", "space",  "tab"};
 
 bool parse_int(const std::string& s, int& out) {
   std::size_t used = 0;
@@ -42,8 +38,7 @@ bool parse_double(const std::string& s, double& out) {
 } // namespace
 
 bool is_script_key_name(const std::string& name) {
-  if (name.size() == 1) return std::isalnum(static_cast<unsigned char>(name[0])) != 0;
-  return std::find(kNamedKeys.begin(), kNamedKeys.end(), name) != kNamedKeys.end();
+  return script_key_code(name).has_value(); // the names are the key map's (view/key_map.hpp)
 }
 
 std::vector<InputEvent> parse_input_script(const std::string& text, const std::string& origin) {
