@@ -13,6 +13,9 @@
 // oracle for "closing mid-load exits cleanly" is the loader's own report (it stopped, levels left
 // unloaded) and the frame-time CSV (no frame used a level that was not loaded yet).
 #include "io/image.hpp"
+#include "render/renderer_settings.hpp"
+#include "render/scene.hpp"
+#include "support/renderer_settings_given.hpp"
 #include "support/temp_dir.hpp"
 #include "support/xvfb.hpp"
 
@@ -32,6 +35,7 @@
 // Aliases, not `using namespace amrvr`: in a unity batch a later file's Vulkan headers would find
 // amrvr::vk beside ::vk through the directive (this file includes no Vulkan header of its own).
 namespace io = amrvr::io;
+namespace render = amrvr::render;
 namespace test = amrvr::test;
 using amrvr::test::have_xvfb;
 using amrvr::test::Xvfb;
@@ -196,6 +200,48 @@ TEST_CASE("viewer: synthetic mouse and key input changes the view, `C` prints a 
   const auto [max, mean] = difference(moved, ref);
   CHECK(max <= 1);
   CHECK(mean <= 0.05);
+}
+
+TEST_CASE("viewer: each renderer and frame setting given to `view` reaches the scene its frame "
+          "source gets (--print-scene, no window)") {
+  // --print-scene prints what `C` prints, the scene every still frame hands the frame source and
+  // whose renderer settings the local source is made with, then ends before a window or device.
+  test::TempDir dir("amrvr-viewer-settings");
+  const auto scene_of_view = [&](const std::string& args) {
+    std::string out;
+    const int rc = test::run_command(
+        std::string(AMRVR_BINARY) + " view preset:small --print-scene --no-key-list " + args, &out);
+    INFO(out);
+    REQUIRE(rc == 0);
+    write_file(dir / "s.json", out);
+    return render::read_scene(dir / "s.json");
+  };
+  const render::Scene s = scene_of_view(
+      std::string(test::kRendererSettingsGiven) +
+      " --device llvmpipe --size 40x30 --mode emission --sampling linear --lod 2 "
+      "--samples-per-cell 0.5 --max-level 1 --reference-length 0.05 --background 0.1,0.2,0.3 "
+      "--tf magma --tf-opacity 0.4");
+  test::check_renderer_settings_given(s.renderer);
+  CHECK(s.renderer.device == "llvmpipe");
+  // The frame's settings, each away from its default too.
+  const render::FrameDescription& f = s.frame;
+  const render::FrameDescription df;
+  CHECK(f.width == 40);
+  CHECK(f.height == 30);
+  CHECK(f.mode == render::RenderMode::Emission);
+  CHECK(f.sampling == render::Sampling::Linear);
+  CHECK(f.lod_pixels == 2.0);
+  CHECK(f.samples_per_cell == 0.5);
+  CHECK(f.max_level == 1);
+  CHECK(f.reference_length == 0.05);
+  CHECK(f.background == render::Vec3{0.1, 0.2, 0.3});
+  CHECK(f.mode != df.mode);
+  CHECK(f.sampling != df.sampling);
+  REQUIRE(s.tf);
+  CHECK(s.tf->preset == "magma");
+  CHECK(s.tf->opacity == doctest::Approx(0.4));
+  // The default renderer of a Vulkan build is the slicer.
+  CHECK(scene_of_view("").renderer.name == render::RendererKind::Vulkan);
 }
 
 namespace {

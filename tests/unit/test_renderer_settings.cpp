@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "render/cpu_renderer.hpp"
 #include "render/scene.hpp"
+#include "support/renderer_settings_given.hpp"
 #include "support/temp_dir.hpp"
 
 #include <doctest/doctest.h>
@@ -80,32 +81,12 @@ TEST_CASE("renderer settings: each one given to `render` reaches the scene it re
   test::TempDir dir("amrvr-settings");
   const std::string scene_file = (dir / "s.json").string();
   std::string out;
-  const int rc = test::run_command(
-      std::string(AMRVR_BINARY) + " render preset:small --size 16 --quiet --out " +
-          (dir / "x.png").string() +
-          " --renderer cpu --target rgba32f --volume-precision half --gpu-memory-budget 77 "
-          "--cpu-integration slice"
-          " --linear-steps 3 --threads 2 --float16-remedy off --gpu-timeout 5 --save-scene " +
-          scene_file + " 2>&1",
-      &out);
+  const int rc = test::run_command(std::string(AMRVR_BINARY) +
+                                       " render preset:small --size 16 --quiet --out " +
+                                       (dir / "x.png").string() + test::kRendererSettingsGiven +
+                                       " --save-scene " + scene_file + " 2>&1",
+                                   &out);
   INFO(out);
   REQUIRE(rc == 0);
-  const RendererSettings r = read_scene(scene_file).renderer;
-  const RendererSettings d;
-  CHECK(r.name == RendererKind::Cpu);
-  CHECK(r.target == TargetFormat::Rgba32f);
-  CHECK(r.volume_precision == VolumePrecision::Half);
-  CHECK(r.gpu_memory_budget_mib == 77.0);
-  CHECK(r.cpu_integration == CpuIntegration::Slice);
-  CHECK(r.linear_steps == 3);
-  CHECK(r.threads == 2);
-  CHECK(r.float16_remedy == Float16Remedy::Off);
-  CHECK(r.gpu_timeout_s == 5.0);
-  // Each value above differs from the default, so none passes by being left alone.
-  CHECK(d.target != r.target);
-  CHECK(d.volume_precision != r.volume_precision);
-  CHECK(d.cpu_integration != r.cpu_integration);
-  CHECK(d.float16_remedy != r.float16_remedy);
-  CHECK(d.linear_steps != r.linear_steps);
-  CHECK(d.threads != r.threads);
+  test::check_renderer_settings_given(read_scene(scene_file).renderer);
 }
