@@ -1,11 +1,10 @@
-#amrvr::engine — everything that needs no GPU : AMR model, I / O, generators, kd - tree,           \
-    CPU renderer.
-#amrvr::vk     — the Vulkan renderer on top of it(only with AMRVR_WITH_VULKAN).
-find_package(PNG REQUIRED) find_package(JPEG REQUIRED) #libjpeg -
-    turbo(Debian libjpeg62 - turbo - dev)
-    : remote frames find_package(nlohmann_json 3 REQUIRED) find_package(Threads REQUIRED)
-          find_package(glm REQUIRED) #header
-      - only; amr::Vec3d and render::Mat4 are its dvec3 and dmat4
+# amrvr::engine — everything that needs no GPU: AMR model, I/O, generators, kd-tree, CPU renderer.
+# amrvr::vk     — the Vulkan renderer on top of it (only with AMRVR_WITH_VULKAN).
+find_package(PNG REQUIRED)
+find_package(JPEG REQUIRED) # libjpeg-turbo (Debian libjpeg62-turbo-dev): remote frames
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(glm REQUIRED) # header-only; amr::Vec3d and render::Mat4 are its dvec3 and dmat4
 
 file(GLOB engine_sources CONFIGURE_DEPENDS
   core/*.cpp amr/*.cpp io/*.cpp gen/*.cpp spatial/*.cpp render/*.cpp view/*.cpp)
