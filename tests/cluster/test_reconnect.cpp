@@ -8,13 +8,16 @@ using namespace amrvr::cluster;
 using namespace std::chrono_literals;
 
 TEST_CASE("transport: a node reconnecting under the same name replaces its old entry") {
+  // Nothing here polls the node connections, so they never heartbeat: an expiry (30 s) longer
+  // than any wait below keeps every entry live, and only the replacement can remove one.
   TransportOptions t;
   t.heartbeat.interval = 100ms;
+  t.heartbeat.liveness = 300;
   t.log = [](std::string_view) {};
   zmq::context_t ctx;
   Coordinator c(ctx, "tcp://127.0.0.1:*", t);
   const auto wait_for = [&](CoordinatorEvent::Kind kind, std::vector<CoordinatorEvent>& seen) {
-    const auto end = Clock::now() + 2000ms;
+    const auto end = Clock::now() + 10s; // against a hang
     while (Clock::now() < end)
       for (auto& e : c.poll(20ms)) {
         seen.push_back(e);

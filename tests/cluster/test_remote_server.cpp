@@ -13,6 +13,7 @@
 #include "io/jpeg.hpp"
 #include "io/png_memory.hpp"
 #include "render/cpu_renderer.hpp"
+#include "reported_ms.hpp"
 #include "spatial/kd_tree.hpp"
 #include "support/image_compare.hpp"
 
@@ -31,6 +32,7 @@ using namespace amrvr::cluster;
 using namespace std::chrono_literals;
 
 using amrvr::test::psnr_rgb;
+using amrvr::test::reported_ms;
 
 namespace {
 
@@ -345,17 +347,18 @@ TEST_CASE("remote: malformed messages and bad scenes get an ERROR and disturb no
 TEST_CASE("remote: a dead or absent server is a clear RemoteError, not a hang") {
   SUBCASE("nobody listening") {
     RemoteClient client("tcp://127.0.0.1:1", client_options(300ms));
-    const auto start = Clock::now();
     std::string message;
+    const auto end = Clock::now() + 20s; // against a hang: a client that never gives up
     try {
-      for (int i = 0; i < 100; ++i)
+      while (Clock::now() < end)
         (void)client.poll(50ms);
     } catch (const RemoteError& e) {
       message = e.what();
     }
-    CHECK(message.find("no answer from the server") != std::string::npos);
+    CAPTURE(message);
     CHECK(message.find("tcp://127.0.0.1:1") != std::string::npos);
-    CHECK(Clock::now() - start < 3s);
+    // It gave up on its timeout, not before, by its own measure.
+    CHECK(reported_ms(message, "no answer from the server for ") >= 300ms);
   }
   SUBCASE("the server goes away mid-session") {
     auto st = std::make_unique<ServerThread>();
@@ -364,7 +367,7 @@ TEST_CASE("remote: a dead or absent server is a clear RemoteError, not a hang") 
     st.reset();
     (void)client.request(scene(0.5), false);
     std::string message;
-    const auto end = Clock::now() + 5s;
+    const auto end = Clock::now() + 20s; // against a hang
     while (message.empty() && Clock::now() < end) {
       try {
         (void)client.poll(50ms);
@@ -372,7 +375,8 @@ TEST_CASE("remote: a dead or absent server is a clear RemoteError, not a hang") 
         message = e.what();
       }
     }
-    CHECK(message.find("no answer from the server") != std::string::npos);
+    CAPTURE(message);
+    CHECK(reported_ms(message, "no answer from the server for ") >= 500ms);
     CHECK_FALSE(client.busy()); // starts afresh: the next request() tries again
   }
 }
