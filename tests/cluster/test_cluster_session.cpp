@@ -263,12 +263,14 @@ TEST_CASE("cluster: a node SIGKILLed mid-session and a node joining later") {
   CHECK(rep.parts == 3);
 
   // Killed between frames, the node is still live for the coordinator: the next frame hands it
-  // work, which never comes back, until the heartbeat expiry (3 s) moves its part elsewhere.
+  // work, which never comes back, until the heartbeat expiry (3 s) moves its part elsewhere. Only
+  // the expiry can save this frame: without it the frame would end at its deadline (120 s) and
+  // render() would throw naming the missing node.
   c.nodes.kill_hard(c.nodes.pids().front());
   const render::Image after_kill = c.session.render(scene, &rep);
   CHECK(rep.nodes == 3);
   CHECK(rep.reassigned >= 1);
-  CHECK(rep.seconds_nodes < 3.0 + 2.0); // noticed within 3 s, plus rendering the moved part
+  CHECK(rep.attempts == 1);
   CHECK(max_abs_diff(after_kill, ref) < 5e-3);
   CHECK(c.session.live_nodes() == 2);
 
@@ -300,10 +302,10 @@ TEST_CASE(
   const render::Image tree_img = c.session.render(scene, &rep);
   CHECK(rep.attempts == 2);
   REQUIRE(rep.retries.size() == 1);
+  // Ended by the death (the deadline, 60 s, would say "by the deadline"), then one more frame.
   CHECK(rep.retries[0].find("died before its final piece") != std::string::npos);
   CHECK(rep.nodes == 3);
   CHECK(rep.compositing == "tree");
-  CHECK(rep.seconds_total < 3.0 + 5.0); // noticed within 3 s, then one more frame
   CHECK(max_abs_diff(tree_img, ref) < 5e-3);
   CHECK(c.session.live_nodes() == 3);
 

@@ -9,6 +9,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <memory>
@@ -90,11 +91,15 @@ struct Cluster {
   std::vector<std::unique_ptr<PeerNode>> nodes;
   explicit Cluster(int n, int dying = -1, const TransportOptions& opts = fast_heartbeat(4))
       : coord(ctx, "tcp://127.0.0.1:*", opts) {
-    for (int i = 0; i < n; ++i)
-      nodes.push_back(std::make_unique<PeerNode>(ctx, coord.endpoint(), "n" + std::to_string(i),
-                                                 i == dying ? Mode::DieOnWork : Mode::Normal,
-                                                 opts));
-    for (int i = 0; i < 400 && coord.live_nodes().size() < static_cast<std::size_t>(n); ++i)
+    for (int i = 0; i < n; ++i) {
+      // Appended: GCC 12 warns falsely on "n" + std::to_string(i) (-Wrestrict, PR 105329).
+      std::string name = "n";
+      name += std::to_string(i);
+      nodes.push_back(std::make_unique<PeerNode>(
+          ctx, coord.endpoint(), name, i == dying ? Mode::DieOnWork : Mode::Normal, opts));
+    }
+    const auto end = Clock::now() + 10s; // against a hang; joins take milliseconds
+    while (coord.live_nodes().size() < static_cast<std::size_t>(n) && Clock::now() < end)
       loop.idle(10ms);
     REQUIRE(coord.live_nodes().size() == static_cast<std::size_t>(n));
   }
@@ -173,17 +178,22 @@ TEST_CASE(
 TEST_CASE(
     "exchange: a node gone before its pieces ends the frame at its expiry, not the deadline") {
   Cluster c(3, 1);
+  // Deadlines (the coordinator's and the nodes') a minute away, the expiry 200 ms: only the death
+  // can end this frame within the test's time, and the failure says which path ended it (the
+  // deadline would say "no final piece by the deadline").
   const ExchangeRequest r = request_for(c.coord, Strategy::Tree, BlendOp::Over, 1, 60000);
-  const auto t0 = Clock::now();
+  // Ranks follow join order, so n1's rank is looked up.
+  const auto n1 = std::find_if(r.nodes.begin(), r.nodes.end(), [&](const NodeId& id) {
+    return c.coord.find(id)->hello.name == "n1";
+  });
+  REQUIRE(n1 != r.nodes.end());
+  const auto n1_rank = std::to_string(n1 - r.nodes.begin());
   const ExchangeOutcome out = c.loop.exchange_frame(r, 60s);
   CHECK_FALSE(out.complete);
-  CHECK(out.failure.find("node n1 (rank ") != std::string::npos);
-  CHECK(out.failure.find("died before its final piece") != std::string::npos);
-  CHECK(Clock::now() - t0 < 5s); // the heartbeat expiry here is 200 ms
-  CHECK(out.lost.size() == 1);
+  CHECK(out.failure == "node n1 (rank " + n1_rank + ") died before its final piece");
+  REQUIRE(out.lost.size() == 1);
+  CHECK(c.coord.find(out.lost[0]) == nullptr); // declared dead and forgotten
   // The survivors' exchange of frame 1 waits on rank 1; a newer frame cancels it and runs.
-  for (int i = 0; i < 100 && c.coord.live_nodes().size() != 2; ++i)
-    c.loop.idle(10ms);
   REQUIRE(c.coord.live_nodes().size() == 2);
   const ExchangeRequest again = request_for(c.coord, Strategy::BinarySwap, BlendOp::Over, 2);
   const ExchangeOutcome ok = c.loop.exchange_frame(again, 10s);
@@ -209,12 +219,16 @@ TEST_CASE(
   REQUIRE_MESSAGE(out.complete, out.failure);
   CHECK(error_vs_one_place(r, out, BlendOp::Over) < 5e-3f);
 
-  // Rank 1 told to receive from rank 0, which sends it nothing: rank 1's deadline passes.
+  // Rank 1 told to receive from rank 0, which sends it nothing: rank 1's deadline (300 ms) passes
+  // long before the coordinator's (60 s). The failure is rank 1's ERROR ("node NAME: ..."), not
+  // the coordinator's own "no final piece by the deadline".
   ExchangeRequest stuck = request_for(c.coord, Strategy::Tree, BlendOp::Over, 3, 300);
   stuck.plans[1].rounds[0].receives = {0};
-  const auto t0 = Clock::now();
-  const ExchangeOutcome late = c.loop.exchange_frame(stuck, 10s);
+  const std::string rank1 = c.coord.find(stuck.nodes[1])->hello.name;
+  const ExchangeOutcome late = c.loop.exchange_frame(stuck, 60s);
   CHECK_FALSE(late.complete);
+  CAPTURE(late.failure);
+  CHECK(late.failure.rfind("node " + rank1 + ": ", 0) == 0);
   CHECK(late.failure.find("no piece from rank 0 in round 0 by the deadline") != std::string::npos);
-  CHECK(Clock::now() - t0 < 5s);
+  CHECK(late.lost.empty());
 }

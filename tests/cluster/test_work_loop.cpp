@@ -51,9 +51,10 @@ enum class Mode { Normal, DieOnWork, FreezeOnWork, StaleFirst, Failing, Slow };
 class NodeThread {
 public:
   NodeThread(zmq::context_t& ctx, const std::string& endpoint, std::string name, Mode mode,
-             PixelFormat wire = PixelFormat::Rgba32F)
-      : thread_([this, &ctx, endpoint, name, mode, wire] {
-          NodeConnection node(ctx, endpoint, Hello{0, name, "", ""}, fast_heartbeat(3));
+             PixelFormat wire = PixelFormat::Rgba32F,
+             const TransportOptions& options = fast_heartbeat(3))
+      : thread_([this, &ctx, endpoint, name, mode, wire, options] {
+          NodeConnection node(ctx, endpoint, Hello{0, name, "", ""}, options);
           StripeRenderer renderer(mode == Mode::Failing, mode == Mode::Slow ? 500ms : 0ms);
           if (mode == Mode::Normal || mode == Mode::Failing || mode == Mode::Slow) {
             serve(node, renderer, stop_, wire, 10ms);
@@ -87,7 +88,8 @@ private:
 };
 
 void wait_for_nodes(WorkLoop& loop, const Coordinator& c, std::size_t n) {
-  for (int i = 0; i < 200 && c.live_nodes().size() < n; ++i)
+  const auto end = Clock::now() + 10s; // against a hang; joins take milliseconds
+  while (c.live_nodes().size() < n && Clock::now() < end)
     loop.idle(10ms);
   REQUIRE(c.live_nodes().size() == n);
 }
@@ -125,7 +127,7 @@ TEST_CASE("work loop: three nodes render a frame equal to the single-process ren
     NodeThread c(ctx, coord.endpoint(), "c", Mode::Normal, wire);
     wait_for_nodes(loop, coord, 3);
     const auto r = request(1, 10);
-    const FrameOutcome out = loop.render_frame(r, 2000ms);
+    const FrameOutcome out = loop.render_frame(r, 10s);
     CHECK(out.complete);
     CHECK(out.parts == 3);
     CHECK(out.nodes_used == 3);
@@ -148,15 +150,16 @@ TEST_CASE("work loop: a node killed mid-frame: its part goes to the living, the 
   NodeThread c(ctx, coord.endpoint(), "c", Mode::Normal);
   wait_for_nodes(loop, coord, 3);
   const auto r = request(5, 9);
-  const auto start = Clock::now();
-  const FrameOutcome out = loop.render_frame(r, 3000ms);
+  // The doomed node closes its socket without a word, so only its heartbeat expiry (150 ms) can
+  // free its part; without that the frame would end incomplete at this (generous) deadline.
+  const FrameOutcome out = loop.render_frame(r, 10s);
   CHECK(out.complete);
   CHECK(out.reassigned == 1);
-  CHECK(Clock::now() - start < 1000ms); // expiry 150 ms, then one re-render
+  CHECK(out.missing.empty());
   CHECK(error_vs_single_process(r, out) <= 1e-6f);
   CHECK(coord.live_nodes().size() == 2);
   // The next frame uses the two survivors only.
-  const FrameOutcome next = loop.render_frame(request(6, 9), 2000ms);
+  const FrameOutcome next = loop.render_frame(request(6, 9), 10s);
   CHECK(next.complete);
   CHECK(next.parts == 2);
 }
@@ -169,25 +172,32 @@ TEST_CASE("work loop: stale results are dropped") {
   NodeThread b(ctx, coord.endpoint(), "b", Mode::Normal);
   wait_for_nodes(loop, coord, 2);
   const auto r = request(10, 6);
-  const FrameOutcome out = loop.render_frame(r, 2000ms);
+  const FrameOutcome out = loop.render_frame(r, 10s);
   CHECK(out.complete);
   CHECK(out.stale_dropped == 1);
   CHECK(error_vs_single_process(r, out) <= 1e-6f);
 }
 
 TEST_CASE("work loop: the missing node is named at the deadline") {
+  // The expiry (2 s) is far longer than the frame's deadline (100 ms), so however late a loaded
+  // machine runs this thread, the frozen node is still live when the deadline ends the frame: a
+  // frame that overran its deadline would see the node declared dead and its part moved.
+  const TransportOptions slow_expiry = fast_heartbeat(40);
   zmq::context_t ctx;
-  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast_heartbeat(3));
+  Coordinator coord(ctx, "tcp://127.0.0.1:*", slow_expiry);
   WorkLoop loop(coord);
   CHECK(loop.render_frame(request(1, 4), 50ms).missing ==
         std::vector<std::string>{"no live nodes"});
-  NodeThread a(ctx, coord.endpoint(), "ok", Mode::Normal);
-  NodeThread b(ctx, coord.endpoint(), "frozen", Mode::FreezeOnWork);
+  NodeThread a(ctx, coord.endpoint(), "ok", Mode::Normal, PixelFormat::Rgba32F, slow_expiry);
+  NodeThread b(ctx, coord.endpoint(), "frozen", Mode::FreezeOnWork, PixelFormat::Rgba32F,
+               slow_expiry);
   wait_for_nodes(loop, coord, 2);
   const auto start = Clock::now();
-  const FrameOutcome out = loop.render_frame(request(2, 4), 100ms); // shorter than the expiry
-  CHECK(Clock::now() - start < 400ms);
+  const FrameOutcome out = loop.render_frame(request(2, 4), 100ms);
+  CHECK(Clock::now() - start >= 100ms); // not before its deadline
   CHECK(!out.complete);
+  CHECK(out.reassigned == 0);
+  CHECK(coord.live_nodes().size() == 2);
   REQUIRE(out.missing.size() == 1);
   CHECK(out.missing[0].rfind("node frozen (part ", 0) == 0); // join order decides which part
   CHECK(std::count_if(out.partials.begin(), out.partials.end(),
@@ -202,14 +212,14 @@ TEST_CASE(
   {
     NodeThread bad(ctx, coord.endpoint(), "bad", Mode::Failing);
     wait_for_nodes(loop, coord, 1);
-    const FrameOutcome out = loop.render_frame(request(1, 4), 1000ms);
+    const FrameOutcome out = loop.render_frame(request(1, 4), 10s);
     CHECK(!out.complete);
     REQUIRE(out.missing.size() == 1);
     CHECK(out.missing[0] == "part 0 (failed on every node: out of GPU memory (fake))");
     NodeThread good(ctx, coord.endpoint(), "good", Mode::Normal);
     wait_for_nodes(loop, coord, 2);
     const auto r = request(2, 8);
-    const FrameOutcome again = loop.render_frame(r, 2000ms);
+    const FrameOutcome again = loop.render_frame(r, 10s);
     CHECK(again.complete);
     CHECK(again.reassigned == 1);
     CHECK(error_vs_single_process(r, again) <= 1e-6f);
@@ -223,11 +233,11 @@ TEST_CASE("work loop: a node joining later takes work from the next frame") {
   NodeThread a(ctx, coord.endpoint(), "a", Mode::Normal);
   NodeThread b(ctx, coord.endpoint(), "b", Mode::Normal);
   wait_for_nodes(loop, coord, 2);
-  CHECK(loop.render_frame(request(1, 12), 2000ms).nodes_used == 2);
+  CHECK(loop.render_frame(request(1, 12), 10s).nodes_used == 2);
   NodeThread late(ctx, coord.endpoint(), "late", Mode::Normal);
   wait_for_nodes(loop, coord, 3);
   const auto r = request(2, 12);
-  const FrameOutcome out = loop.render_frame(r, 2000ms);
+  const FrameOutcome out = loop.render_frame(r, 10s);
   CHECK(out.complete);
   CHECK(out.nodes_used == 3);
   CHECK(out.parts == 3);
@@ -242,7 +252,7 @@ TEST_CASE("work loop: a frame slower than the heartbeat expiry does not kill its
   NodeThread quick(ctx, coord.endpoint(), "quick", Mode::Normal);
   wait_for_nodes(loop, coord, 2);
   const auto r = request(3, 6);
-  const FrameOutcome out = loop.render_frame(r, 3000ms);
+  const FrameOutcome out = loop.render_frame(r, 10s);
   CHECK(out.complete);
   CHECK(out.reassigned == 0);
   CHECK(coord.live_nodes().size() == 2);
