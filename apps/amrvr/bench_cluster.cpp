@@ -34,6 +34,11 @@
 // as free. The model knows nothing of what 16..1024 GPUs would contend for (file system, NIC
 // queueing); for gather it is a lower bound, since the coordinator's link and compositing limit
 // it once n grows.
+//
+// Last, the failure-detection tables (bench_cluster_failure.cpp): a dead node's cost to a frame
+// per heartbeat setting and a frozen node's frame ending at its deadline; `--failure-only` prints
+// just those (quick, no GPU).
+#include "bench_cluster_failure.hpp"
 #include "bench_stats.hpp"
 #include "cluster_cli.hpp"
 
@@ -63,6 +68,7 @@ struct BenchClusterOptions {
   int repeats = 3;
   std::string decomposition = "cost-range";
   std::string compositing = "gather,tree,swap,radix-k";
+  bool failure_only = false;
 };
 
 struct Measured {
@@ -407,8 +413,9 @@ void bench_cluster(const BenchClusterOptions& o) {
       std::printf("\n");
     }
   }
-  std::printf("\n(%zu patches in the kd-tree: beyond that many nodes, nodes sit idle.)\n",
+  std::printf("\n(%zu patches in the kd-tree: beyond that many nodes, nodes sit idle.)\n\n",
               tree.patches().size());
+  bench_cluster_failure(o.repeats);
 }
 
 } // namespace
@@ -430,7 +437,14 @@ void add_bench_cluster_command(CLI::App& bench) {
       ->capture_default_str();
   cmd->add_option("--compositing", o->compositing, "strategies to measure, comma-separated")
       ->capture_default_str();
-  cmd->callback([o] { bench_cluster(*o); });
+  cmd->add_flag("--failure-only", o->failure_only,
+                "only the failure-detection tables (node threads in this process, no GPU)");
+  cmd->callback([o] {
+    if (o->failure_only)
+      bench_cluster_failure(o->repeats);
+    else
+      bench_cluster(*o);
+  });
 }
 
 } // namespace amrvr::app

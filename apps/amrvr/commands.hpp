@@ -19,7 +19,8 @@ void add_cluster_command(CLI::App& app);
 void add_keygen_command(CLI::App& app);
 void add_view_command(CLI::App& app);
 
-// `bench` subcommands, one file each: bench_render.cpp, bench_accuracy.cpp, bench_cluster.cpp.
+// `bench` subcommands, one file each: bench_render.cpp, bench_accuracy.cpp, bench_cluster.cpp
+// (its failure-detection tables in bench_cluster_failure.cpp).
 void add_bench_render_command(CLI::App& bench);
 void add_bench_accuracy_command(CLI::App& bench);
 void add_bench_cluster_command(CLI::App& bench);
