@@ -124,6 +124,7 @@ PartialImage SceneRenderer::render(std::span<const std::uint32_t> patches,
   m.stats.bytes_uploaded += st.bytes_uploaded;
   m.stats.seconds_render = st.seconds_total;
   m.stats.patches_drawn = st.patches_drawn;
+  m.stats.renderer = scene.renderer;
   return partial_from_image(image);
 }
 

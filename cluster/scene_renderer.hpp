@@ -10,6 +10,7 @@
 // keeps them resident for the next frame. A node therefore loads only its own grids.
 #include "cluster/work_loop.hpp"
 #include "render/frame.hpp"
+#include "render/renderer_settings.hpp"
 
 #include <cstdint>
 #include <memory>
@@ -22,6 +23,9 @@ struct SceneRendererStats {
   std::uint64_t bytes_uploaded = 0; // grid data uploaded over all frames
   double seconds_render = 0.0;      // the last frame, slicer only
   int patches_drawn = 0;            // the last frame
+  // The last frame's renderer settings as this node applied them (target, volume precision,
+  // float16 remedy, GPU budget and timeout): what the coordinator's scene asked for.
+  render::RendererSettings renderer;
 };
 
 // Throws std::runtime_error from the constructor where amrvr is built without Vulkan.

@@ -19,6 +19,7 @@
 #include "spatial/kd_tree.hpp"
 #ifdef AMRVR_WITH_VULKAN
 #include "vk/context.hpp"
+#include "vk/renderer_settings.hpp"
 #include "vk/slice_renderer.hpp"
 #endif
 
@@ -83,6 +84,13 @@ std::string key(const Point& p) {
   s << p.renderer << '|' << p.spc << '|' << p.target << '|' << static_cast<int>(p.sampling) << '|'
     << p.max_level << '|' << p.size << '|' << p.half << '|' << p.segments << '|' << p.lod;
   return s.str();
+}
+
+// The exact CPU renderer as `render --renderer cpu --threads N` runs it.
+render::CpuRenderOptions exact_cpu(int threads) {
+  render::RendererSettings s;
+  s.threads = threads;
+  return render::cpu_options(s);
 }
 
 #ifdef AMRVR_WITH_VULKAN
@@ -286,7 +294,7 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
     render::Image img;
     for (int r = 0; r < std::max(1, repeats); ++r) {
       const auto t0 = Clock::now();
-      auto res = render::render_cpu(h, tree_for(level), rf, {.threads = o.threads});
+      auto res = render::render_cpu(h, tree_for(level), rf, exact_cpu(o.threads));
       times.push_back(std::chrono::duration<double>(Clock::now() - t0).count() * 1e3);
       img = std::move(res.image);
     }
@@ -321,7 +329,7 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
       std::vector<double> times;
       for (int r = 0; r < std::max(1, repeats); ++r) {
         const auto t0 = Clock::now();
-        auto res = render::render_cpu(h, tree, rf, {.threads = o.threads});
+        auto res = render::render_cpu(h, tree, rf, exact_cpu(o.threads));
         times.push_back(std::chrono::duration<double>(Clock::now() - t0).count() * 1e3);
         img = std::move(res.image);
       }
@@ -332,10 +340,11 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
     } else {
 #ifdef AMRVR_WITH_VULKAN
       if (!ctx) continue;
-      vk::SliceRendererOptions so;
-      so.target = render::parse_target_format(p.target, "bench accuracy: target");
-      so.half_volume = p.half;
-      so.float16_remedy = false; // each point measures the target it names
+      render::RendererSettings rs;
+      rs.target = render::parse_target_format(p.target, "bench accuracy: target");
+      rs.volume_precision = p.half ? render::VolumePrecision::Half : render::VolumePrecision::Float;
+      rs.float16_remedy = render::Float16Remedy::Off; // each point measures the target it names
+      vk::SliceRendererOptions so = vk::slicer_options(rs);
       set_segments(so, p.segments);
       vk::SliceRenderer slicer(*ctx, h, so);
       const auto rf = resolved(p);

@@ -19,6 +19,7 @@
 #include "render/level_of_detail.hpp"
 #include "spatial/kd_tree.hpp"
 #ifdef AMRVR_WITH_VULKAN
+#include "vk/renderer_settings.hpp"
 #include "vk/slice_renderer.hpp"
 #endif
 
@@ -159,7 +160,9 @@ void bench_render(const BenchRenderOptions& o) {
         f.camera = orbit(h, size, size_h, 0.0);
         const render::ResolvedFrame rf0 = render::resolve(f, h);
         const spatial::KdTree tree = render::frame_tree(h, rf0);
-        vk::SliceRendererOptions so;
+        // The slicer `render` runs by default (render::RendererSettings{}), plus the bench's own
+        // counters.
+        vk::SliceRendererOptions so = vk::slicer_options(render::RendererSettings{});
         so.count_fragments = true;
         so.draw_group = o.draw_group;
         vk::SliceRenderer slicer(ctx, h, so);
@@ -197,7 +200,8 @@ void bench_render(const BenchRenderOptions& o) {
         if (full && o.cpu) {
           render::ResolvedFrame rf = rf0;
           rf.desc.camera = orbit(h, size, size_h, 3.0 * (o.repeats + 1));
-          const auto r = render::render_cpu(h, tree, rf.desc, {});
+          const auto r =
+              render::render_cpu(h, tree, rf.desc, render::cpu_options(render::RendererSettings{}));
           char buf[32];
           std::snprintf(buf, sizeof buf, "%.3f", r.stats.seconds_render);
           cpu = buf;

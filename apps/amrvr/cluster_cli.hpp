@@ -45,6 +45,10 @@ struct CoordinatorCurve {
                                                  const std::string& serve);
 void apply_node_curve(const CurveCli& o, cluster::TransportOptions& t);
 
+// The command line's scene for the nodes (scene_from_command_line, so --save-scene writes it);
+// DataError unless its renderer is the Vulkan slicer, the only one nodes draw with.
+[[nodiscard]] render::Scene cluster_scene(const FrameOptions& frame);
+
 // Renders the frame on the session's nodes, writes --out/--raw, prints a summary unless --quiet
 // (with --stats the per-part split). Returns the scene rendered.
 void render_and_write(cluster::Session& session, const FrameOptions& frame,

@@ -24,7 +24,7 @@ void run_cluster(const ClusterCli& o, const FrameOptions& frame) {
   if (o.local < 1 || o.local > 64)
     throw DataError("--local: expected 1..64 nodes, got " + std::to_string(o.local));
   const cluster::SessionOptions so = session_options(o.session);
-  (void)scene_from_command_line(frame); // bad frame options fail before any process starts
+  (void)cluster_scene(frame); // bad frame options fail before any process starts
   const std::atomic<bool>& stop = cluster::install_stop_signals();
   zmq::context_t ctx;
   cluster::Coordinator coordinator(ctx, "tcp://127.0.0.1:*");

@@ -6,15 +6,23 @@
 
 #include <doctest/doctest.h>
 
+#include <string>
+
 namespace amrvr::test {
 
-inline constexpr const char* kRendererSettingsGiven =
-    " --renderer cpu --target rgba32f --volume-precision half --gpu-memory-budget 77"
+// Every setting but the renderer's name (render nodes draw with the slicer only), then all.
+inline constexpr const char* kRendererSettingsGivenBesidesName =
+    " --target rgba32f --volume-precision half --gpu-memory-budget 77"
     " --cpu-integration slice --linear-steps 3 --threads 2 --float16-remedy off --gpu-timeout 5";
+inline const std::string kRendererSettingsGiven =
+    std::string(" --renderer cpu") + kRendererSettingsGivenBesidesName;
 
-inline void check_renderer_settings_given(const render::RendererSettings& r) {
+// `name`: the renderer given with the settings (cpu with kRendererSettingsGiven).
+inline void check_renderer_settings_given(const render::RendererSettings& r,
+                                          render::RendererKind name = render::RendererKind::Cpu) {
   const render::RendererSettings d;
-  CHECK(r.name == render::RendererKind::Cpu);
+  CHECK(r.name == name);
+  if (name == render::RendererKind::Cpu) CHECK(d.name != r.name);
   CHECK(r.target == render::TargetFormat::Rgba32f);
   CHECK(r.volume_precision == render::VolumePrecision::Half);
   CHECK(r.gpu_memory_budget_mib == 77.0);
@@ -23,7 +31,6 @@ inline void check_renderer_settings_given(const render::RendererSettings& r) {
   CHECK(r.threads == 2);
   CHECK(r.float16_remedy == render::Float16Remedy::Off);
   CHECK(r.gpu_timeout_s == 5.0);
-  CHECK(d.name != r.name);
   CHECK(d.target != r.target);
   CHECK(d.volume_precision != r.volume_precision);
   CHECK(d.gpu_memory_budget_mib != r.gpu_memory_budget_mib);
