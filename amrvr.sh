@@ -85,16 +85,38 @@ demo)
   ;;
 test)
   ensure_packages "${PACKAGES[@]}"
+  start=$SECONDS
   check_format
   configure_and_build build
-  (cd build && ctest --output-on-failure -j "$JOBS")
+  built=$SECONDS
   # Memory errors fail CI, not users: every non-GPU test (unit, cluster) again under ASan and UBSan.
-  # -O1 -g1: GCC compiles instrumented code at -O3 three to five times slower (scene.cpp 62 s
-  # against 19 s), and ASan's reports need only line tables.
-  configure_and_build build-asan -DAMRVR_SANITIZE=ON -DAMRVR_WITH_VULKAN=OFF \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1"
+  # -O1 -g1: GCC compiles instrumented code at -O3 several times slower, and ASan's reports need
+  # only line tables. That build runs at low priority beside the Release tests, which spend much
+  # of their time waiting on child processes, sockets and heartbeats: it fills that idle CPU and
+  # the tests keep theirs. Its own process group, so a failing test run stops it too.
+  asan_log=build/sanitizer-build.log
+  set -m
+  (
+    renice -n 10 "$BASHPID" >/dev/null
+    configure_and_build build-asan -DAMRVR_SANITIZE=ON -DAMRVR_WITH_VULKAN=OFF \
+      -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1"
+  ) >"$asan_log" 2>&1 &
+  asan_build=$!
+  set +m
+  trap 'kill -- "-$asan_build" 2>/dev/null || true' EXIT
+  (cd build && ctest --output-on-failure -j "$JOBS")
+  tested=$SECONDS
+  if ! wait "$asan_build"; then
+    cat "$asan_log"
+    echo "amrvr.sh: the sanitizer build failed (log above, also in $asan_log)" >&2
+    exit 1
+  fi
+  asan_built=$SECONDS
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --output-on-failure -j "$JOBS")
+  echo "amrvr.sh: format check and build $((built - start)) s, tests $((tested - built)) s," \
+    "sanitizer build $((asan_built - tested)) s after them, its tests $((SECONDS - asan_built)) s;" \
+    "$((SECONDS - start)) s in all"
   ;;
 format)
   ensure_packages clang-format

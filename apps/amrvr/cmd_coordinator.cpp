@@ -138,7 +138,7 @@ void apply_node_curve(const CurveCli& o, cluster::TransportOptions& t) {
 }
 
 render::Scene cluster_scene(const FrameOptions& frame) {
-  render::Scene scene = scene_from_command_line(frame);
+  render::Scene scene = scene_from_command_line(frame, render::RendererKind::Vulkan);
   if (scene.renderer.name != render::RendererKind::Vulkan)
     throw DataError(std::string("--renderer ") + render::to_string(scene.renderer.name) +
                     ": render nodes draw with the Vulkan slicer (--renderer vulkan)");
@@ -220,11 +220,11 @@ void serve_viewers(const CoordinatorCli& o, const FrameOptions& frame, zmq::cont
 void run_coordinator(const CoordinatorCli& o, const FrameOptions& frame) {
   if (o.nodes < 1) throw DataError("--nodes: expected at least 1");
   const cluster::SessionOptions so = session_options(o.session);
-  // Bad frame options fail (and --save-scene writes) before the wait for nodes, as in `cluster`.
-  (void)cluster_scene(frame);
   if (!o.serve.empty() && !(o.jpeg_quality >= 1 && o.jpeg_quality <= 100))
     throw DataError("--jpeg-quality " + std::to_string(o.jpeg_quality) + ": expected 1..100");
   const CoordinatorCurve curve = coordinator_curve(o.curve, o.listen, o.serve);
+  // Bad frame options fail (and --save-scene writes) before any socket or wait, as in `cluster`.
+  (void)cluster_scene(frame);
   cluster::TransportOptions t;
   t.curve = curve.nodes;
   const std::atomic<bool>& stop = cluster::install_stop_signals();

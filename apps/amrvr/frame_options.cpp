@@ -303,12 +303,13 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
   return o;
 }
 
-render::Scene scene_from_command_line(const FrameOptions& o) {
+render::Scene scene_from_command_line(const FrameOptions& o,
+                                      std::optional<render::RendererKind> renderer_default) {
   render::Scene s;
   if (!o.scene.empty()) {
     s = render::read_scene(o.scene);
   } else {
-    s.renderer.name = default_renderer();
+    s.renderer.name = renderer_default.value_or(default_renderer());
   }
   if (given(o.o_dataset)) s.dataset = o.dataset;
   if (s.dataset.empty())

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include <memory>
+#include <optional>
 #include <string>
 
 namespace amrvr::app {
@@ -21,7 +22,12 @@ struct FrameOptions; // option storage, defined in frame_options.cpp
 [[nodiscard]] std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd);
 
 // After parsing: the scene the command line describes (writes --save-scene if given).
-[[nodiscard]] render::Scene scene_from_command_line(const FrameOptions& o);
+// `renderer_default`: the renderer without --renderer or a scene naming one; by default the
+// build's (the slicer with Vulkan, else the CPU renderer). The cluster's is the slicer, which its
+// nodes draw with wherever the coordinator was built without Vulkan.
+[[nodiscard]] render::Scene
+scene_from_command_line(const FrameOptions& o,
+                        std::optional<render::RendererKind> renderer_default = std::nullopt);
 
 // Output options, same meaning for every command.
 struct OutputOptions {
