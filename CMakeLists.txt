@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(amrvr VERSION 0.1.0 LANGUAGES CXX)
+project(amrvr VERSION 0.1.0 LANGUAGES C CXX) # C: CMake's FindHDF5 probes the C API with it
 
 option(AMRVR_BUILD_TESTS "Build the doctest suite" ON)
 option(AMRVR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

@@ -4,16 +4,17 @@ find_package(PNG REQUIRED)
 find_package(JPEG REQUIRED) # libjpeg-turbo (Debian libjpeg62-turbo-dev): remote frames
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C) # the C API: Chombo files (io/chombo), through io/hdf5
 find_package(glm REQUIRED) # header-only; amr::Vec3d and render::Mat4 are its dvec3 and dmat4
 
 file(GLOB engine_sources CONFIGURE_DEPENDS
-  core/*.cpp amr/*.cpp io/*.cpp gen/*.cpp spatial/*.cpp render/*.cpp view/*.cpp)
+  core/*.cpp amr/*.cpp io/*.cpp io/*/*.cpp gen/*.cpp spatial/*.cpp render/*.cpp view/*.cpp)
 add_library(amrvr_engine STATIC ${engine_sources})
 add_library(amrvr::engine ALIAS amrvr_engine)
 target_include_directories(amrvr_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(amrvr_engine
   PUBLIC nlohmann_json::nlohmann_json glm::glm Threads::Threads amrvr::sanitizers
-  PRIVATE PNG::PNG JPEG::JPEG amrvr::warnings)
+  PRIVATE PNG::PNG JPEG::JPEG HDF5::HDF5 amrvr::warnings)
 
 if(AMRVR_WITH_VULKAN)
   find_package(Vulkan REQUIRED)

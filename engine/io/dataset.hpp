@@ -1,6 +1,7 @@
 #pragma once
-// One way for every command to name a data set: a plotfile directory, or `preset:NAME[:SEED]`
-// for a built-in generated one (generated in memory, nothing written).
+// One way for every command to name a data set: an AMReX plotfile directory, a Chombo HDF5 file
+// (detected by its Chombo_global group), or `preset:NAME[:SEED]` for a built-in generated one
+// (generated in memory, nothing written).
 #include "amr/hierarchy.hpp"
 
 #include <string>

@@ -1,32 +1,39 @@
 #!/usr/bin/python3
-"""Loads an AMReX plotfile with yt and prints what yt sees as JSON, for test_yt_roundtrip.cpp:
+"""Loads a data set with yt and prints what yt sees as JSON, for test_yt_roundtrip.cpp and
+test_chombo.cpp:
 {"yt_version": ..., "field": NAME, "domain_dimensions": [...], "grids": [{"level": yt level,
 "left_edge": [...], "right_edge": [...], "active_dimensions": [...], "sum": sum of NAME over the
 grid's cells (ghost-free, including cells covered by finer grids)}, ...]}.
-Usage: yt_check.py PLOTFILE FIELD. Exits 2 with a message on stderr if yt cannot be imported."""
+Usage: yt_check.py PATH FIELD [FRONTEND]: FRONTEND amrex (the default, an AMReX plotfile) or
+chombo (a Chombo HDF5 file). Exits 2 with a message on stderr if yt cannot be imported."""
 import json
 import sys
 
 
 def main():
-    if len(sys.argv) != 3:
-        print("usage: yt_check.py PLOTFILE FIELD", file=sys.stderr)
+    if len(sys.argv) not in (3, 4):
+        print("usage: yt_check.py PATH FIELD [amrex|chombo]", file=sys.stderr)
         return 2
+    frontend = sys.argv[3] if len(sys.argv) == 4 else "amrex"
     try:
         import yt
         try:  # yt >= 4.2 renamed the frontend
             from yt.frontends.amrex.api import AMReXDataset
         except ImportError:
             from yt.frontends.boxlib.api import AMReXDataset
+        from yt.frontends.chombo.api import ChomboDataset
     except Exception as e:  # noqa: BLE001 - any import failure means "no usable yt"
         print("yt_check.py: cannot import yt (%s); install python3-yt" % e, file=sys.stderr)
         return 2
     yt.set_log_level(50)
     path, field = sys.argv[1], sys.argv[2]
-    ds = AMReXDataset(path)
+    if frontend == "chombo":
+        ds, ftype = ChomboDataset(path), "chombo"
+    else:
+        ds, ftype = AMReXDataset(path), "boxlib"
     grids = []
     for g in ds.index.grids:
-        values = g[("boxlib", field)]
+        values = g[(ftype, field)]
         grids.append({
             "level": int(g.Level),
             "left_edge": [float(v) for v in g.LeftEdge.d],

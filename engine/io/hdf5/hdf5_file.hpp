@@ -1,0 +1,64 @@
+#pragma once
+// A read-only HDF5 file through libhdf5's C API, for the readers of codes that write HDF5
+// (Chombo; FLASH, Enzo and Athena++ next). HDF5's own error printing is off: every failure is a
+// DataError "<file>: <object>: expected <what>, got <what was there>", and each call holds one
+// process-wide lock, because Debian's libhdf5 is built without thread safety and grids are read
+// on the viewer's loader thread while the main thread opens other files.
+#include "amr/box.hpp"
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace amrvr::io::hdf5 {
+
+// The HDF5 signature at the start of a file (the superblock at offset 0, the usual place).
+[[nodiscard]] bool has_hdf5_signature(const std::filesystem::path& path);
+
+class File {
+public:
+  // DataError naming the file when it cannot be opened as HDF5.
+  explicit File(const std::filesystem::path& path);
+  ~File();
+  File(const File&) = delete;
+  File& operator=(const File&) = delete;
+
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+  [[noreturn]] void fail(const std::string& object, const std::string& what) const;
+
+  // Whether a group or dataset exists at `object` ("level_0", "level_0/boxes"), and whether the
+  // object (a group or dataset, "/" for the root) has an attribute.
+  [[nodiscard]] bool has(const std::string& object) const;
+  [[nodiscard]] bool has_attribute(const std::string& object, const std::string& name) const;
+
+  // Scalar attributes, converted from any integer (or any float) type; a string attribute of
+  // fixed or variable length.
+  [[nodiscard]] std::int64_t attribute_int(const std::string& object,
+                                           const std::string& name) const;
+  [[nodiscard]] double attribute_double(const std::string& object, const std::string& name) const;
+  [[nodiscard]] std::string attribute_string(const std::string& object,
+                                             const std::string& name) const;
+  // An integer attribute of `count` elements (an array attribute, or a compound of integers).
+  [[nodiscard]] std::vector<std::int64_t>
+  attribute_ints(const std::string& object, const std::string& name, std::size_t count) const;
+  // A box as Chombo writes one: a compound {lo_i, lo_j, lo_k, hi_i, hi_j, hi_k}, inclusive.
+  [[nodiscard]] amr::Box attribute_box(const std::string& object, const std::string& name) const;
+
+  // Datasets of one dimension: their length; every element as an integer; boxes (a compound as
+  // above per element); `count` elements from `start`, converted to double (any float type).
+  [[nodiscard]] std::int64_t length(const std::string& dataset) const;
+  [[nodiscard]] std::vector<std::int64_t> read_ints(const std::string& dataset) const;
+  [[nodiscard]] std::vector<amr::Box> read_boxes(const std::string& dataset) const;
+  [[nodiscard]] std::vector<double> read_doubles(const std::string& dataset, std::int64_t start,
+                                                 std::int64_t count) const;
+  // Whether a dataset's elements are floats (any precision).
+  [[nodiscard]] bool is_float(const std::string& dataset) const;
+
+private:
+  std::filesystem::path path_;
+  std::int64_t id_ = -1; // hid_t
+};
+
+} // namespace amrvr::io::hdf5
