@@ -163,6 +163,9 @@ void run_render(const FrameOptions& fo) {
               ? ": this frame was drawn into rgba32f instead (--float16-remedy off keeps rgba16f)"
               : "",
           st.seconds_float16_check);
+    if (st.target_reason == render::TargetReason::EmissionAdditive)
+      std::printf("stats: float16: an emission frame's float16 sums lose about half an ulp per "
+                  "slice, so it was drawn into rgba32f (--float16-remedy off keeps rgba16f)\n");
     std::printf(
         "stats: patches %d drawn, %d skipped (invisible under the transfer function), %d culled "
         "(on no "

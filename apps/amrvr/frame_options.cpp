@@ -298,7 +298,8 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
       cmd.add_option(
              "--float16-remedy", o->float16_remedy,
              "auto: an rgba16f dvr frame predicted to stagnate (float16 accumulation off by "
-             "more than 2e-3) is drawn into rgba32f, said by --stats; off: never")
+             "more than 2e-3), and every emission frame, is drawn into rgba32f, said by "
+             "--stats; off: never")
           ->default_str(render::to_string(defaults.renderer.float16_remedy));
   return o;
 }

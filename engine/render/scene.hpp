@@ -29,7 +29,8 @@
 //                  "cpu_integration": "exact"|"slice", "linear_steps": n, "threads": t,
 //                  "device": "" | "N" | "name substring",
 //                  "float16_remedy": "auto"|"off",  auto: an rgba16f dvr frame predicted to
-//                                   stagnate is drawn into rgba32f (docs/numerics.md)
+//                                   stagnate, and every emission frame, is drawn into rgba32f
+//                                   (render/stagnation.hpp, docs/numerics.md)
 //                  "gpu_timeout_s": t},  a GPU submission longer than t seconds ends the frame
 //                                   with an error once the device is idle (0: no limit)
 //     "effects": ["grid_overlay"]   the AMR grid boxes drawn over the image

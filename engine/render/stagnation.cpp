@@ -55,4 +55,29 @@ FrameStagnation predict_frame_float16_stagnation(const amr::Hierarchy& h,
   return f;
 }
 
+FrameTarget choose_frame_target(const amr::Hierarchy& h, const spatial::KdTree& tree,
+                                const ResolvedFrame& rf, TargetFormat asked, bool remedy) {
+  FrameTarget t;
+  t.target = asked;
+  if (asked != TargetFormat::Rgba16f || !remedy) return t;
+  switch (rf.desc.mode) {
+  case RenderMode::Emission:
+    t.target = TargetFormat::Rgba32f;
+    t.reason = TargetReason::EmissionAdditive;
+    break;
+  case RenderMode::Dvr:
+    if (!rf.desc.tf || rf.desc.tf->empty()) break;
+    t.checked = true;
+    t.prediction = predict_frame_float16_stagnation(h, tree, rf);
+    if (t.prediction.stagnates) {
+      t.target = TargetFormat::Rgba32f;
+      t.reason = TargetReason::DvrStagnation;
+    }
+    break;
+  case RenderMode::Mip:
+    break;
+  }
+  return t;
+}
+
 } // namespace amrvr::render

@@ -773,7 +773,7 @@ struct SliceRenderer::Impl {
   void ensure_residency(int component);
   // The frame's target format: as asked, or rgba32f where rgba16f is predicted to stagnate.
   TargetFormat frame_target(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
-                            bool has_tf, SliceRenderStats& stats);
+                            SliceRenderStats& stats);
   // The target, remade where the frame's size or format differs.
   RenderTarget& ensure_target(TargetFormat format, std::uint32_t width, std::uint32_t height);
   // The TF table to bind (uploaded when it changed), or the empty one for a raw-field frame.
@@ -828,18 +828,20 @@ void SliceRenderer::Impl::ensure_residency(int component) {
 }
 
 TargetFormat SliceRenderer::Impl::frame_target(const spatial::KdTree& tree,
-                                               const render::ResolvedFrame& frame, bool has_tf,
+                                               const render::ResolvedFrame& frame,
                                                SliceRenderStats& stats) {
-  if (opt.target != TargetFormat::Rgba16f || !opt.float16_remedy || opt.coverage ||
-      frame.desc.mode != render::RenderMode::Dvr || !has_tf)
-    return opt.target;
+  // The coverage debug view counts samples additively and must keep the target it asked for.
+  if (opt.coverage) return opt.target;
   const auto t_check = Clock::now();
-  const auto st = render::predict_frame_float16_stagnation(h, tree, frame);
-  stats.float16_checked = true;
-  stats.float16_stagnates = st.stagnates;
-  stats.float16_deficit = st.worst_deficit;
-  stats.seconds_float16_check = std::chrono::duration<double>(Clock::now() - t_check).count();
-  return st.stagnates ? TargetFormat::Rgba32f : opt.target;
+  const render::FrameTarget t =
+      render::choose_frame_target(h, tree, frame, opt.target, opt.float16_remedy);
+  stats.target_reason = t.reason;
+  stats.float16_checked = t.checked;
+  stats.float16_stagnates = t.prediction.stagnates;
+  stats.float16_deficit = t.prediction.worst_deficit;
+  if (t.checked)
+    stats.seconds_float16_check = std::chrono::duration<double>(Clock::now() - t_check).count();
+  return t.target;
 }
 
 RenderTarget& SliceRenderer::Impl::ensure_target(TargetFormat format, std::uint32_t width,
@@ -1112,7 +1114,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   const sh::SliceFrame uniforms =
       frame_uniforms(view, m.opt.cull_subpixel_patches, desc.reference_length, tf);
   std::memcpy(frame_buf.mapped(), &uniforms, sizeof uniforms);
-  const TargetFormat target_format = m.frame_target(tree, frame, tf != nullptr, stats);
+  const TargetFormat target_format = m.frame_target(tree, frame, stats);
   stats.target = target_format;
   const auto w = static_cast<std::uint32_t>(desc.width),
              hgt = static_cast<std::uint32_t>(desc.height);

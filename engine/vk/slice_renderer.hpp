@@ -14,6 +14,7 @@
 #include "amr/hierarchy.hpp"
 #include "render/frame.hpp"
 #include "render/renderer_settings.hpp"
+#include "render/stagnation.hpp"
 #include "spatial/kd_tree.hpp"
 #include "vk/context.hpp"
 
@@ -48,8 +49,10 @@ struct SliceRendererOptions {
   // Issue 7, hard case 1: before an rgba16f dvr frame, render::predict_frame_float16_stagnation
   // (a few sample rays, the TF's largest opacity per patch, float16 rounding toward zero) says
   // whether the frame's float16 accumulation would miss the exact opacity by more than 2e-3;
-  // such a frame is drawn into rgba32f instead, and SliceRenderStats says so. Off: the target
-  // as asked, always (tests and the Figure 9 demonstration use that).
+  // such a frame is drawn into rgba32f instead, and SliceRenderStats says so. Emission frames,
+  // whose float16 sums miss on any ray of more than a few slices, always go to rgba32f (issue
+  // 17; render::choose_frame_target is the rule). Off: the target as asked, always (tests and
+  // the Figure 9 demonstration use that).
   bool float16_remedy = true;
   // Patches per draw group: each group is one descriptor set (its grid images as an array) and
   // one multi-draw indirect. 0: the default (8, or fewer where the device's descriptor limits
@@ -82,8 +85,10 @@ struct SliceRenderStats {
   std::uint64_t values_uploaded = 0;
   std::uint64_t values_clamped = 0;
   // The target this frame was drawn into: options.target, or rgba32f where float16_remedy
-  // predicted that rgba16f would stagnate (float16_checked: the prediction ran).
+  // chose it (render::choose_frame_target: a dvr frame predicted to stagnate, float16_checked
+  // saying the prediction ran, or any emission frame); target_reason says which.
   TargetFormat target = TargetFormat::Rgba16f;
+  render::TargetReason target_reason = render::TargetReason::AsAsked;
   bool float16_checked = false;
   bool float16_stagnates = false;
   double float16_deficit = 0.0; // predicted worst opacity deficit of rgba16f on the sampled rays

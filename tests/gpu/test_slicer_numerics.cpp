@@ -13,6 +13,7 @@
 #include "vk/slice_renderer.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -295,6 +296,98 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset against the analytic opac
     CHECK(e16_auto.max_err < 2e-3);
     CHECK(e8.max_err > 2e-3); // rgba8 measurably misses the bound
     CHECK(e8.max_err > e16.max_err);
+  }
+}
+
+namespace {
+
+struct EmissionError {
+  double max_rel = 0.0, p999_rel = 0.0; // over pixels whose path is at least a fifth of the longest
+  avk::SliceRenderStats stats;
+};
+
+// Emission of the constant field against the analytic C × L per pixel (every channel): without a
+// TF each sample adds v·s, so rgb = C·L and alpha = L; with one, (rgb·a, a)·s/ref.
+EmissionError emission_vs_analytic(avk::Context& ctx, const amr::Hierarchy& h,
+                                   const render::FrameDescription& fd, avk::TargetFormat target,
+                                   bool remedy) {
+  const auto rf = render::resolve(fd, h);
+  const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
+  avk::SliceRenderer gpu(ctx, h, {.target = target, .float16_remedy = remedy});
+  EmissionError e;
+  const render::Image img = gpu.render(tree, rf, &e.stats);
+  std::array<double, 4> per_length{1, 1, 1, 1};
+  if (rf.desc.tf) {
+    const auto t = rf.desc.tf->lookup(amrvr::gen::constant_value);
+    per_length = {t[0] * t[3], t[1] * t[3], t[2] * t[3], t[3]};
+    for (auto& c : per_length)
+      c /= rf.desc.reference_length;
+  } else {
+    for (std::size_t c = 0; c < 3; ++c)
+      per_length[c] = amrvr::gen::constant_value;
+  }
+  const render::CameraFrame cam(*rf.desc.camera, fd.width, fd.height);
+  std::vector<std::pair<double, int>> paths;
+  double longest = 0.0;
+  for (int j = 0; j < fd.height; ++j)
+    for (int i = 0; i < fd.width; ++i) {
+      const auto [t0, t1] = clip_ray(cam.ray(i + 0.5, j + 0.5), h.prob_lo, h.prob_hi);
+      paths.emplace_back(std::max(0.0, t1 - t0), j * fd.width + i);
+      longest = std::max(longest, paths.back().first);
+    }
+  std::vector<double> rel;
+  for (const auto& [len, k] : paths) {
+    if (len < 0.2 * longest) continue;
+    const auto i = k % fd.width, j = k / fd.width;
+    for (std::size_t c = 0; c < 4; ++c) {
+      if (!(per_length[c] > 0.0)) continue;
+      const double expected = per_length[c] * len;
+      rel.push_back(std::abs(img.pixel(i, j)[c] - expected) / expected);
+    }
+  }
+  REQUIRE(rel.size() > 1000);
+  std::sort(rel.begin(), rel.end());
+  e.max_rel = rel.back();
+  e.p999_rel = rel[static_cast<std::size_t>(0.999 * static_cast<double>(rel.size() - 1))];
+  return e;
+}
+
+} // namespace
+
+TEST_CASE_FIXTURE(GpuFixture,
+                  "slicer: constant preset in emission mode against C x L (the default "
+                  "target draws emission into rgba32f and meets 2e-3; rgba16f misses)") {
+  // Issue 17 part 3: emission's blend is a sum, and a float16 sum rounded toward zero (lavapipe)
+  // loses about half an ulp per slice, so rgba16f misses on any ray of more than a few slices.
+  // The default renderer therefore draws every emission frame into rgba32f.
+  const auto h = amrvr::gen::make_preset("constant");
+  const auto c = centre_of(h);
+  const double ext = h.prob_hi[0] - h.prob_lo[0];
+  for (const bool with_tf : {false, true}) {
+    auto fd = frame(64, 64);
+    fd.mode = render::RenderMode::Emission;
+    fd.camera =
+        render::Camera::perspective(c + amr::Vec3d{1.7, -1.3, 1.1} * ext, c, {0, 0, 1}, 40.0);
+    if (with_tf)
+      fd.tf = render::TransferFunction::preset("viridis", 0.0, 2.0, render::TfScale::Linear, 0.1);
+    CAPTURE(with_tf);
+    const auto raw16 = emission_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba16f, false);
+    const auto dflt = emission_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba16f, true);
+    const auto f32 = emission_vs_analytic(ctx(), h, fd, avk::TargetFormat::Rgba32f, false);
+    MESSAGE("emission, " << std::string(with_tf ? "viridis TF" : "no TF") << ", "
+                         << raw16.stats.slices
+                         << " slices; relative error against C x L (p99.9 / max): rgba16f "
+                         << raw16.p999_rel << " / " << raw16.max_rel << ", default ("
+                         << std::string(avk::to_string(dflt.stats.target)) << ") " << dflt.p999_rel
+                         << " / " << dflt.max_rel << ", rgba32f " << f32.p999_rel << " / "
+                         << f32.max_rel);
+    CHECK(raw16.stats.target == avk::TargetFormat::Rgba16f);
+    CHECK(raw16.p999_rel > 2e-3); // why the default does not keep rgba16f
+    CHECK(dflt.stats.target == avk::TargetFormat::Rgba32f);
+    CHECK(dflt.stats.target_reason == render::TargetReason::EmissionAdditive);
+    CHECK_FALSE(dflt.stats.float16_checked); // no prediction: none would spare an emission frame
+    CHECK(dflt.max_rel < 2e-3);
+    CHECK(f32.max_rel < 2e-3);
   }
 }
 
