@@ -12,7 +12,7 @@ using wire::Reader;
 using wire::Writer;
 
 constexpr std::size_t kHelloHeader = 16;
-constexpr std::size_t kWorkHeader = 24;
+constexpr std::size_t kWorkHeader = 28;
 constexpr std::size_t kResultHeader = 56;
 constexpr std::size_t kErrorHeader = 16;
 constexpr std::size_t kPieceHeader = 44;
@@ -66,6 +66,11 @@ PixelFormat checked_format(std::uint8_t format, const std::string& field) {
     fail(field + " format: unknown pixel format " + std::to_string(format) +
          ", expected 1 (RGBA16F) or 2 (RGBA32F)");
   return static_cast<PixelFormat>(format);
+}
+
+std::string format_name(PixelFormat f) {
+  return std::to_string(static_cast<int>(f)) +
+         (f == PixelFormat::Rgba16F ? " (RGBA16F)" : " (RGBA32F)");
 }
 
 // The variable-length exchange plan: every read first checks what is left, so a short or lying
@@ -340,6 +345,11 @@ Frames encode(const Message& m, const Limits& limits) {
           header.u32(v.part);
           const std::string plan = v.exchange ? encode_plan(*v.exchange, limits) : std::string();
           header.u32(static_cast<std::uint32_t>(plan.size()));
+          AMRVR_ASSERT(!v.exchange || v.exchange->format == v.format);
+          header.u8(static_cast<std::uint8_t>(v.format));
+          header.u8(0);
+          header.u8(0);
+          header.u8(0);
           for (const auto p : v.patches)
             body.u32(p);
           body.bytes(v.settings);
@@ -435,6 +445,12 @@ Message decode(const Frames& frames, const Limits& limits) {
     const std::uint32_t settings_bytes = h.u32();
     m.part = h.u32();
     const std::uint32_t plan_bytes = h.u32();
+    const std::uint8_t format = h.u8();
+    const std::uint8_t r0 = h.u8();
+    const std::uint8_t r1 = h.u8();
+    const std::uint8_t r2 = h.u8();
+    m.format = checked_format(format, header_name(cmd));
+    if (r0 != 0 || r1 != 0 || r2 != 0) fail(header_name(cmd) + " reserved bytes: expected 0");
     expect_at_most(header_name(cmd) + " patch_count", patch_count, limits.max_patches);
     expect_at_most(header_name(cmd) + " settings_bytes", settings_bytes, limits.max_blob_bytes);
     expect_at_most(header_name(cmd) + " plan_bytes", plan_bytes, limits.max_blob_bytes);
@@ -446,7 +462,13 @@ Message decode(const Frames& frames, const Limits& limits) {
     for (auto& p : m.patches)
       p = b.u32();
     m.settings = std::string(b.bytes(settings_bytes));
-    if (plan_bytes > 0) m.exchange = decode_plan(b.bytes(plan_bytes), limits);
+    if (plan_bytes > 0) {
+      m.exchange = decode_plan(b.bytes(plan_bytes), limits);
+      // One precision per frame: pieces in another format than the RESULT would be a mix-up.
+      if (m.exchange->format != m.format)
+        fail(body_name(cmd) + " exchange plan format: " + format_name(m.exchange->format) +
+             ", expected the WORK header's " + format_name(m.format));
+    }
     return m;
   }
   case Command::Result: {

@@ -22,7 +22,9 @@ namespace amrvr::cluster {
 inline constexpr std::string_view kProtocolId = "AMRVR";
 // 2: HELLO names the node's peer endpoint and key, WORK may carry an exchange plan, RESULT
 // carries the node's timings and peer traffic, PIECE (node to node) is new.
-inline constexpr std::uint16_t kProtocolVersion = 2;
+// 3: WORK names the pixel format of its RESULT and PIECEs (the frame's precision; a plan's
+// format must equal it), so rgba32f frames travel as float32.
+inline constexpr std::uint16_t kProtocolVersion = 3;
 
 // One ZeroMQ message part per element; bytes, not text.
 using Frames = std::vector<std::string>;
@@ -61,9 +63,10 @@ struct Rect {
   friend bool operator==(const Rect&, const Rect&) = default;
 };
 
+// The coordinator picks one per frame from the target the frame is drawn into (session.hpp).
 enum class PixelFormat : std::uint8_t {
-  Rgba16F = 1, // premultiplied RGBA, IEEE half, little-endian (the normal wire format)
-  Rgba32F = 2, // premultiplied RGBA, IEEE float, little-endian (exact, for tests/debugging)
+  Rgba16F = 1, // premultiplied RGBA, IEEE half, little-endian (frames drawn into rgba16f, rgba8)
+  Rgba32F = 2, // premultiplied RGBA, IEEE float, little-endian (frames drawn into rgba32f)
 };
 [[nodiscard]] std::size_t bytes_per_pixel(PixelFormat f);
 
@@ -129,6 +132,7 @@ struct Work {
   std::vector<std::uint32_t> patches;   // patch indices, in the node's back-to-front order
   std::string settings;                 // camera and render settings, opaque to the codec
   std::optional<ExchangePlan> exchange; // none: return the partial image itself (gather)
+  PixelFormat format = PixelFormat::Rgba16F; // of the RESULT's pixels (and the plan's pieces)
   friend bool operator==(const Work&, const Work&) = default;
 };
 struct Result {

@@ -4,6 +4,7 @@
 #include "core/error.hpp"
 #include "io/dataset.hpp"
 #include "render/level_of_detail.hpp"
+#include "render/stagnation.hpp"
 #include "spatial/kd_tree.hpp"
 
 #include <algorithm>
@@ -33,6 +34,15 @@ std::string to_string(Strategy s) {
     return "radix-k";
   }
   return "?";
+}
+
+PixelFormat wire_format(const amr::Hierarchy& h, const spatial::KdTree& tree,
+                        const render::ResolvedFrame& rf, const render::RendererSettings& r) {
+  // The nodes make this same choice (the one rule, from the same scene, data set and tree), so
+  // the pixels travel at the precision they were drawn in. Compositing is in float32 anyway.
+  const render::FrameTarget t = render::choose_frame_target(
+      h, tree, rf, r.target, r.float16_remedy == render::Float16Remedy::Auto);
+  return t.target == render::TargetFormat::Rgba32f ? PixelFormat::Rgba32F : PixelFormat::Rgba16F;
 }
 
 BlendOp blend_op_of(render::RenderMode mode) {
@@ -149,6 +159,8 @@ render::Image Session::render(const render::Scene& scene, FrameReport* report) {
                 render::CameraFrame(cam, rf.desc.width, rf.desc.height).forward());
   const BlendOp op = blend_op_of(rf.desc.mode);
   const std::string settings = render::scene_to_json(wire);
+  const PixelFormat format = wire_format(h, tree, rf, wire.renderer);
+  rep.format = format;
   rep.has_tf = rf.desc.tf.has_value();
   Strategy strategy = options_.compositing;
   int exchange_failures = 0;
@@ -200,6 +212,7 @@ render::Image Session::render(const render::Scene& scene, FrameReport* report) {
       FrameRequest request;
       request.frame_id = frame_id;
       request.settings = settings;
+      request.format = format;
       request.parts = std::move(ranked);
       FrameOutcome outcome = loop.render_frame(request, options_.frame_deadline);
       rep.seconds_nodes += seconds_since(t1);
@@ -245,7 +258,7 @@ render::Image Session::render(const render::Scene& scene, FrameReport* report) {
     const auto deadline_ms = static_cast<std::uint32_t>(
         std::clamp<std::int64_t>(options_.frame_deadline.count(), 1, 0xffffffffLL));
     for (int r = 0; r < ranks; ++r)
-      request.plans.push_back(plan_for(schedule, r, op, PixelFormat::Rgba16F, peers, deadline_ms));
+      request.plans.push_back(plan_for(schedule, r, op, format, peers, deadline_ms));
     request.parts = std::move(ranked);
     ExchangeOutcome outcome = loop.exchange_frame(request, options_.frame_deadline);
     rep.seconds_nodes += seconds_since(t1);

@@ -11,8 +11,9 @@
 // Compositing strategies. Gather: every node returns its partial image and the coordinator
 // composites them in order. Tree, BinarySwap and RadixK run between the nodes: each node's WORK
 // carries its rounds of the compositor's schedule (exchange_schedule, compositor.hpp) and the
-// peer endpoints of the other ranks (from their HELLOs); the nodes send each other float16
-// pieces over their peer sockets (PeerLink, transport.hpp) and return only their final pieces —
+// peer endpoints of the other ranks (from their HELLOs); the nodes send each other pieces (in
+// the frame's wire_format) over their peer sockets (PeerLink, transport.hpp) and return only
+// their final pieces —
 // the whole image from the tree's root, one owned region per node for swap and radix-k, empty
 // RESULTs from nodes that keep nothing — which the coordinator places into the image.
 //
@@ -39,6 +40,11 @@ namespace amrvr::cluster {
 [[nodiscard]] Strategy parse_strategy(const std::string& s);
 [[nodiscard]] std::string to_string(Strategy s);
 [[nodiscard]] BlendOp blend_op_of(render::RenderMode mode);
+// The pixel format of a frame's partial images: float32 where the frame is drawn into rgba32f
+// (asked, or chosen by render::choose_frame_target), float16 otherwise (rgba16f, rgba8).
+[[nodiscard]] PixelFormat wire_format(const amr::Hierarchy& h, const spatial::KdTree& tree,
+                                      const render::ResolvedFrame& rf,
+                                      const render::RendererSettings& renderer);
 
 struct SessionOptions {
   spatial::DecompositionMethod decomposition = spatial::DecompositionMethod::CostRange;
@@ -68,8 +74,9 @@ struct FrameReport {
   double seconds_render_max = 0.0;     // the longest render on a node, as the nodes measured it
   int final_pieces = 0;                // RESULTs with pixels (tree: 1; swap/radix-k: <= nodes)
   std::string compositing;             // what composited the frame ("gather" after a fallback)
-  int attempts = 0;                    // 1, or more when an exchange failed and was rerun
-  std::vector<std::string> retries;    // why each earlier attempt failed
+  PixelFormat format = PixelFormat::Rgba16F; // of the partial images and pieces (wire_format)
+  int attempts = 0;                          // 1, or more when an exchange failed and was rerun
+  std::vector<std::string> retries;          // why each earlier attempt failed
   spatial::Decomposition decomposition;
 };
 

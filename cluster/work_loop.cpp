@@ -28,14 +28,14 @@ std::uint32_t micros(double seconds) {
 }
 
 // One WORK on the worker thread: render, then the exchange if the WORK has a plan.
-Message do_work(const Work& w, PartialRenderer& renderer, PixelFormat wire, PeerLink* peers,
+Message do_work(const Work& w, PartialRenderer& renderer, PeerLink* peers,
                 std::vector<Piece>& pending, Clock::time_point received,
                 const std::atomic<bool>* cancel) {
   const auto t0 = Clock::now();
   PartialImage image = renderer.render(w.patches, w.settings);
   const double render_s = seconds_between(t0, Clock::now());
   if (!w.exchange) {
-    Result r = to_result(w.frame_id, w.part, image, wire);
+    Result r = to_result(w.frame_id, w.part, image, w.format);
     r.render_us = micros(render_s);
     return r;
   }
@@ -47,7 +47,7 @@ Message do_work(const Work& w, PartialRenderer& renderer, PixelFormat wire, Peer
   const PartialImage piece =
       run_exchange(*peers, w.frame_id, plan, std::move(image), pending,
                    received + std::chrono::milliseconds{plan.deadline_ms}, cancel, &st);
-  Result r = to_result(w.frame_id, w.part, piece, plan.format);
+  Result r = to_result(w.frame_id, w.part, piece, w.format);
   r.render_us = micros(render_s);
   r.exchange_us = micros(st.seconds);
   r.peer_bytes_sent = st.bytes_sent;
@@ -133,7 +133,7 @@ PartialImage run_exchange(PeerLink& peers, std::uint64_t frame_id, const Exchang
 }
 
 void serve(NodeConnection& node, PartialRenderer& renderer, const std::atomic<bool>& stop,
-           PixelFormat wire, std::chrono::milliseconds poll_interval, PeerLink* peers) {
+           std::chrono::milliseconds poll_interval, PeerLink* peers) {
   // Rendering (and the exchange) run on a worker thread while this loop keeps polling: a frame
   // that takes longer than the heartbeat expiry must not get the node declared dead. WORK
   // arriving meanwhile queues; the renderer is never called concurrently.
@@ -176,7 +176,7 @@ void serve(NodeConnection& node, PartialRenderer& renderer, const std::atomic<bo
       queue.pop_front();
       cancel = false;
       working = std::async(std::launch::async, [&, w = &*current, received] {
-        return do_work(*w, renderer, wire, peers, pending, received, &cancel);
+        return do_work(*w, renderer, peers, pending, received, &cancel);
       });
     }
   }
@@ -252,6 +252,7 @@ FrameOutcome WorkLoop::render_frame(const FrameRequest& request,
     w.patches.assign(flat.begin() + static_cast<std::ptrdiff_t>(parts[i].begin),
                      flat.begin() + static_cast<std::ptrdiff_t>(parts[i].end));
     w.settings = request.settings;
+    w.format = request.format;
     coordinator_.send(node, w);
   };
   // The least loaded live node that has not failed part i; nodes that joined during the frame
@@ -384,6 +385,7 @@ ExchangeOutcome WorkLoop::exchange_frame(const ExchangeRequest& request,
     w.part = static_cast<std::uint32_t>(r);
     w.patches = request.parts[r];
     w.settings = request.settings;
+    w.format = request.plans[r].format;
     w.exchange = request.plans[r];
     coordinator_.send(request.nodes[r], w);
   }

@@ -26,8 +26,9 @@ public:
                               std::string_view settings) = 0;
 };
 
-// Node side: serves WORK until `stop` (checked every `poll_interval`). The renderer runs on a
-// worker thread (one call at a time) so heartbeats continue during long frames. A renderer
+// Node side: serves WORK until `stop` (checked every `poll_interval`), answering each in the
+// pixel format the WORK names (the frame's precision, chosen by the coordinator). The renderer runs
+// on a worker thread (one call at a time) so heartbeats continue during long frames. A renderer
 // exception is answered with ERROR(Internal) for that frame, and serving goes on.
 //
 // A WORK with an exchange plan (and `peers` given) continues on the worker thread after the
@@ -38,7 +39,6 @@ public:
 // piece. Without `peers`, a plan is answered with ERROR(Internal).
 class PeerLink;
 void serve(NodeConnection& node, PartialRenderer& renderer, const std::atomic<bool>& stop,
-           PixelFormat wire = PixelFormat::Rgba16F,
            std::chrono::milliseconds poll_interval = std::chrono::milliseconds{20},
            PeerLink* peers = nullptr);
 
@@ -65,6 +65,7 @@ struct FrameRequest {
   std::uint64_t frame_id = 0;         // must grow from frame to frame: results of others are stale
   std::vector<std::uint32_t> patches; // back to front
   std::string settings;
+  PixelFormat format = PixelFormat::Rgba16F; // of the partial images (Work::format)
   // When non-empty: the frame's parts as given (a decomposition's per-node patch lists, each back
   // to front, none empty, at most one per live node) instead of `patches` split evenly.
   std::vector<std::vector<std::uint32_t>> parts;
@@ -90,7 +91,7 @@ struct ExchangeRequest {
   std::string settings;
   std::vector<std::vector<std::uint32_t>> parts; // per rank, back to front
   std::vector<NodeId> nodes;                     // per rank: a live node each, distinct
-  std::vector<ExchangePlan> plans;               // per rank
+  std::vector<ExchangePlan> plans;               // per rank; their format is each WORK's
 };
 struct ExchangeOutcome {
   bool complete = false;

@@ -58,7 +58,7 @@ public:
           cluster::NodeConnection node(ctx, endpoint, cluster::Hello{0, name, "", ""}, options);
           if (!death) {
             PixelRenderer renderer;
-            cluster::serve(node, renderer, stop_, cluster::PixelFormat::Rgba16F, Ms{5});
+            cluster::serve(node, renderer, stop_, Ms{5});
             return;
           }
           while (!stop_) {

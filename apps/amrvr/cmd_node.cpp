@@ -1,7 +1,8 @@
 // amrvr node --connect ENDPOINT [--device N] [--name NAME]: a render node (one per GPU; several per
 // machine are fine). It serves WORK from the coordinator until SIGINT/SIGTERM: opens the data set
 // the scene names (a shared file system), draws its patches with the Vulkan slicer, keeping the
-// data set, kd-tree and resident grids across frames, and returns cropped float16 partial images.
+// data set, kd-tree and resident grids across frames, and returns cropped partial images in the
+// pixel format each WORK names (float32 for frames drawn into rgba32f, float16 otherwise).
 // For tree, swap and radix-k compositing it also binds a peer socket (--peer-listen; its endpoint
 // goes to the coordinator in HELLO) and exchanges image pieces with the other nodes directly.
 #include "cluster_cli.hpp"
@@ -72,8 +73,7 @@ void run_node(const NodeCli& o) {
   cluster::NodeConnection connection(ctx, o.connect, hello, t);
   std::fprintf(stderr, "amrvr node %s: %s, serving %s, peers at %s\n", hello.name.c_str(),
                renderer.device_name().c_str(), o.connect.c_str(), peers.endpoint().c_str());
-  cluster::serve(connection, renderer, stop, cluster::PixelFormat::Rgba16F,
-                 std::chrono::milliseconds{20}, &peers);
+  cluster::serve(connection, renderer, stop, std::chrono::milliseconds{20}, &peers);
   connection.close();
 }
 

@@ -64,7 +64,7 @@ public:
           NodeConnection node(ctx, endpoint, hello, opts);
           BlockRenderer renderer;
           if (mode == Mode::Normal) {
-            serve(node, renderer, stop_, PixelFormat::Rgba16F, 5ms, &peers_);
+            serve(node, renderer, stop_, 5ms, &peers_);
             return;
           }
           while (!stop_) {
@@ -109,7 +109,8 @@ const Rect kScreen{0, 0, 40, 16};
 
 // Rank r renders patches {2r, 2r+1}; the request in rank order with each rank's plan.
 ExchangeRequest request_for(Coordinator& coord, Strategy s, BlendOp op, std::uint64_t frame_id,
-                            std::uint32_t deadline_ms = 5000) {
+                            std::uint32_t deadline_ms = 5000,
+                            PixelFormat format = PixelFormat::Rgba16F) {
   const std::vector<NodeId> live = coord.live_nodes();
   const int n = static_cast<int>(live.size());
   const Schedule schedule = exchange_schedule(s, n, kScreen);
@@ -121,7 +122,7 @@ ExchangeRequest request_for(Coordinator& coord, Strategy s, BlendOp op, std::uin
   for (int i = 0; i < n; ++i) {
     r.parts.push_back({static_cast<std::uint32_t>(2 * i), static_cast<std::uint32_t>(2 * i + 1)});
     r.nodes.push_back(live[static_cast<std::size_t>(i)]);
-    r.plans.push_back(plan_for(schedule, i, op, PixelFormat::Rgba16F, peers, deadline_ms));
+    r.plans.push_back(plan_for(schedule, i, op, format, peers, deadline_ms));
   }
   return r;
 }
@@ -144,34 +145,40 @@ float error_vs_one_place(const ExchangeRequest& r, const ExchangeOutcome& out, B
 } // namespace
 
 TEST_CASE(
-    "exchange: tree, swap and radix-k between 3 and 4 node threads equal one-place compositing") {
+    "exchange: tree, swap and radix-k between 3 and 4 node threads equal one-place compositing, "
+    "in float16 and float32") {
   for (const int n : {3, 4}) {
     Cluster c(n, -1, tolerant());
     std::uint64_t frame = 0;
     for (const Strategy s : {Strategy::Tree, Strategy::BinarySwap, Strategy::RadixK})
-      for (const BlendOp op : {BlendOp::Over, BlendOp::Add, BlendOp::Max}) {
-        CAPTURE(n);
-        CAPTURE(static_cast<int>(s));
-        CAPTURE(static_cast<int>(op));
-        const ExchangeRequest r = request_for(c.coord, s, op, ++frame);
-        const ExchangeOutcome out = c.loop.exchange_frame(r, 10s);
-        REQUIRE_MESSAGE(out.complete, out.failure);
-        CHECK(error_vs_one_place(r, out, op) < 5e-3f);
-        CHECK(out.peer_bytes > 0);
-        // Only final pieces came back: one image from the tree's root; for swap and radix-k
-        // disjoint owned regions, together no larger than the screen.
-        std::size_t with_pixels = 0, pixels = 0;
-        for (const auto& p : out.pieces) {
-          with_pixels += p.rect.empty() ? 0 : 1;
-          pixels += p.rect.area();
+      for (const BlendOp op : {BlendOp::Over, BlendOp::Add, BlendOp::Max})
+        for (const PixelFormat format : {PixelFormat::Rgba16F, PixelFormat::Rgba32F}) {
+          CAPTURE(n);
+          CAPTURE(static_cast<int>(s));
+          CAPTURE(static_cast<int>(op));
+          CAPTURE(static_cast<int>(format));
+          const ExchangeRequest r = request_for(c.coord, s, op, ++frame, 5000, format);
+          const ExchangeOutcome out = c.loop.exchange_frame(r, 10s);
+          REQUIRE_MESSAGE(out.complete, out.failure);
+          // Float32 pieces and results lose nothing: then only the compositing order could differ.
+          CHECK(error_vs_one_place(r, out, op) < (format == PixelFormat::Rgba32F ? 1e-6f : 5e-3f));
+          CHECK(out.peer_bytes > 0);
+          for (std::size_t i = 0; i < out.pieces.size(); ++i)
+            CHECK(out.rank_bytes[i] == out.pieces[i].rect.area() * bytes_per_pixel(format));
+          // Only final pieces came back: one image from the tree's root; for swap and radix-k
+          // disjoint owned regions, together no larger than the screen.
+          std::size_t with_pixels = 0, pixels = 0;
+          for (const auto& p : out.pieces) {
+            with_pixels += p.rect.empty() ? 0 : 1;
+            pixels += p.rect.area();
+          }
+          if (s == Strategy::Tree) CHECK(with_pixels == 1);
+          if (s != Strategy::Tree) CHECK(with_pixels >= 2);
+          CHECK(pixels <= kScreen.area());
+          for (std::size_t i = 0; i < out.pieces.size(); ++i)
+            for (std::size_t j = i + 1; j < out.pieces.size(); ++j)
+              CHECK(intersect(out.pieces[i].rect, out.pieces[j].rect).empty());
         }
-        if (s == Strategy::Tree) CHECK(with_pixels == 1);
-        if (s != Strategy::Tree) CHECK(with_pixels >= 2);
-        CHECK(pixels <= kScreen.area());
-        for (std::size_t i = 0; i < out.pieces.size(); ++i)
-          for (std::size_t j = i + 1; j < out.pieces.size(); ++j)
-            CHECK(intersect(out.pieces[i].rect, out.pieces[j].rect).empty());
-      }
   }
 }
 

@@ -74,10 +74,17 @@ TEST_CASE("cluster protocol: every message round-trips") {
   timed.peer_bytes_sent = 0x1122334455ULL;
   timed.render_us = 77;
   timed.exchange_us = 0xfffffff0u;
+  Work exact = sample_work();
+  exact.format = PixelFormat::Rgba32F;
+  Work exact_planned = exact;
+  exact_planned.exchange = sample_plan();
+  exact_planned.exchange->format = PixelFormat::Rgba32F;
   Piece piece{99, 3, 2, {-1, 4, 1, 2}, PixelFormat::Rgba32F, std::string(32, 'p')};
   const Message all[] = {Hello{3, "host:1234", "", ""},
                          Hello{0, "n", "tcp://127.0.0.1:4000", std::string(40, 'z')},
                          planned,
+                         exact,
+                         exact_planned,
                          timed,
                          piece,
                          Piece{},
@@ -98,10 +105,12 @@ TEST_CASE("cluster protocol: every message round-trips") {
 
 TEST_CASE("cluster protocol: little-endian layout, whatever the host") {
   const Frames f = encode(sample_work());
-  CHECK(f[0] == std::string("AMRVR\x02\x00", 7));
+  CHECK(f[0] == std::string("AMRVR\x03\x00", 7));
   CHECK(f[1] == std::string("\x03", 1));
-  // u64 frame id 42, u32 patch count 4, u32 settings bytes 11, u32 part 3, u32 plan bytes 0.
-  CHECK(f[2] == std::string("\x2a\0\0\0\0\0\0\0\x04\0\0\0\x0b\0\0\0\x03\0\0\0\0\0\0\0", 24));
+  // u64 frame id 42, u32 patch count 4, u32 settings bytes 11, u32 part 3, u32 plan bytes 0,
+  // u8 pixel format 1 (RGBA16F) and three reserved zero bytes.
+  CHECK(f[2] ==
+        std::string("\x2a\0\0\0\0\0\0\0\x04\0\0\0\x0b\0\0\0\x03\0\0\0\0\0\0\0\x01\0\0\0", 28));
   CHECK(f[3].substr(0, 8) == std::string("\x05\0\0\0\0\0\0\0", 8));
   CHECK(f[3].substr(8, 4) == std::string("\xfe\xff\xff\xff", 4));
   const Frames r = encode(sample_result());
@@ -134,13 +143,15 @@ TEST_CASE("cluster protocol: wrong id and wrong version are told apart") {
     FAIL("no exception");
   } catch (const VersionMismatch& e) {
     CHECK(e.received() == 1);
-    CHECK(e.expected() == 2);
+    CHECK(e.expected() == 3);
     const Error reply = error_reply(e);
     CHECK(reply.code == ErrorCode::VersionMismatch);
-    CHECK(reply.message == "protocol version 1, expected 2");
+    CHECK(reply.message == "protocol version 1, expected 3");
   }
+  f[0] = std::string("AMRVR\x02\x00", 7); // version 2: WORK without a pixel format
+  CHECK(error_of(f) == "version: protocol version 2, expected 3");
   f[0] = std::string("AMRVR\x02\x01", 7); // version 258: the high byte is read too
-  CHECK(error_of(f) == "version: protocol version 258, expected 2");
+  CHECK(error_of(f) == "version: protocol version 258, expected 3");
 }
 
 TEST_CASE("cluster protocol: unknown command and short or long headers") {
@@ -152,7 +163,7 @@ TEST_CASE("cluster protocol: unknown command and short or long headers") {
 
   f = frames_of(sample_work());
   f[2].pop_back();
-  CHECK(error_of(f).find("frame 2 (WORK header): expected 24 bytes, got 23") != std::string::npos);
+  CHECK(error_of(f).find("frame 2 (WORK header): expected 28 bytes, got 27") != std::string::npos);
   f = frames_of(sample_result());
   f[2] += "x";
   CHECK(error_of(f).find("frame 2 (RESULT header): expected 56 bytes, got 57") !=
@@ -288,4 +299,22 @@ TEST_CASE("cluster protocol: PIECE sizes are checked like RESULT's") {
   f = frames_of(p);
   f[2][32] = 3;
   CHECK(error_of(f).find("unknown pixel format 3") != std::string::npos);
+}
+
+TEST_CASE("cluster protocol: WORK names its pixel format, and its plan must agree") {
+  Frames f = frames_of(sample_work());
+  f[2][24] = 9;
+  CHECK(error_of(f) ==
+        "malformed message: frame 2 (WORK header) format: unknown pixel format 9, expected 1 "
+        "(RGBA16F) or 2 (RGBA32F)");
+  f = frames_of(sample_work());
+  f[2][27] = 1;
+  CHECK(error_of(f) == "malformed message: frame 2 (WORK header) reserved bytes: expected 0");
+  // A float32 WORK whose plan says float16 (encode() asserts against it: patch the header).
+  Work w = sample_work();
+  w.exchange = sample_plan();
+  f = frames_of(w);
+  f[2][24] = static_cast<char>(PixelFormat::Rgba32F);
+  CHECK(error_of(f) == "malformed message: frame 3 (WORK body) exchange plan format: 1 (RGBA16F), "
+                       "expected the WORK header's 2 (RGBA32F)");
 }

@@ -246,14 +246,14 @@ TEST_CASE("transport: malformed and wrong-version messages get ERROR and the res
   CHECK(err.code == ErrorCode::Malformed);
   CHECK(err.message.find("expected 4 frames") != std::string::npos);
 
-  Frames v3 = encode(Hello{0, "future", "", ""});
-  v3[0][5] = 3;
-  raw.send(v3);
+  Frames v4 = encode(Hello{0, "future", "", ""});
+  v4[0][5] = 4;
+  raw.send(v4);
   reply = raw.reply(coord, 10s);
   REQUIRE(reply);
   err = std::get<Error>(decode(*reply));
   CHECK(err.code == ErrorCode::VersionMismatch);
-  CHECK(err.message == "protocol version 3, expected 2");
+  CHECK(err.message == "protocol version 4, expected 3");
 
   Frames short_header = encode(Work{1, 0, {1, 2}, "", std::nullopt});
   short_header[2].resize(3);

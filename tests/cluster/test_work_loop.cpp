@@ -51,13 +51,12 @@ enum class Mode { Normal, DieOnWork, FreezeOnWork, StaleFirst, Failing, Slow };
 class NodeThread {
 public:
   NodeThread(zmq::context_t& ctx, const std::string& endpoint, std::string name, Mode mode,
-             PixelFormat wire = PixelFormat::Rgba32F,
              const TransportOptions& options = fast_heartbeat(3))
-      : thread_([this, &ctx, endpoint, name, mode, wire, options] {
+      : thread_([this, &ctx, endpoint, name, mode, options] {
           NodeConnection node(ctx, endpoint, Hello{0, name, "", ""}, options);
           StripeRenderer renderer(mode == Mode::Failing, mode == Mode::Slow ? 500ms : 0ms);
           if (mode == Mode::Normal || mode == Mode::Failing || mode == Mode::Slow) {
-            serve(node, renderer, stop_, wire, 10ms);
+            serve(node, renderer, stop_, 10ms);
             return;
           }
           while (!stop_) {
@@ -70,11 +69,11 @@ public:
                 std::this_thread::sleep_for(5ms);
               return;
             }
-            Result stale =
-                to_result(w->frame_id - 1, w->part, renderer.render(w->patches, w->settings), wire);
+            Result stale = to_result(w->frame_id - 1, w->part,
+                                     renderer.render(w->patches, w->settings), w->format);
             node.send(stale);
-            node.send(
-                to_result(w->frame_id, w->part, renderer.render(w->patches, w->settings), wire));
+            node.send(to_result(w->frame_id, w->part, renderer.render(w->patches, w->settings),
+                                w->format));
           }
         }) {}
   ~NodeThread() {
@@ -100,6 +99,7 @@ FrameRequest request(std::uint64_t frame_id, std::uint32_t patch_count) {
   for (std::uint32_t p = 0; p < patch_count; ++p)
     r.patches.push_back(p);
   r.settings = "bright";
+  r.format = PixelFormat::Rgba32F; // exact pixels: the checks below see only the loop's doing
   return r;
 }
 
@@ -117,17 +117,23 @@ float error_vs_single_process(const FrameRequest& r, const FrameOutcome& out) {
 
 } // namespace
 
-TEST_CASE("work loop: three nodes render a frame equal to the single-process render") {
+TEST_CASE("work loop: three nodes render a frame equal to the single-process render, in the "
+          "pixel format the request names") {
+  zmq::context_t ctx;
+  Coordinator coord(ctx, "tcp://127.0.0.1:*", fast_heartbeat(3));
+  WorkLoop loop(coord);
+  NodeThread a(ctx, coord.endpoint(), "a", Mode::Normal);
+  NodeThread b(ctx, coord.endpoint(), "b", Mode::Normal);
+  NodeThread c(ctx, coord.endpoint(), "c", Mode::Normal);
+  wait_for_nodes(loop, coord, 3);
+  std::uint64_t frame_id = 0;
+  // The same nodes answer each frame in the format its WORK names, float32 then float16.
   for (const PixelFormat wire : {PixelFormat::Rgba32F, PixelFormat::Rgba16F}) {
-    zmq::context_t ctx;
-    Coordinator coord(ctx, "tcp://127.0.0.1:*", fast_heartbeat(3));
-    WorkLoop loop(coord);
-    NodeThread a(ctx, coord.endpoint(), "a", Mode::Normal, wire);
-    NodeThread b(ctx, coord.endpoint(), "b", Mode::Normal, wire);
-    NodeThread c(ctx, coord.endpoint(), "c", Mode::Normal, wire);
-    wait_for_nodes(loop, coord, 3);
-    const auto r = request(1, 10);
+    auto r = request(++frame_id, 10);
+    r.format = wire;
     const FrameOutcome out = loop.render_frame(r, 10s);
+    for (std::size_t i = 0; i < out.partials.size(); ++i)
+      CHECK(out.part_bytes[i] == out.partials[i].rect.area() * bytes_per_pixel(wire));
     CHECK(out.complete);
     CHECK(out.parts == 3);
     CHECK(out.nodes_used == 3);
@@ -188,9 +194,8 @@ TEST_CASE("work loop: the missing node is named at the deadline") {
   WorkLoop loop(coord);
   CHECK(loop.render_frame(request(1, 4), 50ms).missing ==
         std::vector<std::string>{"no live nodes"});
-  NodeThread a(ctx, coord.endpoint(), "ok", Mode::Normal, PixelFormat::Rgba32F, slow_expiry);
-  NodeThread b(ctx, coord.endpoint(), "frozen", Mode::FreezeOnWork, PixelFormat::Rgba32F,
-               slow_expiry);
+  NodeThread a(ctx, coord.endpoint(), "ok", Mode::Normal, slow_expiry);
+  NodeThread b(ctx, coord.endpoint(), "frozen", Mode::FreezeOnWork, slow_expiry);
   wait_for_nodes(loop, coord, 2);
   const auto start = Clock::now();
   const FrameOutcome out = loop.render_frame(request(2, 4), 100ms);
