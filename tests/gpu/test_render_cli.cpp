@@ -54,9 +54,9 @@ TEST_CASE(
     REQUIRE(run_amrvr("render --scene " + scene.string() + " --size 64x64 --stats --raw " + vk_npy,
                       &out) == 0);
     CAPTURE(out);
-    // The default renderer and target; rgba32f only where the float16 check said so.
-    const bool remedied =
-        out.find("this frame was drawn into rgba32f instead") != std::string::npos;
+    // The default renderer and target; rgba32f only where the float16 remedy chose it (a dvr
+    // frame predicted to stagnate, any emission frame), as --stats says.
+    const bool remedied = out.find("was drawn into rgba32f") != std::string::npos;
     CHECK(out.find(remedied ? "/vulkan rgba32f on " : "/vulkan rgba16f on ") != std::string::npos);
     CHECK(out.find("stats: slices ") != std::string::npos);
     check_no_validation(out);
@@ -78,9 +78,8 @@ TEST_CASE(
             << ": max abs " << max_abs << ", RMSE " << rmse << ", max value " << signal);
     CHECK(signal > 0.05); // an image to compare, not two empty ones
     // rgba16f blending rounds to 11 bits (4.9e-4 relative) at every one of the ~100-300 slices a
-    // ray crosses in bubble, so the error grows with the value accumulated (emission reaches 2.2
-    // here). Measured at 64×64: dvr 2.3e-2 max abs / 5.7e-3 RMSE, emission 4.5e-2 / 2.0e-3 (peak
-    // 2.2), mip 4.9e-4 / 6.7e-5; the README's full bubble at 640×480 is 2.6e-2 / 2.3e-3.
+    // ray crosses in bubble, so the error grows with the value accumulated; emission (values up
+    // to 2.2 here) is drawn into rgba32f by the remedy, and its bound scales with its peak.
     const double scale = std::max(1.0, signal);
     CHECK(max_abs <= 3e-2 * scale);
     CHECK(rmse <= 8e-3 * scale);

@@ -354,9 +354,8 @@ EmissionError emission_vs_analytic(avk::Context& ctx, const amr::Hierarchy& h,
 
 } // namespace
 
-TEST_CASE_FIXTURE(GpuFixture,
-                  "slicer: constant preset in emission mode against C x L (the default "
-                  "target draws emission into rgba32f and meets 2e-3; rgba16f misses)") {
+TEST_CASE_FIXTURE(GpuFixture, "slicer: constant preset in emission mode against C x L: the default "
+                              "target draws emission into rgba32f and meets 2e-3, rgba16f misses") {
   // Issue 17 part 3: emission's blend is a sum, and a float16 sum rounded toward zero (lavapipe)
   // loses about half an ulp per slice, so rgba16f misses on any ray of more than a few slices.
   // The default renderer therefore draws every emission frame into rgba32f.
