@@ -104,7 +104,8 @@ PartialImage SceneRenderer::render(std::span<const std::uint32_t> patches,
   if (!m.slicer || so.target != m.slicer_options.target ||
       so.float16_remedy != m.slicer_options.float16_remedy ||
       so.half_volume != m.slicer_options.half_volume ||
-      so.gpu_memory_budget != m.slicer_options.gpu_memory_budget) {
+      so.gpu_memory_budget != m.slicer_options.gpu_memory_budget ||
+      so.segments != m.slicer_options.segments) {
     m.slicer = std::make_unique<vk::SliceRenderer>(m.ctx, h, so);
     m.slicer_options = so;
   }

@@ -23,7 +23,7 @@ layout(constant_id = kSliceSpecMode) const uint kMode = kSliceModeDvr;
 layout(constant_id = kSliceSpecSampling) const int kSampling = 0;
 layout(constant_id = kSliceSpecHasTf) const int kHasTf = 1;
 layout(constant_id = kSliceSpecTfLog) const int kTfLog = 0;
-layout(constant_id = kSliceSpecSegments) const int kSegments = 0;
+layout(constant_id = kSliceSpecSegments) const uint kSegments = kSliceSegmentsExact;
 
 layout(std140, binding = kSliceFrameBinding) uniform Frame { SliceFrame fr; };
 layout(binding = kSliceTfBinding) uniform sampler3D tf_table;
@@ -71,6 +71,86 @@ bool inside(vec3 lo, vec3 hi, vec3 o, vec3 dir, float t, out vec3 p) {
   return all(greaterThanEqual(fi, lo)) && all(lessThan(fi, hi));
 }
 
+// The field at level index point li (relative to the patch corner): the cell's value, or
+// trilinear on the grid's cell centres, clamped to the grid (and to the piece's stored cells).
+float field_at(SlicePatch P, vec3 li) {
+  if (kSampling == 0) return value_at(clamp(ivec3(floor(li)), P.patch_lo.xyz, P.patch_hi.xyz), P);
+  ivec3 i0, i1;
+  vec3 w;
+  for (int a = 0; a < 3; ++a) {
+    const float lo = float(P.grid_lo[a]);
+    const float hi = float(P.grid_hi[a]);
+    const float gc = clamp(li[a] - 0.5, lo, hi);
+    float fl = floor(gc);
+    if (fl >= hi && hi > lo) fl = hi - 1.0;
+    i0[a] = int(fl);
+    i1[a] = min(i0[a] + 1, P.grid_hi[a]);
+    w[a] = gc - fl;
+  }
+  const float v000 = value_at(ivec3(i0.x, i0.y, i0.z), P), v100 = value_at(ivec3(i1.x, i0.y, i0.z), P);
+  const float v010 = value_at(ivec3(i0.x, i1.y, i0.z), P), v110 = value_at(ivec3(i1.x, i1.y, i0.z), P);
+  const float v001 = value_at(ivec3(i0.x, i0.y, i1.z), P), v101 = value_at(ivec3(i1.x, i0.y, i1.z), P);
+  const float v011 = value_at(ivec3(i0.x, i1.y, i1.z), P), v111 = value_at(ivec3(i1.x, i1.y, i1.z), P);
+  const float c00 = v000 + w.x * (v100 - v000);
+  const float c10 = v010 + w.x * (v110 - v010);
+  const float c01 = v001 + w.x * (v101 - v001);
+  const float c11 = v011 + w.x * (v111 - v011);
+  const float c0 = c00 + w.y * (c10 - c00);
+  const float c1 = c01 + w.y * (c11 - c01);
+  return c0 + w.z * (c1 - c0);
+}
+
+// Adds one piece of ray (value v, length ds) behind what acc holds: the fragment's colour, in the
+// blend's meaning (premultiplied over for dvr, a sum for emission, a maximum for mip), so that
+// several pieces in ray order make one fragment that the blend treats as one sample. A NaN or Inf
+// value, or an empty piece, adds nothing; `any` says whether something was added.
+void add_piece(inout vec4 acc, inout bool any, float v, float ds) {
+  if (isnan(v) || isinf(v) || !(ds > 0.0)) return;
+  if (kHasTf == 0) {
+    if (kMode == kSliceModeEmission) acc += vec4(v * ds, v * ds, v * ds, ds);
+    else acc = any ? max(acc, vec4(v, v, v, 1.0)) : vec4(v, v, v, 1.0);
+  } else {
+    const vec4 c = tf_lookup(v);
+    if (kMode == kSliceModeDvr) {
+      const float a = (1.0 - acc.a) * slice_dvr_opacity(c.a, ds, fr.target.z);
+      acc += vec4(c.rgb * a, a);
+    } else if (kMode == kSliceModeEmission) {
+      acc += vec4(c.rgb * c.a, c.a) * (ds / fr.target.z);
+    } else {
+      acc = max(acc, vec4(c.rgb * c.a, c.a));
+    }
+  }
+  any = true;
+}
+
+// Segments Cells: the fragment's segment [ta, tb) integrated exactly over the cells it crosses,
+// nearest sampling, in ray order, the way the exact CPU renderer integrates a ray. la: the level
+// index point at ta; dl: its change per unit of t. Each piece between two faces takes the cell at
+// its midpoint, so a face that rounding moves a little only moves weight between two neighbouring
+// cells. Every axis whose face the piece reaches advances (a corner crossing gives no empty piece).
+void add_cells(inout vec4 acc, inout bool any, SlicePatch P, vec3 la, vec3 dl, float ta, float tb,
+               float len) {
+  const bvec3 moving = notEqual(dl, vec3(0.0));
+  const vec3 inv_dl = vec3(moving.x ? 1.0 / dl.x : 0.0, moving.y ? 1.0 / dl.y : 0.0,
+                           moving.z ? 1.0 / dl.z : 0.0);
+  const bvec3 up = greaterThan(dl, vec3(0.0));
+  vec3 face = mix(ceil(la) - 1.0, floor(la) + 1.0, up);
+  const vec3 face_step = mix(vec3(-1.0), vec3(1.0), up);
+  float t0 = ta;
+  for (int i = 0; i < int(kSliceCellsMaxWalk); ++i) {
+    const vec3 tface = mix(vec3(3.0e38), ta + (face - la) * inv_dl, moving);
+    float t1 = min(min(tface.x, tface.y), min(tface.z, tb));
+    if (i == int(kSliceCellsMaxWalk) - 1) t1 = tb;
+    t1 = max(t1, t0);
+    const vec3 lm = la + (0.5 * (t0 + t1) - ta) * dl;
+    add_piece(acc, any, value_at(clamp(ivec3(floor(lm)), P.patch_lo.xyz, P.patch_hi.xyz), P),
+              (t1 - t0) * len);
+    face += mix(vec3(0.0), face_step, lessThanEqual(tface, vec3(t1)));
+    t0 = t1;
+    if (!(t0 < tb)) break;
+  }
+}
+
 void main() {
   const int plane = v_ids.x;
   const SlicePatch P = SlicePatch(vec4(0.0), vec4(0.0), v_world_lo, v_world_hi, v_own_lo, v_own_hi, v_seg_lo, v_seg_hi,
@@ -89,7 +169,7 @@ void main() {
   // same order on per-lane selected inputs, one ray-box clip, and the cheapest test first. (A loop
   // whose stride differed per lane crashed lavapipe's compiler; this one counts by 1.)
   const bool cover = plane == kSliceCoverPlane;
-  if (kSegments == 1 && cover) discard; // the classic slicer has no cover correction
+  if (kSegments == kSliceSegmentsClassic && cover) discard; // the classic slicer has no cover correction
   const int step = P.planes.w;
 
   // First test. A plane fragment is kept only if the patch owns its point. A cover fragment (of
@@ -133,7 +213,7 @@ void main() {
   // At most 5, clamped: lanes discarded above still run the loop with their own, possibly long,
   // candidate ranges (llvmpipe runs every instruction after a discard, only masked). No live lane
   // is changed by the clamp: a kept cover fragment has 0 <= kout - kin <= 4.
-  const int kcount = cover ? clamp(int(kout - kin), 0, 4) + 1 : (kSegments == 1 ? 0 : 2);
+  const int kcount = cover ? clamp(int(kout - kin), 0, 4) + 1 : (kSegments == kSliceSegmentsClassic ? 0 : 2);
   bool first_owned = false, last_owned = false, any_owned = false;
   vec3 unused;
   for (int j = 0; j < kcount; ++j) {
@@ -151,23 +231,26 @@ void main() {
   const bool own_mid = inside(P.own_lo.xyz, P.own_hi.xyz, o, dir, 0.5 * (tin + tout), pm);
   if (cover && !own_mid) discard;
 
+  // The pieces of ray this fragment stands for, each sampled at its midpoint: the segment to the
+  // next plane if this patch owns it, else to the patch exit; and where this patch does not own
+  // the previous plane, first the piece from the patch entry to this plane (the CPU slice
+  // integration's rule; deciding "first" and "last" by the same ownership test makes the pieces
+  // of all patches tile the ray also where planes lie exactly on patch faces). A sample at the
+  // plane would weight the value at the segment's start by the whole segment, a left Riemann sum:
+  // along an axis every plane lies on a cell face, so each piece is one cell and its midpoint the
+  // cell's centre, which makes nearest sampling exact there. Classic: the level's plane spacing,
+  // sampled at the plane. Cover: the whole crossing, at its midpoint.
+  float t_entry = tk, ta = tk, tb = tk;
   float s;
   if (cover) {
-    p = pm;
-    s = (tout - tin) * length(dir);
-  } else if (kSegments == 1) {
-    // The classic slicer: every slice stands for its level's plane spacing Δ_L.
-    s = float(step) * fr.forward.w;
-  } else {
-    // The segment this sample stands for: to the next plane if this patch owns it, else to the
-    // patch exit; from the patch entry if this patch does not own the previous plane (the CPU
-    // slice integration's rule; deciding "first" and "last" by the same ownership test makes the
-    // segments of all patches tile the ray also where planes lie exactly on patch faces).
-    const float tnext = plane_t(plane + step, d0, g);
-    const float start = first_owned ? tk : min(tin, tk);
-    const float end = last_owned ? tnext : max(tout, tk);
-    s = max(end - start, 0.0) * length(dir);
+    t_entry = ta = tin;
+    tb = tout;
+  } else if (kSegments != kSliceSegmentsClassic) {
+    t_entry = first_owned ? tk : min(tin, tk);
+    tb = max(last_owned ? plane_t(plane + step, d0, g) : max(tout, tk), tk);
   }
+  const float len = length(dir);
+  s = kSegments == kSliceSegmentsClassic && !cover ? float(step) * fr.forward.w : (tb - t_entry) * len;
 
   if (kMode == kSliceModeCoverage) {
     color = vec4(1.0, s, 0.0, 0.0);
@@ -175,54 +258,27 @@ void main() {
   }
 
   // Level index coordinates relative to the patch corner (exact integers), so their precision
-  // follows the patch's size, not its distance from the domain corner.
-  const vec3 li = P.seg_lo.xyz / float(P.planes.w) + (p - P.world_lo.xyz) * P.level_inv_dx.xyz;
-  float v;
-  if (kSampling == 0) {
-    const ivec3 cell = clamp(ivec3(floor(li)), P.patch_lo.xyz, P.patch_hi.xyz);
-    v = value_at(cell, P);
+  // follows the patch's size, not its distance from the domain corner; dli per unit of t.
+  const vec3 l0 = P.seg_lo.xyz / float(P.planes.w);
+  const vec3 dli = dir * P.level_inv_dx.xyz;
+  vec4 acc = vec4(0.0);
+  bool any = false;
+  if (kSegments == kSliceSegmentsCells) {
+    add_cells(acc, any, P, l0 + ((o + t_entry * dir) - P.world_lo.xyz) * P.level_inv_dx.xyz, dli,
+              t_entry, tb, len);
+  } else if (kSegments == kSliceSegmentsClassic && !cover) {
+    add_piece(acc, any, field_at(P, l0 + (p - P.world_lo.xyz) * P.level_inv_dx.xyz), s);
   } else {
-    ivec3 i0, i1;
-    vec3 w;
-    for (int a = 0; a < 3; ++a) {
-      const float lo = float(P.grid_lo[a]);
-      const float hi = float(P.grid_hi[a]);
-      const float gc = clamp(li[a] - 0.5, lo, hi);
-      float fl = floor(gc);
-      if (fl >= hi && hi > lo) fl = hi - 1.0;
-      i0[a] = int(fl);
-      i1[a] = min(i0[a] + 1, P.grid_hi[a]);
-      w[a] = gc - fl;
+    // One piece, or two for a patch's first plane after its entry (a loop that counts by 1: on
+    // llvmpipe a second sample costs only the vectors that hold such a fragment).
+    const int pieces = t_entry < ta ? 2 : 1;
+    for (int j = 0; j < pieces; ++j) {
+      const float a = j == 0 && pieces == 2 ? t_entry : ta;
+      const float b = j == 0 && pieces == 2 ? ta : tb;
+      const vec3 pmid = o + (0.5 * (a + b)) * dir;
+      add_piece(acc, any, field_at(P, l0 + (pmid - P.world_lo.xyz) * P.level_inv_dx.xyz), (b - a) * len);
     }
-    const float v000 = value_at(ivec3(i0.x, i0.y, i0.z), P), v100 = value_at(ivec3(i1.x, i0.y, i0.z), P);
-    const float v010 = value_at(ivec3(i0.x, i1.y, i0.z), P), v110 = value_at(ivec3(i1.x, i1.y, i0.z), P);
-    const float v001 = value_at(ivec3(i0.x, i0.y, i1.z), P), v101 = value_at(ivec3(i1.x, i0.y, i1.z), P);
-    const float v011 = value_at(ivec3(i0.x, i1.y, i1.z), P), v111 = value_at(ivec3(i1.x, i1.y, i1.z), P);
-    const float c00 = v000 + w.x * (v100 - v000);
-    const float c10 = v010 + w.x * (v110 - v010);
-    const float c01 = v001 + w.x * (v101 - v001);
-    const float c11 = v011 + w.x * (v111 - v011);
-    const float c0 = c00 + w.y * (c10 - c00);
-    const float c1 = c01 + w.y * (c11 - c01);
-    v = c0 + w.z * (c1 - c0);
   }
-  if (isnan(v) || isinf(v)) discard;
-  const float ref = fr.target.z;
-
-  if (kHasTf == 0) {
-    if (kMode == kSliceModeEmission) color = vec4(v * s, v * s, v * s, s);
-    else if (s > 0.0) color = vec4(v, v, v, 1.0);
-    else discard;
-    return;
-  }
-  const vec4 c = tf_lookup(v);
-  if (kMode == kSliceModeDvr) {
-    const float a = slice_dvr_opacity(c.a, s, ref);
-    color = vec4(c.rgb * a, a);
-  } else if (kMode == kSliceModeEmission) {
-    color = vec4(c.rgb * c.a, c.a) * (s / ref);
-  } else {
-    if (!(s > 0.0)) discard;
-    color = vec4(c.rgb * c.a, c.a);
-  }
+  if (!any) discard;
+  color = acc;
 }

@@ -16,6 +16,7 @@
 #include "io/svg_plot.hpp"
 #include "render/cpu_renderer.hpp"
 #include "render/level_of_detail.hpp"
+#include "render/renderer_settings.hpp"
 #include "spatial/kd_tree.hpp"
 #ifdef AMRVR_WITH_VULKAN
 #include "vk/context.hpp"
@@ -69,7 +70,7 @@ struct Point {
   int max_level = 0;
   int size = 512;
   bool half = false;
-  std::string segments = "-"; // "exact" / "classic" where the slicer has the option
+  std::string segments = "-"; // exact, classic or cells where the slicer has the option
   double lod = 0.0;           // level of detail, pixels (0: every level); never on the front
   // results
   double ms = 0.0, gpu_ms = 0.0;
@@ -87,11 +88,11 @@ std::string key(const Point& p) {
 
 #ifdef AMRVR_WITH_VULKAN
 void set_segments(vk::SliceRendererOptions& o, const std::string& s) {
-  if (s == "classic")
-    o.segments = vk::SliceSegments::Classic;
-  else if (s == "exact")
-    o.segments = vk::SliceSegments::Exact;
+  if (s != "-") o.segments = render::parse_slice_segments(s, "bench accuracy: segments");
 }
+// Every segment setting, each a row of the emission table.
+constexpr render::SliceSegments kBenchSegments[] = {
+    render::SliceSegments::Exact, render::SliceSegments::Classic, render::SliceSegments::Cells};
 #endif
 
 std::string tick_label(double v) {
@@ -140,6 +141,83 @@ void mark_pareto(std::vector<Point>& pts) {
         break;
       }
     }
+  }
+}
+
+// Issue 17: how far the slicer's raw emission integral (∫ f ds, rgba32f, nearest, 1 sample per
+// cell) is from the exact one, along an axis (where every slice plane lies on cell faces, so a
+// sample at the plane is a left Riemann sum) and in the default oblique perspective view; and what
+// each opacity-segment setting costs there. Errors are relative to the exact image's peak
+// integral, so they read as fractions of the brightest pixel.
+struct EmissionRow {
+  std::string view, segments;
+  double ms = 0.0, max_rel = 0.0, rms_rel = 0.0;
+};
+
+#ifdef AMRVR_WITH_VULKAN
+std::vector<EmissionRow> emission_rows(const amr::Hierarchy& h, vk::Context& ctx,
+                                       const BenchAccuracyOptions& o, int size, int repeats) {
+  const spatial::KdTree tree = spatial::KdTree::build(h, h.finest_level());
+  const amr::Vec3d centre = 0.5 * (h.prob_lo + h.prob_hi);
+  const amr::Vec3d ext = h.prob_hi - h.prob_lo;
+  const std::pair<const char*, render::Camera> views[] = {
+      {"along -z, orthographic",
+       render::Camera::orthographic(centre, {0, 0, -1}, {0, 1, 0}, std::max(ext[0], ext[1]),
+                                    std::max(ext[0], ext[1]))},
+      {"oblique, perspective", render::Camera::default_view(h.prob_lo, h.prob_hi, size, size)}};
+  std::vector<EmissionRow> rows;
+  for (const auto& [view, cam] : views) {
+    render::FrameDescription f;
+    f.width = f.height = size;
+    f.mode = render::RenderMode::Emission;
+    f.camera = cam;
+    const render::ResolvedFrame rf = render::resolve(f, h);
+    const render::Image exact = render::render_cpu(h, tree, rf, {.threads = o.threads}).image;
+    double peak = 0.0;
+    for (std::size_t i = 0; i < exact.rgba.size(); i += 4)
+      peak = std::max(peak, exact.rgba[i]);
+    for (const auto segments : kBenchSegments) {
+      vk::SliceRendererOptions so;
+      so.target = render::TargetFormat::Rgba32f;
+      so.segments = segments;
+      vk::SliceRenderer slicer(ctx, h, so);
+      (void)slicer.render(tree, rf); // warm-up: uploads, pipelines
+      std::vector<double> wall;
+      render::Image img;
+      for (int r = 0; r < repeats; ++r) {
+        const auto t0 = Clock::now();
+        img = slicer.render(tree, rf);
+        wall.push_back(std::chrono::duration<double>(Clock::now() - t0).count() * 1e3);
+      }
+      EmissionRow row{.view = view, .segments = render::to_string(segments), .ms = median(wall)};
+      double sum = 0.0;
+      std::size_t n = 0;
+      for (std::size_t i = 0; i < img.rgba.size(); i += 4, ++n) {
+        const double d = std::abs(img.rgba[i] - exact.rgba[i]) / peak;
+        row.max_rel = std::max(row.max_rel, d);
+        sum += d * d;
+      }
+      row.rms_rel = std::sqrt(sum / static_cast<double>(std::max<std::size_t>(1, n)));
+      std::printf("  emission %-24s %-8s %9.1f ms  max %.2e  rms %.2e (of the peak)\n", view,
+                  row.segments.c_str(), row.ms, row.max_rel, row.rms_rel);
+      std::fflush(stdout);
+      rows.push_back(row);
+    }
+  }
+  return rows;
+}
+#endif
+
+void write_emission_table(std::ostream& md, const std::vector<EmissionRow>& rows,
+                          const std::string& dataset, const std::string& device, int size) {
+  md << "\nRaw emission (∫ f ds) of " << dataset << " on " << device << ", " << size << "², "
+     << "rgba32f, nearest, spc 1, against the exact CPU renderer; errors relative to its peak\n\n";
+  md << "| view | segments | frame ms | max abs / peak | RMS / peak |\n|---|---|---|---|---|\n";
+  for (const auto& r : rows) {
+    char b[256];
+    std::snprintf(b, sizeof b, "| %s | %s | %.0f | %.2e | %.2e |\n", r.view.c_str(),
+                  r.segments.c_str(), r.ms, r.max_rel, r.rms_rel);
+    md << b;
   }
 }
 
@@ -206,6 +284,8 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
   if (with_slicer) {
     Point p = def;
     p.segments = "classic";
+    add(p, "segments");
+    p.segments = "cells";
     add(p, "segments");
   }
   // Level of detail (issue 15) for both renderers: its error against the full hierarchy and its
@@ -311,6 +391,12 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
               with_slicer ? " exact segments" : " (built without Vulkan: CPU renderer only)");
   std::fflush(stdout);
 
+  std::vector<EmissionRow> emission;
+#ifdef AMRVR_WITH_VULKAN
+  if (ctx) emission = emission_rows(h, *ctx, o, default_size, repeats);
+#endif
+  if (o.emission_only) pts.clear();
+
   for (auto& p : pts) {
     const auto& ref_level = reference(p.max_level, p.size, p.sampling);
     const auto& ref_full = reference(finest, p.size, p.sampling);
@@ -377,6 +463,14 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
     for (const auto& q : same_size)
       if (key(p) == key(q)) p.pareto = q.pareto;
 
+  const auto md_path = o.out_dir / "accuracy.md";
+  if (o.emission_only) {
+    std::ofstream md(md_path);
+    write_emission_table(md, emission, o.dataset, device, default_size);
+    std::printf("wrote %s in %.0f s\n", md_path.c_str(),
+                std::chrono::duration<double>(Clock::now() - t_start).count());
+    return;
+  }
   const auto csv_path = o.out_dir / "accuracy.csv";
   {
     std::ofstream csv(csv_path);
@@ -395,7 +489,6 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
           << (p.pareto ? 1 : 0) << '\n';
     if (!csv) throw std::runtime_error(csv_path.string() + ": cannot write");
   }
-  const auto md_path = o.out_dir / "accuracy.md";
   {
     std::ofstream md(md_path);
     md << "`amrvr bench accuracy --dataset " << o.dataset << (o.quick ? " --quick" : "") << "` on "
@@ -420,6 +513,7 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
                     std::min(p.vs_full.psnr, 999.0), p.pareto ? "*" : "");
       md << b;
     }
+    write_emission_table(md, emission, o.dataset, device, default_size);
   }
   write_plot(o.out_dir / "accuracy.svg", pts,
              "amrvr bench accuracy: " + o.dataset + " on " + device);
@@ -443,6 +537,8 @@ void add_bench_accuracy_command(CLI::App& bench) {
   cmd->add_option("--out-dir", o->out_dir, "where accuracy.csv, accuracy.md and accuracy.svg go")
       ->capture_default_str();
   cmd->add_flag("--quick", o->quick, "small images (64..256), spc 0.5..2, one repeat: a smoke run");
+  cmd->add_flag("--emission-only", o->emission_only,
+                "only the raw-emission table (axis and oblique view, every segment setting)");
   cmd->add_option("--repeats", o->repeats, "timed frames per point after a warm-up (median)")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));

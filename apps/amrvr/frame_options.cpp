@@ -34,7 +34,7 @@ struct FrameOptions {
   double samples_per_cell = 1.0, reference_length = 0.0;
   std::string background;
   render::RendererSettings renderer; // the numbers and the device; the choices are below
-  std::string renderer_name, target, volume_precision, cpu_integration, float16_remedy;
+  std::string renderer_name, target, volume_precision, cpu_integration, float16_remedy, segments;
   bool grid_overlay = false;
 
   CLI::Option* o_grid_overlay = nullptr;
@@ -46,7 +46,8 @@ struct FrameOptions {
               *o_spc = nullptr, *o_ref = nullptr, *o_background = nullptr, *o_renderer = nullptr,
               *o_target = nullptr, *o_device = nullptr, *o_volume_precision = nullptr,
               *o_budget = nullptr, *o_threads = nullptr, *o_cpu_integration = nullptr,
-              *o_linear_steps = nullptr, *o_float16_remedy = nullptr, *o_gpu_timeout = nullptr;
+              *o_linear_steps = nullptr, *o_float16_remedy = nullptr, *o_gpu_timeout = nullptr,
+              *o_segments = nullptr;
 };
 
 namespace {
@@ -193,6 +194,7 @@ void apply_renderer(const FrameOptions& o, render::RendererSettings& r) {
     r.linear_steps = render::check_linear_steps(o.renderer.linear_steps, "--linear-steps");
   if (given(o.o_float16_remedy))
     r.float16_remedy = render::parse_float16_remedy(o.float16_remedy, "--float16-remedy");
+  if (given(o.o_segments)) r.segments = render::parse_slice_segments(o.segments, "--segments");
 }
 
 } // namespace
@@ -300,6 +302,13 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
              "auto: an rgba16f dvr frame predicted to stagnate (float16 accumulation off by "
              "more than 2e-3) is drawn into rgba32f, said by --stats; off: never")
           ->default_str(render::to_string(defaults.renderer.float16_remedy));
+  o->o_segments =
+      cmd.add_option("--segments", o->segments,
+                     "Vulkan: what a slice fragment integrates: exact (its own ray segment, "
+                     "sampled at the segment's midpoint), classic (the plane spacing, sampled at "
+                     "the plane) or cells (its segment cell by cell, nearest sampling: the exact "
+                     "integral)")
+          ->default_str(render::to_string(defaults.renderer.segments));
   return o;
 }
 

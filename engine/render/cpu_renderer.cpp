@@ -249,29 +249,31 @@ private:
     while (t_of(k - 1.0) >= seg.t0)
       k -= 1.0;
     double tk = t_of(k);
+    // One sample per piece of the crossing, at the piece's midpoint, standing for its length.
+    auto add_piece = [&](double a, double b) {
+      const Vec3 p = ray.origin + (0.5 * (a + b)) * ray.dir;
+      const double v = rf_.desc.sampling == Sampling::Nearest
+                           ? cell_value(pd, walker_.patch_cell_at(pd.index, p))
+                           : linear_value(pd, p);
+      px.add(v, b - a, st);
+    };
     if (!(tk < seg.t1)) {
       // A crossing with no plane of its level (a clipped corner, a patch thinner than the plane
-      // spacing): one sample at its midpoint stands for all of it, so nothing is lost. The slicer
-      // does the same with one fragment on the patch's exit face (slice.frag).
-      const double tm = 0.5 * (seg.t0 + seg.t1);
-      const Vec3 p = ray.origin + tm * ray.dir;
-      const double v = rf_.desc.sampling == Sampling::Nearest
-                           ? cell_value(pd, walker_.patch_cell_at(pd.index, p))
-                           : linear_value(pd, p);
+      // spacing) is one piece, so nothing is lost. The slicer draws it on the patch's cover quad
+      // (slice.frag).
       ++st.crossing;
-      px.add(v, seg.t1 - seg.t0, st);
+      add_piece(seg.t0, seg.t1);
       return;
     }
-    bool first = true;
+    // The planes cut the crossing into pieces: [t0, first plane), then from each plane to the
+    // next plane or the exit. Each is sampled at its midpoint, as slice.frag does (the first
+    // plane's fragment draws both of its pieces): a sample at the plane would be a left Riemann
+    // sum, which along an axis, with every plane on a cell face, weights each piece by the cell
+    // before it. There each piece is one cell, so nearest sampling is exact.
+    if (seg.t0 < tk) add_piece(seg.t0, tk);
     while (tk < seg.t1) {
       const double tnext = t_of(k + 1.0);
-      const double s = std::min(tnext, seg.t1) - (first ? seg.t0 : tk);
-      const Vec3 p = ray.origin + tk * ray.dir;
-      const double v = rf_.desc.sampling == Sampling::Nearest
-                           ? cell_value(pd, walker_.patch_cell_at(pd.index, p))
-                           : linear_value(pd, p);
-      px.add(v, s, st);
-      first = false;
+      add_piece(tk, std::min(tnext, seg.t1));
       k += 1.0;
       tk = tnext;
     }

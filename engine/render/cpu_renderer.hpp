@@ -15,11 +15,12 @@
 //   Slice  samples exactly where the GPU slicer does (see SlicePlanes in frame.hpp): inside a
 //          patch of level L along the ray's part [t_in, t_out) in it, plane k is sampled iff its
 //          ray parameter t_k lies in [t_in, t_out) (half-open: a plane exactly on a patch face
-//          belongs to the patch the ray enters there). The sample takes the value at the plane
-//          point and stands for [t_k, t_{k+1}) clipped to [t_in, t_out), except that the first
-//          sample in the patch starts at t_in, so the samples tile the ray exactly. A patch
+//          belongs to the patch the ray enters there). The planes cut [t_in, t_out) into pieces,
+//          [t_in, t_first) and each [t_k, t_{k+1}) clipped to t_out, which tile the ray exactly;
+//          each piece is one sample, at its midpoint (issue 17: a sample at the plane was a left
+//          Riemann sum; the slicer's first plane fragment draws both of its pieces). A patch
 //          crossing with no plane in it gets one sample at its midpoint that stands for the whole
-//          crossing (counted in crossing_samples; the slicer draws it on the exit face). Opacity
+//          crossing (counted in crossing_samples; the slicer draws it on a cover quad). Opacity
 //          α' = -expm1(s·log1p(-α)/ref) for the sample's segment length s.
 #include "amr/hierarchy.hpp"
 #include "render/frame.hpp"

@@ -26,6 +26,9 @@ constexpr Named<CpuIntegration> kCpuIntegrations[] = {{CpuIntegration::Exact, "e
                                                       {CpuIntegration::Slice, "slice"}};
 constexpr Named<Float16Remedy> kFloat16Remedies[] = {{Float16Remedy::Auto, "auto"},
                                                      {Float16Remedy::Off, "off"}};
+constexpr Named<SliceSegments> kSliceSegments[] = {{SliceSegments::Exact, "exact"},
+                                                   {SliceSegments::Classic, "classic"},
+                                                   {SliceSegments::Cells, "cells"}};
 
 template <class E, std::size_t N> const char* name_in(const Named<E> (&names)[N], E v) {
   for (const auto& n : names)
@@ -66,6 +69,9 @@ const char* to_string(CpuIntegration v) {
 const char* to_string(Float16Remedy v) {
   return name_in(kFloat16Remedies, v);
 }
+const char* to_string(SliceSegments v) {
+  return name_in(kSliceSegments, v);
+}
 
 RendererKind parse_renderer_kind(std::string_view text, const std::string& where) {
   return parse_in(kRendererKinds, text, where);
@@ -81,6 +87,9 @@ CpuIntegration parse_cpu_integration(std::string_view text, const std::string& w
 }
 Float16Remedy parse_float16_remedy(std::string_view text, const std::string& where) {
   return parse_in(kFloat16Remedies, text, where);
+}
+SliceSegments parse_slice_segments(std::string_view text, const std::string& where) {
+  return parse_in(kSliceSegments, text, where);
 }
 
 double check_gpu_memory_budget_mib(double mib, const std::string& where) {

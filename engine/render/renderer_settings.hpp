@@ -15,6 +15,13 @@ enum class VolumePrecision { Float, Half };          // the Vulkan grid images: 
 enum class CpuIntegration { Exact, Slice };          // render/cpu_renderer.hpp
 // Auto: an rgba16f dvr frame predicted to stagnate is drawn into rgba32f (docs/numerics.md).
 enum class Float16Remedy { Auto, Off };
+// What ray length a slice fragment stands for and how it is integrated (vk::SliceRenderer).
+// Exact: the pixel's own segment to the next plane, clipped to the patch, sampled at its
+// midpoint (for a patch's first plane also the piece from the patch entry, at its own midpoint),
+// as the CPU slice integration does. Classic: the level's plane spacing Δ_L, sampled at the plane
+// (the classic slicer). Cells: the exact segment, integrated over the cells it crosses with
+// nearest sampling (a short walk per fragment): the exact CPU renderer's integral.
+enum class SliceSegments { Exact, Classic, Cells };
 
 struct RendererSettings {
   RendererKind name = RendererKind::Vulkan;
@@ -27,6 +34,7 @@ struct RendererSettings {
   std::string device; // Vulkan device: "" the best one, an index or a name part
   Float16Remedy float16_remedy = Float16Remedy::Auto;
   double gpu_timeout_s = 600.0; // vk::ContextOptions::gpu_timeout_s; 0: no limit
+  SliceSegments segments = SliceSegments::Exact;
 };
 
 // Names as scene files and options write them: "vulkan", "rgba16f", "half", "slice", "off".
@@ -35,6 +43,7 @@ struct RendererSettings {
 [[nodiscard]] const char* to_string(VolumePrecision v);
 [[nodiscard]] const char* to_string(CpuIntegration v);
 [[nodiscard]] const char* to_string(Float16Remedy v);
+[[nodiscard]] const char* to_string(SliceSegments v);
 
 // Parse a name; otherwise DataError "<where>: expected a or b, got 'x'". `where` names the
 // place: "scene.json: renderer.target" or "--target".
@@ -44,6 +53,7 @@ struct RendererSettings {
                                                      const std::string& where);
 [[nodiscard]] CpuIntegration parse_cpu_integration(std::string_view text, const std::string& where);
 [[nodiscard]] Float16Remedy parse_float16_remedy(std::string_view text, const std::string& where);
+[[nodiscard]] SliceSegments parse_slice_segments(std::string_view text, const std::string& where);
 
 // The numbers' rules; each returns its value or throws DataError "<where>: expected ..., got v".
 double check_gpu_memory_budget_mib(double mib, const std::string& where); // > 0

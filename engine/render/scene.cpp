@@ -128,7 +128,7 @@ TfSpec read_tf(const Reader& t, const std::filesystem::path& base_dir) {
 
 void read_renderer(const Reader& r, RendererSettings& s) {
   r.only({"name", "target", "volume_precision", "gpu_memory_budget_mib", "cpu_integration",
-          "linear_steps", "threads", "device", "float16_remedy", "gpu_timeout_s"});
+          "linear_steps", "threads", "device", "float16_remedy", "gpu_timeout_s", "segments"});
   // r.where(key) names the place for renderer_settings.hpp's parsers and checks:
   // "scene.json: renderer.target".
   if (r.has("name")) s.name = parse_renderer_kind(r.string("name"), r.where("name"));
@@ -141,6 +141,8 @@ void read_renderer(const Reader& r, RendererSettings& s) {
         parse_cpu_integration(r.string("cpu_integration"), r.where("cpu_integration"));
   if (r.has("float16_remedy"))
     s.float16_remedy = parse_float16_remedy(r.string("float16_remedy"), r.where("float16_remedy"));
+  if (r.has("segments"))
+    s.segments = parse_slice_segments(r.string("segments"), r.where("segments"));
   if (r.has("gpu_memory_budget_mib"))
     s.gpu_memory_budget_mib = check_gpu_memory_budget_mib(r.number("gpu_memory_budget_mib"),
                                                           r.where("gpu_memory_budget_mib"));
@@ -357,7 +359,8 @@ std::string scene_to_json(const Scene& s) {
                    {"threads", r.threads},
                    {"device", r.device},
                    {"float16_remedy", to_string(r.float16_remedy)},
-                   {"gpu_timeout_s", r.gpu_timeout_s}};
+                   {"gpu_timeout_s", r.gpu_timeout_s},
+                   {"segments", to_string(r.segments)}};
   j["effects"] = s.grid_overlay ? Json::array({"grid_overlay"}) : Json::array();
   std::string text;
   pretty(j, 0, text);

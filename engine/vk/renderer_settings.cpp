@@ -19,6 +19,7 @@ SliceRendererOptions slicer_options(const render::RendererSettings& s) {
                                      s.gpu_memory_budget_mib, "renderer.gpu_memory_budget_mib") *
                                  1048576.0);
   o.float16_remedy = s.float16_remedy == render::Float16Remedy::Auto;
+  o.segments = s.segments;
   return o;
 }
 

@@ -10,7 +10,7 @@ namespace amrvr::vk {
 
 // Device choice and GPU timeout. Windowed use adds its extensions and swapchain to the result.
 [[nodiscard]] ContextOptions context_options(const render::RendererSettings& s);
-// Target, volume precision, memory budget, float16 remedy. DataError names a bad value.
+// Target, volume precision, memory budget, float16 remedy, segments. DataError names a bad value.
 [[nodiscard]] SliceRendererOptions slicer_options(const render::RendererSettings& s);
 
 } // namespace amrvr::vk

@@ -304,6 +304,22 @@ sh::uint slice_mode(bool coverage, render::RenderMode mode) {
                                                 : sh::kSliceModeMip;
 }
 
+// Cells shared by neighbouring pieces of a split grid. A fragment's plane point lies in its
+// piece's own part, but it samples at the midpoints of its segment's pieces, up to half a plane
+// gap along the ray away: less than a cell per axis at 1 sample per cell for rays within 60° of
+// the view direction. Linear sampling reaches one cell beyond that point, and the cell walk of
+// segments Cells as far as the segment goes; so 2 cells keep a split grid's image the unsplit
+// one there (1 was enough while samples lay on the plane).
+constexpr int kSplitOverlap = 2;
+
+// The shader's segments constant: render::SliceSegments in its order.
+sh::uint segments_constant(SliceSegments s) {
+  static_assert(sh::kSliceSegmentsExact == static_cast<sh::uint>(SliceSegments::Exact) &&
+                sh::kSliceSegmentsClassic == static_cast<sh::uint>(SliceSegments::Classic) &&
+                sh::kSliceSegmentsCells == static_cast<sh::uint>(SliceSegments::Cells));
+  return static_cast<sh::uint>(s);
+}
+
 // A box in the frame's coordinates (world, relative to the planes' reference point).
 struct WorldBox {
   render::Vec3 lo{}, hi{};
@@ -448,13 +464,16 @@ PieceRecord piece_record(const FrameView& v, const PlacedPatch& p, const DrawnPi
   put(sp.seg_lo, to_vec3(p.patch->fine_box.lo, 0), 0.0);
   put(sp.seg_hi, to_vec3(p.patch->fine_box.hi, 1), 0.0);
   put(sp.level_inv_dx, render::Vec3{1.0 / p.dx[0], 1.0 / p.dx[1], 1.0 / p.dx[2]}, 0.0);
-  // Nearest clamps into the patch as unsplit, within the piece's stored cells (its one-cell
-  // overlap holds the neighbour a rounding-off floor can reach); linear clamps to the grid.
+  // Nearest clamps into the patch as unsplit, within the piece's stored cells; linear clamps to
+  // the grid, within them too (an unsplit grid stores all of it). The overlap (kSplitOverlap)
+  // holds every cell that a fragment of the piece's own part reads; a sample that strays further
+  // takes the piece's edge cell instead of reading beyond its image.
   const amr::Box near_box = p.patch->box.intersect(dp.piece->piece.stored);
+  const amr::Box linear_box = p.grid->box.intersect(dp.piece->piece.stored);
   put_int(sp.patch_lo, near_box.lo);
   put_int(sp.patch_hi, near_box.hi);
-  put_int(sp.grid_lo, p.grid->box.lo);
-  put_int(sp.grid_hi, p.grid->box.hi);
+  put_int(sp.grid_lo, linear_box.lo);
+  put_int(sp.grid_hi, linear_box.hi);
   put_int(sp.stored_lo, dp.piece->piece.stored.lo);
   sp.planes[0] = static_cast<std::int32_t>(k_lo) * p.step;
   sp.planes[1] = static_cast<std::int32_t>(r.planes);
@@ -682,7 +701,7 @@ struct SliceRenderer::Impl {
                                                    sampling == render::Sampling::Linear ? 1U : 0U,
                                                    has_tf ? 1U : 0U,
                                                    tf_log ? 1U : 0U,
-                                                   opt.segments == SliceSegments::Classic ? 1U : 0U,
+                                                   segments_constant(opt.segments),
                                                    group};
     std::array<::vk::SpecializationMapEntry, 6> entries;
     for (std::uint32_t i = 0; i < 6; ++i)
@@ -823,7 +842,7 @@ void SliceRenderer::Impl::ensure_residency(int component) {
   residency.reset();
   residency = std::make_unique<GridResidency>(
       ctx, h, component, opt.half_volume ? VolumePrecision::Float16 : VolumePrecision::Float32,
-      opt.gpu_memory_budget, 1, opt.max_image_dim);
+      opt.gpu_memory_budget, kSplitOverlap, opt.max_image_dim);
   residency_component = component;
 }
 
@@ -1120,6 +1139,10 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   Buffer& readback = m.ensure(m.readback, std::uint64_t{w} * hgt * texel_bytes(target_format),
                               BU::eTransferDst, MemoryUsage::Readback, "slice readback");
   const Image3D& tf_bound = m.bind_tf(tf);
+  if (m.opt.segments == SliceSegments::Cells && desc.sampling != render::Sampling::Nearest)
+    throw DataError("segments cells integrates nearest sampling cell by cell; with " +
+                    std::string(render::to_string(desc.sampling)) +
+                    " sampling use segments exact or classic");
   const ::vk::Pipeline pipe = m.pipeline({target_format, slice_mode(m.opt.coverage, desc.mode),
                                           desc.sampling, tf != nullptr, log_scale(tf)});
 

@@ -24,16 +24,15 @@
 
 namespace amrvr::vk {
 
-using render::TargetFormat; // render/renderer_settings.hpp, with its names
+using render::SliceSegments; // render/renderer_settings.hpp, with their names
+using render::TargetFormat;
 using render::to_string;
-// What ray length a slice fragment stands for (issue 7). Exact: the pixel's own segment to the
-// next plane, clipped to the patch (the CPU slice integration). Classic: the level's plane
-// spacing Δ_L, the classic slicer's approximation. A specialization constant: Exact pays nothing.
-enum class SliceSegments { Exact, Classic };
 
 struct SliceRendererOptions {
   TargetFormat target = TargetFormat::Rgba16f;
   bool half_volume = false; // grid images as R16F instead of R32F
+  // A specialization constant (slice.frag's kSegments): the default pays nothing for the others.
+  // Cells needs nearest sampling (DataError otherwise).
   SliceSegments segments = SliceSegments::Exact;
   std::uint64_t gpu_memory_budget = 1ULL << 30; // resident grid images
   // Debug: instead of colour, every fragment adds (1, s, 0, 0) with additive blending (use

@@ -58,13 +58,20 @@ AMRVR_CONST kSliceSpecMode = 0;     // one of kSliceMode* below
 AMRVR_CONST kSliceSpecSampling = 1; // 0 nearest, 1 linear
 AMRVR_CONST kSliceSpecHasTf = 2;    // 0: raw field (emission, mip)
 AMRVR_CONST kSliceSpecTfLog = 3;    // 1: log10 scale
-AMRVR_CONST kSliceSpecSegments = 4; // 0 exact per-fragment segment, 1 classic (s = plane spacing)
+AMRVR_CONST kSliceSpecSegments = 4; // one of kSliceSegments* below
 AMRVR_CONST kSliceSpecGroup = 5;    // grid images per draw group (the descriptor array's size)
 // The values of kSliceSpecMode, each with its own blending (SliceRenderer's pipeline).
 AMRVR_CONST kSliceModeDvr = 0;      // emission-absorption, premultiplied over, back to front
 AMRVR_CONST kSliceModeEmission = 1; // additive
 AMRVR_CONST kSliceModeMip = 2;      // maximum intensity (max blending)
 AMRVR_CONST kSliceModeCoverage = 3; // test instrument: fragment count and summed segment length
+// The values of kSliceSpecSegments (render::SliceSegments, in its order; the C++ side asserts it).
+AMRVR_CONST kSliceSegmentsExact = 0;   // the fragment's own ray segment, sampled at its midpoint
+AMRVR_CONST kSliceSegmentsClassic = 1; // s = the level's plane spacing, sampled at the plane
+AMRVR_CONST kSliceSegmentsCells = 2;   // the own segment cell by cell, nearest: exact integral
+// A Cells fragment walks at most this many cells of its segment (a bound for the loop; a segment
+// crosses 1 to 3 cells at 1 sample per cell); the rest of a longer one takes the last cell's value.
+AMRVR_CONST kSliceCellsMaxWalk = 64;
 // After its planes, each drawn patch has kSliceCoverSlots = 1 more polygon slot: one view-
 // orthogonal quad behind the patch covering its enlarged box's silhouette (one convex polygon,
 // so each pixel gets one fragment), whose vertices carry plane index kSliceCoverPlane (far below
@@ -127,7 +134,7 @@ struct SlicePatch {
   float level_inv_dx[4];
   std::int32_t patch_lo[4]; // patch box ∩ stored box, its level's index space (nearest clamps
   std::int32_t patch_hi[4]; //   into it)
-  std::int32_t grid_lo[4];  // the grid box (linear clamps to it)
+  std::int32_t grid_lo[4];  // the grid box ∩ the piece's stored box (linear clamps to it)
   std::int32_t grid_hi[4];
   std::int32_t stored_lo[4]; // the image's first texel
   std::int32_t planes[4];    // first K, plane count, first slot, K step

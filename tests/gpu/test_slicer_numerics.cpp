@@ -181,8 +181,9 @@ TEST_CASE_FIXTURE(GpuFixture,
       CAPTURE(render::to_string(sampling));
       avk::SliceRenderStats whole_stats, split_stats;
       const auto whole = slice(ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f}, &whole_stats);
+      // 7-texel images: interior pieces own 3 cells between overlaps of 2 (kSplitOverlap).
       const auto split = slice(
-          ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = 5}, &split_stats);
+          ctx(), h, fd, {.target = avk::TargetFormat::Rgba32f, .max_image_dim = 7}, &split_stats);
       CHECK(whole_stats.pieces_drawn == whole_stats.patches_drawn);
       CHECK(split_stats.patches_drawn == whole_stats.patches_drawn);
       CHECK(split_stats.pieces_drawn > 2 * split_stats.patches_drawn); // really split
@@ -205,7 +206,7 @@ TEST_CASE_FIXTURE(GpuFixture,
   // group, each draw's firstInstance picking its image): the same fragments in the same order.
   // Group 3 leaves a partial last group; split grids put several pieces of one grid in a group.
   const auto h = amrvr::gen::make_preset("small");
-  for (const std::uint32_t max_dim : {0U, 5U}) {
+  for (const std::uint32_t max_dim : {0U, 7U}) {
     for (const auto mode : {render::RenderMode::Dvr, render::RenderMode::Emission}) {
       for (const auto sampling : {render::Sampling::Nearest, render::Sampling::Linear}) {
         auto fd = frame(48, 40);

@@ -10,7 +10,8 @@ namespace amrvr::test {
 
 inline constexpr const char* kRendererSettingsGiven =
     " --renderer cpu --target rgba32f --volume-precision half --gpu-memory-budget 77"
-    " --cpu-integration slice --linear-steps 3 --threads 2 --float16-remedy off --gpu-timeout 5";
+    " --cpu-integration slice --linear-steps 3 --threads 2 --float16-remedy off --gpu-timeout 5"
+    " --segments cells";
 
 inline void check_renderer_settings_given(const render::RendererSettings& r) {
   const render::RendererSettings d;
@@ -23,6 +24,7 @@ inline void check_renderer_settings_given(const render::RendererSettings& r) {
   CHECK(r.threads == 2);
   CHECK(r.float16_remedy == render::Float16Remedy::Off);
   CHECK(r.gpu_timeout_s == 5.0);
+  CHECK(r.segments == render::SliceSegments::Cells);
   CHECK(d.name != r.name);
   CHECK(d.target != r.target);
   CHECK(d.volume_precision != r.volume_precision);
@@ -32,6 +34,7 @@ inline void check_renderer_settings_given(const render::RendererSettings& r) {
   CHECK(d.threads != r.threads);
   CHECK(d.float16_remedy != r.float16_remedy);
   CHECK(d.gpu_timeout_s != r.gpu_timeout_s);
+  CHECK(d.segments != r.segments);
 }
 
 } // namespace amrvr::test

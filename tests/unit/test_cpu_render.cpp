@@ -181,23 +181,14 @@ TEST_CASE("CPU render: two cells with hand-computed dvr, emission and mip answer
       {RenderMode::Dvr, true, {-1, 0, 0}, CpuIntegration::Exact, 1, {0.125, 0, 0.75, 0.875}},
       {RenderMode::Dvr, true, {1, 0, 0}, CpuIntegration::Slice, 1, {0.5, 0, 0.375, 0.875}},
       {RenderMode::Dvr, true, {1, 0, 0}, CpuIntegration::Slice, 4, {0.5, 0, 0.375, 0.875}},
-      // Going -x, planes lie on the cell faces x = 0, 1, 2; a sample exactly on a face takes the
-      // cell on its high side (floor of the texel coordinate, as a GPU nearest filter does), so
-      // the plane at x = 1 shows blue for the half cell x in [0.5, 1): blue over 1.5, red over 0.5.
-      {RenderMode::Dvr,
-       true,
-       {-1, 0, 0},
-       CpuIntegration::Slice,
-       2,
-       {0.125 * (1 - std::sqrt(0.5)), 0, 0.875, 1 - 0.125 * std::sqrt(0.5)}},
+      // Going -x, planes lie on the cell faces x = 0, 1, 2. A sample at the plane took the cell on
+      // the face's high side for the half cell x in [0.5, 1) behind it (blue over 1.5, red over
+      // 0.5: a left Riemann sum); sampled at the midpoints of the pieces between planes, each
+      // piece lies in one cell and the answer is the exact one (issue 17).
+      {RenderMode::Dvr, true, {-1, 0, 0}, CpuIntegration::Slice, 2, {0.125, 0, 0.75, 0.875}},
       {RenderMode::Emission, true, {1, 0, 0}, CpuIntegration::Exact, 1, {0.5, 0, 0.75, 1.25}},
       {RenderMode::Emission, false, {1, 0, 0}, CpuIntegration::Exact, 1, {3, 3, 3, 2}},
-      {RenderMode::Emission,
-       false,
-       {-1, 0, 0},
-       CpuIntegration::Slice,
-       3,
-       {10.0 / 3, 10.0 / 3, 10.0 / 3, 2}},
+      {RenderMode::Emission, false, {-1, 0, 0}, CpuIntegration::Slice, 3, {3, 3, 3, 2}},
       {RenderMode::Emission, false, {1, 0, 0}, CpuIntegration::Slice, 3, {3, 3, 3, 2}},
       {RenderMode::Mip, true, {1, 0, 0}, CpuIntegration::Exact, 1, {0.5, 0, 0.75, 0.75}},
       {RenderMode::Mip, false, {-1, 0, 0}, CpuIntegration::Exact, 1, {2, 2, 2, 1}},
@@ -263,6 +254,27 @@ TEST_CASE("CPU render: axis-aligned emission equals a brute-force column sum of 
         sum += test::finest_value(h, {ray.origin[0], ray.origin[1], 0.5 + (k + 0.5) * dz}) * dz;
       check_close(r.image.pixel(i, j)[0], sum, 1e-12, "column sum");
     }
+}
+
+TEST_CASE("CPU render: along an axis, slice integration samples segment midpoints and equals the "
+          "exact integral") {
+  // Every slice plane lies on a cell face here; a sample at the plane took the cell before its
+  // segment (issue 17), the midpoint takes the segment's own cell.
+  const amr::Hierarchy h = gen::make_preset("small");
+  const spatial::KdTree tree = spatial::KdTree::build(h);
+  for (const auto& [dir, up] : {std::pair{amr::Vec3d{0, 0, -1}, amr::Vec3d{0, 1, 0}},
+                                std::pair{amr::Vec3d{1, 0, 0}, amr::Vec3d{0, 0, 1}}}) {
+    FrameDescription f;
+    // Pixel centres off every cell face: (i + 0.8) / 40 and (j + 0.7) / 40.
+    const amr::Vec3d shift = (0.3 / 40.0) * glm::cross(dir, up) + (0.2 / 40.0) * up;
+    f.camera = Camera::orthographic(amr::Vec3d{0.5, 0.5, 0.5} + shift, dir, up, 1.0, 1.0);
+    f.width = f.height = 40;
+    f.mode = RenderMode::Emission;
+    const auto exact = render::render_cpu(h, tree, f);
+    const auto slice = render::render_cpu(h, tree, f, {.integration = CpuIntegration::Slice});
+    for (std::size_t i = 0; i < exact.image.rgba.size(); ++i)
+      check_close(slice.image.rgba[i], exact.image.rgba[i], 1e-12, "slice vs exact");
+  }
 }
 
 TEST_CASE("CPU render: one thread equals many threads bit for bit (every mode and integration)") {

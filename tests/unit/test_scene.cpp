@@ -54,7 +54,8 @@ Scene full_scene() {
                 .linear_steps = 5,
                 .threads = 3,
                 .device = "llvm",
-                .float16_remedy = render::Float16Remedy::Off};
+                .float16_remedy = render::Float16Remedy::Off,
+                .segments = render::SliceSegments::Cells};
   return s;
 }
 
@@ -103,6 +104,7 @@ void check_same(const Scene& a, const Scene& b) {
   CHECK(a.renderer.threads == b.renderer.threads);
   CHECK(a.renderer.device == b.renderer.device);
   CHECK(a.renderer.float16_remedy == b.renderer.float16_remedy);
+  CHECK(a.renderer.segments == b.renderer.segments);
   CHECK(a.grid_overlay == b.grid_overlay);
 }
 
@@ -242,6 +244,8 @@ TEST_CASE("scene: every bad key is an error naming the file and the key path") {
        "renderer.cpu_integration: expected exact or slice"},
       {"{" + d + R"(, "renderer": {"float16_remedy": "sometimes"}})",
        "renderer.float16_remedy: expected auto or off"},
+      {"{" + d + R"(, "renderer": {"segments": "midpoint"}})",
+       "renderer.segments: expected exact, classic or cells"},
       {"{" + d + R"(, "renderer": {"linear_steps": 0}})",
        "renderer.linear_steps: expected 1..1024 sub-steps per cell, got 0"},
       {"{" + d + R"(, "renderer": {"threads": 5000}})",
