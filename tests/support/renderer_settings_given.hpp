@@ -13,7 +13,8 @@ namespace amrvr::test {
 // Every setting but the renderer's name (render nodes draw with the slicer only), then all.
 inline constexpr const char* kRendererSettingsGivenBesidesName =
     " --target rgba32f --volume-precision half --gpu-memory-budget 77"
-    " --cpu-integration slice --linear-steps 3 --threads 2 --float16-remedy off --gpu-timeout 5";
+    " --cpu-integration slice --linear-steps 3 --threads 2 --float16-remedy off --gpu-timeout 5"
+    " --segments classic"; // not cells: the frames given with it sample linearly
 inline const std::string kRendererSettingsGiven =
     std::string(" --renderer cpu") + kRendererSettingsGivenBesidesName;
 
@@ -31,6 +32,7 @@ inline void check_renderer_settings_given(const render::RendererSettings& r,
   CHECK(r.threads == 2);
   CHECK(r.float16_remedy == render::Float16Remedy::Off);
   CHECK(r.gpu_timeout_s == 5.0);
+  CHECK(r.segments == render::SliceSegments::Classic);
   CHECK(d.target != r.target);
   CHECK(d.volume_precision != r.volume_precision);
   CHECK(d.gpu_memory_budget_mib != r.gpu_memory_budget_mib);
@@ -39,6 +41,7 @@ inline void check_renderer_settings_given(const render::RendererSettings& r,
   CHECK(d.threads != r.threads);
   CHECK(d.float16_remedy != r.float16_remedy);
   CHECK(d.gpu_timeout_s != r.gpu_timeout_s);
+  CHECK(d.segments != r.segments);
 }
 
 } // namespace amrvr::test
