@@ -127,7 +127,7 @@ TEST_CASE("cluster settings: the session's WORK carries every renderer and frame
     Capturing capturing(renderer);
     cl::NodeConnection connection(ctx, coordinator.endpoint(), cl::Hello{0, "settings", "", ""},
                                   quiet);
-    cl::serve(connection, capturing, stop, cl::PixelFormat::Rgba32F, 10ms);
+    cl::serve(connection, capturing, stop, 10ms);
     captured = capturing.last_settings;
     applied = renderer.stats().renderer;
   });
