@@ -5,8 +5,8 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # Unity builds (batches of 8 sources per compiler run): the heavy header-only libraries (CLI11 2.1,
 # whose App members every subcommand's source compiles again, Vulkan-Hpp, nlohmann/json, doctest)
-# are then compiled once a batch, not once a file. A clean Release build on 2 cores takes 2.7
-# minutes instead of 6.4, the ASan one 3.7-4.0 instead of 7.2. OFF for one compiler run per source
+# are then compiled once a batch, not once a file: a clean build takes less than half the time (the
+# README's Tests section has the figures). OFF for one compiler run per source
 # (faster rebuilds of one file; shows a source that leans on another's includes).
 option(AMRVR_UNITY_BUILD "Compile sources in batches (unity build)" ON)
 set(CMAKE_UNITY_BUILD ${AMRVR_UNITY_BUILD})
