@@ -12,7 +12,10 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <numeric>
+#include <random>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -183,4 +186,39 @@ TEST_CASE("chombo: bad input is refused naming the file, the object and what was
     CHECK(out.find(c.message) != std::string::npos);
     INFO(out);
   }
+}
+
+TEST_CASE("chombo: byte-mutated copies of the fixture end with an error or a result, never a "
+          "crash or a hang (each in a child process)") {
+  test::TempDir dir("amrvr-chombo-mutated");
+  const fs::path fixture = write_fixture(dir.path(), "a.hdf5", "--ghost 1");
+  std::string bytes;
+  {
+    std::ifstream in(fixture, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  REQUIRE(bytes.size() > 1000);
+  std::mt19937 rng(20261221); // fixed: a failing copy is made again by its number
+  int refused = 0;
+  for (int k = 0; k < 40; ++k) {
+    std::string copy = bytes;
+    const int flips = 1 + static_cast<int>(rng() % 8);
+    // Mostly in the first 4 KiB, where the superblock, the root group and the attributes are.
+    for (int i = 0; i < flips; ++i) {
+      const std::size_t span = rng() % 10 < 7 ? std::size_t{4096} : copy.size();
+      copy[rng() % span] = static_cast<char>(rng() & 0xff);
+    }
+    const fs::path file = dir / ("mutated_" + std::to_string(k) + ".hdf5");
+    std::ofstream(file, std::ios::binary) << copy;
+    std::string out;
+    // --scan reads every grid's data too; `timeout` turns a hang into exit 124.
+    const int rc = test::run_command("timeout 60 " + std::string(AMRVR_BINARY) + " info --scan " +
+                                         file.string() + " 2>&1",
+                                     &out);
+    refused += rc == 1 ? 1 : 0;
+    CHECK_MESSAGE((rc == 0 || rc == 1), "mutated copy " << k << " (" << file.string() << "): exit "
+                                                        << rc << "\n"
+                                                        << out);
+  }
+  CHECK(refused > 5); // the copies reach the reader's errors, not only data no check reads
 }
