@@ -1,8 +1,11 @@
 // amrvr bench <what>: benchmarks that print tables. Speed targets live here, never in timed tests.
-//   bench io   structure load of a large plotfile (the `cluster` preset) and `bubble` generation
+//   bench io   structure load of a large plotfile and Chombo file (the `cluster` preset) and
+//              `bubble` generation
 #include "commands.hpp"
 
 #include "gen/presets.hpp"
+#include "io/chombo/chombo_reader.hpp"
+#include "io/chombo/chombo_writer.hpp"
 #include "io/plotfile.hpp"
 
 #include <algorithm>
@@ -61,6 +64,23 @@ void bench_io(const std::filesystem::path& data_dir, int repeats) {
                 "%.3f | %s |\n",
                 preset.c_str(), static_cast<long long>(h.num_grids()),
                 static_cast<long long>(h.num_cells()), t, preset == "cluster" ? "< 0.3" : "-");
+  }
+  {
+    // The same data set as a Chombo file: its structure is the root's attributes and one boxes
+    // dataset a level.
+    const auto file = data_dir / "cluster.hdf5";
+    if (!std::filesystem::exists(file)) {
+      std::printf("writing cluster as a Chombo file into %s (once) ...\n", file.c_str());
+      std::fflush(stdout);
+      const auto tmp = data_dir / "cluster.hdf5.partial";
+      io::write_chombo(io::read_plotfile(ensure_plotfile(data_dir, "cluster")), tmp);
+      std::filesystem::rename(tmp, file);
+    }
+    amr::Hierarchy h;
+    const double t = median_seconds(repeats, [&] { h = io::read_chombo(file); });
+    std::printf("| structure load of `cluster` Chombo file (attributes + boxes + validation) | "
+                "%lld | %lld | %.3f | < 0.3 |\n",
+                static_cast<long long>(h.num_grids()), static_cast<long long>(h.num_cells()), t);
   }
   for (const std::string preset : {"small", "bubble"}) {
     amr::Hierarchy h;

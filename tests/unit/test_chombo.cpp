@@ -3,7 +3,9 @@
 // float32 or float64; read back cell by cell against the analytic values the writer used, against
 // what yt's chombo frontend sees, through open_dataset and the command line; and every broken
 // variant refused with an error naming the file, the object and what was expected.
+#include "gen/presets.hpp"
 #include "io/chombo/chombo_reader.hpp"
+#include "io/chombo/chombo_writer.hpp"
 #include "io/dataset.hpp"
 #include "support/temp_dir.hpp"
 
@@ -221,4 +223,41 @@ TEST_CASE("chombo: byte-mutated copies of the fixture end with an error or a res
                                                         << out);
   }
   CHECK(refused > 5); // the copies reach the reader's errors, not only data no check reads
+}
+
+TEST_CASE("chombo: write_chombo and read_chombo round-trip a generated hierarchy, and yt reads "
+          "what amrvr wrote") {
+  test::TempDir dir("amrvr-chombo-write");
+  const amr::Hierarchy h = amrvr::gen::make_preset("small");
+  const fs::path file = dir / "small.hdf5";
+  io::write_chombo(h, file);
+  const amr::Hierarchy r = io::read_chombo(file);
+  REQUIRE(r.num_levels() == h.num_levels());
+  CHECK(r.fields == h.fields);
+  CHECK(r.prob_hi == h.prob_hi);
+  for (int l = 0; l < h.num_levels(); ++l) {
+    const auto& a = h.levels[static_cast<std::size_t>(l)];
+    const auto& b = r.levels[static_cast<std::size_t>(l)];
+    CHECK(a.domain == b.domain);
+    CHECK(a.ratio_to_next == b.ratio_to_next);
+    REQUIRE(a.grids.size() == b.grids.size());
+    for (int g = 0; g < static_cast<int>(a.grids.size()); ++g) {
+      CHECK(a.grids[static_cast<std::size_t>(g)].box == b.grids[static_cast<std::size_t>(g)].box);
+      for (int c = 0; c < static_cast<int>(h.fields.size()); ++c)
+        CHECK(h.source()->read({l, g}, c) == r.source()->read({l, g}, c)); // float64: exact
+    }
+  }
+  std::string out;
+  REQUIRE(test::run_command(std::string(kPython) + " " + AMRVR_SOURCE_DIR +
+                                "/tests/support/yt_check.py " + file.string() + " " + h.fields[0] +
+                                " chombo",
+                            &out) == 0);
+  const auto yt = nlohmann::json::parse(out.substr(out.find('{')));
+  CHECK(static_cast<std::int64_t>(yt.at("grids").size()) == h.num_grids());
+  // A hierarchy a Chombo file cannot hold is refused, not written wrong.
+  amr::Hierarchy shifted = h;
+  shifted.prob_lo = {0.5, 0, 0};
+  shifted.prob_hi = {1.5, 1, 1};
+  CHECK_THROWS_WITH_AS(io::write_chombo(shifted, dir / "x.hdf5"),
+                       doctest::Contains("a Chombo file's origin is 0"), amrvr::DataError);
 }

@@ -4,6 +4,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <array>
 #include <fstream>
 #include <mutex>
@@ -356,6 +357,114 @@ std::vector<double> File::read_doubles(const std::string& dataset, std::int64_t 
     fail(dataset, "expected " + std::to_string(count) + " readable values from " +
                       std::to_string(start) + ", got a read error (a truncated file?)");
   return v;
+}
+
+namespace {
+
+// A compound of int32 members, in memory and in the file alike.
+Id int_compound(const std::vector<std::string>& members) {
+  Id t(H5Tcreate(H5T_COMPOUND, members.size() * sizeof(std::int32_t)), H5Tclose);
+  for (std::size_t i = 0; i < members.size(); ++i)
+    (void)H5Tinsert(t.get(), members[i].c_str(), i * sizeof(std::int32_t), H5T_NATIVE_INT32);
+  return t;
+}
+
+const std::vector<std::string>& box_members() {
+  static const std::vector<std::string> m{"lo_i", "lo_j", "lo_k", "hi_i", "hi_j", "hi_k"};
+  return m;
+}
+
+} // namespace
+
+Writer::Writer(const std::filesystem::path& path) : path_(path) {
+  const std::lock_guard lock(library_mutex());
+  silence_library();
+  id_ = H5Fcreate(path_.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (id_ < 0) throw DataError(path_.string() + ": cannot create the HDF5 file");
+}
+
+Writer::~Writer() {
+  const std::lock_guard lock(library_mutex());
+  if (id_ >= 0) (void)H5Fclose(id_);
+}
+
+void Writer::group(const std::string& name) {
+  const std::lock_guard lock(library_mutex());
+  Id g(H5Gcreate2(id_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+  if (!g.ok()) throw DataError(path_.string() + ": " + name + ": cannot create the group");
+}
+
+namespace {
+
+void write_attribute(hid_t file, const std::filesystem::path& path, const std::string& object,
+                     const std::string& name, hid_t file_type, hid_t mem_type, const void* data) {
+  Id space(H5Screate(H5S_SCALAR), H5Sclose);
+  Id a(H5Acreate_by_name(file, object.c_str(), name.c_str(), file_type, space.get(), H5P_DEFAULT,
+                         H5P_DEFAULT, H5P_DEFAULT),
+       H5Aclose);
+  if (!a.ok() || H5Awrite(a.get(), mem_type, data) < 0)
+    throw DataError(path.string() + ": " + object + " attribute " + name + ": cannot write it");
+}
+
+void write_dataset(hid_t file, const std::filesystem::path& path, const std::string& name,
+                   hsize_t n, hid_t file_type, hid_t mem_type, const void* data) {
+  Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+  Id d(
+      H5Dcreate2(file, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      H5Dclose);
+  if (!d.ok() || (n > 0 && H5Dwrite(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0))
+    throw DataError(path.string() + ": " + name + ": cannot write the dataset");
+}
+
+} // namespace
+
+void Writer::attribute(const std::string& object, const std::string& name, std::int64_t v) {
+  const std::lock_guard lock(library_mutex());
+  const auto i = static_cast<std::int32_t>(v);
+  write_attribute(id_, path_, object, name, H5T_STD_I32LE, H5T_NATIVE_INT32, &i);
+}
+
+void Writer::attribute(const std::string& object, const std::string& name, double v) {
+  const std::lock_guard lock(library_mutex());
+  write_attribute(id_, path_, object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &v);
+}
+
+void Writer::attribute(const std::string& object, const std::string& name, const std::string& v) {
+  const std::lock_guard lock(library_mutex());
+  // Fixed length, as Chombo writes its component names.
+  Id t(H5Tcopy(H5T_C_S1), H5Tclose);
+  (void)H5Tset_size(t.get(), std::max<std::size_t>(1, v.size()));
+  write_attribute(id_, path_, object, name, t.get(), t.get(), v.data());
+}
+
+void Writer::attribute_ints(const std::string& object, const std::string& name,
+                            const std::vector<std::string>& members,
+                            const std::vector<int>& values) {
+  const std::lock_guard lock(library_mutex());
+  const Id t = int_compound(members);
+  const std::vector<std::int32_t> v(values.begin(), values.end());
+  write_attribute(id_, path_, object, name, t.get(), t.get(), v.data());
+}
+
+void Writer::boxes(const std::string& dataset, const std::vector<amr::Box>& boxes) {
+  const std::lock_guard lock(library_mutex());
+  const Id t = int_compound(box_members());
+  std::vector<std::int32_t> v;
+  v.reserve(boxes.size() * 6);
+  for (const amr::Box& b : boxes)
+    v.insert(v.end(), {b.lo[0], b.lo[1], b.lo[2], b.hi[0], b.hi[1], b.hi[2]});
+  write_dataset(id_, path_, dataset, boxes.size(), t.get(), t.get(), v.data());
+}
+
+void Writer::ints(const std::string& dataset, const std::vector<std::int64_t>& values) {
+  const std::lock_guard lock(library_mutex());
+  write_dataset(id_, path_, dataset, values.size(), H5T_STD_I64LE, H5T_NATIVE_INT64, values.data());
+}
+
+void Writer::reals(const std::string& dataset, const std::vector<double>& values, bool as_float32) {
+  const std::lock_guard lock(library_mutex());
+  write_dataset(id_, path_, dataset, values.size(), as_float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE,
+                H5T_NATIVE_DOUBLE, values.data());
 }
 
 } // namespace amrvr::io::hdf5

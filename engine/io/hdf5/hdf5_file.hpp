@@ -61,4 +61,31 @@ private:
   std::int64_t id_ = -1; // hid_t
 };
 
+// A new HDF5 file being written (Chombo files for `gen` and the benches). Object names are paths
+// from the root; parents are created first by the caller. Fails with DataError naming the file
+// and the object.
+class Writer {
+public:
+  explicit Writer(const std::filesystem::path& path); // truncates
+  ~Writer();
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  void group(const std::string& name);
+  void attribute(const std::string& object, const std::string& name, std::int64_t v);
+  void attribute(const std::string& object, const std::string& name, double v);
+  void attribute(const std::string& object, const std::string& name, const std::string& v);
+  // A compound of int32 members with these names (a Chombo box or IntVect).
+  void attribute_ints(const std::string& object, const std::string& name,
+                      const std::vector<std::string>& members, const std::vector<int>& values);
+  void boxes(const std::string& dataset, const std::vector<amr::Box>& boxes);
+  void ints(const std::string& dataset, const std::vector<std::int64_t>& values);
+  // float64 or, with `as_float32`, float32 elements.
+  void reals(const std::string& dataset, const std::vector<double>& values, bool as_float32);
+
+private:
+  std::filesystem::path path_;
+  std::int64_t id_ = -1; // hid_t
+};
+
 } // namespace amrvr::io::hdf5
