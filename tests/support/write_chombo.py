@@ -11,7 +11,7 @@ so a test computes what each cell must hold without this script.
 Usage: write_chombo.py OUT.hdf5 [--real float32|float64] [--ghost N] [--no-offsets]
                                 [--break WHAT]
 WHAT makes one thing wrong, for the reader's errors: no-num-levels, space-dim-2, short-offsets,
-box-outside, data-short, truncate, data-ints, bad-ratio."""
+box-outside, data-short, truncate, data-ints, bad-ratio, bad-name."""
 import argparse
 import sys
 
@@ -70,6 +70,8 @@ def main():
             f.attrs["num_levels"] = np.int32(len(LEVELS))
         f.attrs["num_components"] = np.int32(len(COMPONENTS))
         for c, name in enumerate(COMPONENTS):
+            if a.broken == "bad-name" and c == 1:
+                name = "ener\x01gy"
             f.attrs["component_%d" % c] = np.string_(name)
         f.attrs["time"] = np.float64(0.25)
         f.attrs["iteration"] = np.int32(7)

@@ -174,6 +174,8 @@ TEST_CASE("chombo: bad input is refused naming the file, the object and what was
       {"data-short", "level_2/data:datatype=0: expected at least"},
       {"truncate", "expected an HDF5 file, got one libhdf5 cannot open"},
       {"data-ints", "level_0/data:datatype=0: expected floats"},
+      {"bad-name", "attribute component_1: expected a name of printable ASCII, got a byte 1 at "
+                   "position 4"},
       {"bad-ratio", "level_1 attribute prob_domain: expected ((0,0,0) (47,47,47))"},
   };
   for (const Case& c : cases) {

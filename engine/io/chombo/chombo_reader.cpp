@@ -4,6 +4,7 @@
 #include "core/error.hpp"
 #include "io/hdf5/hdf5_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -86,7 +87,15 @@ amr::Hierarchy read_chombo(const std::filesystem::path& path) {
   h.name = path.string();
   for (std::int64_t c = 0; c < num_components; ++c) {
     std::string name = f.attribute_string("/", "component_" + std::to_string(c));
-    if (name.empty()) f.fail("attribute component_" + std::to_string(c), "expected a name");
+    // Names are printed and matched by --field: refuse bytes that would print as garbage.
+    const auto bad =
+        std::find_if(name.begin(), name.end(), [](char ch) { return ch < 0x20 || ch > 0x7e; });
+    if (name.empty() || bad != name.end())
+      f.fail("attribute component_" + std::to_string(c),
+             name.empty() ? std::string("expected a name, got an empty string")
+                          : "expected a name of printable ASCII, got a byte " +
+                                std::to_string(static_cast<unsigned char>(*bad)) + " at position " +
+                                std::to_string(bad - name.begin()));
     h.fields.push_back(std::move(name));
   }
   if (f.has_attribute("/", "time"))
