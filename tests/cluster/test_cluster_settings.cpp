@@ -52,6 +52,21 @@ private:
   cl::SceneRenderer& inner_;
 };
 
+// What `coordinator` makes of the settings given: it saves its scene before waiting for nodes,
+// and none comes, so it ends there with an error.
+rn::Scene coordinator_scene(const test::TempDir& dir) {
+  std::string out;
+  const int rc = test::run_command(
+      std::string(AMRVR_BINARY) + " coordinator --nodes 1 --wait 0.1 preset:small" +
+          test::kRendererSettingsGivenBesidesName + kFrameGiven + " --size 16x12 --out " +
+          (dir / "k.png").string() + " --save-scene " + (dir / "k.json").string() + " 2>&1",
+      &out);
+  INFO(out);
+  CHECK(rc != 0); // no node joins
+  CHECK(out.find("only 0 of 1 nodes joined") != std::string::npos);
+  return rn::read_scene(dir / "k.json");
+}
+
 } // namespace
 
 TEST_CASE("cluster settings: each renderer and frame setting given to `cluster --local` and "
@@ -73,16 +88,7 @@ TEST_CASE("cluster settings: each renderer and frame setting given to `cluster -
     check_frame_given(s);
   }
   SUBCASE("coordinator: the scene is read (and saved) before the wait for nodes") {
-    std::string out;
-    const int rc = test::run_command(std::string(AMRVR_BINARY) +
-                                         " coordinator --nodes 1 --wait 0.1 preset:small" +
-                                         settings + " --out " + (dir / "k.png").string() +
-                                         " --save-scene " + (dir / "k.json").string() + " 2>&1",
-                                     &out);
-    INFO(out);
-    CHECK(rc != 0); // no node joins
-    CHECK(out.find("only 0 of 1 nodes joined") != std::string::npos);
-    const rn::Scene s = rn::read_scene(dir / "k.json");
+    const rn::Scene s = coordinator_scene(dir);
     test::check_renderer_settings_given(s.renderer, rn::RendererKind::Vulkan);
     check_frame_given(s);
   }
@@ -104,14 +110,7 @@ TEST_CASE("cluster settings: the session's WORK carries every renderer and frame
           "node's renderer applies them") {
   // The scene the coordinator's command line gives (see above), handed to a session here.
   test::TempDir dir("amrvr-cluster-work");
-  std::string out;
-  (void)test::run_command(
-      std::string(AMRVR_BINARY) + " coordinator --nodes 1 --wait 0.1 preset:small" +
-          test::kRendererSettingsGivenBesidesName + kFrameGiven + " --size 16x12 --out " +
-          (dir / "k.png").string() + " --save-scene " + (dir / "k.json").string() + " 2>&1",
-      &out);
-  INFO(out);
-  const rn::Scene scene = rn::read_scene(dir / "k.json");
+  const rn::Scene scene = coordinator_scene(dir);
 
   setenv("LP_NUM_THREADS", "1", 1);
   zmq::context_t ctx;
