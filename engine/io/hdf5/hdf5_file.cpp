@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <fstream>
 #include <mutex>
 
@@ -111,6 +112,51 @@ bool exists(hid_t file, const std::string& object) {
   return true;
 }
 
+// A string as HDF5 stores one: up to the first NUL, trailing blanks removed (Fortran pads).
+std::string trimmed(const char* p, std::size_t max) {
+  std::size_t n = 0;
+  while (n < max && p[n] != '\0')
+    ++n;
+  while (n > 0 && p[n - 1] == ' ')
+    --n;
+  return {p, n};
+}
+
+// Reads `n` strings of `type` through `read` (an H5Aread or H5Dread into a buffer of the memory
+// type given); the caller holds the lock.
+template <class Read>
+std::vector<std::string> read_string_elements(const File& f, const std::string& where, hid_t type,
+                                              hsize_t n, Read read) {
+  Id mem(H5Tcopy(H5T_C_S1), H5Tclose);
+  // The file's character set: HDF5 does not convert UTF-8 (h5py's str) to ASCII.
+  (void)H5Tset_cset(mem.get(), H5Tget_cset(type));
+  std::vector<std::string> out;
+  out.reserve(n);
+  if (H5Tis_variable_str(type) > 0) {
+    (void)H5Tset_size(mem.get(), H5T_VARIABLE);
+    std::vector<char*> p(n, nullptr);
+    if (n > 0 && read(mem.get(), static_cast<void*>(p.data())) < 0)
+      f.fail(where, "expected readable strings, got a read error");
+    for (char* s : p) {
+      out.push_back(s == nullptr ? std::string() : trimmed(s, std::string::npos));
+      if (s != nullptr) (void)H5free_memory(s);
+    }
+    return out;
+  }
+  const std::size_t size = H5Tget_size(type);
+  if (size == 0 || size > 4096) f.fail(where, "expected strings of 1..4096 bytes");
+  // One byte more than the file's: a null-terminated memory type of the same size would drop the
+  // last character of a null-padded string (numpy's and Fortran's).
+  const std::size_t stride = size + 1;
+  (void)H5Tset_size(mem.get(), stride);
+  std::vector<char> buf(n * stride);
+  if (n > 0 && read(mem.get(), static_cast<void*>(buf.data())) < 0)
+    f.fail(where, "expected readable strings, got a read error");
+  for (hsize_t i = 0; i < n; ++i)
+    out.push_back(trimmed(buf.data() + i * stride, stride));
+  return out;
+}
+
 } // namespace
 
 bool has_hdf5_signature(const std::filesystem::path& path) {
@@ -208,24 +254,8 @@ std::string File::attribute_string(const std::string& object, const std::string&
   const std::string where = object + " attribute " + name;
   if (a.cls != H5T_STRING || a.points != 1)
     fail(where, "expected a string, got " + class_name(a.cls) + " of " + std::to_string(a.points));
-  Id mem(H5Tcopy(H5T_C_S1), H5Tclose);
-  if (H5Tis_variable_str(a.type.get()) > 0) {
-    (void)H5Tset_size(mem.get(), H5T_VARIABLE);
-    char* p = nullptr;
-    if (H5Aread(a.attr.get(), mem.get(), static_cast<void*>(&p)) < 0 || p == nullptr)
-      fail(where, "expected a readable string, got a read error");
-    std::string s(p);
-    (void)H5free_memory(p);
-    return s;
-  }
-  const std::size_t size = H5Tget_size(a.type.get());
-  if (size == 0 || size > 4096) fail(where, "expected a string of 1..4096 bytes");
-  (void)H5Tset_size(mem.get(), size + 1);
-  std::string s(size + 1, '\0');
-  if (H5Aread(a.attr.get(), mem.get(), s.data()) < 0)
-    fail(where, "expected a readable string, got a read error");
-  s.resize(s.find('\0') == std::string::npos ? size : s.find('\0'));
-  return s;
+  return read_string_elements(*this, where, a.type.get(), 1,
+                              [&](hid_t mem, void* p) { return H5Aread(a.attr.get(), mem, p); })[0];
 }
 
 std::vector<std::int64_t> File::attribute_ints(const std::string& object, const std::string& name,
@@ -258,6 +288,31 @@ std::vector<std::int64_t> File::attribute_ints(const std::string& object, const 
                   std::to_string(a.points));
 }
 
+std::vector<double> File::attribute_doubles(const std::string& object, const std::string& name,
+                                            std::size_t count) const {
+  const std::lock_guard lock(library_mutex());
+  const Attribute a = open_attribute(id_, *this, object, name);
+  const std::string where = object + " attribute " + name;
+  if ((a.cls != H5T_FLOAT && a.cls != H5T_INTEGER) || a.points != static_cast<hssize_t>(count))
+    fail(where, "expected " + std::to_string(count) + " numbers, got " + class_name(a.cls) +
+                    " of " + std::to_string(a.points));
+  std::vector<double> v(count);
+  if (count > 0 && H5Aread(a.attr.get(), H5T_NATIVE_DOUBLE, v.data()) < 0)
+    fail(where, "expected readable numbers, got a read error");
+  return v;
+}
+
+std::vector<std::string> File::attribute_strings(const std::string& object,
+                                                 const std::string& name) const {
+  const std::lock_guard lock(library_mutex());
+  const Attribute a = open_attribute(id_, *this, object, name);
+  const std::string where = object + " attribute " + name;
+  if (a.cls != H5T_STRING || a.points < 0 || a.points > (1 << 20))
+    fail(where, "expected strings, got " + class_name(a.cls) + " of " + std::to_string(a.points));
+  return read_string_elements(*this, where, a.type.get(), static_cast<hsize_t>(a.points),
+                              [&](hid_t mem, void* p) { return H5Aread(a.attr.get(), mem, p); });
+}
+
 amr::Box File::attribute_box(const std::string& object, const std::string& name) const {
   const std::lock_guard lock(library_mutex());
   const Attribute a = open_attribute(id_, *this, object, name);
@@ -276,46 +331,193 @@ namespace {
 struct Dataset {
   Id set, type, space;
   H5T_class_t cls;
-  hsize_t length;
+  std::vector<hsize_t> dims;
+  [[nodiscard]] hsize_t elements() const {
+    hsize_t n = 1;
+    for (const hsize_t d : dims)
+      n *= d;
+    return n;
+  }
 };
 
-Dataset open_dataset_1d(hid_t file, const File& f, const std::string& name) {
+constexpr int kMaxRank = 8;
+
+Dataset open_any_dataset(hid_t file, const File& f, const std::string& name) {
   if (!exists(file, name)) f.fail(name, "expected a dataset, got none");
   Id d(H5Dopen2(file, name.c_str(), H5P_DEFAULT), H5Dclose);
   if (!d.ok()) f.fail(name, "expected a dataset, got something libhdf5 cannot open as one");
   Id t(H5Dget_type(d.get()), H5Tclose);
   Id s(H5Dget_space(d.get()), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(s.get());
-  if (rank != 1) f.fail(name, "expected one dimension, got " + std::to_string(rank));
-  hsize_t n = 0;
-  (void)H5Sget_simple_extent_dims(s.get(), &n, nullptr);
+  if (rank < 0 || rank > kMaxRank)
+    f.fail(name, "expected a simple dataspace of rank 0.." + std::to_string(kMaxRank) + ", got " +
+                     std::to_string(rank));
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  if (rank > 0) (void)H5Sget_simple_extent_dims(s.get(), dims.data(), nullptr);
   const H5T_class_t cls = H5Tget_class(t.get());
-  return {std::move(d), std::move(t), std::move(s), cls, n};
+  return {std::move(d), std::move(t), std::move(s), cls, std::move(dims)};
+}
+
+Dataset open_dataset_1d(hid_t file, const File& f, const std::string& name) {
+  Dataset d = open_any_dataset(file, f, name);
+  if (d.dims.size() != 1)
+    f.fail(name, "expected one dimension, got " + std::to_string(d.dims.size()));
+  return d;
+}
+
+template <class Dims> std::string shape_text(const Dims& dims) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < dims.size(); ++i) {
+    if (i > 0) s += ", ";
+    s += static_cast<std::int64_t>(dims[i]) < 0 ? "any" : std::to_string(dims[i]);
+  }
+  return s + "]";
+}
+
+void check_shape(const File& f, const std::string& name, const Dataset& d,
+                 const std::vector<std::int64_t>& expected) {
+  bool ok = d.dims.size() == expected.size();
+  for (std::size_t i = 0; ok && i < expected.size(); ++i)
+    ok = expected[i] < 0 || static_cast<hsize_t>(expected[i]) == d.dims[i];
+  if (!ok) f.fail(name, "expected shape " + shape_text(expected) + ", got " + shape_text(d.dims));
+  if (d.elements() > kMaxMetadataElements)
+    f.fail(name, "expected at most 2^27 entries, got " + std::to_string(d.elements()));
 }
 
 } // namespace
 
 std::int64_t File::length(const std::string& dataset) const {
   const std::lock_guard lock(library_mutex());
-  return static_cast<std::int64_t>(open_dataset_1d(id_, *this, dataset).length);
+  return static_cast<std::int64_t>(open_dataset_1d(id_, *this, dataset).dims[0]);
 }
 
 bool File::is_float(const std::string& dataset) const {
   const std::lock_guard lock(library_mutex());
-  return open_dataset_1d(id_, *this, dataset).cls == H5T_FLOAT;
+  return open_any_dataset(id_, *this, dataset).cls == H5T_FLOAT;
+}
+
+std::vector<std::int64_t> File::shape(const std::string& dataset) const {
+  const std::lock_guard lock(library_mutex());
+  const Dataset d = open_any_dataset(id_, *this, dataset);
+  return {d.dims.begin(), d.dims.end()};
+}
+
+std::vector<std::int64_t> File::read_int_array(const std::string& dataset,
+                                               const std::vector<std::int64_t>& expected) const {
+  const std::lock_guard lock(library_mutex());
+  const Dataset d = open_any_dataset(id_, *this, dataset);
+  if (d.cls != H5T_INTEGER) fail(dataset, "expected integers, got " + class_name(d.cls));
+  check_shape(*this, dataset, d, expected);
+  std::vector<std::int64_t> v(d.elements());
+  if (!v.empty() &&
+      H5Dread(d.set.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+    fail(dataset, "expected " + std::to_string(v.size()) + " readable integers, got a read error");
+  return v;
+}
+
+std::vector<double> File::read_double_array(const std::string& dataset,
+                                            const std::vector<std::int64_t>& expected) const {
+  const std::lock_guard lock(library_mutex());
+  const Dataset d = open_any_dataset(id_, *this, dataset);
+  if (d.cls != H5T_FLOAT) fail(dataset, "expected floats, got " + class_name(d.cls));
+  check_shape(*this, dataset, d, expected);
+  std::vector<double> v(d.elements());
+  if (!v.empty() &&
+      H5Dread(d.set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+    fail(dataset, "expected " + std::to_string(v.size()) + " readable values, got a read error");
+  return v;
+}
+
+std::vector<double> File::read_block(const std::string& dataset,
+                                     const std::vector<std::int64_t>& start,
+                                     const std::vector<std::int64_t>& count) const {
+  const std::lock_guard lock(library_mutex());
+  const Dataset d = open_any_dataset(id_, *this, dataset);
+  if (d.cls != H5T_FLOAT) fail(dataset, "expected floats, got " + class_name(d.cls));
+  const std::size_t rank = d.dims.size();
+  if (start.size() != rank || count.size() != rank)
+    fail(dataset,
+         "expected rank " + std::to_string(start.size()) + ", got shape " + shape_text(d.dims));
+  std::vector<hsize_t> s(rank), n(rank);
+  hsize_t total = 1;
+  for (std::size_t i = 0; i < rank; ++i) {
+    if (start[i] < 0 || count[i] < 0 || static_cast<hsize_t>(start[i]) > d.dims[i] ||
+        static_cast<hsize_t>(count[i]) > d.dims[i] - static_cast<hsize_t>(start[i]))
+      fail(dataset, "expected a block " + shape_text(count) + " at " + shape_text(start) +
+                        " to lie inside, got shape " + shape_text(d.dims));
+    s[i] = static_cast<hsize_t>(start[i]);
+    n[i] = static_cast<hsize_t>(count[i]);
+    total *= n[i];
+  }
+  std::vector<double> v(total);
+  if (total == 0) return v;
+  Id file_space(H5Dget_space(d.set.get()), H5Sclose);
+  Id mem_space(H5Screate_simple(static_cast<int>(rank), n.data(), nullptr), H5Sclose);
+  if (H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, s.data(), nullptr, n.data(), nullptr) <
+          0 ||
+      H5Dread(d.set.get(), H5T_NATIVE_DOUBLE, mem_space.get(), file_space.get(), H5P_DEFAULT,
+              v.data()) < 0)
+    fail(dataset, "expected a readable block " + shape_text(count) + " at " + shape_text(start) +
+                      ", got a read error (a truncated file?)");
+  return v;
+}
+
+std::vector<std::string> File::read_strings(const std::string& dataset) const {
+  const std::lock_guard lock(library_mutex());
+  const Dataset d = open_any_dataset(id_, *this, dataset);
+  if (d.cls != H5T_STRING) fail(dataset, "expected strings, got " + class_name(d.cls));
+  check_shape(*this, dataset, d, std::vector<std::int64_t>(d.dims.size(), -1));
+  return read_string_elements(*this, dataset, d.type.get(), d.elements(), [&](hid_t mem, void* p) {
+    return H5Dread(d.set.get(), mem, H5S_ALL, H5S_ALL, H5P_DEFAULT, p);
+  });
+}
+
+std::vector<std::pair<std::string, double>>
+File::read_name_values(const std::string& dataset) const {
+  const std::lock_guard lock(library_mutex());
+  const Dataset d = open_dataset_1d(id_, *this, dataset);
+  const hid_t t = d.type.get();
+  const int name_i = d.cls == H5T_COMPOUND ? H5Tget_member_index(t, "name") : -1;
+  const int value_i = d.cls == H5T_COMPOUND ? H5Tget_member_index(t, "value") : -1;
+  if (name_i < 0 || value_i < 0 ||
+      H5Tget_member_class(t, static_cast<unsigned>(name_i)) != H5T_STRING)
+    fail(dataset, "expected a compound {name: string, value: number}, got " + class_name(d.cls));
+  const H5T_class_t value_class = H5Tget_member_class(t, static_cast<unsigned>(value_i));
+  if (value_class != H5T_INTEGER && value_class != H5T_FLOAT)
+    fail(dataset + " member value", "expected a number, got " + class_name(value_class));
+  check_shape(*this, dataset, d, {-1});
+  Id name_type(H5Tget_member_type(t, static_cast<unsigned>(name_i)), H5Tclose);
+  if (H5Tis_variable_str(name_type.get()) > 0)
+    fail(dataset + " member name", "expected fixed-length strings, got variable-length ones");
+  const std::size_t name_size = H5Tget_size(name_type.get());
+  if (name_size == 0 || name_size > 4096)
+    fail(dataset + " member name", "expected strings of 1..4096 bytes");
+  // The records as {char[name_size + 1], double} (one byte more, as in read_string_elements):
+  // HDF5 converts each member by name.
+  Id str(H5Tcopy(H5T_C_S1), H5Tclose);
+  const std::size_t name_bytes = name_size + 1;
+  (void)H5Tset_size(str.get(), name_bytes);
+  const std::size_t record = name_bytes + sizeof(double);
+  Id mem(H5Tcreate(H5T_COMPOUND, record), H5Tclose);
+  (void)H5Tinsert(mem.get(), "name", 0, str.get());
+  (void)H5Tinsert(mem.get(), "value", name_bytes, H5T_NATIVE_DOUBLE);
+  std::vector<char> buf(d.elements() * record);
+  if (!buf.empty() &&
+      H5Dread(d.set.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
+    fail(dataset, "expected readable records, got a read error");
+  std::vector<std::pair<std::string, double>> out;
+  out.reserve(d.elements());
+  for (hsize_t i = 0; i < d.elements(); ++i) {
+    const char* r = buf.data() + i * record;
+    double v = 0;
+    std::memcpy(&v, r + name_bytes, sizeof v);
+    out.emplace_back(trimmed(r, name_bytes), v);
+  }
+  return out;
 }
 
 std::vector<std::int64_t> File::read_ints(const std::string& dataset) const {
-  const std::lock_guard lock(library_mutex());
-  const Dataset d = open_dataset_1d(id_, *this, dataset);
-  if (d.cls != H5T_INTEGER) fail(dataset, "expected integers, got " + class_name(d.cls));
-  if (d.length > kMaxMetadataElements)
-    fail(dataset, "expected at most 2^27 entries, got " + std::to_string(d.length));
-  std::vector<std::int64_t> v(d.length);
-  if (d.length > 0 &&
-      H5Dread(d.set.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
-    fail(dataset, "expected " + std::to_string(d.length) + " readable integers, got a read error");
-  return v;
+  return read_int_array(dataset, {-1});
 }
 
 std::vector<amr::Box> File::read_boxes(const std::string& dataset) const {
@@ -323,14 +525,14 @@ std::vector<amr::Box> File::read_boxes(const std::string& dataset) const {
   const Dataset d = open_dataset_1d(id_, *this, dataset);
   if (!is_box_type(d.type.get()))
     fail(dataset, "expected boxes {lo_i, lo_j, lo_k, hi_i, hi_j, hi_k}, got " + class_name(d.cls));
-  if (d.length > kMaxMetadataElements)
-    fail(dataset, "expected at most 2^27 boxes, got " + std::to_string(d.length));
-  std::vector<std::int64_t> raw(d.length * 6);
+  if (d.dims[0] > kMaxMetadataElements)
+    fail(dataset, "expected at most 2^27 boxes, got " + std::to_string(d.dims[0]));
+  std::vector<std::int64_t> raw(d.dims[0] * 6);
   const Id mem = box_memory_type();
-  if (d.length > 0 &&
+  if (d.dims[0] > 0 &&
       H5Dread(d.set.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()) < 0)
-    fail(dataset, "expected " + std::to_string(d.length) + " readable boxes, got a read error");
-  std::vector<amr::Box> boxes(d.length);
+    fail(dataset, "expected " + std::to_string(d.dims[0]) + " readable boxes, got a read error");
+  std::vector<amr::Box> boxes(d.dims[0]);
   for (std::size_t i = 0; i < boxes.size(); ++i)
     boxes[i] = box_of(raw.data() + 6 * i, *this, dataset + "[" + std::to_string(i) + "]");
   return boxes;
@@ -341,11 +543,11 @@ std::vector<double> File::read_doubles(const std::string& dataset, std::int64_t 
   const std::lock_guard lock(library_mutex());
   const Dataset d = open_dataset_1d(id_, *this, dataset);
   if (d.cls != H5T_FLOAT) fail(dataset, "expected floats, got " + class_name(d.cls));
-  if (start < 0 || count < 0 || static_cast<hsize_t>(start) > d.length ||
-      static_cast<hsize_t>(count) > d.length - static_cast<hsize_t>(start))
+  if (start < 0 || count < 0 || static_cast<hsize_t>(start) > d.dims[0] ||
+      static_cast<hsize_t>(count) > d.dims[0] - static_cast<hsize_t>(start))
     fail(dataset, "expected elements " + std::to_string(start) + ".." +
-                      std::to_string(start + count) + " to exist, got " + std::to_string(d.length) +
-                      " elements");
+                      std::to_string(start + count) + " to exist, got " +
+                      std::to_string(d.dims[0]) + " elements");
   std::vector<double> v(static_cast<std::size_t>(count));
   if (count == 0) return v;
   const hsize_t s = static_cast<hsize_t>(start), n = static_cast<hsize_t>(count);

@@ -1,6 +1,6 @@
 #pragma once
 // A read-only HDF5 file through libhdf5's C API, for the readers of codes that write HDF5
-// (Chombo; FLASH, Enzo and Athena++ next). HDF5's own error printing is off: every failure is a
+// (Chombo, FLASH, Enzo, Athena++). HDF5's own error printing is off: every failure is a
 // DataError "<file>: <object>: expected <what>, got <what was there>", and each call holds one
 // process-wide lock, because Debian's libhdf5 is built without thread safety and grids are read
 // on the viewer's loader thread while the main thread opens other files.
@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace amrvr::io::hdf5 {
@@ -43,6 +44,12 @@ public:
   // An integer attribute of `count` elements (an array attribute, or a compound of integers).
   [[nodiscard]] std::vector<std::int64_t>
   attribute_ints(const std::string& object, const std::string& name, std::size_t count) const;
+  // `count` numbers (an array attribute of any integer or float type), and an array of strings
+  // (fixed or variable length; one string reads as one element).
+  [[nodiscard]] std::vector<double>
+  attribute_doubles(const std::string& object, const std::string& name, std::size_t count) const;
+  [[nodiscard]] std::vector<std::string> attribute_strings(const std::string& object,
+                                                           const std::string& name) const;
   // A box as Chombo writes one: a compound {lo_i, lo_j, lo_k, hi_i, hi_j, hi_k}, inclusive.
   [[nodiscard]] amr::Box attribute_box(const std::string& object, const std::string& name) const;
 
@@ -53,8 +60,29 @@ public:
   [[nodiscard]] std::vector<amr::Box> read_boxes(const std::string& dataset) const;
   [[nodiscard]] std::vector<double> read_doubles(const std::string& dataset, std::int64_t start,
                                                  std::int64_t count) const;
-  // Whether a dataset's elements are floats (any precision).
+  // Whether a dataset's elements are floats (any precision); any rank.
   [[nodiscard]] bool is_float(const std::string& dataset) const;
+
+  // Datasets of any rank. Their dimensions, slowest first (C order, as HDF5 stores them).
+  [[nodiscard]] std::vector<std::int64_t> shape(const std::string& dataset) const;
+  // Every element in C order, of a dataset whose dimensions are `expected` (-1: any extent);
+  // metadata only (at most 2^27 elements). A wrong rank or extent fails naming both shapes.
+  [[nodiscard]] std::vector<std::int64_t>
+  read_int_array(const std::string& dataset, const std::vector<std::int64_t>& expected) const;
+  [[nodiscard]] std::vector<double>
+  read_double_array(const std::string& dataset, const std::vector<std::int64_t>& expected) const;
+  // The block `count` from `start` (one entry per dimension) of a float dataset, in C order,
+  // converted to double: one grid's cells of a [block][z][y][x] or [var][block][z][y][x] array.
+  [[nodiscard]] std::vector<double> read_block(const std::string& dataset,
+                                               const std::vector<std::int64_t>& start,
+                                               const std::vector<std::int64_t>& count) const;
+  // Fixed- or variable-length strings of a dataset of any rank, in C order, trailing blanks and
+  // NULs removed (FLASH's `unknown names`, [nvar][1] of 4 characters).
+  [[nodiscard]] std::vector<std::string> read_strings(const std::string& dataset) const;
+  // A one-dimensional compound of {name: string, value: number} records (FLASH's `integer
+  // scalars`, `real runtime parameters`, …), names with trailing blanks removed.
+  [[nodiscard]] std::vector<std::pair<std::string, double>>
+  read_name_values(const std::string& dataset) const;
 
 private:
   std::filesystem::path path_;
