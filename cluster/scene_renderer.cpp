@@ -101,11 +101,7 @@ PartialImage SceneRenderer::render(std::span<const std::uint32_t> patches,
   }
   const vk::SliceRendererOptions so = vk::slicer_options(scene.renderer);
   m.ctx.set_gpu_timeout(vk::context_options(scene.renderer).gpu_timeout_s);
-  if (!m.slicer || so.target != m.slicer_options.target ||
-      so.float16_remedy != m.slicer_options.float16_remedy ||
-      so.half_volume != m.slicer_options.half_volume ||
-      so.gpu_memory_budget != m.slicer_options.gpu_memory_budget ||
-      so.segments != m.slicer_options.segments) {
+  if (!m.slicer || so != m.slicer_options) {
     m.slicer = std::make_unique<vk::SliceRenderer>(m.ctx, h, so);
     m.slicer_options = so;
   }

@@ -63,6 +63,9 @@ struct SliceRendererOptions {
   // patches and their slices are smaller than a pixel. Off only to test that the image is the
   // same.
   bool cull_subpixel_patches = true;
+
+  // A renderer is rebuilt when any option differs (cluster nodes keep theirs across frames).
+  friend bool operator==(const SliceRendererOptions&, const SliceRendererOptions&) = default;
 };
 
 struct SliceRenderStats {
