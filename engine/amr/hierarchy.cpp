@@ -4,6 +4,10 @@
 
 namespace amrvr::amr {
 
+const char* to_string(HierarchyKind k) {
+  return k == HierarchyKind::Nested ? "nested" : "leaf-only";
+}
+
 std::int64_t Level::num_cells() const {
   std::int64_t n = 0;
   for (const auto& g : grids)

@@ -2,6 +2,10 @@
 // A Berger–Colella AMR hierarchy: levels of non-overlapping Cartesian grids, each level refining
 // the previous one by an integer ratio. Holds the structure only; cell data is read on demand
 // through a GridSource and cached (with accounting) by a GridCache.
+//
+// Two kinds (HierarchyKind): nested, where every fine grid lies over coarser grids that hold the
+// averaged-down data (AMReX, Chombo), and leaf-only, where a level has holes under the finer levels
+// and only the leaves hold data (Athena++, FLASH files without parents).
 #include "amr/box.hpp"
 
 #include <glm/vec3.hpp>
@@ -46,11 +50,21 @@ struct GridRef {
 
 class GridSource;
 
+enum class HierarchyKind {
+  // Level 0 covers the domain and each level nests in the previous one (amr::validate checks it).
+  Nested,
+  // The levels together cover the domain, the finest wins where they overlap; a coarse level has
+  // no data under a finer one, so a frame must draw every level (no max level, no level of detail).
+  LeafOnly,
+};
+[[nodiscard]] const char* to_string(HierarchyKind k); // "nested", "leaf-only"
+
 class Hierarchy {
 public:
   std::string name;                // file or preset name, for messages
   std::vector<std::string> fields; // component names
   double time = 0.0;
+  HierarchyKind kind = HierarchyKind::Nested;
   Vec3d prob_lo{0, 0, 0};
   Vec3d prob_hi{1, 1, 1};
   std::vector<Level> levels;

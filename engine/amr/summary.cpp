@@ -39,6 +39,7 @@ Summary summarize(const Hierarchy& h, bool scan) {
   Summary s;
   s.name = h.name;
   s.time = h.time;
+  s.kind = h.kind;
   s.prob_lo = h.prob_lo;
   s.prob_hi = h.prob_hi;
   const auto covered = covered_cells_per_level(h);
@@ -133,6 +134,7 @@ nlohmann::json to_json(const Summary& s) {
   j["format_version"] = 1;
   j["name"] = s.name;
   j["time"] = s.time;
+  j["kind"] = to_string(s.kind);
   j["prob_lo"] = vec(s.prob_lo);
   j["prob_hi"] = vec(s.prob_hi);
   j["num_levels"] = s.levels.size();
@@ -172,6 +174,9 @@ std::string to_text(const Summary& s) {
   o << "  " << s.levels.size() << " levels, " << group(s.num_grids) << " grids, "
     << group(s.num_cells) << " cells (" << group(s.num_cells_covered)
     << " covered by finer levels), " << group(s.data_bytes) << " bytes as float64\n";
+  o << "  hierarchy: " << to_string(s.kind)
+    << (s.kind == HierarchyKind::Nested ? " (each level nests in the one below)\n"
+                                        : " (only leaves hold data; the finest level wins)\n");
   o << "  level  ratio  domain                              cell size                        "
        "grids        cells      covered\n";
   for (const auto& l : s.levels) {

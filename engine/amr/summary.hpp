@@ -8,6 +8,7 @@
 //     "format_version": 1,
 //     "name": "plt00100",                 data set name (directory path or preset)
 //     "time": 0.0,                        simulation time
+//     "kind": "nested",                   or "leaf-only" (amr::HierarchyKind)
 //     "prob_lo": [x, y, z], "prob_hi": [x, y, z],   physical domain corners
 //     "num_levels": 3, "num_grids": 412, "num_cells": 5123456,
 //     "num_cells_covered": 812345,        cells of all levels covered by a finer level
@@ -67,6 +68,7 @@ struct FieldSummary {
 struct Summary {
   std::string name;
   double time = 0.0;
+  HierarchyKind kind = HierarchyKind::Nested;
   Vec3d prob_lo{}, prob_hi{};
   std::vector<LevelSummary> levels;
   std::vector<FieldSummary> fields;

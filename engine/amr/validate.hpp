@@ -3,6 +3,9 @@
 // grids of one level do not overlap, refinement ratios are integers >= 2, no coarse cell is
 // partially refined (fine boxes align to the ratio), and fine grids nest inside the next coarser
 // level. Every violation names the file, level, grid indices and boxes.
+//
+// A leaf-only hierarchy (HierarchyKind::LeafOnly) need not nest: instead the levels together must
+// cover the domain (where they overlap the finest wins), and a level may have no grids at all.
 #include "amr/hierarchy.hpp"
 
 #include <string>

@@ -98,11 +98,15 @@ ResolvedFrame resolve(const FrameDescription& frame, const amr::Hierarchy& h) {
     throw DataError(h.name + ": max level " + std::to_string(frame.max_level) +
                     " exceeds the finest level " + std::to_string(h.finest_level()));
   r.max_level = frame.max_level < 0 ? h.finest_level() : frame.max_level;
+  // A leaf-only hierarchy has holes under its finer levels: a coarser view (max level, level of
+  // detail, the viewer's transient levels) would draw them, so every level is drawn instead.
+  if (h.kind == amr::HierarchyKind::LeafOnly) r.max_level = h.finest_level();
   d.max_level = r.max_level;
   if (!(d.samples_per_cell > 0.0 && d.samples_per_cell <= 1024.0))
     throw DataError("samples per cell must be in (0, 1024], got " +
                     std::to_string(d.samples_per_cell));
   check_lod_pixels(d.lod_pixels, "level of detail");
+  if (h.kind == amr::HierarchyKind::LeafOnly) d.lod_pixels = 0.0;
   if (d.reference_length == 0.0) d.reference_length = base_cell_size(h);
   if (!(d.reference_length > 0.0 && std::isfinite(d.reference_length)))
     throw DataError("reference length must be positive, got " + std::to_string(d.reference_length));

@@ -42,6 +42,7 @@ spatial::KdTree::GridMask lod_grids(const amr::Hierarchy& h, const CameraFrame& 
 }
 
 spatial::KdTree frame_tree(const amr::Hierarchy& h, const ResolvedFrame& rf) {
+  // resolve() turns level of detail off for leaf-only hierarchies (no coarse data to fall back on).
   if (!(rf.desc.lod_pixels > 0.0)) return spatial::KdTree::build(h, rf.max_level);
   const CameraFrame cam(*rf.desc.camera, rf.desc.width, rf.desc.height);
   return spatial::KdTree::build(

@@ -41,6 +41,11 @@ public:
       : h_(h), options_(options) {
     if (h.levels.empty()) throw DataError(h.name + ": cannot build a kd-tree: no levels");
     top_ = (max_level < 0 || max_level > h.finest_level()) ? h.finest_level() : max_level;
+    if (h.kind == amr::HierarchyKind::LeafOnly && top_ < h.finest_level())
+      throw DataError(h.name + ": max level " + std::to_string(top_) +
+                      " would leave holes: a leaf-only hierarchy has no data under its level " +
+                      std::to_string(top_ + 1) + " grids, so every level is drawn (max level " +
+                      std::to_string(h.finest_level()) + ")");
     check_levels();
   }
 
@@ -55,6 +60,7 @@ public:
       index_.push_back(std::make_unique<amr::BoxIndex>(f));
     }
     compute_weights();
+    estimated_total_ = orphan_weight_;
     for (double w : weight_[0])
       estimated_total_ += w;
     if (!(estimated_total_ > 0.0)) estimated_total_ = 1.0;
@@ -172,10 +178,15 @@ private:
         const double covered_coarse_cost =
             volume(fine_grids[c].box) / (static_cast<double>(r) * r * r) * cc;
         const double gain = fw[c] - covered_coarse_cost;
+        double covered = 0.0;
         for (int p : index_[static_cast<std::size_t>(l)]->intersecting(fb)) {
           const double frac = volume(boxes[static_cast<std::size_t>(p)].intersect(fb)) / volume(fb);
           w[static_cast<std::size_t>(p)] += frac * gain;
+          covered += frac;
         }
+        // A leaf-only hierarchy's fine grids lie in holes of the coarser level: what no coarser
+        // grid carries still counts in the total.
+        orphan_weight_ += std::max(0.0, 1.0 - covered) * fw[c];
       }
     }
   }
@@ -593,6 +604,7 @@ private:
   std::vector<std::unique_ptr<amr::BoxIndex>> index_; // per level, over fine_
   double total_grids_ = 0.0;                          // grids of levels 0..top_
   double estimated_total_ = 0.0;                      // estimated cost of the whole tree
+  double orphan_weight_ = 0.0; // estimates of fine grids no coarser grid carries (leaf-only)
   Box fine_domain_;
   std::vector<int> ratio_to_top_;           // per level: ratio to level top_
   std::vector<std::vector<Box>> fine_;      // per level, per grid: box in top_'s space
@@ -619,6 +631,7 @@ KdTree KdTree::build(const Hierarchy& h, int max_level, const KdTreeOptions& opt
   // grids of `h` again.
   Hierarchy view;
   view.name = h.name;
+  view.kind = h.kind;
   view.fields = h.fields;
   view.prob_lo = h.prob_lo;
   view.prob_hi = h.prob_hi;
@@ -627,7 +640,13 @@ KdTree KdTree::build(const Hierarchy& h, int max_level, const KdTreeOptions& opt
     const amr::Level& src = h.levels[l];
     amr::Level lv{src.domain, src.ratio_to_next, {}};
     for (std::size_t i = 0; i < src.grids.size(); ++i) {
-      if (l < keep.size() && i < keep[l].size() && keep[l][i] == 0) continue;
+      if (l < keep.size() && i < keep[l].size() && keep[l][i] == 0) {
+        if (h.kind == amr::HierarchyKind::LeafOnly)
+          throw DataError(h.name + ": level " + std::to_string(l) + " grid " + std::to_string(i) +
+                          " left out: a leaf-only hierarchy has no data under it (no level of "
+                          "detail)");
+        continue;
+      }
       lv.grids.push_back(src.grids[i]);
       ids[l].push_back(static_cast<int>(i));
     }

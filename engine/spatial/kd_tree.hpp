@@ -15,7 +15,11 @@
 // for the domain-block decomposition of §3.3.2.
 //
 // Regions no level-0 grid covers become leaves with patch == -1 (no data there; renderers treat
-// them as empty). AMReX level 0 always covers the domain, so plotfiles never have them.
+// them as empty). AMReX level 0 always covers the domain, so plotfiles never have them. In a
+// leaf-only hierarchy (amr::HierarchyKind::LeafOnly) the holes of a level are filled by the finer
+// levels inserted after it, the same way a finer grid replaces a coarser leaf; such a tree must
+// hold every level and every grid (a coarser level has no data under the finer ones), so build()
+// refuses a lower max_level or a mask that leaves a grid out.
 #include "amr/hierarchy.hpp"
 
 #include <vector>

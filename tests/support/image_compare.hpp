@@ -1,5 +1,8 @@
 #pragma once
-// Comparisons of 8-bit RGBA images (row-major, 4 bytes a pixel) for tests of encoded frames.
+// Comparisons of 8-bit RGBA images (row-major, 4 bytes a pixel) for tests of encoded frames, and of
+// the renderers' double images.
+#include "render/frame.hpp"
+
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -32,6 +35,15 @@ inline double psnr_rgb(const std::vector<std::uint8_t>& a, const std::vector<std
     ++n;
   }
   return se == 0.0 ? 1e9 : 10.0 * std::log10(255.0 * 255.0 * double(n) / se);
+}
+
+// Largest difference of any channel of two renderer images of the same size.
+inline double image_max_abs_diff(const render::Image& a, const render::Image& b) {
+  REQUIRE(a.rgba.size() == b.rgba.size());
+  double d = 0.0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i)
+    d = std::max(d, std::abs(a.rgba[i] - b.rgba[i]));
+  return d;
 }
 
 } // namespace amrvr::test
