@@ -7,17 +7,14 @@
 #include "io/chombo/chombo_reader.hpp"
 #include "io/chombo/chombo_writer.hpp"
 #include "io/dataset.hpp"
-#include "support/temp_dir.hpp"
+#include "support/hdf5_fixtures.hpp"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <numeric>
-#include <random>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -27,17 +24,8 @@ namespace test = amrvr::test;
 
 namespace {
 
-constexpr const char* kPython = "/usr/bin/python3";
-
 fs::path write_fixture(const fs::path& dir, const std::string& name, const std::string& args) {
-  const fs::path out = dir / name;
-  std::string log;
-  const int rc =
-      test::run_command(std::string(kPython) + " " + AMRVR_SOURCE_DIR +
-                            "/tests/support/write_chombo.py " + out.string() + " " + args + " 2>&1",
-                        &log);
-  REQUIRE_MESSAGE(rc == 0, "write_chombo.py failed (is python3-h5py installed?):\n" << log);
-  return out;
+  return test::write_h5py_fixture("write_chombo.py", dir / name, args);
 }
 
 // The writer's fields at a world point.
@@ -107,7 +95,7 @@ TEST_CASE("chombo: yt's chombo frontend sees the same grids, cells and data") {
   const amr::Hierarchy h = io::read_chombo(file);
   std::string out;
   const int rc =
-      test::run_command(std::string(kPython) + " " + AMRVR_SOURCE_DIR +
+      test::run_command(std::string(test::kPython) + " " + AMRVR_SOURCE_DIR +
                             "/tests/support/yt_check.py " + file.string() + " density chombo",
                         &out);
   REQUIRE_MESSAGE(rc == 0, "yt_check.py failed (is python3-yt installed?):\n" << out);
@@ -151,7 +139,7 @@ TEST_CASE("chombo: open_dataset and the command line detect the format") {
   CHECK(fs::file_size(dir / "e.png") > 100);
   // An HDF5 file of another layout is named as such.
   const fs::path other = dir / "other.h5";
-  REQUIRE(test::run_command(std::string(kPython) + " -c \"import h5py; h5py.File('" +
+  REQUIRE(test::run_command(std::string(test::kPython) + " -c \"import h5py; h5py.File('" +
                             other.string() + "', 'w').create_group('x')\"") == 0);
   CHECK(!io::is_chombo_file(other));
   CHECK_THROWS_WITH_AS((void)io::open_dataset(other.string()),
@@ -180,15 +168,9 @@ TEST_CASE("chombo: bad input is refused naming the file, the object and what was
   };
   for (const Case& c : cases) {
     CAPTURE(c.broken);
-    const fs::path file = write_fixture(dir.path(), std::string(c.broken) + ".hdf5",
-                                        std::string("--break ") + c.broken);
-    std::string out;
-    const int rc =
-        test::run_command(std::string(AMRVR_BINARY) + " info " + file.string() + " 2>&1", &out);
-    CHECK(rc == 1);
-    CHECK(out.find("error: " + file.string() + ": ") != std::string::npos);
-    CHECK(out.find(c.message) != std::string::npos);
-    INFO(out);
+    test::check_cli_refuses(write_fixture(dir.path(), std::string(c.broken) + ".hdf5",
+                                          std::string("--break ") + c.broken),
+                            c.message);
   }
 }
 
@@ -196,35 +178,8 @@ TEST_CASE("chombo: byte-mutated copies of the fixture end with an error or a res
           "crash or a hang (each in a child process)") {
   test::TempDir dir("amrvr-chombo-mutated");
   const fs::path fixture = write_fixture(dir.path(), "a.hdf5", "--ghost 1");
-  std::string bytes;
-  {
-    std::ifstream in(fixture, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), {});
-  }
-  REQUIRE(bytes.size() > 1000);
-  std::mt19937 rng(20261221); // fixed: a failing copy is made again by its number
-  int refused = 0;
-  for (int k = 0; k < 40; ++k) {
-    std::string copy = bytes;
-    const int flips = 1 + static_cast<int>(rng() % 8);
-    // Mostly in the first 4 KiB, where the superblock, the root group and the attributes are.
-    for (int i = 0; i < flips; ++i) {
-      const std::size_t span = rng() % 10 < 7 ? std::size_t{4096} : copy.size();
-      copy[rng() % span] = static_cast<char>(rng() & 0xff);
-    }
-    const fs::path file = dir / ("mutated_" + std::to_string(k) + ".hdf5");
-    std::ofstream(file, std::ios::binary) << copy;
-    std::string out;
-    // --scan reads every grid's data too; `timeout` turns a hang into exit 124.
-    const int rc = test::run_command("timeout 60 " + std::string(AMRVR_BINARY) + " info --scan " +
-                                         file.string() + " 2>&1",
-                                     &out);
-    refused += rc == 1 ? 1 : 0;
-    CHECK_MESSAGE((rc == 0 || rc == 1), "mutated copy " << k << " (" << file.string() << "): exit "
-                                                        << rc << "\n"
-                                                        << out);
-  }
-  CHECK(refused > 5); // the copies reach the reader's errors, not only data no check reads
+  // The copies must reach the reader's errors, not only data no check reads.
+  CHECK(test::check_mutated_copies(fixture, dir.path(), 20261221, 4096, 40) > 5);
 }
 
 TEST_CASE("chombo: write_chombo and read_chombo round-trip a generated hierarchy, and yt reads "
@@ -250,7 +205,7 @@ TEST_CASE("chombo: write_chombo and read_chombo round-trip a generated hierarchy
     }
   }
   std::string out;
-  REQUIRE(test::run_command(std::string(kPython) + " " + AMRVR_SOURCE_DIR +
+  REQUIRE(test::run_command(std::string(test::kPython) + " " + AMRVR_SOURCE_DIR +
                                 "/tests/support/yt_check.py " + file.string() + " " + h.fields[0] +
                                 " chombo",
                             &out) == 0);
