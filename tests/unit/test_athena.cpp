@@ -5,7 +5,11 @@
 // exact with pixels on finest cells), through open_dataset and the command line; every broken
 // variant refused with an error naming the file, the object and what was expected; byte-mutated
 // copies never crash.
+#include "amr/validate.hpp"
+#include "core/error.hpp"
+#include "gen/block_tree.hpp"
 #include "io/athena/athena_reader.hpp"
+#include "io/athena/athena_writer.hpp"
 #include "io/dataset.hpp"
 #include "render/cpu_renderer.hpp"
 #include "spatial/kd_tree.hpp"
@@ -237,4 +241,49 @@ TEST_CASE("athena: byte-mutated copies of the fixture end with an error or a res
   const fs::path fixture = write_athena(dir.path(), "a.athdf", "--real float32");
   // The copies must reach the reader's errors, not only data no check reads.
   CHECK(test::check_mutated_copies(fixture, dir.path(), 20261222, 8192, 40) > 5);
+}
+
+TEST_CASE("athena: write_athena and read_athena round-trip a block tree, and yt reads what amrvr "
+          "wrote") {
+  test::TempDir dir("amrvr-athena-write");
+  amrvr::gen::BlockTreeOptions o;
+  o.root_blocks = {4, 3, 2};
+  o.block_cells = 4;
+  o.radius = {0.3, 0.2};
+  const amr::Hierarchy h = amrvr::gen::make_block_tree(o);
+  CHECK(amr::find_violations(h).empty());
+  REQUIRE(h.num_levels() == 3);
+  REQUIRE(!h.levels[2].grids.empty());
+  const fs::path file = dir / "tree.athdf";
+  io::write_athena(h, file, false);
+  const amr::Hierarchy r = io::read_athena(file);
+  CHECK(r.fields == h.fields);
+  CHECK(r.prob_lo == h.prob_lo);
+  CHECK(r.prob_hi == h.prob_hi);
+  REQUIRE(r.num_levels() == h.num_levels());
+  for (int l = 0; l < h.num_levels(); ++l) {
+    const auto& a = h.levels[static_cast<std::size_t>(l)];
+    const auto& b = r.levels[static_cast<std::size_t>(l)];
+    CHECK(a.domain == b.domain);
+    REQUIRE(a.grids.size() == b.grids.size());
+    for (int g = 0; g < static_cast<int>(a.grids.size()); ++g) {
+      CHECK(a.grids[static_cast<std::size_t>(g)].box == b.grids[static_cast<std::size_t>(g)].box);
+      CHECK(h.source()->read({l, g}, 0) == r.source()->read({l, g}, 0)); // float64: exact
+    }
+  }
+  std::string out;
+  REQUIRE(test::run_command(std::string(test::kPython) + " " + AMRVR_SOURCE_DIR +
+                                "/tests/support/yt_athena.py " + file.string() + " density 16 12",
+                            &out) == 0);
+  const auto yt = nlohmann::json::parse(out.substr(out.find('{')));
+  CHECK(static_cast<std::int64_t>(yt.at("grids").size()) == h.num_grids());
+  // What an Athena++ file cannot hold is refused, not written wrong.
+  amr::Hierarchy nested = h;
+  nested.kind = amr::HierarchyKind::Nested;
+  CHECK_THROWS_WITH_AS(io::write_athena(nested, dir / "x.athdf"),
+                       doctest::Contains("an Athena++ file holds leaves only"), amrvr::DataError);
+  amr::Hierarchy odd = h;
+  odd.levels[2].grids.back().box.hi[0] += 1;
+  CHECK_THROWS_WITH_AS(io::write_athena(odd, dir / "y.athdf"),
+                       doctest::Contains("Athena++ blocks are all"), amrvr::DataError);
 }

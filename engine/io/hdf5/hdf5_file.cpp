@@ -598,9 +598,11 @@ void Writer::group(const std::string& name) {
 
 namespace {
 
+// `count` elements, or a scalar when count is 0.
 void write_attribute(hid_t file, const std::filesystem::path& path, const std::string& object,
-                     const std::string& name, hid_t file_type, hid_t mem_type, const void* data) {
-  Id space(H5Screate(H5S_SCALAR), H5Sclose);
+                     const std::string& name, hid_t file_type, hid_t mem_type, const void* data,
+                     hsize_t count = 0) {
+  Id space(count == 0 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &count, nullptr), H5Sclose);
   Id a(H5Acreate_by_name(file, object.c_str(), name.c_str(), file_type, space.get(), H5P_DEFAULT,
                          H5P_DEFAULT, H5P_DEFAULT),
        H5Aclose);
@@ -608,9 +610,19 @@ void write_attribute(hid_t file, const std::filesystem::path& path, const std::s
     throw DataError(path.string() + ": " + object + " attribute " + name + ": cannot write it");
 }
 
+// Dimensions `shape` (slowest first), or one dimension of n elements when shape is empty.
 void write_dataset(hid_t file, const std::filesystem::path& path, const std::string& name,
-                   hsize_t n, hid_t file_type, hid_t mem_type, const void* data) {
-  Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+                   hsize_t n, hid_t file_type, hid_t mem_type, const void* data,
+                   const std::vector<std::int64_t>& shape = {}) {
+  std::vector<hsize_t> dims(shape.begin(), shape.end());
+  if (dims.empty()) dims.push_back(n);
+  hsize_t total = 1;
+  for (const hsize_t d : dims)
+    total *= d;
+  if (total != n)
+    throw DataError(path.string() + ": " + name + ": expected " + std::to_string(total) +
+                    " values for its shape, got " + std::to_string(n));
+  Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   Id d(
       H5Dcreate2(file, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
       H5Dclose);
@@ -639,6 +651,35 @@ void Writer::attribute(const std::string& object, const std::string& name, const
   write_attribute(id_, path_, object, name, t.get(), t.get(), v.data());
 }
 
+void Writer::attribute(const std::string& object, const std::string& name,
+                       const std::vector<std::int64_t>& v) {
+  const std::lock_guard lock(library_mutex());
+  const std::vector<std::int32_t> i(v.begin(), v.end());
+  write_attribute(id_, path_, object, name, H5T_STD_I32LE, H5T_NATIVE_INT32, i.data(), i.size());
+}
+
+void Writer::attribute(const std::string& object, const std::string& name,
+                       const std::vector<double>& v) {
+  const std::lock_guard lock(library_mutex());
+  write_attribute(id_, path_, object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, v.data(), v.size());
+}
+
+void Writer::attribute(const std::string& object, const std::string& name,
+                       const std::vector<std::string>& v) {
+  const std::lock_guard lock(library_mutex());
+  // Fixed length, the longest name's, null-padded (as h5py and Athena++ write name arrays).
+  std::size_t width = 1;
+  for (const auto& s : v)
+    width = std::max(width, s.size());
+  std::string packed(width * v.size(), '\0');
+  for (std::size_t i = 0; i < v.size(); ++i)
+    packed.replace(i * width, v[i].size(), v[i]);
+  Id t(H5Tcopy(H5T_C_S1), H5Tclose);
+  (void)H5Tset_size(t.get(), width);
+  (void)H5Tset_strpad(t.get(), H5T_STR_NULLPAD);
+  write_attribute(id_, path_, object, name, t.get(), t.get(), packed.data(), v.size());
+}
+
 void Writer::attribute_ints(const std::string& object, const std::string& name,
                             const std::vector<std::string>& members,
                             const std::vector<int>& values) {
@@ -658,15 +699,18 @@ void Writer::boxes(const std::string& dataset, const std::vector<amr::Box>& boxe
   write_dataset(id_, path_, dataset, boxes.size(), t.get(), t.get(), v.data());
 }
 
-void Writer::ints(const std::string& dataset, const std::vector<std::int64_t>& values) {
+void Writer::ints(const std::string& dataset, const std::vector<std::int64_t>& values,
+                  const std::vector<std::int64_t>& shape) {
   const std::lock_guard lock(library_mutex());
-  write_dataset(id_, path_, dataset, values.size(), H5T_STD_I64LE, H5T_NATIVE_INT64, values.data());
+  write_dataset(id_, path_, dataset, values.size(), H5T_STD_I64LE, H5T_NATIVE_INT64, values.data(),
+                shape);
 }
 
-void Writer::reals(const std::string& dataset, const std::vector<double>& values, bool as_float32) {
+void Writer::reals(const std::string& dataset, const std::vector<double>& values, bool as_float32,
+                   const std::vector<std::int64_t>& shape) {
   const std::lock_guard lock(library_mutex());
   write_dataset(id_, path_, dataset, values.size(), as_float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE,
-                H5T_NATIVE_DOUBLE, values.data());
+                H5T_NATIVE_DOUBLE, values.data(), shape);
 }
 
 } // namespace amrvr::io::hdf5

@@ -89,9 +89,9 @@ private:
   std::int64_t id_ = -1; // hid_t
 };
 
-// A new HDF5 file being written (Chombo files for `gen` and the benches). Object names are paths
-// from the root; parents are created first by the caller. Fails with DataError naming the file
-// and the object.
+// A new HDF5 file being written (Chombo and Athena++ files for `gen` and the benches). Object names
+// are paths from the root; parents are created first by the caller. Fails with DataError naming the
+// file and the object.
 class Writer {
 public:
   explicit Writer(const std::filesystem::path& path); // truncates
@@ -103,13 +103,22 @@ public:
   void attribute(const std::string& object, const std::string& name, std::int64_t v);
   void attribute(const std::string& object, const std::string& name, double v);
   void attribute(const std::string& object, const std::string& name, const std::string& v);
+  // Arrays of one dimension: int32 numbers, float64 numbers, fixed-length null-padded strings.
+  void attribute(const std::string& object, const std::string& name,
+                 const std::vector<std::int64_t>& v);
+  void attribute(const std::string& object, const std::string& name, const std::vector<double>& v);
+  void attribute(const std::string& object, const std::string& name,
+                 const std::vector<std::string>& v);
   // A compound of int32 members with these names (a Chombo box or IntVect).
   void attribute_ints(const std::string& object, const std::string& name,
                       const std::vector<std::string>& members, const std::vector<int>& values);
   void boxes(const std::string& dataset, const std::vector<amr::Box>& boxes);
-  void ints(const std::string& dataset, const std::vector<std::int64_t>& values);
+  // Datasets of dimensions `shape` (slowest first; empty: one dimension), the values in C order.
+  void ints(const std::string& dataset, const std::vector<std::int64_t>& values,
+            const std::vector<std::int64_t>& shape = {});
   // float64 or, with `as_float32`, float32 elements.
-  void reals(const std::string& dataset, const std::vector<double>& values, bool as_float32);
+  void reals(const std::string& dataset, const std::vector<double>& values, bool as_float32,
+             const std::vector<std::int64_t>& shape = {});
 
 private:
   std::filesystem::path path_;
