@@ -1,9 +1,12 @@
 // amrvr bench <what>: benchmarks that print tables. Speed targets live here, never in timed tests.
-//   bench io   structure load of a large plotfile and Chombo file (the `cluster` preset) and
-//              `bubble` generation
+//   bench io   structure load of a large plotfile and Chombo file (the `cluster` preset), of an
+//              Athena++ file of a leaf-only block tree, and `bubble` generation
 #include "commands.hpp"
 
+#include "gen/block_tree.hpp"
 #include "gen/presets.hpp"
+#include "io/athena/athena_reader.hpp"
+#include "io/athena/athena_writer.hpp"
 #include "io/chombo/chombo_reader.hpp"
 #include "io/chombo/chombo_writer.hpp"
 #include "io/plotfile.hpp"
@@ -80,6 +83,25 @@ void bench_io(const std::filesystem::path& data_dir, int repeats) {
     const double t = median_seconds(repeats, [&] { h = io::read_chombo(file); });
     std::printf("| structure load of `cluster` Chombo file (attributes + boxes + validation) | "
                 "%lld | %lld | %.3f | < 0.3 |\n",
+                static_cast<long long>(h.num_grids()), static_cast<long long>(h.num_cells()), t);
+  }
+  {
+    // A leaf-only block tree (about 25,000 blocks of 8^3 cells on three levels) as an Athena++
+    // file: its structure is the root's attributes, Levels, LogicalLocations and every block's
+    // faces, checked against its location, then the overlap and coverage checks.
+    const auto file = data_dir / "blocks.athdf";
+    if (!std::filesystem::exists(file)) {
+      std::printf("writing a block tree as an Athena++ file into %s (once) ...\n", file.c_str());
+      std::fflush(stdout);
+      const auto tmp = data_dir / "blocks.athdf.partial";
+      io::write_athena(gen::make_block_tree(), tmp);
+      std::filesystem::rename(tmp, file);
+    }
+    amr::Hierarchy h;
+    const double t = median_seconds(repeats, [&] { h = io::read_athena(file); });
+    std::printf("| structure load of a block-tree Athena++ file (attributes, Levels, "
+                "LogicalLocations, faces + overlap and coverage checks) | %lld | %lld | %.3f | "
+                "< 0.3 |\n",
                 static_cast<long long>(h.num_grids()), static_cast<long long>(h.num_cells()), t);
   }
   for (const std::string preset : {"small", "bubble"}) {
