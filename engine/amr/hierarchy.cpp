@@ -11,6 +11,14 @@ std::int64_t Level::num_cells() const {
   return n;
 }
 
+std::vector<Box> Level::boxes() const {
+  std::vector<Box> b;
+  b.reserve(grids.size());
+  for (const auto& g : grids)
+    b.push_back(g.box);
+  return b;
+}
+
 std::int64_t Hierarchy::num_grids() const {
   std::int64_t n = 0;
   for (const auto& l : levels)

@@ -35,6 +35,8 @@ struct Level {
   int ratio_to_next = 0; // refinement ratio to the next finer level; 0 on the finest
   std::vector<Grid> grids;
   [[nodiscard]] std::int64_t num_cells() const;
+  // The grids' boxes, in grid order (what a BoxIndex of the level is built from).
+  [[nodiscard]] std::vector<Box> boxes() const;
 };
 
 // Identifies one grid of a hierarchy.

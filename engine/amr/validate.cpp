@@ -6,18 +6,6 @@
 #include <sstream>
 
 namespace amrvr::amr {
-namespace {
-
-std::vector<Box> boxes_of(const Level& l) {
-  std::vector<Box> b;
-  b.reserve(l.grids.size());
-  for (const auto& g : l.grids)
-    b.push_back(g.box);
-  return b;
-}
-
-} // namespace
-
 std::vector<std::string> find_violations(const Hierarchy& h, std::size_t max_messages) {
   std::vector<std::string> out;
   auto add = [&](const std::string& s) {
@@ -46,7 +34,7 @@ std::vector<std::string> find_violations(const Hierarchy& h, std::size_t max_mes
             std::to_string(l) + "'s domain " + lev.domain.str() + " refined by " +
             std::to_string(lev.ratio_to_next));
     }
-    const std::vector<Box> boxes = boxes_of(lev);
+    const std::vector<Box> boxes = lev.boxes();
     for (std::size_t i = 0; i < boxes.size(); ++i) {
       if (boxes[i].empty())
         add(L + " grid " + std::to_string(i) + ": empty box " + boxes[i].str());
@@ -64,7 +52,7 @@ std::vector<std::string> find_violations(const Hierarchy& h, std::size_t max_mes
     const Level& coarse = h.levels[static_cast<std::size_t>(l) - 1];
     const int r = coarse.ratio_to_next;
     if (r < 2) continue;
-    const BoxIndex coarse_index(boxes_of(coarse));
+    const BoxIndex coarse_index(coarse.boxes());
     for (std::size_t i = 0; i < boxes.size(); ++i) {
       if (boxes[i].empty()) continue;
       if (!boxes[i].aligned_to({r, r, r}))

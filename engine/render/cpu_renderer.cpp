@@ -1,5 +1,6 @@
 #include "render/cpu_renderer.hpp"
 
+#include "amr/ghost_layer.hpp"
 #include "amr/grid_cache.hpp"
 #include "core/error.hpp"
 #include "render/opacity.hpp"
@@ -11,9 +12,11 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 namespace amrvr::render {
 
@@ -30,8 +33,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 struct PatchData {
-  std::shared_ptr<const amr::GridData> data;
+  std::shared_ptr<const amr::GridData> data; // over data_box
   amr::Box grid_box;
+  amr::Box data_box; // grid_box, grown by its ghost layer for linear sampling
   amr::Box box;
   int index = 0; // into the kd-tree's patches
   int level = 0;
@@ -170,6 +174,12 @@ private:
     const auto& patches = walker_.tree().patches();
     patches_.resize(patches.size());
     amr::GridCache cache(h_);
+    // Linear sampling reads each grid with its ghost layer (amr/ghost_layer.hpp, the rule the
+    // slicer's images hold too), filled once per grid however many patches it has.
+    const bool ghosts = rf_.desc.sampling == Sampling::Linear;
+    std::unique_ptr<amr::GhostFiller> filler;
+    if (ghosts) filler = std::make_unique<amr::GhostFiller>(h_, rf_.component, cache);
+    std::map<std::pair<int, int>, std::shared_ptr<const amr::GridData>> ghosted;
     for (std::size_t p = 0; p < patches.size(); ++p) {
       const auto& patch = patches[p];
       PatchData& pd = patches_[p];
@@ -188,6 +198,13 @@ private:
                         std::to_string(patch.grid.level) + " has " +
                         std::to_string(pd.data->size()) + " values, expected " +
                         std::to_string(pd.grid_box.num_cells()));
+      pd.data_box = pd.grid_box;
+      if (ghosts) {
+        auto& g = ghosted[{patch.grid.level, patch.grid.index}];
+        if (!g) g = std::make_shared<const amr::GridData>(filler->fill(patch.grid));
+        pd.data = g;
+        pd.data_box = amr::ghosted_box(pd.grid_box);
+      }
       double min_dx = std::numeric_limits<double>::infinity();
       for (int a = 0; a < 3; ++a) {
         const int ai = static_cast<int>(p);
@@ -204,36 +221,17 @@ private:
   }
 
   static double cell_value(const PatchData& pd, const amr::IntVect& cell) {
-    return (*pd.data)[static_cast<std::size_t>(pd.grid_box.offset(cell))];
+    return (*pd.data)[static_cast<std::size_t>(pd.data_box.offset(cell))];
   }
 
-  // Trilinear on the owning grid, clamp-to-edge (frame.hpp); position taken relative to the
-  // patch so that large world coordinates lose no precision in the fraction.
+  // Trilinear on the owning grid and its ghost layer (frame.hpp); position taken relative to
+  // the patch so that large world coordinates lose no precision in the fraction. A point inside
+  // the grid never reaches the clamp (its stencil lies in the layer); rounding might.
   static double linear_value(const PatchData& pd, const Vec3& p) {
-    int i0[3], i1[3];
-    double w[3];
-    for (int a = 0; a < 3; ++a) {
-      const double g = pd.box.lo[a] + (p[a] - pd.face_lo[a]) * pd.inv_dx[a] - 0.5;
-      const double lo = pd.grid_box.lo[a], hi = pd.grid_box.hi[a];
-      const double gc = std::clamp(g, lo, hi);
-      double f = std::floor(gc);
-      if (f >= hi && hi > lo) f = hi - 1;
-      i0[a] = static_cast<int>(f);
-      i1[a] = std::min(i0[a] + 1, pd.grid_box.hi[a]);
-      w[a] = gc - f;
-    }
-    auto v = [&](int x, int y, int z) { return cell_value(pd, {x, y, z}); };
-    const double c00 =
-        v(i0[0], i0[1], i0[2]) + w[0] * (v(i1[0], i0[1], i0[2]) - v(i0[0], i0[1], i0[2]));
-    const double c10 =
-        v(i0[0], i1[1], i0[2]) + w[0] * (v(i1[0], i1[1], i0[2]) - v(i0[0], i1[1], i0[2]));
-    const double c01 =
-        v(i0[0], i0[1], i1[2]) + w[0] * (v(i1[0], i0[1], i1[2]) - v(i0[0], i0[1], i1[2]));
-    const double c11 =
-        v(i0[0], i1[1], i1[2]) + w[0] * (v(i1[0], i1[1], i1[2]) - v(i0[0], i1[1], i1[2]));
-    const double c0 = c00 + w[1] * (c10 - c00);
-    const double c1 = c01 + w[1] * (c11 - c01);
-    return c0 + w[2] * (c1 - c0);
+    amr::Vec3d x{};
+    for (int a = 0; a < 3; ++a)
+      x[a] = pd.box.lo[a] + (p[a] - pd.face_lo[a]) * pd.inv_dx[a];
+    return amr::trilinear(pd.data_box, *pd.data, x);
   }
 
   void slice_patch(const Ray& ray, const PatchSegment& seg, const PatchData& pd, Pixel& px,

@@ -18,10 +18,12 @@
 //             R = G = B = max f over the ray, A = 1 where the ray meets the domain, else all 0.
 // Sampling:
 //   nearest   piecewise constant cells of the patch that owns the point.
-//   linear    trilinear on cell-centred data of the owning patch's GRID (not just the patch),
-//             clamp-to-edge on that grid: within half a cell of a grid's outer face the value is
-//             that of the edge cell (what a GPU 3D texture of the grid with clamp-to-edge and
-//             texel centres at (i + 0.5) / N gives). No interpolation across grids or levels.
+//   linear    trilinear on cell-centred data of the owning patch's GRID (not just the patch)
+//             and its one-cell ghost layer (amr/ghost_layer.hpp, issue 17): same-level
+//             neighbours' cells where they exist, else the next coarser level interpolated, and
+//             clamp-to-edge only at the domain's edge. So the field is continuous across grids of
+//             a level, linear fields are exact across levels too, and the slicer's images hold
+//             the same layer.
 // Non-finite cell values (NaN, ±Inf) are transparent and counted in RenderStats::nonfinite_samples.
 //
 // Slice planes (shared with the GPU slicer, issue 4): planes orthogonal to the camera's forward
