@@ -46,6 +46,7 @@ struct BenchRenderOptions {
   std::string sizes = "512,1024";
   std::string data_dir = "build/bench-data";
   std::string device;
+  std::string sampling = "nearest"; // render::parse_sampling: linear frames upload ghost layers
   int repeats = 5;
   std::uint32_t draw_group = 0; // SliceRendererOptions::draw_group (0: the default)
   bool cpu = true;              // time the exact CPU renderer beside full-quality rows
@@ -117,6 +118,7 @@ std::string rate(double per_s) {
 
 void bench_render(const BenchRenderOptions& o) {
   if (o.repeats < 1) throw DataError("--repeats: expected at least 1");
+  const render::Sampling sampling = render::parse_sampling(o.sampling);
   std::vector<std::pair<int, int>> sizes;
   for (const auto& s : split(o.sizes)) {
     int w = 0, h = 0;
@@ -137,18 +139,19 @@ void bench_render(const BenchRenderOptions& o) {
     const bool is_preset = std::find(names.begin(), names.end(), preset) != names.end();
     const auto dir = is_preset ? plotfile_of(o.data_dir, preset) : std::filesystem::path(preset);
     const amr::Hierarchy probe = io::open_dataset(dir.string());
-    std::printf("\n### `%s` (%d levels, %lld grids, %lld cells), dvr, nearest, rgba16f (with the "
+    std::printf("\n### `%s` (%d levels, %lld grids, %lld cells), dvr, %s, rgba16f (with the "
                 "default float16 remedy), default view orbiting, "
                 "on %s\n\n",
                 preset.c_str(), probe.num_levels(), static_cast<long long>(probe.num_grids()),
-                static_cast<long long>(probe.num_cells()), dev.name.c_str());
+                static_cast<long long>(probe.num_cells()), render::to_string(sampling),
+                dev.name.c_str());
     std::printf("| max level | size | patches drawn (skipped, culled) | multi-draws | slices | "
                 "fragments | initial "
                 "frame (s) | transient median of %d (s) | transient frames/s | slices/s | "
-                "fragments/s | exact CPU "
+                "fragments/s | grid images, of which ghost layers (MiB) | exact CPU "
                 "renderer, render stage (s) | target |\n",
                 o.repeats);
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (int level = 0; level <= probe.finest_level(); ++level) {
       for (const auto& [size, size_h] : sizes) {
         const auto t0 = Clock::now();
@@ -157,6 +160,7 @@ void bench_render(const BenchRenderOptions& o) {
         f.width = size;
         f.height = size_h;
         f.max_level = level;
+        f.sampling = sampling;
         f.camera = orbit(h, size, size_h, 0.0);
         const render::ResolvedFrame rf0 = render::resolve(f, h);
         const spatial::KdTree tree = render::frame_tree(h, rf0);
@@ -220,13 +224,15 @@ void bench_render(const BenchRenderOptions& o) {
           target =
               std::string("GPU: ≥ 60 frames/s: ") + (1.0 / med >= 60.0 ? "**met**" : "**missed**");
         std::printf(
-            "| %d | %dx%d | %d (%d, %d) | %d | %llu | %s | %.3f | %.4f | %.1f | %s | %s | %s | %s "
-            "|\n",
+            "| %d | %dx%d | %d (%d, %d) | %d | %llu | %s | %.3f | %.4f | %.1f | %s | %s | %.1f, "
+            "%.1f | %s | %s |\n",
             level, size, size_h, st.patches_drawn, st.patches_skipped, st.patches_culled,
             st.draw_groups, static_cast<unsigned long long>(st.slices),
             counted ? rate(fragments / static_cast<double>(times.size())).c_str() : "not counted",
             initial, med, 1.0 / med, rate(slices / total).c_str(),
-            counted ? rate(fragments / total).c_str() : "not counted", cpu.c_str(), target.c_str());
+            counted ? rate(fragments / total).c_str() : "not counted",
+            static_cast<double>(st.bytes_resident) / 1048576.0,
+            static_cast<double>(st.bytes_ghost) / 1048576.0, cpu.c_str(), target.c_str());
         std::fflush(stdout);
       }
     }
@@ -256,6 +262,9 @@ void add_bench_render_command(CLI::App& bench) {
   cmd->add_flag("!--no-cpu", o->cpu,
                 "skip the exact CPU renderer's timing beside the full-quality rows");
   cmd->add_option("--data-dir", o->data_dir, "where generated plotfiles are kept")
+      ->capture_default_str();
+  cmd->add_option("--sampling", o->sampling,
+                  "nearest or linear (linear frames upload each grid with its ghost layer)")
       ->capture_default_str();
   cmd->add_option("--draw-group", o->draw_group,
                   "patches per multi-draw (0: the renderer's default; 1: one draw per patch, to "

@@ -183,8 +183,9 @@ void run_render(const FrameOptions& fo) {
                 static_cast<unsigned long long>(st.bytes_uploaded), mib(st.bytes_uploaded).c_str(),
                 static_cast<unsigned long long>(st.bytes_resident), mib(st.bytes_resident).c_str());
     const std::uint64_t gpu_bytes = ctx->memory_stats().bytes_allocated;
-    std::printf("stats: memory: GPU resident %s (grid images %s, budget %s), host peak RSS %s\n",
-                mib(gpu_bytes).c_str(), mib(st.bytes_resident).c_str(),
+    std::printf("stats: memory: GPU resident %s (grid images %s, of which ghost layers %s; budget "
+                "%s), host peak RSS %s\n",
+                mib(gpu_bytes).c_str(), mib(st.bytes_resident).c_str(), mib(st.bytes_ghost).c_str(),
                 mib(so.gpu_memory_budget).c_str(), mib(peak_rss_bytes()).c_str());
     std::printf(
         "stats: time open %.3f s, frame setup %.3f s, kd-tree %.3f s, upload %.3f s, gpu %.3f s, "

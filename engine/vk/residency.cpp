@@ -8,9 +8,16 @@
 
 namespace amrvr::vk {
 
+namespace {
+// Host memory for the grids a ghost fill reads (the grid, its neighbours, coarser grids): enough
+// that the neighbours of grids acquired in traversal order are still held, bounded for data sets
+// far larger than it.
+constexpr std::uint64_t kGhostHostCacheBytes = 256ULL << 20U;
+} // namespace
+
 GridResidency::GridResidency(Context& ctx, const amr::Hierarchy& h, int component,
                              VolumePrecision precision, std::uint64_t budget_bytes, int overlap,
-                             std::uint32_t max_image_dim)
+                             std::uint32_t max_image_dim, bool ghost_layers)
     : ctx_(ctx), h_(h), component_(component), precision_(precision), overlap_(overlap),
       max_dim_(max_image_dim != 0 ? max_image_dim : ctx.device().max_image_dimension_3d),
       uploader_(ctx), lru_(budget_bytes) {
@@ -20,6 +27,10 @@ GridResidency::GridResidency(Context& ctx, const amr::Hierarchy& h, int componen
   if (!h.source())
     throw std::runtime_error("GridResidency: hierarchy '" + h.name + "' has no cell data source");
   stats_.budget_bytes = budget_bytes;
+  if (ghost_layers) {
+    host_cache_ = std::make_unique<amr::GridCache>(h, kGhostHostCacheBytes);
+    filler_ = std::make_unique<amr::GhostFiller>(h, component, *host_cache_);
+  }
 }
 
 GridResidency::~GridResidency() = default;
@@ -34,35 +45,46 @@ void GridResidency::begin_frame() {
 const std::vector<ResidentPiece>& GridResidency::acquire(amr::GridRef grid) {
   if (lru_.touch(grid)) {
     ++stats_.hits;
-    return grids_.at(grid);
+    return grids_.at(grid).pieces;
   }
   ++stats_.misses;
-  const amr::Box& box = h_.grid(grid).box;
-  const std::vector<double> values = h_.source()->read(grid, component_);
+  const amr::Box& grid_box = h_.grid(grid).box;
+  const amr::Box box = filler_ ? amr::ghosted_box(grid_box) : grid_box;
+  const std::vector<double> values =
+      filler_ ? filler_->fill(grid) : h_.source()->read(grid, component_);
   const render::PrecisionClip clip =
       render::count_precision_clip(values, precision_ == VolumePrecision::Float16);
   stats_.values_uploaded += static_cast<std::uint64_t>(clip.values - clip.nonfinite);
   stats_.values_clamped += static_cast<std::uint64_t>(clip.overflow);
-  std::vector<ResidentPiece> pieces;
+  ResidentGrid rg;
   std::uint64_t bytes = 0;
+  // A ghosted grid is split like any box: the pieces' owned boxes tile it (ghost cells included),
+  // so patch ∩ owned still tiles each patch.
   for (const BoxPiece& p : split_box(box, static_cast<int>(max_dim_), overlap_)) {
     const std::string name = h_.name + " level " + std::to_string(grid.level) + " grid " +
-                             std::to_string(grid.index) + " piece " + std::to_string(pieces.size());
-    pieces.push_back({p, upload_volume(ctx_, uploader_, box, values, p.stored, precision_, name)});
-    bytes += pieces.back().image.memory_bytes();
+                             std::to_string(grid.index) + " piece " +
+                             std::to_string(rg.pieces.size());
+    rg.pieces.push_back(
+        {p, upload_volume(ctx_, uploader_, box, values, p.stored, precision_, name), box});
+    bytes += rg.pieces.back().image.memory_bytes();
   }
+  if (filler_)
+    rg.ghost_bytes = static_cast<std::uint64_t>(box.num_cells() - grid_box.num_cells()) *
+                     volume_texel_bytes(precision_);
   // Evicting after the new images exist means the budget is briefly exceeded by one grid, but it
   // is charged with what the driver really allocated (alignment and tiling included), not an
   // estimate.
   for (const amr::GridRef& victim : lru_.make_room(bytes)) {
+    ghost_bytes_ -= grids_.at(victim).ghost_bytes;
     grids_.erase(victim);
     ++stats_.evictions;
   }
+  ghost_bytes_ += rg.ghost_bytes;
   lru_.insert(grid, bytes);
   frame_over_budget_ = frame_over_budget_ || lru_.over_budget();
   stats_.bytes_uploaded +=
       static_cast<std::uint64_t>(box.num_cells()) * volume_texel_bytes(precision_);
-  return grids_.emplace(grid, std::move(pieces)).first->second;
+  return grids_.emplace(grid, std::move(rg)).first->second.pieces;
 }
 
 void GridResidency::flush() {
@@ -73,6 +95,7 @@ ResidencyStats GridResidency::stats() const {
   ResidencyStats s = stats_;
   s.resident_bytes = lru_.resident_bytes();
   s.resident_grids = lru_.size();
+  s.ghost_bytes = ghost_bytes_;
   if (frame_over_budget_) ++s.over_budget_frames;
   return s;
 }

@@ -2,11 +2,16 @@
 // Grid images on the GPU under a byte budget: only the grids a frame asks for are resident; a
 // miss reads the grid through the hierarchy's GridSource, splits it into pieces that fit
 // maxImageDimension3D, and records the uploads in one staging batch; when the budget is full the
-// least recently used grids of earlier frames are evicted (LruBudget).
+// least recently used grids of earlier frames are evicted (LruBudget). With ghost layers (linear
+// sampling, issue 17) each image holds its grid grown by one cell, filled by amr::GhostFiller
+// from the neighbouring and coarser grids, which a bounded host cache keeps for the grids that
+// follow (acquired in traversal order, neighbours come soon after each other).
 //
 // Frames are synchronous here: call begin_frame() only after the previous frame's GPU work has
 // finished, because evicted images are destroyed at once (a renderer with frames in flight must
 // defer that to the frame's fence).
+#include "amr/ghost_layer.hpp"
+#include "amr/grid_cache.hpp"
 #include "amr/hierarchy.hpp"
 #include "vk/brick_split.hpp"
 #include "vk/lru_budget.hpp"
@@ -22,8 +27,9 @@
 namespace amrvr::vk {
 
 struct ResidentPiece {
-  BoxPiece piece; // in the grid's level index space
-  Image3D image;  // holds piece.stored
+  BoxPiece piece;  // in the grid's level index space
+  Image3D image;   // holds piece.stored
+  amr::Box values; // the box the grid's values cover: the grid, or ghosted_box of it
 };
 
 struct ResidencyStats {
@@ -32,6 +38,7 @@ struct ResidencyStats {
   std::uint64_t evictions = 0;
   std::uint64_t bytes_uploaded = 0;
   std::uint64_t resident_bytes = 0; // GPU memory of resident images
+  std::uint64_t ghost_bytes = 0;    // of those, texels of ghost layers (cells beyond the grids)
   std::uint64_t budget_bytes = 0;
   std::size_t resident_grids = 0;
   std::uint64_t over_budget_frames = 0; // frames whose own grids alone exceeded the budget
@@ -49,9 +56,11 @@ struct GridRefHash {
 class GridResidency {
 public:
   // `overlap` cells are shared between the pieces of a split grid (1 lets linear sampling cross
-  // piece boundaries); `max_image_dim` 0 means the device's maxImageDimension3D.
+  // piece boundaries); `max_image_dim` 0 means the device's maxImageDimension3D; `ghost_layers`:
+  // each image holds its grid's ghost layer too (what linear sampling reads).
   GridResidency(Context& ctx, const amr::Hierarchy& h, int component, VolumePrecision precision,
-                std::uint64_t budget_bytes, int overlap = 1, std::uint32_t max_image_dim = 0);
+                std::uint64_t budget_bytes, int overlap = 1, std::uint32_t max_image_dim = 0,
+                bool ghost_layers = false);
   ~GridResidency();
   GridResidency(const GridResidency&) = delete;
   GridResidency& operator=(const GridResidency&) = delete;
@@ -67,6 +76,7 @@ public:
   // evict): a renderer may draw what it has and begin a new frame to make room.
   [[nodiscard]] bool over_budget() const { return lru_.over_budget(); }
   [[nodiscard]] ResidencyStats stats() const;
+  [[nodiscard]] bool ghost_layers() const { return filler_ != nullptr; }
 
 private:
   Context& ctx_;
@@ -77,7 +87,14 @@ private:
   std::uint32_t max_dim_;
   StagingUploader uploader_;
   LruBudget<amr::GridRef, GridRefHash> lru_;
-  std::unordered_map<amr::GridRef, std::vector<ResidentPiece>, GridRefHash> grids_;
+  struct ResidentGrid {
+    std::vector<ResidentPiece> pieces;
+    std::uint64_t ghost_bytes = 0;
+  };
+  std::unordered_map<amr::GridRef, ResidentGrid, GridRefHash> grids_;
+  std::unique_ptr<amr::GridCache> host_cache_; // ghost layers only
+  std::unique_ptr<amr::GhostFiller> filler_;
+  std::uint64_t ghost_bytes_ = 0;
   ResidencyStats stats_;
   bool frame_over_budget_ = false;
 };

@@ -465,11 +465,12 @@ PieceRecord piece_record(const FrameView& v, const PlacedPatch& p, const DrawnPi
   put(sp.seg_hi, to_vec3(p.patch->fine_box.hi, 1), 0.0);
   put(sp.level_inv_dx, render::Vec3{1.0 / p.dx[0], 1.0 / p.dx[1], 1.0 / p.dx[2]}, 0.0);
   // Nearest clamps into the patch as unsplit, within the piece's stored cells; linear clamps to
-  // the grid, within them too (an unsplit grid stores all of it). The overlap (kSplitOverlap)
+  // the grid's values (its ghost layer included: a point inside the grid never reaches that
+  // clamp), within them too (an unsplit grid stores all of them). The overlap (kSplitOverlap)
   // holds every cell that a fragment of the piece's own part reads; a sample that strays further
   // takes the piece's edge cell instead of reading beyond its image.
   const amr::Box near_box = p.patch->box.intersect(dp.piece->piece.stored);
-  const amr::Box linear_box = p.grid->box.intersect(dp.piece->piece.stored);
+  const amr::Box linear_box = dp.piece->values.intersect(dp.piece->piece.stored);
   put_int(sp.patch_lo, near_box.lo);
   put_int(sp.patch_hi, near_box.hi);
   put_int(sp.grid_lo, linear_box.lo);
@@ -788,8 +789,9 @@ struct SliceRenderer::Impl {
   ::vk::raii::DescriptorPool pool{nullptr};
   std::uint32_t pool_sets = 0;
 
-  // The grids' residency, remade when the frame shows another component.
-  void ensure_residency(int component);
+  // The grids' residency, remade when the frame shows another component or starts or stops
+  // sampling linearly (only linear sampling reads ghost layers, so nearest frames upload none).
+  void ensure_residency(int component, bool ghost_layers);
   // The frame's target format: as asked, or rgba32f where rgba16f is predicted to stagnate.
   TargetFormat frame_target(const spatial::KdTree& tree, const render::ResolvedFrame& frame,
                             SliceRenderStats& stats);
@@ -837,12 +839,13 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   return render(tree, frame, std::span<const int>(order), stats_out);
 }
 
-void SliceRenderer::Impl::ensure_residency(int component) {
-  if (residency && residency_component == component) return;
+void SliceRenderer::Impl::ensure_residency(int component, bool ghost_layers) {
+  if (residency && residency_component == component && residency->ghost_layers() == ghost_layers)
+    return;
   residency.reset();
   residency = std::make_unique<GridResidency>(
       ctx, h, component, opt.half_volume ? VolumePrecision::Float16 : VolumePrecision::Float32,
-      opt.gpu_memory_budget, kSplitOverlap, opt.max_image_dim);
+      opt.gpu_memory_budget, kSplitOverlap, opt.max_image_dim, ghost_layers);
   residency_component = component;
 }
 
@@ -1122,7 +1125,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   const auto& desc = frame.desc;
   const FrameView view(m.h, tree.max_level(), frame);
   const render::TransferFunction* tf = desc.tf && !desc.tf->empty() ? &*desc.tf : nullptr;
-  m.ensure_residency(frame.component);
+  m.ensure_residency(frame.component, frame.desc.sampling == render::Sampling::Linear);
 
   // Buffers, target, readback and TF table are kept between frames (frames are synchronous) and
   // only grow or change when the frame needs it.
@@ -1154,6 +1157,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   const auto rs = m.residency->stats();
   stats.bytes_uploaded = rs.bytes_uploaded;
   stats.bytes_resident = rs.resident_bytes;
+  stats.bytes_ghost = rs.ghost_bytes;
   stats.values_uploaded = rs.values_uploaded;
   stats.values_clamped = rs.values_clamped;
   stats.seconds_total = std::chrono::duration<double>(Clock::now() - t_start).count();

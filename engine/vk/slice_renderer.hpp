@@ -75,8 +75,9 @@ struct SliceRenderStats {
   std::uint64_t slices = 0; // plane polygons generated
   std::uint64_t bytes_uploaded = 0;
   std::uint64_t bytes_resident = 0;
-  double seconds_upload = 0.0; // grid residency (read + upload)
-  double seconds_gpu = 0.0;    // geometry + drawing + readback copy (one submission)
+  std::uint64_t bytes_ghost = 0; // of bytes_resident, ghost-layer texels (linear sampling)
+  double seconds_upload = 0.0;   // grid residency (read + upload)
+  double seconds_gpu = 0.0;      // geometry + drawing + readback copy (one submission)
   double seconds_total = 0.0;
   std::uint64_t fragments = 0; // fragment shader invocations (count_fragments only)
   // Since the renderer was made: finite values uploaded, and those beyond the volume format's
