@@ -72,7 +72,8 @@ bool inside(vec3 lo, vec3 hi, vec3 o, vec3 dir, float t, out vec3 p) {
 }
 
 // The field at level index point li (relative to the patch corner): the cell's value, or
-// trilinear on the grid's cell centres, clamped to the grid (and to the piece's stored cells).
+// trilinear on the cell centres of the grid and its ghost layer (grid_lo/hi: the ghosted box of a
+// linear frame, amr::GhostFiller's values), clamped to them (and to the piece's stored cells).
 float field_at(SlicePatch P, vec3 li) {
   if (kSampling == 0) return value_at(clamp(ivec3(floor(li)), P.patch_lo.xyz, P.patch_hi.xyz), P);
   ivec3 i0, i1;

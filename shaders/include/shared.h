@@ -134,7 +134,7 @@ struct SlicePatch {
   float level_inv_dx[4];
   std::int32_t patch_lo[4]; // patch box ∩ stored box, its level's index space (nearest clamps
   std::int32_t patch_hi[4]; //   into it)
-  std::int32_t grid_lo[4];  // the grid box ∩ the piece's stored box (linear clamps to it)
+  std::int32_t grid_lo[4];  // the grid's values (ghosted for linear) ∩ stored (linear clamps)
   std::int32_t grid_hi[4];
   std::int32_t stored_lo[4]; // the image's first texel
   std::int32_t planes[4];    // first K, plane count, first slot, K step
