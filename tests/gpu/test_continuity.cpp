@@ -42,7 +42,7 @@ render::FrameDescription emission_frame(const amr::Hierarchy& h, const render::C
 
 TEST_CASE_FIXTURE(GpuFixture, "slicer, linear sampling: raw emission of a linear field within "
                               "1e-5 of its analytic integral on every pixel away from the "
-                              "domain's x and y faces (bubble, deep, split grids; rgba32f)") {
+                              "domain's x and y faces (bubble, deep, split grids, rgba32f)") {
   std::vector<std::pair<std::string, amr::Hierarchy>> cases;
   cases.emplace_back("bubble", amrvr::gen::make_preset("bubble"));
   cases.emplace_back("deep", amrvr::gen::make_preset("deep"));
