@@ -10,14 +10,6 @@
 namespace amrvr::amr {
 namespace {
 
-std::vector<Box> boxes_of(const Level& l) {
-  std::vector<Box> b;
-  b.reserve(l.grids.size());
-  for (const auto& g : l.grids)
-    b.push_back(g.box);
-  return b;
-}
-
 // Regions of the domain that no grid of any level covers, in the finest level's index space (at
 // most `max`). A region is split at faces of the grids that cut it until each piece lies inside
 // one grid of its level, or meets none, and then is looked up one level finer, so the work grows
@@ -26,7 +18,7 @@ std::vector<Box> uncovered_regions(const Hierarchy& h, std::size_t max) {
   std::vector<std::vector<Box>> boxes;
   std::vector<BoxIndex> index;
   for (const Level& l : h.levels) {
-    boxes.push_back(boxes_of(l));
+    boxes.push_back(l.boxes());
     index.emplace_back(boxes.back());
   }
   struct Work {
@@ -123,7 +115,7 @@ std::vector<std::string> find_violations(const Hierarchy& h, std::size_t max_mes
               std::to_string(l) + "'s domain " + lev.domain.str() + " refined by " +
               std::to_string(lev.ratio_to_next));
     }
-    const std::vector<Box> boxes = boxes_of(lev);
+    const std::vector<Box> boxes = lev.boxes();
     for (std::size_t i = 0; i < boxes.size(); ++i) {
       if (boxes[i].empty())
         fault(L + " grid " + std::to_string(i) + ": empty box " + boxes[i].str());
@@ -141,7 +133,7 @@ std::vector<std::string> find_violations(const Hierarchy& h, std::size_t max_mes
     const Level& coarse = h.levels[static_cast<std::size_t>(l) - 1];
     const int r = coarse.ratio_to_next;
     if (r < 2) continue;
-    const BoxIndex coarse_index(boxes_of(coarse));
+    const BoxIndex coarse_index(coarse.boxes());
     for (std::size_t i = 0; i < boxes.size(); ++i) {
       if (boxes[i].empty()) continue;
       if (!boxes[i].aligned_to({r, r, r}))
