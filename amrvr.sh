@@ -13,7 +13,7 @@ cd "$(dirname "$0")"
 PACKAGES=(cmake g++ pkg-config libvulkan-dev mesa-vulkan-drivers glslang-tools libglm-dev
   libglfw3-dev libzmq3-dev cppzmq-dev doctest-dev vulkan-validationlayers libpng-dev
   nlohmann-json3-dev libcli11-dev python3-yt xvfb libjpeg62-turbo-dev clang-format
-  libhdf5-dev python3-h5py)
+  libhdf5-dev python3-h5py libboost-dev libssl-dev chromium chromium-driver python3-selenium)
 FUZZ_PACKAGES=(clang libclang-rt-14-dev)
 JOBS=${AMRVR_JOBS:-$(nproc)}
 

@@ -57,6 +57,27 @@ RemoteRenderFn image_renderer(std::function<render::Image(const render::Scene&)>
   };
 }
 
+EncodedFrame encode_frame(const RenderedImage& r, const render::Vec3& background, bool moving,
+                          int jpeg_quality, int png_level) {
+  const std::vector<std::uint8_t> rgba = render::to_display_rgba8(r.image, !r.has_tf, background);
+  // Display pixels are opaque (composited over the background): send RGB.
+  std::vector<std::uint8_t> rgb(rgba.size() / 4 * 3);
+  for (std::size_t p = 0, q = 0; p < rgba.size(); p += 4, q += 3) {
+    rgb[q] = rgba[p];
+    rgb[q + 1] = rgba[p + 1];
+    rgb[q + 2] = rgba[p + 2];
+  }
+  EncodedFrame out;
+  if (moving) {
+    out.encoding = remote::Encoding::Jpeg;
+    out.bytes = io::encode_jpeg(r.image.width, r.image.height, 3, rgb, jpeg_quality);
+  } else {
+    out.encoding = remote::Encoding::Png;
+    out.bytes = io::encode_png(r.image.width, r.image.height, 3, rgb, png_level);
+  }
+  return out;
+}
+
 render::Scene scene_of_request(const remote::Request& r, const std::string& dataset) {
   const std::string origin = "viewer request " + std::to_string(r.request_id);
   // No base folder: relative paths stay relative to the server's working directory, and the data
@@ -274,28 +295,16 @@ bool RemoteServer::render_one(std::unique_lock<std::mutex>& lock) {
     const RenderedImage r = render_(scene);
     AMRVR_ASSERT(r.image.width == scene.frame.width && r.image.height == scene.frame.height);
     const auto rendered = Clock::now();
-    const std::vector<std::uint8_t> rgba =
-        render::to_display_rgba8(r.image, !r.has_tf, scene.frame.background);
-    // Display pixels are opaque (composited over the background): send RGB.
-    std::vector<std::uint8_t> rgb(rgba.size() / 4 * 3);
-    for (std::size_t p = 0, q = 0; p < rgba.size(); p += 4, q += 3) {
-      rgb[q] = rgba[p];
-      rgb[q + 1] = rgba[p + 1];
-      rgb[q + 2] = rgba[p + 2];
-    }
     frame.request_id = req.request_id;
     frame.width = req.width;
     frame.height = req.height;
     frame.superseded = superseded;
-    if (req.moving) {
-      frame.encoding = remote::Encoding::Jpeg;
-      const int q = req.jpeg_quality != 0 ? req.jpeg_quality : options_.default_jpeg_quality;
-      frame.image = io::encode_jpeg(r.image.width, r.image.height, 3, rgb, q);
-    } else {
-      frame.encoding = remote::Encoding::Png;
-      frame.image =
-          io::encode_png(r.image.width, r.image.height, 3, rgb, options_.png_compression_level);
-    }
+    EncodedFrame encoded =
+        encode_frame(r, scene.frame.background, req.moving,
+                     req.jpeg_quality != 0 ? req.jpeg_quality : options_.default_jpeg_quality,
+                     options_.png_compression_level);
+    frame.encoding = encoded.encoding;
+    frame.image = std::move(encoded.bytes);
     frame.render_us = micros(rendered - start);
     frame.encode_us = micros(Clock::now() - rendered);
     frame.queued_us = queued_us;

@@ -63,6 +63,16 @@ using RemoteRenderFn = std::function<RenderedImage(const render::Scene&)>;
 // default), emission/mip only when the scene names one, as render::frame_of decides.
 [[nodiscard]] RemoteRenderFn image_renderer(std::function<render::Image(const render::Scene&)> f);
 
+// A rendered frame as a remote viewer shows it: display pixels (render::to_display_rgba8, opaque,
+// so RGB) encoded as JPEG while the camera moves and as lossless PNG at rest (the paper's §4).
+// The ZeroMQ server and the web server (web/web_server.hpp) both encode through here.
+struct EncodedFrame {
+  remote::Encoding encoding = remote::Encoding::Png;
+  std::string bytes;
+};
+[[nodiscard]] EncodedFrame encode_frame(const RenderedImage& r, const render::Vec3& background,
+                                        bool moving, int jpeg_quality, int png_level);
+
 struct RemoteServerOptions {
   std::optional<CurveSettings> curve; // server key pair and the viewers' allow-list
   remote::Limits limits;

@@ -43,3 +43,22 @@ endif()
 file(GLOB cluster_sources CONFIGURE_DEPENDS cluster/*.cpp)
 amrvr_add_test(amrvr_cluster_tests LABEL cluster SOURCES ${cluster_sources}
                LIBS amrvr::cluster)
+
+# The browser client (issue 19): its rules without sockets, then the page in headless Chromium
+# (tests/web/browser_test.py through python3-selenium) against `amrvr serve` and a coordinator.
+file(GLOB web_sources CONFIGURE_DEPENDS web/*.cpp)
+amrvr_add_test(amrvr_web_tests LABEL unit SOURCES ${web_sources} LIBS amrvr::web)
+# Each case starts its own server and headless Chromium (a few seconds each on 2 cores).
+find_program(AMRVR_CHROMEDRIVER chromedriver PATHS /usr/bin)
+if(AMRVR_CHROMEDRIVER)
+  set(browser_cases orbit two_browsers token reconnect bad_messages tls)
+  if(AMRVR_WITH_VULKAN)
+    list(APPEND browser_cases coordinator) # the nodes draw with the Vulkan slicer (lavapipe)
+  endif()
+  foreach(c IN LISTS browser_cases)
+    add_test(NAME "web browser: ${c}"
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/web/browser_test.py
+                     $<TARGET_FILE:amrvr> ${c})
+    set_tests_properties("web browser: ${c}" PROPERTIES LABELS browser TIMEOUT 300)
+  endforeach()
+endif()

@@ -5,11 +5,13 @@
 // `bench cluster` share (cluster_cli.hpp).
 #include "cluster_cli.hpp"
 #include "commands.hpp"
+#include "web_cli.hpp"
 
 #include "cluster/keys.hpp"
 #include "cluster/local_nodes.hpp"
 #include "cluster/remote_server.hpp"
 #include "core/error.hpp"
+#include "io/dataset.hpp"
 
 #include <cstdio>
 #include <stdexcept>
@@ -188,31 +190,52 @@ struct CoordinatorCli {
   CurveCli curve;
   std::string serve;     // remote viewers' endpoint; empty: render one frame and exit
   int jpeg_quality = 80; // moving frames' JPEG quality when the viewer leaves it to the server
+  WebCli web;            // web.http: the browsers' address (--web); empty: no web server
 };
 
-// Serves remote viewers until a stop signal: between frames the node socket is tended (heartbeats,
-// joins, deaths), so nodes stay alive while no viewer asks for anything; the viewers' socket is
-// tended by the RemoteServer's own thread, also during a frame.
+// Serves remote viewers (--serve) and browsers (--web) until a stop signal: between frames the
+// node socket is tended (heartbeats, joins, deaths), so nodes stay alive while nobody asks for
+// anything; the viewers' and browsers' sockets are tended by the servers' own threads, also during
+// a frame. With both, the two servers take turns.
 void serve_viewers(const CoordinatorCli& o, const FrameOptions& frame, zmq::context_t& ctx,
                    cluster::Coordinator& coordinator, cluster::Session& session,
                    const std::optional<cluster::CurveSettings>& curve,
                    const std::atomic<bool>& stop) {
-  cluster::RemoteServerOptions ro;
-  ro.curve = curve;
-  ro.dataset = scene_from_command_line(frame).dataset;
-  ro.default_jpeg_quality = o.jpeg_quality;
+  const render::Scene scene = cluster_scene(frame);
+  std::unique_ptr<cluster::RemoteServer> server;
+  if (!o.serve.empty()) {
+    cluster::RemoteServerOptions ro;
+    ro.curve = curve;
+    ro.dataset = scene.dataset;
+    ro.default_jpeg_quality = o.jpeg_quality;
+    server = std::make_unique<cluster::RemoteServer>(ctx, o.serve,
+                                                     cluster::session_renderer(session), ro);
+    std::fprintf(stderr, "amrvr coordinator: serving %s to viewers on %s%s\n", ro.dataset.c_str(),
+                 server->endpoint().c_str(), curve ? " (CURVE)" : "");
+  }
+  std::unique_ptr<web::WebServer> browsers;
+  if (!o.web.http.empty()) {
+    WebCli w = o.web;
+    w.jpeg_quality = o.jpeg_quality; // one --jpeg-quality for viewers and browsers
+    const web::WebServerOptions wo = web_server_options(w, "--web");
+    // The coordinator's copy of the data set: its structure and field range for the pages.
+    const amr::Hierarchy h = io::open_dataset(scene.dataset);
+    browsers = std::make_unique<web::WebServer>(wo, scene, web::data_info(scene, h),
+                                                cluster::session_renderer(session));
+    announce_web_server("coordinator", *browsers, wo,
+                        scene.dataset + " (" + std::to_string(session.live_nodes()) + " nodes)");
+  }
   const bool stats = output_options(frame).stats;
-  cluster::RemoteServer server(ctx, o.serve, cluster::session_renderer(session), ro);
-  std::fprintf(stderr, "amrvr coordinator: serving %s to viewers on %s%s\n", ro.dataset.c_str(),
-               server.endpoint().c_str(), curve ? " (CURVE)" : "");
   std::uint64_t frames = 0;
+  const auto wait = std::chrono::milliseconds{server && browsers ? 25 : 50};
   while (!stop) {
     (void)coordinator.poll(std::chrono::milliseconds{0});
-    if (server.poll(std::chrono::milliseconds{50}) && stats && server.stats().frames != frames) {
-      frames = server.stats().frames;
+    if (browsers) (void)browsers->poll(wait);
+    if (server && server->poll(wait) && stats && server->stats().frames != frames) {
+      frames = server->stats().frames;
       std::fprintf(stderr, "amrvr coordinator: %llu frames served, %llu requests superseded\n",
                    static_cast<unsigned long long>(frames),
-                   static_cast<unsigned long long>(server.stats().superseded));
+                   static_cast<unsigned long long>(server->stats().superseded));
     }
   }
 }
@@ -220,6 +243,8 @@ void serve_viewers(const CoordinatorCli& o, const FrameOptions& frame, zmq::cont
 void run_coordinator(const CoordinatorCli& o, const FrameOptions& frame) {
   if (o.nodes < 1) throw DataError("--nodes: expected at least 1");
   const cluster::SessionOptions so = session_options(o.session);
+  // Bad web options fail before any socket or wait.
+  if (!o.web.http.empty()) (void)web_server_options(o.web, "--web");
   if (!o.serve.empty() && !(o.jpeg_quality >= 1 && o.jpeg_quality <= 100))
     throw DataError("--jpeg-quality " + std::to_string(o.jpeg_quality) + ": expected 1..100");
   const CoordinatorCurve curve = coordinator_curve(o.curve, o.listen, o.serve);
@@ -239,7 +264,7 @@ void run_coordinator(const CoordinatorCli& o, const FrameOptions& frame) {
                                   : "only " + std::to_string(session.live_nodes()) + " of " +
                                         std::to_string(o.nodes) + " nodes joined within " +
                                         std::to_string(o.wait_s) + " s");
-  if (o.serve.empty()) {
+  if (o.serve.empty() && o.web.http.empty()) {
     render_and_write(session, frame, so);
     return;
   }
@@ -265,8 +290,13 @@ void add_coordinator_command(CLI::App& app) {
       "serve frames of DATASET to `amrvr view --remote` on this ZeroMQ endpoint until "
       "Ctrl-C (JPEG while the camera moves, PNG at rest; non-loopback needs --curve-key)");
   cmd->add_option("--jpeg-quality", o->jpeg_quality,
-                  "--serve: JPEG quality (1..100) of moving frames, unless the viewer asks for one")
+                  "--serve and --web: JPEG quality (1..100) of moving frames, unless a viewer "
+                  "asks for one")
       ->capture_default_str();
+  cmd->add_option("--web", o->web.http,
+                  "serve DATASET to web browsers: the page and its WebSocket on HOST:PORT "
+                  "until Ctrl-C (non-loopback needs --token-file)");
+  add_web_options(*cmd, o->web, "--web", false);
   add_session_options(*cmd, o->session);
   add_coordinator_curve_options(*cmd, o->curve);
   auto frame = add_frame_options(*cmd);

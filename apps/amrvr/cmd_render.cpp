@@ -4,6 +4,7 @@
 // meaning lives in engine/render, this file only picks the renderer and prints.
 #include "commands.hpp"
 #include "frame_options.hpp"
+#include "render_device.hpp"
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
@@ -65,31 +66,9 @@ void run_render(const FrameOptions& fo) {
   // A renderer chosen on the command line must be there; a default one falls back to the CPU.
   const bool required = renderer_given(fo) || !scene.renderer.device.empty();
 
+  RenderDevice render_device = open_render_device(scene, required);
 #ifdef AMRVR_WITH_VULKAN
-  std::unique_ptr<vk::Context> ctx;
-  if (scene.renderer.name == render::RendererKind::Vulkan) {
-    const vk::ContextOptions co = vk::context_options(scene.renderer);
-    try {
-      ctx = std::make_unique<vk::Context>(co);
-    } catch (const std::runtime_error& e) {
-      if (required || std::string(e.what()).rfind("no Vulkan device", 0) != 0) throw;
-      std::fprintf(
-          stderr,
-          "warning: %s; rendering with the CPU renderer (--renderer vulkan makes this an error)\n",
-          e.what());
-      scene.renderer.name = render::RendererKind::Cpu;
-    }
-  }
-#else
-  if (scene.renderer.name == render::RendererKind::Vulkan) {
-    if (required)
-      throw DataError("--renderer vulkan: amrvr was built without Vulkan (configure with "
-                      "-DAMRVR_WITH_VULKAN=ON)");
-    std::fprintf(stderr,
-                 "warning: the scene names the Vulkan renderer but amrvr was built without Vulkan; "
-                 "rendering with the CPU renderer\n");
-    scene.renderer.name = render::RendererKind::Cpu;
-  }
+  std::unique_ptr<vk::Context>& ctx = render_device.ctx;
 #endif
 
   if (out.budget_ms > 0.0) {

@@ -18,6 +18,7 @@ void add_coordinator_command(CLI::App& app);
 void add_cluster_command(CLI::App& app);
 void add_keygen_command(CLI::App& app);
 void add_view_command(CLI::App& app);
+void add_serve_command(CLI::App& app);
 
 // `bench` subcommands, one file each: bench_render.cpp, bench_accuracy.cpp, bench_cluster.cpp
 // (its failure-detection tables in bench_cluster_failure.cpp).

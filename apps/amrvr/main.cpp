@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   amrvr::app::add_cluster_command(app);
   amrvr::app::add_keygen_command(app);
   amrvr::app::add_view_command(app);
+  amrvr::app::add_serve_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -11,7 +11,8 @@ namespace amrvr::io {
 Json parse_json(const std::string& text, const std::string& origin) {
   try {
     return Json::parse(text);
-  } catch (const Json::parse_error& e) {
+  } catch (const Json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double's range (1e400).
     throw DataError(origin + ": not valid JSON: " + e.what());
   }
 }
