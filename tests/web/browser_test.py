@@ -437,7 +437,7 @@ def case_screenshot(a):
     """The README's picture of the page: 800×600, a drag, then the resting frame."""
     s = Server([a.amrvr, "serve", "preset:bubble", "--http", "127.0.0.1:0", "--size", "800x600",
                 "--tf", "magma", "--tf-opacity", "0.6"], a.work)
-    d = browser(["--window-size=1140,650"])
+    d = browser(["--window-size=1130,780"])
     try:
         open_page(d, s.url, size=(800, 600))
         resting(d)
