@@ -178,7 +178,8 @@ struct WebServer::Impl {
     for (auto it = clients.begin(); it != clients.end() && next == clients.end(); ++it)
       if (it->second.pending) next = it;
     if (next == clients.end()) return false;
-    last_served = next->first;
+    const std::uint64_t id = next->first;
+    last_served = id;
     Client& c = next->second;
     const ClientView view = std::move(*c.pending);
     c.pending.reset();
@@ -217,7 +218,7 @@ struct WebServer::Impl {
       message += e.bytes;
     } catch (const std::exception& e) {
       count(&WebServerStats::failed);
-      log("browser " + std::to_string(next->first) + ": " + e.what());
+      log("browser " + std::to_string(id) + ": " + e.what()); // `next` may be gone by now
       connection->send_text(error_json(view.id(), e.what()));
       return true;
     }

@@ -456,6 +456,7 @@ BENCH_JS = """
 const [seconds, moving] = arguments;
 const a = window.amrvr, start = performance.now(), first = a.frames.length;
 a.benchDone = false;
+a.benchSent = false;
 if (moving) {
   // Open loop, as a dragging hand: one orbit step per animation frame.
   const step = () => {
@@ -489,21 +490,23 @@ def bench_result(d):
         return None
     span = (fs[-1]["shown_at"] - fs[0]["shown_at"]) / 1000.0
     lat = sorted(f["input_to_frame_ms"] for f in fs if f["input_to_frame_ms"] is not None)
+    over = sorted(f["input_to_frame_ms"] - f["render_ms"] for f in fs
+                  if f["input_to_frame_ms"] is not None)
     rtt = sorted(f["round_trip_ms"] for f in fs if f["round_trip_ms"] is not None)
     med = lambda v: v[len(v) // 2] if v else float("nan")
     return {"fps": (len(fs) - 1) / span if span > 0 else float("nan"),
             "bytes": sum(f["bytes"] for f in fs) / len(fs),
             "render": med(sorted(f["render_ms"] for f in fs)),
-            "latency": med(lat), "rtt": med(rtt), "enc": fs[-1]["encoding"],
+            "latency": med(lat), "over": med(over), "rtt": med(rtt), "enc": fs[-1]["encoding"],
             "size": "%dx%d" % (fs[-1]["width"], fs[-1]["height"])}
 
 
 def case_bench(a):
     """Not a test: frames/s, bytes per frame and latency at 800x600 on loopback, 1 and 4 browsers,
     moving and resting, printed as a table (README: Web client)."""
-    seconds = 8
+    seconds = 15
     s = Server([a.amrvr, "serve", a.dataset, "--http", "127.0.0.1:0", "--size", "800x600",
-                *a.serve_args], a.work)
+                *a.serve_args.split()], a.work)
     drivers = open_browsers(s.url, 4, (800, 600))
     rows = []
     try:
@@ -525,13 +528,17 @@ def case_bench(a):
         for d in drivers:
             d.quit()
         s.stop()
-    print("| browsers | camera | frame | frames/s (each) | bytes/frame | render ms | round trip ms | input→frame ms |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| browsers | camera | frame | frames/s (each) | bytes/frame | render ms | round trip ms "
+          "| input→frame ms | input→frame − render ms |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for n, what, res in rows:
+        if not res:
+            print("| %d | %s | fewer than 2 frames per browser in %d s | | | | | | |" % (n, what, seconds))
+            continue
         avg = lambda k: sum(r[k] for r in res) / len(res)
-        print("| %d | %s | %s %s | %.1f | %.0f | %.1f | %.1f | %.1f |" % (
+        print("| %d | %s | %s %s | %.2f | %.0f | %.0f | %.0f | %.0f | %.0f |" % (
             n, what, res[0]["enc"], res[0]["size"], avg("fps"), avg("bytes"), avg("render"),
-            avg("rtt"), avg("latency")))
+            avg("rtt"), avg("latency"), avg("over")))
 
 
 CASES = {name[5:]: f for name, f in globals().items() if name.startswith("case_")}
@@ -544,7 +551,7 @@ def main():
     p.add_argument("--work")
     p.add_argument("--screenshot", default="web_page.png")
     p.add_argument("--dataset", default="preset:small")
-    p.add_argument("--serve-args", nargs="*", default=[])
+    p.add_argument("--serve-args", default="", help="extra serve options, one string")
     a = p.parse_args()
     with tempfile.TemporaryDirectory(prefix="amrvr-web-") as tmp:
         a.work = a.work or tmp
