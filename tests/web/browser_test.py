@@ -456,7 +456,6 @@ BENCH_JS = """
 const [seconds, moving] = arguments;
 const a = window.amrvr, start = performance.now(), first = a.frames.length;
 a.benchDone = false;
-a.benchSent = false;
 if (moving) {
   // Open loop, as a dragging hand: one orbit step per animation frame.
   const step = () => {
@@ -465,14 +464,11 @@ if (moving) {
   };
   requestAnimationFrame(step);
 } else {
-  // Closed loop: the next resting request once the last frame is shown.
-  let last = a.drawn;
+  // Closed loop: the next resting request once the frame of the last one is shown.
+  let sent = 0;
   const next = () => {
     if (performance.now() - start >= seconds * 1000) { a.benchDone = true; return; }
-    if (a.drawn !== last || a.drawn === last && !a.benchSent) {
-      last = a.drawn; a.benchSent = true;
-      a.send({orbit: [4, 0], moving: false});
-    }
+    if (sent === 0 || a.lastDrawnId >= sent) sent = a.send({orbit: [4, 0], moving: false});
     setTimeout(next, 1);
   };
   next();
