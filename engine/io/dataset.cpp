@@ -3,6 +3,7 @@
 #include "core/error.hpp"
 #include "gen/presets.hpp"
 #include "io/chombo/chombo_reader.hpp"
+#include "io/enzo/enzo_reader.hpp"
 #include "io/hdf5/hdf5_file.hpp"
 #include "io/plotfile.hpp"
 
@@ -16,6 +17,7 @@ amr::Hierarchy open_dataset(const std::string& spec) {
   if (spec.rfind(prefix, 0) != 0) {
     const std::filesystem::path p(spec);
     if (std::filesystem::is_regular_file(p)) {
+      if (is_enzo_output(p)) return read_enzo(p); // a parameter file beside its .hierarchy
       // Chombo is the one HDF5 layout read today: its reader names what a file lacks (or that
       // libhdf5 cannot open it at all).
       if (hdf5::has_hdf5_signature(p)) return read_chombo(p);

@@ -17,27 +17,6 @@ namespace fs = std::filesystem;
 namespace amrvr::io {
 namespace {
 
-// Header and Cell_H files of real plotfiles are kilobytes to a few hundred megabytes.
-constexpr std::uintmax_t kMaxTextFile = std::uintmax_t{1} << 30;
-
-std::string read_text_file(const fs::path& p) {
-  std::error_code ec;
-  const auto status = fs::status(p, ec);
-  if (!fs::exists(status)) throw DataError(p.string() + ": file not found");
-  if (fs::is_directory(status)) throw DataError(p.string() + ": is a directory, expected a file");
-  const std::uintmax_t size = fs::file_size(p, ec);
-  if (ec) throw DataError(p.string() + ": cannot read (" + ec.message() + ")");
-  if (size > kMaxTextFile)
-    throw DataError(p.string() + ": " + std::to_string(size) + " bytes, more than the " +
-                    std::to_string(kMaxTextFile) + " a plotfile header may have");
-  std::ifstream f(p, std::ios::binary);
-  if (!f) throw DataError(p.string() + ": cannot open for reading");
-  std::string s(static_cast<std::size_t>(size), '\0');
-  f.read(s.data(), static_cast<std::streamsize>(size));
-  s.resize(static_cast<std::size_t>(f.gcount()));
-  return s;
-}
-
 amr::Box grow(const amr::Box& b, const amr::IntVect& n) {
   return {{b.lo[0] - n[0], b.lo[1] - n[1], b.lo[2] - n[2]},
           {b.hi[0] + n[0], b.hi[1] + n[1], b.hi[2] + n[2]}};

@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <fstream>
 
 namespace amrvr::io {
 namespace {
@@ -15,7 +16,29 @@ bool is_delim(char c) {
   return is_blank(c) || c == '\n' || c == ',' || c == '(' || c == ')';
 }
 
+// Text metadata of real outputs is kilobytes to a few hundred megabytes.
+constexpr std::uintmax_t kMaxTextFile = std::uintmax_t{1} << 30;
+
 } // namespace
+
+std::string read_text_file(const std::filesystem::path& p) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(p, ec);
+  if (!std::filesystem::exists(status)) throw DataError(p.string() + ": file not found");
+  if (std::filesystem::is_directory(status))
+    throw DataError(p.string() + ": is a directory, expected a file");
+  const std::uintmax_t size = std::filesystem::file_size(p, ec);
+  if (ec) throw DataError(p.string() + ": cannot read (" + ec.message() + ")");
+  if (size > kMaxTextFile)
+    throw DataError(p.string() + ": " + std::to_string(size) + " bytes, more than the " +
+                    std::to_string(kMaxTextFile) + " a text file amrvr reads may have");
+  std::ifstream f(p, std::ios::binary);
+  if (!f) throw DataError(p.string() + ": cannot open for reading");
+  std::string s(static_cast<std::size_t>(size), '\0');
+  f.read(s.data(), static_cast<std::streamsize>(size));
+  s.resize(static_cast<std::size_t>(f.gcount()));
+  return s;
+}
 
 std::string quote_for_message(std::string_view s, std::size_t max) {
   std::string out = "'";

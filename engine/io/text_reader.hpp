@@ -5,6 +5,7 @@
 #include "amr/box.hpp"
 
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <string_view>
 
@@ -56,6 +57,10 @@ private:
   std::size_t pos_ = 0;
   int line_ = 1;
 };
+
+// A whole text file (a plotfile's Header or Cell_H, an Enzo parameter file or hierarchy), at most
+// 1 GiB; DataError "<file>: file not found" (or a directory, or unreadable) otherwise.
+[[nodiscard]] std::string read_text_file(const std::filesystem::path& p);
 
 // Up to `max` characters of `s`, with control bytes escaped, quoted: for "got ..." in messages.
 [[nodiscard]] std::string quote_for_message(std::string_view s, std::size_t max = 24);

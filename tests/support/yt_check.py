@@ -3,18 +3,28 @@
 test_chombo.cpp:
 {"yt_version": ..., "field": NAME, "domain_dimensions": [...], "grids": [{"level": yt level,
 "left_edge": [...], "right_edge": [...], "active_dimensions": [...], "sum": sum of NAME over the
-grid's cells (ghost-free, including cells covered by finer grids)}, ...]}.
-Usage: yt_check.py PATH FIELD [FRONTEND]: FRONTEND amrex (the default, an AMReX plotfile) or
-chombo (a Chombo HDF5 file). Exits 2 with a message on stderr if yt cannot be imported."""
+grid's cells (ghost-free, including cells covered by finer grids)}, ...]}, and with --proj
+"projection": yt's ds.proj of FIELD along AXIS over the whole domain, pixelized to NX x NY (rows
+[NY][NX], row 0 at the low end of the image's vertical axis).
+Usage: yt_check.py PATH FIELD [FRONTEND] [--proj AXIS NX NY]: FRONTEND amrex (the default, an
+AMReX plotfile), chombo (a Chombo HDF5 file) or enzo (an Enzo parameter file). Exits 2 with a
+message on stderr if yt cannot be imported."""
 import json
 import sys
 
 
 def main():
-    if len(sys.argv) not in (3, 4):
-        print("usage: yt_check.py PATH FIELD [amrex|chombo]", file=sys.stderr)
+    args = sys.argv[1:]
+    proj = None
+    if "--proj" in args:
+        at = args.index("--proj")
+        proj = [int(v) for v in args[at + 1:at + 4]]
+        args = args[:at] + args[at + 4:]
+    if len(args) not in (2, 3) or (proj is not None and len(proj) != 3):
+        print("usage: yt_check.py PATH FIELD [amrex|chombo|enzo] [--proj AXIS NX NY]",
+              file=sys.stderr)
         return 2
-    frontend = sys.argv[3] if len(sys.argv) == 4 else "amrex"
+    frontend = args[2] if len(args) == 3 else "amrex"
     try:
         import yt
         try:  # yt >= 4.2 renamed the frontend
@@ -22,13 +32,16 @@ def main():
         except ImportError:
             from yt.frontends.boxlib.api import AMReXDataset
         from yt.frontends.chombo.api import ChomboDataset
+        from yt.frontends.enzo.api import EnzoDataset
     except Exception as e:  # noqa: BLE001 - any import failure means "no usable yt"
         print("yt_check.py: cannot import yt (%s); install python3-yt" % e, file=sys.stderr)
         return 2
     yt.set_log_level(50)
-    path, field = sys.argv[1], sys.argv[2]
+    path, field = args[0], args[1]
     if frontend == "chombo":
         ds, ftype = ChomboDataset(path), "chombo"
+    elif frontend == "enzo":
+        ds, ftype = EnzoDataset(path), "enzo"
     else:
         ds, ftype = AMReXDataset(path), "boxlib"
     grids = []
@@ -41,12 +54,21 @@ def main():
             "active_dimensions": [int(v) for v in g.ActiveDimensions],
             "sum": float(values.d.sum()),
         })
-    print(json.dumps({
+    out = {
         "yt_version": yt.__version__,
         "field": field,
         "domain_dimensions": [int(v) for v in ds.domain_dimensions],
         "grids": grids,
-    }))
+    }
+    if proj is not None:
+        axis, nx, ny = proj
+        width = ds.domain_width.d
+        xa, ya = ds.coordinates.x_axis[axis], ds.coordinates.y_axis[axis]
+        frb = ds.proj((ftype, field), axis).to_frb(
+            (float(width[xa]), "code_length"), (nx, ny), center=ds.domain_center,
+            height=(float(width[ya]), "code_length"))
+        out["projection"] = [[float(v) for v in row] for row in frb[(ftype, field)].d]
+    print(json.dumps(out))
     return 0
 
 

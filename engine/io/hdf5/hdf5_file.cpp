@@ -609,8 +609,12 @@ void write_attribute(hid_t file, const std::filesystem::path& path, const std::s
 }
 
 void write_dataset(hid_t file, const std::filesystem::path& path, const std::string& name,
-                   hsize_t n, hid_t file_type, hid_t mem_type, const void* data) {
-  Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+                   const std::vector<hsize_t>& dims, hid_t file_type, hid_t mem_type,
+                   const void* data) {
+  hsize_t n = 1;
+  for (const hsize_t d : dims)
+    n *= d;
+  Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   Id d(
       H5Dcreate2(file, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
       H5Dclose);
@@ -655,17 +659,33 @@ void Writer::boxes(const std::string& dataset, const std::vector<amr::Box>& boxe
   v.reserve(boxes.size() * 6);
   for (const amr::Box& b : boxes)
     v.insert(v.end(), {b.lo[0], b.lo[1], b.lo[2], b.hi[0], b.hi[1], b.hi[2]});
-  write_dataset(id_, path_, dataset, boxes.size(), t.get(), t.get(), v.data());
+  write_dataset(id_, path_, dataset, {boxes.size()}, t.get(), t.get(), v.data());
 }
 
 void Writer::ints(const std::string& dataset, const std::vector<std::int64_t>& values) {
   const std::lock_guard lock(library_mutex());
-  write_dataset(id_, path_, dataset, values.size(), H5T_STD_I64LE, H5T_NATIVE_INT64, values.data());
+  write_dataset(id_, path_, dataset, {values.size()}, H5T_STD_I64LE, H5T_NATIVE_INT64,
+                values.data());
 }
 
 void Writer::reals(const std::string& dataset, const std::vector<double>& values, bool as_float32) {
   const std::lock_guard lock(library_mutex());
-  write_dataset(id_, path_, dataset, values.size(), as_float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE,
+  write_dataset(id_, path_, dataset, {values.size()}, as_float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE,
+                H5T_NATIVE_DOUBLE, values.data());
+}
+
+void Writer::reals(const std::string& dataset, const std::vector<std::int64_t>& shape,
+                   const std::vector<double>& values, bool as_float32) {
+  const std::lock_guard lock(library_mutex());
+  std::vector<hsize_t> dims;
+  std::int64_t n = 1;
+  for (const std::int64_t d : shape) {
+    AMRVR_ASSERT(d >= 0);
+    dims.push_back(static_cast<hsize_t>(d));
+    n *= d;
+  }
+  AMRVR_ASSERT(n == static_cast<std::int64_t>(values.size()));
+  write_dataset(id_, path_, dataset, dims, as_float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE,
                 H5T_NATIVE_DOUBLE, values.data());
 }
 

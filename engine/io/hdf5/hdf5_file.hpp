@@ -110,6 +110,9 @@ public:
   void ints(const std::string& dataset, const std::vector<std::int64_t>& values);
   // float64 or, with `as_float32`, float32 elements.
   void reals(const std::string& dataset, const std::vector<double>& values, bool as_float32);
+  // The same with dimensions `shape`, slowest first (C order); their product is values.size().
+  void reals(const std::string& dataset, const std::vector<std::int64_t>& shape,
+             const std::vector<double>& values, bool as_float32);
 
 private:
   std::filesystem::path path_;
