@@ -129,7 +129,8 @@ fuzz)
     cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Release -DAMRVR_FUZZ=ON -DAMRVR_WITH_VULKAN=OFF \
       -DAMRVR_BUILD_TESTS=OFF -DCMAKE_CXX_COMPILER=clang++ >/dev/null
   fi
-  cmake --build build-fuzz -j "$JOBS" --target fuzz_header fuzz_cell_h fuzz_fab fuzz_protocol fuzz_remote_protocol
+  cmake --build build-fuzz -j "$JOBS" --target fuzz_header fuzz_cell_h fuzz_fab fuzz_protocol fuzz_remote_protocol \
+    fuzz_enzo_hierarchy
   seconds=${2:-60}
   for f in build-fuzz/fuzz/fuzz_*; do
     name=$(basename "$f")

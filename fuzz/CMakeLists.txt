@@ -11,9 +11,11 @@ set(amrvr_fuzz_parser_sources
   ${PROJECT_SOURCE_DIR}/engine/io/text_reader.cpp
   ${PROJECT_SOURCE_DIR}/engine/io/fab.cpp
   ${PROJECT_SOURCE_DIR}/engine/io/plotfile_header.cpp
-  ${PROJECT_SOURCE_DIR}/engine/io/plotfile_cell_h.cpp)
+  ${PROJECT_SOURCE_DIR}/engine/io/plotfile_cell_h.cpp
+  ${PROJECT_SOURCE_DIR}/engine/io/enzo/enzo_hierarchy.cpp)
 
-foreach(name fuzz_header fuzz_cell_h fuzz_fab fuzz_protocol fuzz_remote_protocol)
+foreach(name fuzz_header fuzz_cell_h fuzz_fab fuzz_protocol fuzz_remote_protocol
+        fuzz_enzo_hierarchy)
   add_executable(${name} ${name}.cpp ${amrvr_fuzz_parser_sources})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/engine)
   target_compile_options(${name} PRIVATE -g -O1 -fsanitize=fuzzer,address,undefined
