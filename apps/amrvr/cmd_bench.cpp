@@ -1,11 +1,13 @@
 // amrvr bench <what>: benchmarks that print tables. Speed targets live here, never in timed tests.
-//   bench io   structure load of a large plotfile and Chombo file (the `cluster` preset) and
-//              `bubble` generation
+//   bench io   structure load of a large plotfile, Chombo file and Enzo output (the `cluster`
+//              preset) and `bubble` generation
 #include "commands.hpp"
 
 #include "gen/presets.hpp"
 #include "io/chombo/chombo_reader.hpp"
 #include "io/chombo/chombo_writer.hpp"
+#include "io/enzo/enzo_reader.hpp"
+#include "io/enzo/enzo_writer.hpp"
 #include "io/plotfile.hpp"
 
 #include <algorithm>
@@ -80,6 +82,26 @@ void bench_io(const std::filesystem::path& data_dir, int repeats) {
     const double t = median_seconds(repeats, [&] { h = io::read_chombo(file); });
     std::printf("| structure load of `cluster` Chombo file (attributes + boxes + validation) | "
                 "%lld | %lld | %.3f | < 0.3 |\n",
+                static_cast<long long>(h.num_grids()), static_cast<long long>(h.num_cells()), t);
+  }
+  {
+    // The same data set as an Enzo output in four .cpu files: its structure is the parameter file
+    // and the text hierarchy; no HDF5 file is opened until a grid's data is read.
+    const auto dir = data_dir / "cluster-enzo";
+    if (!std::filesystem::exists(dir / "data0000")) {
+      std::printf("writing cluster as an Enzo output into %s (once) ...\n", dir.c_str());
+      std::fflush(stdout);
+      const auto tmp = data_dir / "cluster-enzo.partial";
+      std::filesystem::remove_all(tmp);
+      io::write_enzo(io::read_plotfile(ensure_plotfile(data_dir, "cluster")), tmp, "data0000",
+                     false, 4);
+      std::filesystem::remove_all(dir);
+      std::filesystem::rename(tmp, dir);
+    }
+    amr::Hierarchy h;
+    const double t = median_seconds(repeats, [&] { h = io::read_enzo(dir / "data0000"); });
+    std::printf("| structure load of `cluster` Enzo output (parameter file + text hierarchy + "
+                "validation) | %lld | %lld | %.3f | < 0.3 |\n",
                 static_cast<long long>(h.num_grids()), static_cast<long long>(h.num_cells()), t);
   }
   for (const std::string preset : {"small", "bubble"}) {
