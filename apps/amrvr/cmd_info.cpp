@@ -1,9 +1,11 @@
-// amrvr info PLOTFILE [--json] [--scan]: what a data set holds, from its structure alone unless
-// --scan asks to read every grid.
+// amrvr info DATASET [--json] [--scan]: what a data set holds, from its structure alone unless
+// --scan asks to read every grid; for a sequence, its steps (io/series.hpp).
 #include "commands.hpp"
 
 #include "amr/summary.hpp"
+#include "core/error.hpp"
 #include "io/dataset.hpp"
+#include "io/series.hpp"
 
 #include <iostream>
 #include <memory>
@@ -19,10 +21,22 @@ void add_info_command(CLI::App& app) {
   auto opt = std::make_shared<Options>();
   auto* cmd = app.add_subcommand(
       "info", "Levels, grids, cells and field ranges of a plotfile (structure only unless --scan)");
-  cmd->add_option("DATASET", opt->dataset, "plotfile directory or preset:NAME")->required();
+  cmd->add_option("DATASET", opt->dataset,
+                  "a data set (plotfile directory, HDF5 file, preset:NAME) or a sequence of them "
+                  "(a directory of data sets, a quoted glob, a text file listing paths)")
+      ->required();
   cmd->add_flag("--json", opt->json, "print the JSON summary (format_version 1, see summary.hpp)");
   cmd->add_flag("--scan", opt->scan, "read every grid: exact ranges and NaN/Inf counts");
   cmd->callback([opt] {
+    if (io::names_series(opt->dataset)) {
+      if (opt->scan) throw DataError("--scan: for one data set; name one step of the sequence");
+      const io::Series s = io::open_series(opt->dataset);
+      if (opt->json)
+        std::cout << io::to_json(s).dump(2) << "\n";
+      else
+        std::cout << io::to_text(s);
+      return;
+    }
     const amr::Hierarchy h = io::open_dataset(opt->dataset);
     const amr::Summary s = amr::summarize(h, opt->scan);
     if (opt->json)

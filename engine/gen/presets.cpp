@@ -7,7 +7,9 @@
 #include "gen/regrid.hpp"
 #include "gen/rng.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace amrvr::gen {
 namespace {
@@ -59,14 +61,13 @@ amr::Hierarchy make_small(std::uint64_t seed) {
                 [&](int, const Vec3d& p) { return density(p); });
 }
 
-amr::Hierarchy make_bubble(std::uint64_t seed) {
-  const ShockBubble s = ShockBubble::from_seed(seed);
+amr::Hierarchy bubble_of(const ShockBubble& s, int coarsen) {
   RegridOptions o;
-  o.base_cells = {32, 32, 80};
+  o.base_cells = {32 / coarsen, 32 / coarsen, 80 / coarsen};
   o.prob_hi = {1.0, 1.0, 2.5};
   o.ratios = {2, 4};
-  o.max_grid_size = {32, 32, 24};
-  o.blocking_factor = 8;
+  o.max_grid_size = {32 / coarsen, 32 / coarsen, 24 / std::min(coarsen, 2)};
+  o.blocking_factor = 8 / std::min(coarsen, 2);
   o.n_error_buf = 2;
   auto density = [&s](const Vec3d& p) { return s.density(p); };
   auto h = build_hierarchy(o, [&](int, const LevelGeometry& g, const amr::Box& region) {
@@ -74,6 +75,10 @@ amr::Hierarchy make_bubble(std::uint64_t seed) {
   });
   return finish(std::move(h), "bubble", {"density", "vorticity"},
                 [&s](int c, const Vec3d& p) { return c == 0 ? s.density(p) : s.vorticity(p); });
+}
+
+amr::Hierarchy make_bubble(std::uint64_t seed) {
+  return bubble_of(ShockBubble::from_seed(seed), 1);
 }
 
 // One point-like peak rho = 1 / (r^2 + eps^2), refined where rho > 16 * 4^level: the tagged
@@ -153,6 +158,22 @@ amr::Hierarchy make_cluster(std::uint64_t seed, int num_levels, int base_cells) 
   });
   return finish(std::move(h), "cluster", {"density"},
                 [&](int, const Vec3d& p) { return set.density(p); });
+}
+
+amr::Hierarchy make_bubble_step(std::uint64_t seed, int step, int num_steps, int coarsen) {
+  AMRVR_ASSERT(num_steps >= 1 && step >= 0 && step < num_steps);
+  if (coarsen != 1 && coarsen != 2 && coarsen != 4)
+    throw DataError("bubble series: coarsen: expected 1, 2 or 4, got " + std::to_string(coarsen));
+  ShockBubble s = ShockBubble::from_seed(seed);
+  // The shocked ring is carried downstream (+z) and widens as it rolls up; the shock runs ahead
+  // of it. Both move by several finest cells a step, so the refined region follows them.
+  const double u = num_steps == 1 ? 0.0 : static_cast<double>(step) / (num_steps - 1);
+  s.ring_center[2] += 0.5 * u;
+  s.ring_radius *= 1.0 + 0.2 * u;
+  s.z_shock += 0.45 * u;
+  amr::Hierarchy h = bubble_of(s, coarsen);
+  h.time = bubble_step_time * step;
+  return h;
 }
 
 std::vector<std::string> preset_names() {

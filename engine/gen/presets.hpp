@@ -30,6 +30,15 @@ inline constexpr double constant_value = 1.0;
 // name, listing the valid ones.
 [[nodiscard]] amr::Hierarchy make_preset(const std::string& name, std::uint64_t seed = 1);
 
+// Step `step` of `num_steps` of the bubble time series (`amrvr gen --preset bubble --steps N`):
+// the ring and the shock move downstream (+z) over the series, so the refinement follows them;
+// step 0 is the preset `bubble` (the same seed gives the same data), and a step's time is
+// step * bubble_step_time. `coarsen` 2 or 4 divides the base grid (and the finest) by that per
+// side: small series for tests. DataError for another coarsen.
+inline constexpr double bubble_step_time = 0.01;
+[[nodiscard]] amr::Hierarchy make_bubble_step(std::uint64_t seed, int step, int num_steps,
+                                              int coarsen = 1);
+
 // The `cluster` generator with its size as parameters (the preset is num_levels 10, base 64), so
 // tests can run the same code path small.
 [[nodiscard]] amr::Hierarchy make_cluster(std::uint64_t seed, int num_levels, int base_cells);
