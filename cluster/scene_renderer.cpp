@@ -2,6 +2,7 @@
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
+#include "io/series.hpp"
 #include "render/level_of_detail.hpp"
 #include "render/scene.hpp"
 #include "spatial/kd_tree.hpp"
@@ -47,6 +48,7 @@ render::Image image_from_partial(const PartialImage& img, int width, int height)
 struct SceneRenderer::Impl {
   vk::Context ctx;
   std::string dataset;
+  int step = 0;
   std::optional<amr::Hierarchy> h;
   std::optional<spatial::KdTree> tree;
   int tree_level = -2;
@@ -81,12 +83,13 @@ PartialImage SceneRenderer::render(std::span<const std::uint32_t> patches,
     throw DataError(
         std::string("WORK settings: renderer.name: render nodes draw with \"vulkan\", got \"") +
         render::to_string(scene.renderer.name) + "\"");
-  if (!m.h || scene.dataset != m.dataset) {
+  if (!m.h || scene.dataset != m.dataset || scene.step != m.step) {
     m.slicer.reset();
     m.tree.reset();
     m.h.reset();
-    m.h.emplace(io::open_dataset(scene.dataset));
+    m.h.emplace(io::open_step(scene.dataset, scene.step));
     m.dataset = scene.dataset;
+    m.step = scene.step;
     m.tree_level = -2;
   }
   const amr::Hierarchy& h = *m.h;

@@ -3,6 +3,7 @@
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
+#include "io/series.hpp"
 #include "render/level_of_detail.hpp"
 #include "render/stagnation.hpp"
 #include "spatial/kd_tree.hpp"
@@ -66,16 +67,18 @@ double seconds_since(SteadyClock::time_point t) {
 
 struct Session::Impl {
   std::string dataset;
+  int step = 0;
   std::optional<amr::Hierarchy> h;
   std::optional<spatial::KdTree> tree;
   int tree_level = -2;
   std::uint64_t frame_id = 0;
 
-  const amr::Hierarchy& open(const std::string& spec) {
-    if (!h || spec != dataset) {
+  const amr::Hierarchy& open(const std::string& spec, int spec_step) {
+    if (!h || spec != dataset || spec_step != step) {
       tree.reset();
       h.reset();
-      h.emplace(io::open_dataset(spec));
+      h.emplace(io::open_step(spec, spec_step));
+      step = spec_step;
       if (h->num_levels() == 0 || h->fields.empty())
         throw DataError(h->name + ": no levels or no fields");
       dataset = spec;
@@ -137,7 +140,7 @@ render::Scene Session::wire_scene(const render::Scene& scene) {
   if (out.tf && !out.tf->file.empty())
     out.tf->file = std::filesystem::absolute(out.tf->file).lexically_normal().string();
   if (out.tf && !out.tf->preset.empty() && !out.tf->range) {
-    const amr::Hierarchy& h = impl_->open(scene.dataset);
+    const amr::Hierarchy& h = impl_->open(scene.dataset, scene.step);
     const render::FrameDescription f = render::frame_of(scene, h);
     if (f.tf) out.tf->range = std::array<double, 2>{f.tf->vmin(), f.tf->vmax()};
   }
@@ -147,7 +150,7 @@ render::Scene Session::wire_scene(const render::Scene& scene) {
 render::Image Session::render(const render::Scene& scene, FrameReport* report) {
   const auto t0 = SteadyClock::now();
   FrameReport rep;
-  const amr::Hierarchy& h = impl_->open(scene.dataset);
+  const amr::Hierarchy& h = impl_->open(scene.dataset, scene.step);
   const render::Scene wire = wire_scene(scene);
   const render::ResolvedFrame rf = render::resolve(render::frame_of(wire, h), h);
   const spatial::KdTree& tree = impl_->tree_for(rf);

@@ -1,12 +1,14 @@
 // amrvr render [DATASET] --out IMG.png [--raw IMG.npy] [--scene FILE.json]: one frame, with the
 // Vulkan slicer by default (where amrvr is built with Vulkan and a device exists), or the exact
-// CPU renderer (`--renderer cpu`). Options → scene (frame_options.cpp) → frame (scene.cpp); all
-// meaning lives in engine/render, this file only picks the renderer and prints.
+// CPU renderer (`--renderer cpu`); with --steps, an animation of a time series (run_animation).
+// Options → scene (frame_options.cpp) → frame (scene.cpp); all meaning lives in engine/render, this
+// file only picks the renderer and prints.
 #include "commands.hpp"
 #include "frame_options.hpp"
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
+#include "io/series.hpp"
 #include "render/budget.hpp"
 #include "render/cpu_renderer.hpp"
 #include "render/frame.hpp"
@@ -14,6 +16,7 @@
 #include "render/level_of_detail.hpp"
 #include "render/scene.hpp"
 #include "spatial/kd_tree.hpp"
+#include "view/camera_path.hpp"
 #ifdef AMRVR_WITH_VULKAN
 #include "vk/renderer_settings.hpp"
 #include "vk/slice_renderer.hpp"
@@ -21,9 +24,11 @@
 
 #include <sys/resource.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -57,20 +62,21 @@ void write_outputs(const OutputOptions& out, const render::Scene& scene, const a
   write_image_outputs(out, image, rf.desc.tf.has_value(), rf.desc.background);
 }
 
-void run_render(const FrameOptions& fo) {
-  const OutputOptions out = output_options(fo);
-  require_image_output(out);
-  const auto t_start = Clock::now();
-  render::Scene scene = scene_from_command_line(fo);
-  // A renderer chosen on the command line must be there; a default one falls back to the CPU.
-  const bool required = renderer_given(fo) || !scene.renderer.device.empty();
-
+// The Vulkan context the scene's renderer needs (none for the CPU renderer); a default renderer
+// falls back to the CPU one, with a warning, where there is no Vulkan device.
+struct Device {
 #ifdef AMRVR_WITH_VULKAN
   std::unique_ptr<vk::Context> ctx;
+#endif
+};
+
+Device open_device(render::Scene& scene, bool required) {
+  Device d;
+#ifdef AMRVR_WITH_VULKAN
   if (scene.renderer.name == render::RendererKind::Vulkan) {
     const vk::ContextOptions co = vk::context_options(scene.renderer);
     try {
-      ctx = std::make_unique<vk::Context>(co);
+      d.ctx = std::make_unique<vk::Context>(co);
     } catch (const std::runtime_error& e) {
       if (required || std::string(e.what()).rfind("no Vulkan device", 0) != 0) throw;
       std::fprintf(
@@ -90,6 +96,21 @@ void run_render(const FrameOptions& fo) {
                  "rendering with the CPU renderer\n");
     scene.renderer.name = render::RendererKind::Cpu;
   }
+#endif
+  return d;
+}
+
+void run_render(const FrameOptions& fo) {
+  const OutputOptions out = output_options(fo);
+  require_image_output(out);
+  const auto t_start = Clock::now();
+  render::Scene scene = scene_from_command_line(fo);
+  // A renderer chosen on the command line must be there; a default one falls back to the CPU.
+  const bool required = renderer_given(fo) || !scene.renderer.device.empty();
+
+  [[maybe_unused]] Device dev = open_device(scene, required);
+#ifdef AMRVR_WITH_VULKAN
+  std::unique_ptr<vk::Context>& ctx = dev.ctx;
 #endif
 
   if (out.budget_ms > 0.0) {
@@ -119,7 +140,7 @@ void run_render(const FrameOptions& fo) {
   }
 
   const auto t0 = Clock::now();
-  const amr::Hierarchy h = io::open_dataset(scene.dataset);
+  const amr::Hierarchy h = io::open_step(scene.dataset, scene.step);
   const auto t1 = Clock::now();
   const render::ResolvedFrame rf = render::resolve(render::frame_of(scene, h), h);
   const auto t2 = Clock::now();
@@ -225,14 +246,165 @@ void run_render(const FrameOptions& fo) {
       secs(t_start, Clock::now()));
 }
 
+// `pattern` with its one printf integer conversion (%d, %4d, %04d) replaced by `frame`.
+std::string frame_file(const std::string& pattern, const char* option, int frame) {
+  const auto bad = [&] {
+    return DataError(std::string(option) + " " + pattern +
+                     ": expected a file name with one frame number conversion such as %04d "
+                     "(f_%04d.png), got " +
+                     (pattern.find('%') == std::string::npos ? "none" : "another use of %"));
+  };
+  const auto pct = pattern.find('%');
+  if (pct == std::string::npos) throw bad();
+  auto end = pct + 1;
+  while (end < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[end])) != 0)
+    ++end;
+  if (end >= pattern.size() || pattern[end] != 'd' || end - pct > 4 ||
+      pattern.find('%', end) != std::string::npos)
+    throw bad();
+  const std::string conv = pattern.substr(pct, end + 1 - pct);
+  char num[32];
+  std::snprintf(num, sizeof num, conv.c_str(), frame);
+  return pattern.substr(0, pct) + num + pattern.substr(end + 1);
+}
+
+struct AnimationOptions {
+  std::string steps;       // A..B[:STRIDE]
+  std::string camera_path; // view::CameraPath JSON; frame i of the animation is its frame i
+};
+
+// `render --steps`: one frame per step in one process. The device, pipelines, buffers and (while
+// the structure is unchanged, amr::same_structure) the kd-tree and the resident grids carry over
+// from step to step; a kept grid is uploaded again only where its values changed
+// (vk::SliceRenderer::set_hierarchy). Where the scene gives no transfer function range, the first
+// step's field range holds for every frame, so a colour means the same value throughout.
+void run_animation(const FrameOptions& fo, const AnimationOptions& ao) {
+  OutputOptions out = output_options(fo);
+  require_image_output(out);
+  if (out.budget_ms > 0.0) throw DataError("--budget-ms: for one frame, not with --steps");
+  render::Scene scene = scene_from_command_line(fo);
+  const bool required = renderer_given(fo) || !scene.renderer.device.empty();
+  const io::Series series = io::names_series(scene.dataset)
+                                ? io::open_series(scene.dataset)
+                                : io::Series{scene.dataset, {{scene.dataset}}, {}};
+  const std::vector<int> steps = io::parse_step_range(ao.steps, series.size());
+  // Checked before the first frame is drawn: a bad pattern must not cost an animation's time.
+  // An animation's frames go to a folder of their own: made here where it does not exist yet.
+  for (const auto& [pattern, option] : {std::pair{out.out, "--out"}, std::pair{out.raw, "--raw"}})
+    if (!pattern.empty()) {
+      const std::filesystem::path dir =
+          std::filesystem::path(frame_file(pattern, option, 0)).parent_path();
+      if (!dir.empty()) std::filesystem::create_directories(dir);
+    }
+  const std::optional<view::CameraPath> path =
+      ao.camera_path.empty() ? std::nullopt : std::optional(view::CameraPath::read(ao.camera_path));
+  [[maybe_unused]] Device dev = open_device(scene, required);
+  const render::RendererSettings& rs = scene.renderer;
+
+  std::unique_ptr<amr::Hierarchy> h, previous;
+  std::optional<spatial::KdTree> tree;
+  int trees_built = 0, structure_kept = 0;
+  std::uint64_t grids_uploaded = 0, grids_unchanged = 0, grids_changed = 0;
+#ifdef AMRVR_WITH_VULKAN
+  std::unique_ptr<vk::SliceRenderer> slicer;
+  vk::SliceRendererOptions so = vk::slicer_options(rs);
+  std::uint64_t uploaded_before = 0, unchanged_before = 0, changed_before = 0;
+#endif
+  const auto t_start = Clock::now();
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const int step = steps[i];
+    previous = std::move(h); // kept alive until the renderer has let go of it
+    h = std::make_unique<amr::Hierarchy>(
+        io::names_series(scene.dataset) ? series.open(step) : io::open_dataset(scene.dataset));
+    const bool same = previous && amr::same_structure(*previous, *h);
+    structure_kept += same ? 1 : 0;
+    render::Scene sc = scene;
+    if (path) {
+      sc.frame.camera = path->at(static_cast<double>(i));
+      sc.camera_from_data = {};
+    }
+    const render::ResolvedFrame rf = render::resolve(render::frame_of(sc, *h), *h);
+    if (i == 0 && scene.tf && !scene.tf->preset.empty() && !scene.tf->range && rf.desc.tf)
+      scene.tf->range = std::array<double, 2>{rf.desc.tf->vmin(), rf.desc.tf->vmax()};
+    // With level of detail the tree depends on the camera too.
+    const bool tree_kept =
+        same && tree && tree->max_level() == rf.max_level && (rf.desc.lod_pixels <= 0.0 || !path);
+    if (!tree_kept) {
+      tree.emplace(render::frame_tree(*h, rf));
+      ++trees_built;
+    }
+    render::Image image;
+#ifdef AMRVR_WITH_VULKAN
+    if (dev.ctx) {
+      if (!slicer) {
+        slicer = std::make_unique<vk::SliceRenderer>(*dev.ctx, *h, so);
+      } else if (!slicer->set_hierarchy(*h)) {
+        uploaded_before = unchanged_before = changed_before = 0; // a new residency counts afresh
+      }
+      vk::SliceRenderStats st;
+      image = slicer->render(*tree, rf, &st);
+      grids_uploaded += st.grids_uploaded - uploaded_before;
+      grids_unchanged += st.grids_unchanged - unchanged_before;
+      grids_changed += st.grids_changed - changed_before;
+      uploaded_before = st.grids_uploaded;
+      unchanged_before = st.grids_unchanged;
+      changed_before = st.grids_changed;
+    }
+#endif
+    if (image.width == 0) image = render::render_cpu(*h, *tree, rf, render::cpu_options(rs)).image;
+    previous.reset();
+    OutputOptions fout = out;
+    if (!out.out.empty()) fout.out = frame_file(out.out, "--out", static_cast<int>(i));
+    if (!out.raw.empty()) fout.raw = frame_file(out.raw, "--raw", static_cast<int>(i));
+    write_outputs(fout, sc, *h, rf, image);
+    if (!out.quiet) {
+      std::printf("frame %zu/%zu: step %d, time %g -> %s (structure %s, kd-tree %s)\n", i + 1,
+                  steps.size(), step, h->time, (fout.out.empty() ? fout.raw : fout.out).c_str(),
+                  i == 0 ? "new"
+                  : same ? "kept"
+                         : "changed",
+                  tree_kept ? "reused" : "built");
+      std::fflush(stdout);
+    }
+  }
+  if (out.quiet) return;
+  std::printf("%zu frames in %.2f s: one device and one set of pipelines; structure kept on %d "
+              "step changes; %d kd-trees built",
+              steps.size(), secs(t_start, Clock::now()), structure_kept, trees_built);
+#ifdef AMRVR_WITH_VULKAN
+  if (dev.ctx)
+    std::printf("; grids uploaded %llu (%llu of them changed since the last step), kept "
+                "unchanged %llu",
+                static_cast<unsigned long long>(grids_uploaded),
+                static_cast<unsigned long long>(grids_changed),
+                static_cast<unsigned long long>(grids_unchanged));
+#endif
+  std::printf("\n");
+}
+
 } // namespace
 
 void add_render_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("render", "Render one frame to PNG and/or a float32 .npy");
+  auto* cmd = app.add_subcommand(
+      "render", "Render one frame (or, with --steps, one per step of a time series) to PNG "
+                "and/or a float32 .npy");
   auto o = add_frame_options(*cmd);
   add_grid_overlay_option(*cmd, *o);
   add_budget_options(*cmd, *o);
-  cmd->callback([o] { run_render(*o); });
+  auto ao = std::make_shared<AnimationOptions>();
+  auto* steps = cmd->add_option("--steps", ao->steps,
+                                "A..B[:STRIDE]: an animation, one frame per step of the time "
+                                "series; --out/--raw then hold a frame number (f_%04d.png)");
+  cmd->add_option("--camera-path", ao->camera_path,
+                  "with --steps: a camera path JSON (as view's) whose frame i is the camera of "
+                  "the animation's frame i")
+      ->needs(steps);
+  cmd->callback([o, ao] {
+    if (ao->steps.empty())
+      run_render(*o);
+    else
+      run_animation(*o, *ao);
+  });
 }
 
 } // namespace amrvr::app

@@ -21,6 +21,7 @@
 #include "core/error.hpp"
 #include "io/dataset.hpp"
 #include "io/image.hpp"
+#include "io/series.hpp"
 #include "render/budget.hpp"
 #include "render/cpu_renderer.hpp"
 #include "render/grid_overlay.hpp"
@@ -109,7 +110,8 @@ public:
   // The viewer's state from the options (the data set's structure, the frame, the camera, the
   // refinement); no thread, window or device yet, so --print-scene ends before any comes up.
   Viewer(const ViewOptions& o, render::Scene scene)
-      : o_(o), scene_(std::move(scene)), h_(io::open_dataset(scene_.dataset)), trees_(h_) {
+      : o_(o), scene_(std::move(scene)), h_(io::open_step(scene_.dataset, scene_.step)),
+        trees_(h_) {
     if (h_.num_levels() == 0 || h_.fields.empty())
       throw DataError(h_.name + ": no levels or no fields");
     if (!o.camera_path.empty()) path_ = view::CameraPath::read(o.camera_path);

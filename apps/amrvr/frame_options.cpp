@@ -8,6 +8,7 @@
 
 #include "core/error.hpp"
 #include "io/image.hpp"
+#include "io/series.hpp"
 #include "render/cpu_renderer.hpp"
 
 #include <cmath>
@@ -19,6 +20,8 @@ namespace amrvr::app {
 
 struct FrameOptions {
   std::string dataset;
+  int step = 0;
+  double time = 0.0;
   std::string scene, save_scene;
   OutputOptions output;
   // Storage for every frame option; only those given on the command line are applied.
@@ -38,6 +41,7 @@ struct FrameOptions {
   bool grid_overlay = false;
 
   CLI::Option* o_grid_overlay = nullptr;
+  CLI::Option *o_step = nullptr, *o_time = nullptr;
   CLI::Option *o_dataset = nullptr, *o_size = nullptr, *o_eye = nullptr, *o_center = nullptr,
               *o_up = nullptr, *o_dir = nullptr, *o_fov = nullptr, *o_ortho = nullptr,
               *o_width = nullptr, *o_height = nullptr, *o_mode = nullptr, *o_sampling = nullptr,
@@ -205,7 +209,13 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
   const render::FrameDescription& fd = defaults.frame;
   o->o_dataset =
       cmd.add_option("dataset", o->dataset,
-                     "plotfile directory or preset:NAME[:SEED] (default: the --scene file's)");
+                     "plotfile directory, HDF5 file or preset:NAME[:SEED], or a time series (a "
+                     "directory of data sets, a quoted glob, a text file listing paths) (default: "
+                     "the --scene file's)");
+  o->o_step = cmd.add_option("--step", o->step, "the step of a time series to draw (default 0)")
+                  ->check(CLI::NonNegativeNumber);
+  o->o_time = cmd.add_option("--time", o->time,
+                             "draw the step of a time series whose time is nearest this");
   cmd.add_option("--scene", o->scene,
                  "scene JSON file (docs/scenes/); options given here override it");
   cmd.add_option("--save-scene", o->save_scene,
@@ -325,6 +335,12 @@ render::Scene scene_from_command_line(const FrameOptions& o,
   if (s.dataset.empty())
     throw DataError(
         "give a DATASET (a plotfile directory or preset:NAME[:SEED]) or --scene FILE.json");
+
+  if (given(o.o_step) && given(o.o_time))
+    throw DataError("--step and --time both pick a step: give one of them");
+  if (given(o.o_step)) s.step = o.step;
+  if (given(o.o_time))
+    s.step = io::names_series(s.dataset) ? io::open_series(s.dataset).nearest_step(o.time) : 0;
 
   render::FrameDescription& f = s.frame;
   if (given(o.o_size)) parse_size(o.size, "--size", f.width, f.height);

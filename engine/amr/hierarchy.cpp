@@ -64,4 +64,19 @@ std::pair<Vec3d, Vec3d> Hierarchy::world_bounds(int level, const Box& box) const
   return {lo, hi};
 }
 
+bool same_structure(const Hierarchy& a, const Hierarchy& b) {
+  if (a.prob_lo != b.prob_lo || a.prob_hi != b.prob_hi || a.fields != b.fields ||
+      a.levels.size() != b.levels.size())
+    return false;
+  for (std::size_t l = 0; l < a.levels.size(); ++l) {
+    const Level &la = a.levels[l], &lb = b.levels[l];
+    if (!(la.domain == lb.domain) || la.ratio_to_next != lb.ratio_to_next ||
+        la.grids.size() != lb.grids.size())
+      return false;
+    for (std::size_t g = 0; g < la.grids.size(); ++g)
+      if (!(la.grids[g].box == lb.grids[g].box)) return false;
+  }
+  return true;
+}
+
 } // namespace amrvr::amr

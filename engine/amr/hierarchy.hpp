@@ -79,6 +79,11 @@ private:
   std::shared_ptr<const GridSource> source_;
 };
 
+// Whether two hierarchies have the same structure (domain, fields, levels, ratios and grid boxes,
+// in order): a time series' steps that agree on it share a kd-tree and keep their GPU grids
+// (issue 18); only cell data may differ.
+[[nodiscard]] bool same_structure(const Hierarchy& a, const Hierarchy& b);
+
 // Where cell data comes from: a plotfile on disk or data generated in memory.
 class GridSource {
 public:

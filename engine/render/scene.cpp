@@ -225,8 +225,8 @@ Scene scene_from_json(const std::string& text, const std::string& origin,
   const Json j = io::parse_json(text, origin);
   if (!j.is_object()) throw DataError(origin + ": expected a JSON object at the top level");
   const Reader r(j, origin, "");
-  r.only({"format_version", "dataset", "field", "size", "camera", "transfer_function", "mode",
-          "sampling", "max_level", "lod_pixels", "samples_per_cell", "reference_length",
+  r.only({"format_version", "dataset", "step", "field", "size", "camera", "transfer_function",
+          "mode", "sampling", "max_level", "lod_pixels", "samples_per_cell", "reference_length",
           "background", "renderer", "effects"});
   if (r.has("format_version") && r.integer("format_version", 0, 1 << 30) != kFormatVersion)
     r.fail("format_version", "this amrvr reads format_version " + std::to_string(kFormatVersion) +
@@ -237,6 +237,7 @@ Scene scene_from_json(const std::string& text, const std::string& origin,
   if (s.dataset.empty())
     r.fail("dataset", "expected a plotfile directory or preset:NAME[:SEED], got \"\"");
   if (!is_preset_dataset(s.dataset)) s.dataset = resolve_path(s.dataset, base_dir);
+  if (r.has("step")) s.step = r.integer("step", 0, 1 << 30);
   if (r.has("field")) s.frame.field = r.string("field");
   if (r.has("size")) {
     const Json& v = r.at("size");
@@ -300,6 +301,7 @@ std::string scene_to_json(const Scene& s) {
   Json j;
   j["format_version"] = kFormatVersion;
   j["dataset"] = s.dataset;
+  j["step"] = s.step;
   j["field"] = s.frame.field.empty() ? Json(nullptr) : Json(s.frame.field);
   j["size"] = Json::array({s.frame.width, s.frame.height});
   if (!s.frame.camera) {

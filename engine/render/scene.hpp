@@ -10,6 +10,8 @@
 //   {
 //     "format_version": 1,
 //     "dataset": "preset:bubble" | "path/to/plotfile",   relative paths: to the scene file's folder
+//                (or a time series, io/series.hpp: a directory of data sets, a glob, a list file)
+//     "step": N,  the step of a time series (0, the default, for one data set)
 //     "field": "density",
 //     "size": [W, H],
 //     "camera": {"projection": "perspective", "eye": [x,y,z], "center": [x,y,z], "up": [x,y,z],
@@ -67,7 +69,8 @@ struct CameraFromData {
 };
 
 struct Scene {
-  std::string dataset;      // plotfile directory or preset:NAME[:SEED]
+  std::string dataset;      // plotfile directory or preset:NAME[:SEED], or a time series
+  int step = 0;             // of a time series (io::open_step)
   FrameDescription frame;   // camera, size, mode, sampling, field, levels, quality
   std::optional<TfSpec> tf; // none: FrameDescription's default for the mode
   RendererSettings renderer;

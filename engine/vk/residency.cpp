@@ -4,6 +4,8 @@
 #include "render/opacity.hpp"
 
 #include <algorithm>
+#include <cstddef>
+#include <span>
 #include <stdexcept>
 
 namespace amrvr::vk {
@@ -11,7 +13,7 @@ namespace amrvr::vk {
 GridResidency::GridResidency(Context& ctx, const amr::Hierarchy& h, int component,
                              VolumePrecision precision, std::uint64_t budget_bytes, int overlap,
                              std::uint32_t max_image_dim)
-    : ctx_(ctx), h_(h), component_(component), precision_(precision), overlap_(overlap),
+    : ctx_(ctx), h_(&h), component_(component), precision_(precision), overlap_(overlap),
       max_dim_(max_image_dim != 0 ? max_image_dim : ctx.device().max_image_dimension_3d),
       uploader_(ctx), lru_(budget_bytes) {
   // A piece padded by volume_image_extent must still fit the device's limit.
@@ -31,14 +33,48 @@ void GridResidency::begin_frame() {
   lru_.begin_frame();
 }
 
+namespace {
+
+std::uint64_t values_hash(const std::vector<double>& values) {
+  std::uint64_t x = 14695981039346656037ULL; // FNV-1a over the bytes
+  for (const std::byte b : std::as_bytes(std::span(values)))
+    x = (x ^ static_cast<std::uint64_t>(b)) * 1099511628211ULL;
+  return x;
+}
+
+} // namespace
+
+void GridResidency::replace_hierarchy(const amr::Hierarchy& h) {
+  flush();
+  if (!h.source())
+    throw std::runtime_error("GridResidency: hierarchy '" + h.name + "' has no cell data source");
+  h_ = &h;
+  to_check_.clear();
+  for (const auto& entry : grids_)
+    to_check_.emplace(entry.first, true);
+}
+
 const std::vector<ResidentPiece>& GridResidency::acquire(amr::GridRef grid) {
-  if (lru_.touch(grid)) {
+  std::vector<double> values;
+  const bool resident = lru_.touch(grid);
+  if (resident && to_check_.erase(grid) == 0) {
     ++stats_.hits;
     return grids_.at(grid);
   }
+  values = h_->source()->read(grid, component_);
+  if (resident) {
+    if (values_hash(values) == hashes_.at(grid)) {
+      ++stats_.unchanged;
+      return grids_.at(grid);
+    }
+    ++stats_.changed;
+    // The same box in the same format: the new images take the old ones' place in the budget.
+    uploader_.flush();
+    grids_.erase(grid);
+    lru_.erase(grid);
+  }
   ++stats_.misses;
-  const amr::Box& box = h_.grid(grid).box;
-  const std::vector<double> values = h_.source()->read(grid, component_);
+  const amr::Box& box = h_->grid(grid).box;
   const render::PrecisionClip clip =
       render::count_precision_clip(values, precision_ == VolumePrecision::Float16);
   stats_.values_uploaded += static_cast<std::uint64_t>(clip.values - clip.nonfinite);
@@ -46,7 +82,7 @@ const std::vector<ResidentPiece>& GridResidency::acquire(amr::GridRef grid) {
   std::vector<ResidentPiece> pieces;
   std::uint64_t bytes = 0;
   for (const BoxPiece& p : split_box(box, static_cast<int>(max_dim_), overlap_)) {
-    const std::string name = h_.name + " level " + std::to_string(grid.level) + " grid " +
+    const std::string name = h_->name + " level " + std::to_string(grid.level) + " grid " +
                              std::to_string(grid.index) + " piece " + std::to_string(pieces.size());
     pieces.push_back({p, upload_volume(ctx_, uploader_, box, values, p.stored, precision_, name)});
     bytes += pieces.back().image.memory_bytes();
@@ -56,9 +92,12 @@ const std::vector<ResidentPiece>& GridResidency::acquire(amr::GridRef grid) {
   // estimate.
   for (const amr::GridRef& victim : lru_.make_room(bytes)) {
     grids_.erase(victim);
+    hashes_.erase(victim);
+    to_check_.erase(victim);
     ++stats_.evictions;
   }
   lru_.insert(grid, bytes);
+  hashes_[grid] = values_hash(values);
   frame_over_budget_ = frame_over_budget_ || lru_.over_budget();
   stats_.bytes_uploaded +=
       static_cast<std::uint64_t>(box.num_cells()) * volume_texel_bytes(precision_);

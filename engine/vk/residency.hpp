@@ -37,6 +37,10 @@ struct ResidencyStats {
   std::uint64_t over_budget_frames = 0; // frames whose own grids alone exceeded the budget
   std::uint64_t values_uploaded = 0;    // finite cell values read for uploads
   std::uint64_t values_clamped = 0;     // of those, beyond the image format's range (clamped)
+  // After replace_hierarchy: resident grids read again and found equal to what was uploaded
+  // (kept, not uploaded), and those whose values changed (uploaded again; also in misses).
+  std::uint64_t unchanged = 0;
+  std::uint64_t changed = 0;
 };
 
 struct GridRefHash {
@@ -61,6 +65,10 @@ public:
   // not submitted: call flush() after acquiring a frame's grids and before drawing.
   const std::vector<ResidentPiece>& acquire(amr::GridRef grid);
   void flush();
+  // The next step of a time series, with the same structure (amr::same_structure) and component:
+  // resident grids stay, each marked to be checked; its next acquire reads it and uploads it
+  // again only where its values differ from those uploaded (a 64-bit hash of them).
+  void replace_hierarchy(const amr::Hierarchy& h);
 
   [[nodiscard]] bool resident(amr::GridRef grid) const { return grids_.count(grid) != 0; }
   // The grids acquired since begin_frame() alone exceed the budget (nothing else is left to
@@ -70,7 +78,7 @@ public:
 
 private:
   Context& ctx_;
-  const amr::Hierarchy& h_;
+  const amr::Hierarchy* h_;
   int component_;
   VolumePrecision precision_;
   int overlap_;
@@ -78,6 +86,8 @@ private:
   StagingUploader uploader_;
   LruBudget<amr::GridRef, GridRefHash> lru_;
   std::unordered_map<amr::GridRef, std::vector<ResidentPiece>, GridRefHash> grids_;
+  std::unordered_map<amr::GridRef, std::uint64_t, GridRefHash> hashes_; // of the values uploaded
+  std::unordered_map<amr::GridRef, bool, GridRefHash> to_check_;        // since replace_hierarchy
   ResidencyStats stats_;
   bool frame_over_budget_ = false;
 };

@@ -615,7 +615,7 @@ render::Image to_image(const Buffer& readback, TargetFormat format, int width, i
 
 struct SliceRenderer::Impl {
   Impl(Context& c, const amr::Hierarchy& hier, SliceRendererOptions o)
-      : ctx(c), h(hier), opt(o),
+      : ctx(c), hp(&hier), opt(o),
         geometry(c, ComputePipelineDesc{
                         .spirv = amrvr_spv_slice_geometry_comp,
                         .bindings = {BindingType::StorageBuffer, BindingType::StorageBuffer,
@@ -755,7 +755,8 @@ struct SliceRenderer::Impl {
   }
 
   Context& ctx;
-  const amr::Hierarchy& h;
+  const amr::Hierarchy* hp; // set_hierarchy replaces it
+  [[nodiscard]] const amr::Hierarchy& h() const { return *hp; }
   SliceRendererOptions opt;
   ComputePipeline geometry;
   ::vk::raii::Sampler sampler{nullptr};
@@ -822,6 +823,18 @@ SliceRenderer::SliceRenderer(Context& ctx, const amr::Hierarchy& h, SliceRendere
 
 SliceRenderer::~SliceRenderer() = default;
 
+bool SliceRenderer::set_hierarchy(const amr::Hierarchy& h) {
+  Impl& m = *impl_;
+  const bool same = amr::same_structure(m.h(), h);
+  m.hp = &h;
+  if (!m.residency) return same;
+  if (same)
+    m.residency->replace_hierarchy(h);
+  else
+    m.residency.reset(); // its grids name the old structure's grids
+  return same;
+}
+
 bool SliceRenderer::counts_fragments() const {
   return static_cast<bool>(*impl_->fragment_query);
 }
@@ -841,7 +854,7 @@ void SliceRenderer::Impl::ensure_residency(int component) {
   if (residency && residency_component == component) return;
   residency.reset();
   residency = std::make_unique<GridResidency>(
-      ctx, h, component, opt.half_volume ? VolumePrecision::Float16 : VolumePrecision::Float32,
+      ctx, h(), component, opt.half_volume ? VolumePrecision::Float16 : VolumePrecision::Float32,
       opt.gpu_memory_budget, kSplitOverlap, opt.max_image_dim);
   residency_component = component;
 }
@@ -853,7 +866,7 @@ TargetFormat SliceRenderer::Impl::frame_target(const spatial::KdTree& tree,
   if (opt.coverage) return opt.target;
   const auto t_check = Clock::now();
   const render::FrameTarget t =
-      render::choose_frame_target(h, tree, frame, opt.target, opt.float16_remedy);
+      render::choose_frame_target(h(), tree, frame, opt.target, opt.float16_remedy);
   stats.target_reason = t.reason;
   stats.float16_checked = t.checked;
   stats.float16_stagnates = t.prediction.stagnates;
@@ -910,12 +923,12 @@ void SliceRenderer::Impl::draw_patches(const FrameResources& fr, const spatial::
                       " out of range (the tree has " + std::to_string(patches.size()) +
                       " patches)");
     const spatial::Patch& patch = patches[static_cast<std::size_t>(pi)];
-    const amr::Grid& grid = h.grid(patch.grid);
+    const amr::Grid& grid = h().grid(patch.grid);
     if (render::invisible_under_tf(fr.frame, grid)) {
       ++stats.patches_skipped;
       continue;
     }
-    const PlacedPatch placed = place_patch(fr.view, h, patch, grid);
+    const PlacedPatch placed = place_patch(fr.view, h(), patch, grid);
     if (opt.cull_subpixel_patches && covers_no_pixel(fr.view, placed)) {
       ++stats.patches_culled;
       continue;
@@ -1120,7 +1133,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   const auto t_start = Clock::now();
   SliceRenderStats stats;
   const auto& desc = frame.desc;
-  const FrameView view(m.h, tree.max_level(), frame);
+  const FrameView view(m.h(), tree.max_level(), frame);
   const render::TransferFunction* tf = desc.tf && !desc.tf->empty() ? &*desc.tf : nullptr;
   m.ensure_residency(frame.component);
 
@@ -1156,6 +1169,9 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   stats.bytes_resident = rs.resident_bytes;
   stats.values_uploaded = rs.values_uploaded;
   stats.values_clamped = rs.values_clamped;
+  stats.grids_uploaded = rs.misses;
+  stats.grids_unchanged = rs.unchanged;
+  stats.grids_changed = rs.changed;
   stats.seconds_total = std::chrono::duration<double>(Clock::now() - t_start).count();
   if (stats_out != nullptr) *stats_out = stats;
   return out;

@@ -83,6 +83,12 @@ struct SliceRenderStats {
   // range, clamped to its largest finite value (a warning's worth with half volumes).
   std::uint64_t values_uploaded = 0;
   std::uint64_t values_clamped = 0;
+  // Of the current residency (since the renderer was made, or since set_hierarchy changed the
+  // structure): grids uploaded, and after set_hierarchy kept the structure, grids read again
+  // and found unchanged (not uploaded) or changed (uploaded again, also in grids_uploaded).
+  std::uint64_t grids_uploaded = 0;
+  std::uint64_t grids_unchanged = 0;
+  std::uint64_t grids_changed = 0;
   // The target this frame was drawn into: options.target, or rgba32f where float16_remedy
   // chose it (render::choose_frame_target: a dvr frame predicted to stagnate, float16_checked
   // saying the prediction ran, or any emission frame); target_reason says which.
@@ -111,6 +117,13 @@ public:
   [[nodiscard]] render::Image render(const spatial::KdTree& tree,
                                      const render::ResolvedFrame& frame, std::span<const int> order,
                                      SliceRenderStats* stats = nullptr);
+
+  // The next step of a time series (issue 18): `h` (which must outlive the renderer's use of
+  // it) replaces the hierarchy; device, pipelines and buffers stay. Where its structure is the
+  // old one's (amr::same_structure; returns true), resident grids stay too and each is uploaded
+  // again only if its values changed; otherwise they are dropped and the caller needs a new
+  // kd-tree.
+  bool set_hierarchy(const amr::Hierarchy& h);
 
   // count_fragments was asked for and the device can count them.
   [[nodiscard]] bool counts_fragments() const;

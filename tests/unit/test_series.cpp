@@ -4,6 +4,7 @@
 #include "gen/presets.hpp"
 #include "io/plotfile.hpp"
 #include "io/series.hpp"
+#include "render/scene.hpp"
 #include "support/temp_dir.hpp"
 
 #include <doctest/doctest.h>
@@ -217,4 +218,14 @@ TEST_CASE("series: amrvr gen --steps writes a sequence that amrvr info lists") {
                                      " gen --preset small --steps 3 --out " + (d / "t").string(),
                                  &out) == 1);
   CHECK(out.find("for the bubble preset only") != std::string::npos);
+}
+
+TEST_CASE("series: a scene file's step is read, written back and checked") {
+  const auto s = amrvr::render::scene_from_json(R"({"dataset": "preset:small", "step": 3})", "s");
+  CHECK(s.step == 3);
+  CHECK(amrvr::render::scene_from_json(amrvr::render::scene_to_json(s), "t").step == 3);
+  CHECK(amrvr::render::scene_from_json(R"({"dataset": "preset:small"})", "s").step == 0);
+  CHECK_THROWS_WITH_AS(
+      (void)amrvr::render::scene_from_json(R"({"dataset": "preset:small", "step": -1})", "s"),
+      doctest::Contains("s: step:"), amrvr::DataError);
 }
