@@ -516,6 +516,56 @@ File::read_name_values(const std::string& dataset) const {
   return out;
 }
 
+std::vector<std::pair<std::string, std::string>>
+File::read_name_strings(const std::string& dataset) const {
+  const std::lock_guard lock(library_mutex());
+  const Dataset d = open_dataset_1d(id_, *this, dataset);
+  const hid_t t = d.type.get();
+  std::array<std::size_t, 2> sizes{};
+  std::array<const char*, 2> members{"name", "value"};
+  for (std::size_t m = 0; m < 2; ++m) {
+    const int i = d.cls == H5T_COMPOUND ? H5Tget_member_index(t, members[m]) : -1;
+    if (i < 0 || H5Tget_member_class(t, static_cast<unsigned>(i)) != H5T_STRING)
+      fail(dataset, "expected a compound {name: string, value: string}, got " + class_name(d.cls));
+    Id mt(H5Tget_member_type(t, static_cast<unsigned>(i)), H5Tclose);
+    if (H5Tis_variable_str(mt.get()) > 0)
+      fail(dataset + " member " + members[m],
+           "expected fixed-length strings, got variable-length ones");
+    sizes[m] = H5Tget_size(mt.get()) + 1; // one byte more, as in read_string_elements
+    if (sizes[m] < 2 || sizes[m] > 4097)
+      fail(dataset + " member " + members[m], "expected strings of 1..4096 bytes");
+  }
+  check_shape(*this, dataset, d, {-1});
+  Id mem(H5Tcreate(H5T_COMPOUND, sizes[0] + sizes[1]), H5Tclose);
+  for (std::size_t m = 0; m < 2; ++m) {
+    Id str(H5Tcopy(H5T_C_S1), H5Tclose);
+    (void)H5Tset_size(str.get(), sizes[m]);
+    (void)H5Tinsert(mem.get(), members[m], m == 0 ? 0 : sizes[0], str.get());
+  }
+  const std::size_t record = sizes[0] + sizes[1];
+  std::vector<char> buf(d.elements() * record);
+  if (!buf.empty() &&
+      H5Dread(d.set.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) < 0)
+    fail(dataset, "expected readable records, got a read error");
+  std::vector<std::pair<std::string, std::string>> out;
+  out.reserve(d.elements());
+  for (hsize_t i = 0; i < d.elements(); ++i) {
+    const char* r = buf.data() + i * record;
+    out.emplace_back(trimmed(r, sizes[0]), trimmed(r + sizes[0], sizes[1]));
+  }
+  return out;
+}
+
+void File::require_shape(const std::string& dataset,
+                         const std::vector<std::int64_t>& expected) const {
+  const std::lock_guard lock(library_mutex());
+  const Dataset d = open_any_dataset(id_, *this, dataset);
+  bool ok = d.dims.size() == expected.size();
+  for (std::size_t i = 0; ok && i < expected.size(); ++i)
+    ok = expected[i] < 0 || static_cast<hsize_t>(expected[i]) == d.dims[i];
+  if (!ok) fail(dataset, "expected shape " + shape_text(expected) + ", got " + shape_text(d.dims));
+}
+
 std::vector<std::int64_t> File::read_ints(const std::string& dataset) const {
   return read_int_array(dataset, {-1});
 }
@@ -609,14 +659,36 @@ void write_attribute(hid_t file, const std::filesystem::path& path, const std::s
 }
 
 void write_dataset(hid_t file, const std::filesystem::path& path, const std::string& name,
-                   hsize_t n, hid_t file_type, hid_t mem_type, const void* data) {
-  Id space(H5Screate_simple(1, &n, nullptr), H5Sclose);
+                   const std::vector<hsize_t>& dims, hid_t file_type, hid_t mem_type,
+                   const void* data) {
+  hsize_t n = 1;
+  for (const hsize_t d : dims)
+    n *= d;
+  Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   Id d(
       H5Dcreate2(file, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
       H5Dclose);
   if (!d.ok() || (n > 0 && H5Dwrite(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0))
     throw DataError(path.string() + ": " + name + ": cannot write the dataset");
 }
+
+// The dimensions of `shape`, or one of `count` when it is empty; the values must fill them.
+std::vector<hsize_t> dims_of(const std::filesystem::path& path, const std::string& name,
+                             const std::vector<std::int64_t>& shape, std::size_t count) {
+  if (shape.empty()) return {count};
+  std::vector<hsize_t> dims;
+  hsize_t n = 1;
+  for (const std::int64_t e : shape) {
+    dims.push_back(static_cast<hsize_t>(std::max<std::int64_t>(e, 0)));
+    n *= dims.back();
+  }
+  if (n != count)
+    throw DataError(path.string() + ": " + name + ": expected " + std::to_string(n) +
+                    " values for its shape, got " + std::to_string(count));
+  return dims;
+}
+
+constexpr std::size_t kNameBytes = 80; // FLASH's parameter names and string values
 
 } // namespace
 
@@ -655,18 +727,93 @@ void Writer::boxes(const std::string& dataset, const std::vector<amr::Box>& boxe
   v.reserve(boxes.size() * 6);
   for (const amr::Box& b : boxes)
     v.insert(v.end(), {b.lo[0], b.lo[1], b.lo[2], b.hi[0], b.hi[1], b.hi[2]});
-  write_dataset(id_, path_, dataset, boxes.size(), t.get(), t.get(), v.data());
+  write_dataset(id_, path_, dataset, {boxes.size()}, t.get(), t.get(), v.data());
 }
 
-void Writer::ints(const std::string& dataset, const std::vector<std::int64_t>& values) {
+void Writer::ints(const std::string& dataset, const std::vector<std::int64_t>& values,
+                  const std::vector<std::int64_t>& shape) {
   const std::lock_guard lock(library_mutex());
-  write_dataset(id_, path_, dataset, values.size(), H5T_STD_I64LE, H5T_NATIVE_INT64, values.data());
+  write_dataset(id_, path_, dataset, dims_of(path_, dataset, shape, values.size()), H5T_STD_I64LE,
+                H5T_NATIVE_INT64, values.data());
 }
 
-void Writer::reals(const std::string& dataset, const std::vector<double>& values, bool as_float32) {
+void Writer::reals(const std::string& dataset, const std::vector<double>& values, bool as_float32,
+                   const std::vector<std::int64_t>& shape) {
   const std::lock_guard lock(library_mutex());
-  write_dataset(id_, path_, dataset, values.size(), as_float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE,
-                H5T_NATIVE_DOUBLE, values.data());
+  write_dataset(id_, path_, dataset, dims_of(path_, dataset, shape, values.size()),
+                as_float32 ? H5T_IEEE_F32LE : H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data());
+}
+
+void Writer::strings(const std::string& dataset, const std::vector<std::string>& values,
+                     const std::vector<std::int64_t>& shape) {
+  const std::lock_guard lock(library_mutex());
+  std::size_t size = 1;
+  for (const std::string& v : values)
+    size = std::max(size, v.size());
+  std::vector<char> buf(values.size() * size, '\0');
+  for (std::size_t i = 0; i < values.size(); ++i)
+    std::memcpy(buf.data() + i * size, values[i].data(), values[i].size());
+  Id t(H5Tcopy(H5T_C_S1), H5Tclose);
+  (void)H5Tset_size(t.get(), size);
+  (void)H5Tset_strpad(t.get(), H5T_STR_NULLPAD);
+  write_dataset(id_, path_, dataset, dims_of(path_, dataset, shape, values.size()), t.get(),
+                t.get(), buf.data());
+}
+
+namespace {
+
+// {name: char[80], value: `value`} records of `value_size` bytes each after the name.
+template <class Fill>
+void write_table(hid_t file, const std::filesystem::path& path, const std::string& dataset,
+                 std::size_t n, hid_t value_type, std::size_t value_size, Fill fill) {
+  Id name(H5Tcopy(H5T_C_S1), H5Tclose);
+  (void)H5Tset_size(name.get(), kNameBytes);
+  (void)H5Tset_strpad(name.get(), H5T_STR_NULLPAD);
+  Id t(H5Tcreate(H5T_COMPOUND, kNameBytes + value_size), H5Tclose);
+  (void)H5Tinsert(t.get(), "name", 0, name.get());
+  (void)H5Tinsert(t.get(), "value", kNameBytes, value_type);
+  std::vector<char> buf(n * (kNameBytes + value_size), '\0');
+  for (std::size_t i = 0; i < n; ++i)
+    fill(i, buf.data() + i * (kNameBytes + value_size));
+  write_dataset(file, path, dataset, {n}, t.get(), t.get(), buf.data());
+}
+
+void put_name(char* record, const std::string& s) {
+  std::memcpy(record, s.data(), std::min(s.size(), kNameBytes));
+}
+
+} // namespace
+
+void Writer::name_values(const std::string& dataset,
+                         const std::vector<std::pair<std::string, double>>& values,
+                         bool as_integers) {
+  const std::lock_guard lock(library_mutex());
+  if (as_integers)
+    write_table(id_, path_, dataset, values.size(), H5T_NATIVE_INT32, sizeof(std::int32_t),
+                [&](std::size_t i, char* r) {
+                  put_name(r, values[i].first);
+                  const auto v = static_cast<std::int32_t>(values[i].second);
+                  std::memcpy(r + kNameBytes, &v, sizeof v);
+                });
+  else
+    write_table(id_, path_, dataset, values.size(), H5T_NATIVE_DOUBLE, sizeof(double),
+                [&](std::size_t i, char* r) {
+                  put_name(r, values[i].first);
+                  std::memcpy(r + kNameBytes, &values[i].second, sizeof(double));
+                });
+}
+
+void Writer::name_strings(const std::string& dataset,
+                          const std::vector<std::pair<std::string, std::string>>& values) {
+  const std::lock_guard lock(library_mutex());
+  Id value(H5Tcopy(H5T_C_S1), H5Tclose);
+  (void)H5Tset_size(value.get(), kNameBytes);
+  (void)H5Tset_strpad(value.get(), H5T_STR_NULLPAD);
+  write_table(id_, path_, dataset, values.size(), value.get(), kNameBytes,
+              [&](std::size_t i, char* r) {
+                put_name(r, values[i].first);
+                put_name(r + kNameBytes, values[i].second);
+              });
 }
 
 } // namespace amrvr::io::hdf5

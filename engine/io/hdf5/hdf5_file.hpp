@@ -83,6 +83,12 @@ public:
   // scalars`, `real runtime parameters`, …), names with trailing blanks removed.
   [[nodiscard]] std::vector<std::pair<std::string, double>>
   read_name_values(const std::string& dataset) const;
+  // The same with string values (FLASH's `string runtime parameters`), both trimmed.
+  [[nodiscard]] std::vector<std::pair<std::string, std::string>>
+  read_name_strings(const std::string& dataset) const;
+  // Fails naming both shapes unless the dataset's dimensions are `expected` (-1: any extent);
+  // for datasets of any size (cell data), read later by read_block.
+  void require_shape(const std::string& dataset, const std::vector<std::int64_t>& expected) const;
 
 private:
   std::filesystem::path path_;
@@ -107,9 +113,21 @@ public:
   void attribute_ints(const std::string& object, const std::string& name,
                       const std::vector<std::string>& members, const std::vector<int>& values);
   void boxes(const std::string& dataset, const std::vector<amr::Box>& boxes);
-  void ints(const std::string& dataset, const std::vector<std::int64_t>& values);
+  // Datasets of `shape` (C order, slowest first; empty: one dimension of all the values).
+  void ints(const std::string& dataset, const std::vector<std::int64_t>& values,
+            const std::vector<std::int64_t>& shape = {});
   // float64 or, with `as_float32`, float32 elements.
-  void reals(const std::string& dataset, const std::vector<double>& values, bool as_float32);
+  void reals(const std::string& dataset, const std::vector<double>& values, bool as_float32,
+             const std::vector<std::int64_t>& shape = {});
+  // Fixed-length strings as long as the longest, null-padded.
+  void strings(const std::string& dataset, const std::vector<std::string>& values,
+               const std::vector<std::int64_t>& shape = {});
+  // One-dimensional {name: 80 characters, value} tables, as FLASH writes its parameters: int32
+  // values with `as_integers`, else float64; and string values of 80 characters.
+  void name_values(const std::string& dataset,
+                   const std::vector<std::pair<std::string, double>>& values, bool as_integers);
+  void name_strings(const std::string& dataset,
+                    const std::vector<std::pair<std::string, std::string>>& values);
 
 private:
   std::filesystem::path path_;
