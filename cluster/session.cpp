@@ -132,8 +132,7 @@ const spatial::KdTree& Session::tree() const {
 render::Scene Session::wire_scene(const render::Scene& scene) {
   render::Scene out = scene;
   // Nodes may run in another working directory (ssh, Slurm): name the data set absolutely.
-  if (out.dataset.rfind("preset:", 0) != 0 && !out.dataset.empty())
-    out.dataset = std::filesystem::absolute(out.dataset).lexically_normal().string();
+  out.dataset = io::absolute_dataset(out.dataset);
   if (out.tf && !out.tf->file.empty())
     out.tf->file = std::filesystem::absolute(out.tf->file).lexically_normal().string();
   if (out.tf && !out.tf->preset.empty() && !out.tf->range) {

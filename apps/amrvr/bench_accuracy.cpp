@@ -10,6 +10,7 @@
 // answer "which setting is worth its cost" in minutes.
 #include "bench_accuracy.hpp"
 #include "bench_stats.hpp"
+#include "option_parsing.hpp"
 
 #include "core/error.hpp"
 #include "io/dataset.hpp"
@@ -541,8 +542,9 @@ void add_bench_accuracy_command(CLI::App& bench) {
       "accuracy",
       "Accuracy against time of the Vulkan slicer's settings, vs the exact CPU renderer "
       "(CSV, Markdown table, SVG plot with the Pareto front)");
-  cmd->add_option("--dataset", o->dataset, "plotfile directory or preset:NAME[:SEED]")
-      ->capture_default_str();
+  cmd->add_option("--dataset", o->dataset, kDatasetHelp)->capture_default_str();
+  auto format = std::make_shared<std::string>();
+  add_format_option(*cmd, *format);
   cmd->add_option("--out-dir", o->out_dir, "where accuracy.csv, accuracy.md and accuracy.svg go")
       ->capture_default_str();
   cmd->add_flag("--quick", o->quick, "small images (64..256), spc 0.5..2, one repeat: a smoke run");
@@ -555,7 +557,10 @@ void add_bench_accuracy_command(CLI::App& bench) {
       ->capture_default_str()
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--device", o->device, "Vulkan device: index or name substring");
-  cmd->callback([o] { bench_accuracy(*o); });
+  cmd->callback([o, format] {
+    o->dataset = dataset_spec(o->dataset, *format);
+    bench_accuracy(*o);
+  });
 }
 
 } // namespace amrvr::app

@@ -41,6 +41,7 @@
 #include "bench_cluster_failure.hpp"
 #include "bench_stats.hpp"
 #include "cluster_cli.hpp"
+#include "option_parsing.hpp"
 
 #include "cluster/local_nodes.hpp"
 #include "core/error.hpp"
@@ -424,7 +425,9 @@ void add_bench_cluster_command(CLI::App& bench) {
   auto o = std::make_shared<BenchClusterOptions>();
   auto* cmd = bench.add_subcommand(
       "cluster", "Cluster frames on 1..8 local nodes, and a model for 16..1024 nodes");
-  cmd->add_option("--dataset", o->dataset, "data set")->capture_default_str();
+  cmd->add_option("--dataset", o->dataset, kDatasetHelp)->capture_default_str();
+  auto format = std::make_shared<std::string>();
+  add_format_option(*cmd, *format);
   cmd->add_option("--size", o->size, "image size N (NxN)")
       ->capture_default_str()
       ->check(CLI::Range(16, 4096));
@@ -439,7 +442,8 @@ void add_bench_cluster_command(CLI::App& bench) {
       ->capture_default_str();
   cmd->add_flag("--failure-only", o->failure_only,
                 "only the failure-detection tables (node threads in this process, no GPU)");
-  cmd->callback([o] {
+  cmd->callback([o, format] {
+    o->dataset = dataset_spec(o->dataset, *format);
     if (o->failure_only)
       bench_cluster_failure(o->repeats);
     else

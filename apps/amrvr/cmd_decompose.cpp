@@ -64,7 +64,7 @@ nlohmann::json to_json(const spatial::Decomposition& d) {
 
 void add_decompose_command(CLI::App& app) {
   struct Options {
-    std::string dataset, eye, dir, nodes, method = "both";
+    std::string dataset, format, eye, dir, nodes, method = "both";
     int max_level = -1;
     bool json = false;
   };
@@ -72,7 +72,8 @@ void add_decompose_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "decompose", "Split the patches over N rendering nodes: load imbalance, grids per node, "
                    "replication (§3.3)");
-  cmd->add_option("DATASET", opt->dataset, "plotfile directory or preset:NAME")->required();
+  cmd->add_option("DATASET", opt->dataset, kDatasetHelp)->required();
+  add_format_option(*cmd, opt->format);
   cmd->add_option("--nodes", opt->nodes, "number of rendering nodes N, or a range A..B")
       ->required();
   cmd->add_option("--method", opt->method, "cost-range, domain-block or both")
@@ -94,7 +95,7 @@ void add_decompose_command(CLI::App& app) {
                  spatial::DecompositionMethod::DomainBlock};
     else
       methods = {spatial::parse_decomposition_method(opt->method)};
-    const amr::Hierarchy h = io::open_dataset(opt->dataset);
+    const amr::Hierarchy h = io::open_dataset(dataset_spec(opt->dataset, opt->format));
     check_max_level(h, opt->max_level);
     const spatial::KdTree tree = spatial::KdTree::build(h, opt->max_level);
     const spatial::Viewpoint view = parse_viewpoint(opt->eye, opt->dir);

@@ -4,6 +4,7 @@
 
 #include "amr/summary.hpp"
 #include "io/dataset.hpp"
+#include "option_parsing.hpp"
 
 #include <iostream>
 #include <memory>
@@ -12,18 +13,19 @@ namespace amrvr::app {
 
 void add_info_command(CLI::App& app) {
   struct Options {
-    std::string dataset;
+    std::string dataset, format;
     bool json = false;
     bool scan = false;
   };
   auto opt = std::make_shared<Options>();
   auto* cmd = app.add_subcommand(
       "info", "Levels, grids, cells and field ranges of a plotfile (structure only unless --scan)");
-  cmd->add_option("DATASET", opt->dataset, "plotfile directory or preset:NAME")->required();
+  cmd->add_option("DATASET", opt->dataset, kDatasetHelp)->required();
+  add_format_option(*cmd, opt->format);
   cmd->add_flag("--json", opt->json, "print the JSON summary (format_version 1, see summary.hpp)");
   cmd->add_flag("--scan", opt->scan, "read every grid: exact ranges and NaN/Inf counts");
   cmd->callback([opt] {
-    const amr::Hierarchy h = io::open_dataset(opt->dataset);
+    const amr::Hierarchy h = io::open_dataset(dataset_spec(opt->dataset, opt->format));
     const amr::Summary s = amr::summarize(h, opt->scan);
     if (opt->json)
       std::cout << amr::to_json(s).dump(2) << "\n";

@@ -19,14 +19,15 @@ namespace amrvr::app {
 
 void add_patches_command(CLI::App& app) {
   struct Options {
-    std::string dataset, eye, dir;
+    std::string dataset, format, eye, dir;
     int max_level = -1;
     bool json = false;
   };
   auto opt = std::make_shared<Options>();
   auto* cmd = app.add_subcommand(
       "patches", "Homogenized grid patches (kd-tree leaves) in back-to-front order");
-  cmd->add_option("DATASET", opt->dataset, "plotfile directory or preset:NAME")->required();
+  cmd->add_option("DATASET", opt->dataset, kDatasetHelp)->required();
+  add_format_option(*cmd, opt->format);
   cmd->add_option("--max-level", opt->max_level, "ignore levels above L (default: all)");
   auto* eye = cmd->add_option("--eye", opt->eye, "perspective eye X,Y,Z (world coordinates)");
   cmd->add_option("--dir", opt->dir,
@@ -39,7 +40,7 @@ void add_patches_command(CLI::App& app) {
                 "(grid, level, lo, hi inclusive in the level's index space, world_lo, world_hi, "
                 "cost) back to front");
   cmd->callback([opt] {
-    const amr::Hierarchy h = io::open_dataset(opt->dataset);
+    const amr::Hierarchy h = io::open_dataset(dataset_spec(opt->dataset, opt->format));
     check_max_level(h, opt->max_level);
     const spatial::KdTree tree = spatial::KdTree::build(h, opt->max_level);
     const spatial::Viewpoint view = parse_viewpoint(opt->eye, opt->dir);

@@ -7,6 +7,7 @@
 #include "option_parsing.hpp"
 
 #include "core/error.hpp"
+#include "io/dataset.hpp"
 #include "io/image.hpp"
 #include "render/cpu_renderer.hpp"
 
@@ -18,7 +19,7 @@
 namespace amrvr::app {
 
 struct FrameOptions {
-  std::string dataset;
+  std::string dataset, format;
   std::string scene, save_scene;
   OutputOptions output;
   // Storage for every frame option; only those given on the command line are applied.
@@ -69,10 +70,6 @@ render::TfScale parse_scale(const std::string& s) {
   if (s == "linear") return render::TfScale::Linear;
   if (s == "log") return render::TfScale::Log;
   throw DataError("--tf-scale: expected linear or log, got '" + s + "'");
-}
-
-bool is_preset_dataset(const std::string& d) {
-  return d.rfind("preset:", 0) == 0;
 }
 
 std::string absolute_path(const std::string& p) {
@@ -203,9 +200,9 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
   auto o = std::make_shared<FrameOptions>();
   const render::Scene defaults;
   const render::FrameDescription& fd = defaults.frame;
-  o->o_dataset =
-      cmd.add_option("dataset", o->dataset,
-                     "plotfile directory or preset:NAME[:SEED] (default: the --scene file's)");
+  o->o_dataset = cmd.add_option("dataset", o->dataset,
+                                std::string(kDatasetHelp) + " (default: the --scene file's)");
+  add_format_option(cmd, o->format);
   cmd.add_option("--scene", o->scene,
                  "scene JSON file (docs/scenes/); options given here override it");
   cmd.add_option("--save-scene", o->save_scene,
@@ -324,7 +321,9 @@ render::Scene scene_from_command_line(const FrameOptions& o,
   if (given(o.o_dataset)) s.dataset = o.dataset;
   if (s.dataset.empty())
     throw DataError(
-        "give a DATASET (a plotfile directory or preset:NAME[:SEED]) or --scene FILE.json");
+        "give a DATASET (a plotfile directory, a Chombo or FLASH file, or preset:NAME[:SEED]) "
+        "or --scene FILE.json");
+  s.dataset = dataset_spec(s.dataset, o.format); // --format applies to a scene's data set too
 
   render::FrameDescription& f = s.frame;
   if (given(o.o_size)) parse_size(o.size, "--size", f.width, f.height);
@@ -345,7 +344,7 @@ render::Scene scene_from_command_line(const FrameOptions& o,
     // Paths given relative to the working directory would mean something else next to the scene
     // file: the saved scene names them absolutely.
     render::Scene saved = s;
-    if (!is_preset_dataset(saved.dataset)) saved.dataset = absolute_path(saved.dataset);
+    saved.dataset = io::absolute_dataset(saved.dataset);
     if (saved.tf && !saved.tf->file.empty()) saved.tf->file = absolute_path(saved.tf->file);
     render::write_scene(o.save_scene, saved);
   }

@@ -1,11 +1,23 @@
 #include "option_parsing.hpp"
 
 #include "core/error.hpp"
+#include "io/dataset.hpp"
 
 #include <cmath>
 #include <sstream>
 
 namespace amrvr::app {
+
+void add_format_option(CLI::App& cmd, std::string& format) {
+  cmd.add_option("--format", format,
+                 "read DATASET as amrex, chombo, flash, enzo or athena instead of detecting its "
+                 "format (the same as DATASET written FORMAT:PATH)");
+}
+
+std::string dataset_spec(const std::string& dataset, const std::string& format) {
+  if (format.empty()) return dataset;
+  return io::with_format(dataset, io::parse_format(format, "--format"));
+}
 
 void parse_size(const std::string& text, const std::string& option, int& w, int& h) {
   const auto x = text.find('x');

@@ -5,6 +5,8 @@
 #include "render/camera.hpp"
 #include "spatial/kd_tree.hpp"
 
+#include <CLI/CLI.hpp>
+
 #include <string>
 #include <vector>
 
@@ -13,6 +15,17 @@ namespace amrvr::app {
 // Exactly n comma-separated finite numbers ("1,2.5,-3").
 [[nodiscard]] std::vector<double> parse_numbers(const std::string& text, std::size_t n,
                                                 const std::string& option);
+// What DATASET may be, for help texts.
+inline constexpr const char* kDatasetHelp =
+    "data set: an AMReX plotfile directory, a Chombo or FLASH HDF5 file (format detected), "
+    "FORMAT:PATH, or preset:NAME[:SEED]";
+// --format FORMAT (amrex, chombo, flash, enzo, athena) on a command that reads a data set; the
+// text lands in `format` and means something only through dataset_spec.
+void add_format_option(CLI::App& cmd, std::string& format);
+// The data set as io::open_dataset reads it: `dataset` with --format's format forced (io::
+// with_format), or as given without --format. DataError for an unknown format.
+[[nodiscard]] std::string dataset_spec(const std::string& dataset, const std::string& format);
+
 // N (square) or WxH, each in 1..65536.
 void parse_size(const std::string& text, const std::string& option, int& w, int& h);
 // X,Y,Z.

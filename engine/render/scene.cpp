@@ -5,6 +5,7 @@
 #include "render/scene.hpp"
 
 #include "core/error.hpp"
+#include "io/dataset.hpp"
 #include "io/json_reader.hpp"
 
 #include <algorithm>
@@ -30,10 +31,6 @@ std::string resolve_path(const std::string& p, const std::filesystem::path& base
   const std::filesystem::path path(p);
   if (path.is_absolute()) return p;
   return (base_dir / path).lexically_normal().string();
-}
-
-bool is_preset_dataset(const std::string& d) {
-  return d.rfind("preset:", 0) == 0;
 }
 
 TfScale parse_scale(const Reader& r, const char* key) {
@@ -236,7 +233,7 @@ Scene scene_from_json(const std::string& text, const std::string& origin,
   s.dataset = r.string("dataset");
   if (s.dataset.empty())
     r.fail("dataset", "expected a plotfile directory or preset:NAME[:SEED], got \"\"");
-  if (!is_preset_dataset(s.dataset)) s.dataset = resolve_path(s.dataset, base_dir);
+  if (!base_dir.empty()) s.dataset = io::absolute_dataset(s.dataset, base_dir);
   if (r.has("field")) s.frame.field = r.string("field");
   if (r.has("size")) {
     const Json& v = r.at("size");

@@ -4,15 +4,15 @@ test_chombo.cpp:
 {"yt_version": ..., "field": NAME, "domain_dimensions": [...], "grids": [{"level": yt level,
 "left_edge": [...], "right_edge": [...], "active_dimensions": [...], "sum": sum of NAME over the
 grid's cells (ghost-free, including cells covered by finer grids)}, ...]}.
-Usage: yt_check.py PATH FIELD [FRONTEND]: FRONTEND amrex (the default, an AMReX plotfile) or
-chombo (a Chombo HDF5 file). Exits 2 with a message on stderr if yt cannot be imported."""
+Usage: yt_check.py PATH FIELD [FRONTEND]: FRONTEND amrex (the default, an AMReX plotfile),
+chombo (a Chombo HDF5 file) or flash (a FLASH HDF5 file). Exits 2 with a message on stderr if yt cannot be imported."""
 import json
 import sys
 
 
 def main():
     if len(sys.argv) not in (3, 4):
-        print("usage: yt_check.py PATH FIELD [amrex|chombo]", file=sys.stderr)
+        print("usage: yt_check.py PATH FIELD [amrex|chombo|flash]", file=sys.stderr)
         return 2
     frontend = sys.argv[3] if len(sys.argv) == 4 else "amrex"
     try:
@@ -22,6 +22,7 @@ def main():
         except ImportError:
             from yt.frontends.boxlib.api import AMReXDataset
         from yt.frontends.chombo.api import ChomboDataset
+        from yt.frontends.flash.api import FLASHDataset
     except Exception as e:  # noqa: BLE001 - any import failure means "no usable yt"
         print("yt_check.py: cannot import yt (%s); install python3-yt" % e, file=sys.stderr)
         return 2
@@ -29,6 +30,8 @@ def main():
     path, field = sys.argv[1], sys.argv[2]
     if frontend == "chombo":
         ds, ftype = ChomboDataset(path), "chombo"
+    elif frontend == "flash":
+        ds, ftype = FLASHDataset(path), "flash"
     else:
         ds, ftype = AMReXDataset(path), "boxlib"
     grids = []

@@ -7,6 +7,8 @@
 #include "io/chombo/chombo_reader.hpp"
 #include "io/chombo/chombo_writer.hpp"
 #include "io/dataset.hpp"
+#include "support/fixture_check.hpp"
+#include "support/mutated_copies.hpp"
 #include "support/temp_dir.hpp"
 
 #include <doctest/doctest.h>
@@ -14,10 +16,7 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <numeric>
-#include <random>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -27,17 +26,10 @@ namespace test = amrvr::test;
 
 namespace {
 
-constexpr const char* kPython = "/usr/bin/python3";
+using test::kPython;
 
 fs::path write_fixture(const fs::path& dir, const std::string& name, const std::string& args) {
-  const fs::path out = dir / name;
-  std::string log;
-  const int rc =
-      test::run_command(std::string(kPython) + " " + AMRVR_SOURCE_DIR +
-                            "/tests/support/write_chombo.py " + out.string() + " " + args + " 2>&1",
-                        &log);
-  REQUIRE_MESSAGE(rc == 0, "write_chombo.py failed (is python3-h5py installed?):\n" << log);
-  return out;
+  return test::write_python_fixture("write_chombo.py", dir, name, args);
 }
 
 // The writer's fields at a world point.
@@ -46,28 +38,8 @@ double expected(int component, double x, double y, double z) {
 }
 
 void check_cells(const amr::Hierarchy& h, double tolerance) {
-  for (int l = 0; l < h.num_levels(); ++l) {
-    const amr::Vec3d dx = h.cell_size(l);
-    for (int g = 0; g < static_cast<int>(h.levels[static_cast<std::size_t>(l)].grids.size()); ++g) {
-      const amr::Box& b = h.grid({l, g}).box;
-      for (int c = 0; c < 2; ++c) {
-        const std::vector<double> v = h.source()->read({l, g}, c);
-        REQUIRE(static_cast<std::int64_t>(v.size()) == b.num_cells());
-        double worst = 0.0;
-        std::size_t k = 0;
-        for (int z = b.lo[2]; z <= b.hi[2]; ++z)
-          for (int y = b.lo[1]; y <= b.hi[1]; ++y)
-            for (int x = b.lo[0]; x <= b.hi[0]; ++x) {
-              const double e = expected(c, (x + 0.5) * dx[0], (y + 0.5) * dx[1], (z + 0.5) * dx[2]);
-              worst = std::max(worst, std::abs(v[k++] - e) / std::max(1.0, std::abs(e)));
-            }
-        CAPTURE(l);
-        CAPTURE(g);
-        CAPTURE(c);
-        CHECK(worst <= tolerance); // a ghost cell kept (-999) or a shifted box fails by far
-      }
-    }
-  }
+  test::check_cells(
+      h, 2, [](int c, const amr::Vec3d& x) { return expected(c, x[0], x[1], x[2]); }, tolerance);
 }
 
 } // namespace
@@ -155,8 +127,7 @@ TEST_CASE("chombo: open_dataset and the command line detect the format") {
                             other.string() + "', 'w').create_group('x')\"") == 0);
   CHECK(!io::is_chombo_file(other));
   CHECK_THROWS_WITH_AS((void)io::open_dataset(other.string()),
-                       doctest::Contains("Chombo_global: expected the group of a Chombo file"),
-                       amrvr::DataError);
+                       doctest::Contains("expected a data set amrvr reads"), amrvr::DataError);
 }
 
 TEST_CASE("chombo: bad input is refused naming the file, the object and what was expected") {
@@ -196,34 +167,9 @@ TEST_CASE("chombo: byte-mutated copies of the fixture end with an error or a res
           "crash or a hang (each in a child process)") {
   test::TempDir dir("amrvr-chombo-mutated");
   const fs::path fixture = write_fixture(dir.path(), "a.hdf5", "--ghost 1");
-  std::string bytes;
-  {
-    std::ifstream in(fixture, std::ios::binary);
-    bytes.assign(std::istreambuf_iterator<char>(in), {});
-  }
-  REQUIRE(bytes.size() > 1000);
-  std::mt19937 rng(20261221); // fixed: a failing copy is made again by its number
-  int refused = 0;
-  for (int k = 0; k < 40; ++k) {
-    std::string copy = bytes;
-    const int flips = 1 + static_cast<int>(rng() % 8);
-    // Mostly in the first 4 KiB, where the superblock, the root group and the attributes are.
-    for (int i = 0; i < flips; ++i) {
-      const std::size_t span = rng() % 10 < 7 ? std::size_t{4096} : copy.size();
-      copy[rng() % span] = static_cast<char>(rng() & 0xff);
-    }
-    const fs::path file = dir / ("mutated_" + std::to_string(k) + ".hdf5");
-    std::ofstream(file, std::ios::binary) << copy;
-    std::string out;
-    // --scan reads every grid's data too; `timeout` turns a hang into exit 124.
-    const int rc = test::run_command("timeout 60 " + std::string(AMRVR_BINARY) + " info --scan " +
-                                         file.string() + " 2>&1",
-                                     &out);
-    refused += rc == 1 ? 1 : 0;
-    CHECK_MESSAGE((rc == 0 || rc == 1), "mutated copy " << k << " (" << file.string() << "): exit "
-                                                        << rc << "\n"
-                                                        << out);
-  }
+  // --scan reads every grid's data too.
+  const int refused =
+      test::run_mutated_copies(fixture, dir.path(), ".hdf5", "info --scan", 20261221);
   CHECK(refused > 5); // the copies reach the reader's errors, not only data no check reads
 }
 
