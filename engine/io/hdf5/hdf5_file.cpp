@@ -386,6 +386,25 @@ void check_shape(const File& f, const std::string& name, const Dataset& d,
 
 } // namespace
 
+namespace {
+
+// A selection of a float dataset into `out` (sized to it). float32 is read as float32 and widened
+// here: libhdf5 converting it to double allocates and clears a 1 MiB conversion buffer on every
+// call, which made reading a FLASH block of 8³ cells 20 times slower than reading it unconverted.
+herr_t read_as_doubles(const Dataset& d, hid_t mem_space, hid_t file_space,
+                       std::vector<double>& out) {
+  if (d.cls == H5T_FLOAT && H5Tget_size(d.type.get()) == sizeof(float)) {
+    std::vector<float> f(out.size());
+    const herr_t e =
+        H5Dread(d.set.get(), H5T_NATIVE_FLOAT, mem_space, file_space, H5P_DEFAULT, f.data());
+    std::copy(f.begin(), f.end(), out.begin());
+    return e;
+  }
+  return H5Dread(d.set.get(), H5T_NATIVE_DOUBLE, mem_space, file_space, H5P_DEFAULT, out.data());
+}
+
+} // namespace
+
 std::int64_t File::length(const std::string& dataset) const {
   const std::lock_guard lock(library_mutex());
   return static_cast<std::int64_t>(open_dataset_1d(id_, *this, dataset).dims[0]);
@@ -455,8 +474,7 @@ std::vector<double> File::read_block(const std::string& dataset,
   Id mem_space(H5Screate_simple(static_cast<int>(rank), n.data(), nullptr), H5Sclose);
   if (H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, s.data(), nullptr, n.data(), nullptr) <
           0 ||
-      H5Dread(d.set.get(), H5T_NATIVE_DOUBLE, mem_space.get(), file_space.get(), H5P_DEFAULT,
-              v.data()) < 0)
+      read_as_doubles(d, mem_space.get(), file_space.get(), v) < 0)
     fail(dataset, "expected a readable block " + shape_text(count) + " at " + shape_text(start) +
                       ", got a read error (a truncated file?)");
   return v;
@@ -604,8 +622,7 @@ std::vector<double> File::read_doubles(const std::string& dataset, std::int64_t 
   Id file_space(H5Dget_space(d.set.get()), H5Sclose);
   Id mem_space(H5Screate_simple(1, &n, nullptr), H5Sclose);
   if (H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &s, nullptr, &n, nullptr) < 0 ||
-      H5Dread(d.set.get(), H5T_NATIVE_DOUBLE, mem_space.get(), file_space.get(), H5P_DEFAULT,
-              v.data()) < 0)
+      read_as_doubles(d, mem_space.get(), file_space.get(), v) < 0)
     fail(dataset, "expected " + std::to_string(count) + " readable values from " +
                       std::to_string(start) + ", got a read error (a truncated file?)");
   return v;
