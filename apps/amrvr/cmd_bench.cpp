@@ -1,19 +1,27 @@
 // amrvr bench <what>: benchmarks that print tables. Speed targets live here, never in timed tests.
-//   bench io   structure load of a large plotfile and Chombo file (the `cluster` preset) and
+//   bench io   structure load of a large plotfile and Chombo file (the `cluster` preset), of a
+//              FLASH file of 25,280 blocks and the rate of reading its data against `cat`, and
 //              `bubble` generation
 #include "commands.hpp"
 
 #include "gen/presets.hpp"
 #include "io/chombo/chombo_reader.hpp"
 #include "io/chombo/chombo_writer.hpp"
+#include "io/flash/flash_reader.hpp"
+#include "io/flash/flash_writer.hpp"
 #include "io/plotfile.hpp"
+
+#include <glm/geometric.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -52,6 +60,64 @@ std::filesystem::path ensure_plotfile(const std::filesystem::path& data_dir,
   return dir;
 }
 
+// 4³ root blocks of 8³ cells refined four times around a sphere's surface: 25,280 blocks, the
+// size of the structure target, one float32 variable (52 MB of cells).
+io::FlashOctree bench_flash_octree() {
+  io::FlashOctree t;
+  t.root_blocks = {4, 4, 4};
+  t.block_cells = {8, 8, 8};
+  t.max_level = 4;
+  const amr::Vec3d c{0.5, 0.5, 0.5};
+  constexpr double r = 0.35;
+  t.refine = [c](int, const amr::Vec3d& lo, const amr::Vec3d& hi) {
+    double near = 0.0, far = 0.0;
+    for (int d = 0; d < 3; ++d) {
+      const double n = std::clamp(c[d], lo[d], hi[d]) - c[d];
+      const double f = std::max(std::abs(lo[d] - c[d]), std::abs(hi[d] - c[d]));
+      near += n * n;
+      far += f * f;
+    }
+    return near <= r * r && r * r <= far;
+  };
+  t.value = [c](int, const amr::Vec3d& x) { return glm::length(x - c); };
+  return t;
+}
+
+// The FLASH rows: structure, then every block's data through the GridSource against `cat` of
+// the same file (both warm in the page cache after the first run).
+void bench_flash(const std::filesystem::path& data_dir, int repeats) {
+  const auto file = data_dir / "octree_hdf5_plt_cnt_0000";
+  if (!std::filesystem::exists(file)) {
+    std::printf("writing a FLASH file into %s (once) ...\n", file.c_str());
+    std::fflush(stdout);
+    const auto tmp = data_dir / "octree_hdf5_plt_cnt_0000.partial";
+    io::write_flash(bench_flash_octree(), tmp, true);
+    std::filesystem::rename(tmp, file);
+  }
+  amr::Hierarchy h;
+  const double t = median_seconds(repeats, [&] { h = io::read_flash(file); });
+  std::printf(
+      "| structure load of a FLASH file (tables + tree + validation) | %lld | %lld | %.3f | "
+      "< 0.3 |\n",
+      static_cast<long long>(h.num_grids()), static_cast<long long>(h.num_cells()), t);
+  const double read = median_seconds(repeats, [&] {
+    for (int l = 0; l < h.num_levels(); ++l)
+      for (int g = 0; g < static_cast<int>(h.levels[static_cast<std::size_t>(l)].grids.size()); ++g)
+        (void)h.source()->read({l, g}, 0);
+  });
+  const std::string cat = "cat '" + file.string() + "' > /dev/null";
+  const double cat_s = median_seconds(repeats, [&] {
+    if (std::system(cat.c_str()) != 0) throw std::runtime_error(cat + ": failed");
+  });
+  const double bytes = static_cast<double>(h.num_cells()) * sizeof(float);
+  const double file_bytes = static_cast<double>(std::filesystem::file_size(file));
+  std::printf("| reading every block's data of that FLASH file (float32) | %lld | %lld | %.3f | "
+              "≥ 50 %% of cat's rate: %.0f MB/s = %.1f %% of cat's %.0f MB/s (cat %.3f s) |\n",
+              static_cast<long long>(h.num_grids()), static_cast<long long>(h.num_cells()), read,
+              bytes / read / 1e6, 100.0 * (bytes / read) / (file_bytes / cat_s),
+              file_bytes / cat_s / 1e6, cat_s);
+}
+
 void bench_io(const std::filesystem::path& data_dir, int repeats) {
   std::filesystem::create_directories(data_dir);
   std::printf("| what | grids | cells | median of %d (s) | target (s) |\n|---|---|---|---|---|\n",
@@ -82,6 +148,7 @@ void bench_io(const std::filesystem::path& data_dir, int repeats) {
                 "%lld | %lld | %.3f | < 0.3 |\n",
                 static_cast<long long>(h.num_grids()), static_cast<long long>(h.num_cells()), t);
   }
+  bench_flash(data_dir, repeats);
   for (const std::string preset : {"small", "bubble"}) {
     amr::Hierarchy h;
     const double t = median_seconds(std::min(repeats, 3), [&] { h = gen::make_preset(preset); });
