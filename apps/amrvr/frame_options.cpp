@@ -7,6 +7,7 @@
 #include "option_parsing.hpp"
 
 #include "core/error.hpp"
+#include "io/dataset.hpp"
 #include "io/image.hpp"
 #include "io/series.hpp"
 #include "render/cpu_renderer.hpp"
@@ -19,7 +20,7 @@
 namespace amrvr::app {
 
 struct FrameOptions {
-  std::string dataset;
+  std::string dataset, format;
   int step = 0;
   double time = 0.0;
   std::string scene, save_scene;
@@ -73,10 +74,6 @@ render::TfScale parse_scale(const std::string& s) {
   if (s == "linear") return render::TfScale::Linear;
   if (s == "log") return render::TfScale::Log;
   throw DataError("--tf-scale: expected linear or log, got '" + s + "'");
-}
-
-bool is_preset_dataset(const std::string& d) {
-  return d.rfind("preset:", 0) == 0;
 }
 
 std::string absolute_path(const std::string& p) {
@@ -207,11 +204,9 @@ std::shared_ptr<FrameOptions> add_frame_options(CLI::App& cmd) {
   auto o = std::make_shared<FrameOptions>();
   const render::Scene defaults;
   const render::FrameDescription& fd = defaults.frame;
-  o->o_dataset =
-      cmd.add_option("dataset", o->dataset,
-                     "plotfile directory, HDF5 file or preset:NAME[:SEED], or a time series (a "
-                     "directory of data sets, a quoted glob, a text file listing paths) (default: "
-                     "the --scene file's)");
+  o->o_dataset = cmd.add_option("dataset", o->dataset,
+                                std::string(kDatasetHelp) + " (default: the --scene file's)");
+  add_format_option(cmd, o->format);
   o->o_step = cmd.add_option("--step", o->step, "the step of a time series to draw (default 0)")
                   ->check(CLI::NonNegativeNumber);
   o->o_time = cmd.add_option("--time", o->time,
@@ -334,7 +329,9 @@ render::Scene scene_from_command_line(const FrameOptions& o,
   if (given(o.o_dataset)) s.dataset = o.dataset;
   if (s.dataset.empty())
     throw DataError(
-        "give a DATASET (a plotfile directory or preset:NAME[:SEED]) or --scene FILE.json");
+        "give a DATASET (a plotfile directory, a Chombo or FLASH file, or preset:NAME[:SEED]) "
+        "or --scene FILE.json");
+  s.dataset = dataset_spec(s.dataset, o.format); // --format applies to a scene's data set too
 
   if (given(o.o_step) && given(o.o_time))
     throw DataError("--step and --time both pick a step: give one of them");
@@ -361,7 +358,7 @@ render::Scene scene_from_command_line(const FrameOptions& o,
     // Paths given relative to the working directory would mean something else next to the scene
     // file: the saved scene names them absolutely.
     render::Scene saved = s;
-    if (!is_preset_dataset(saved.dataset)) saved.dataset = absolute_path(saved.dataset);
+    saved.dataset = io::absolute_dataset(saved.dataset);
     if (saved.tf && !saved.tf->file.empty()) saved.tf->file = absolute_path(saved.tf->file);
     render::write_scene(o.save_scene, saved);
   }

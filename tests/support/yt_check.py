@@ -7,7 +7,8 @@ grid's cells (ghost-free, including cells covered by finer grids)}, ...]}, and w
 "projection": yt's ds.proj of FIELD along AXIS over the whole domain, pixelized to NX x NY (rows
 [NY][NX], row 0 at the low end of the image's vertical axis).
 Usage: yt_check.py PATH FIELD [FRONTEND] [--proj AXIS NX NY]: FRONTEND amrex (the default, an
-AMReX plotfile), chombo (a Chombo HDF5 file) or enzo (an Enzo parameter file). Exits 2 with a
+AMReX plotfile), chombo (a Chombo HDF5 file), enzo (an Enzo parameter file) or flash (a FLASH HDF5
+file). Exits 2 with a
 message on stderr if yt cannot be imported."""
 import json
 import sys
@@ -21,7 +22,7 @@ def main():
         proj = [int(v) for v in args[at + 1:at + 4]]
         args = args[:at] + args[at + 4:]
     if len(args) not in (2, 3) or (proj is not None and len(proj) != 3):
-        print("usage: yt_check.py PATH FIELD [amrex|chombo|enzo] [--proj AXIS NX NY]",
+        print("usage: yt_check.py PATH FIELD [amrex|chombo|enzo|flash] [--proj AXIS NX NY]",
               file=sys.stderr)
         return 2
     frontend = args[2] if len(args) == 3 else "amrex"
@@ -33,6 +34,7 @@ def main():
             from yt.frontends.boxlib.api import AMReXDataset
         from yt.frontends.chombo.api import ChomboDataset
         from yt.frontends.enzo.api import EnzoDataset
+        from yt.frontends.flash.api import FLASHDataset
     except Exception as e:  # noqa: BLE001 - any import failure means "no usable yt"
         print("yt_check.py: cannot import yt (%s); install python3-yt" % e, file=sys.stderr)
         return 2
@@ -42,6 +44,8 @@ def main():
         ds, ftype = ChomboDataset(path), "chombo"
     elif frontend == "enzo":
         ds, ftype = EnzoDataset(path), "enzo"
+    elif frontend == "flash":
+        ds, ftype = FLASHDataset(path), "flash"
     else:
         ds, ftype = AMReXDataset(path), "boxlib"
     grids = []

@@ -34,28 +34,8 @@ double expected(int component, double x, double y, double z) {
 }
 
 void check_cells(const amr::Hierarchy& h, double tolerance) {
-  for (int l = 0; l < h.num_levels(); ++l) {
-    const amr::Vec3d dx = h.cell_size(l);
-    for (int g = 0; g < static_cast<int>(h.levels[static_cast<std::size_t>(l)].grids.size()); ++g) {
-      const amr::Box& b = h.grid({l, g}).box;
-      for (int c = 0; c < 2; ++c) {
-        const std::vector<double> v = h.source()->read({l, g}, c);
-        REQUIRE(static_cast<std::int64_t>(v.size()) == b.num_cells());
-        double worst = 0.0;
-        std::size_t k = 0;
-        for (int z = b.lo[2]; z <= b.hi[2]; ++z)
-          for (int y = b.lo[1]; y <= b.hi[1]; ++y)
-            for (int x = b.lo[0]; x <= b.hi[0]; ++x) {
-              const double e = expected(c, (x + 0.5) * dx[0], (y + 0.5) * dx[1], (z + 0.5) * dx[2]);
-              worst = std::max(worst, std::abs(v[k++] - e) / std::max(1.0, std::abs(e)));
-            }
-        CAPTURE(l);
-        CAPTURE(g);
-        CAPTURE(c);
-        CHECK(worst <= tolerance); // a ghost cell kept (-999) or a shifted box fails by far
-      }
-    }
-  }
+  test::check_cells(
+      h, 2, [](int c, const amr::Vec3d& x) { return expected(c, x[0], x[1], x[2]); }, tolerance);
 }
 
 } // namespace
@@ -143,8 +123,7 @@ TEST_CASE("chombo: open_dataset and the command line detect the format") {
                             other.string() + "', 'w').create_group('x')\"") == 0);
   CHECK(!io::is_chombo_file(other));
   CHECK_THROWS_WITH_AS((void)io::open_dataset(other.string()),
-                       doctest::Contains("Chombo_global: expected the group of a Chombo file"),
-                       amrvr::DataError);
+                       doctest::Contains("expected a data set amrvr reads"), amrvr::DataError);
 }
 
 TEST_CASE("chombo: bad input is refused naming the file, the object and what was expected") {
