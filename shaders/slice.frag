@@ -38,7 +38,8 @@ float value_at(ivec3 cell, SlicePatch P) {
   return texelFetch(sampler3D(volumes[AMRVR_IMAGE_INDEX(v_ids.y)], volume_sampler), cell - P.stored_lo.xyz, 0).r;
 }
 
-vec4 tf_lookup(float v) {
+// The TF table's coordinate of a value: x = u·N - 0.5, entry i at x = i (transfer_function.hpp).
+float tf_x(float v) {
   const int n = int(fr.target.w);
   float u;
   if (fr.tf_range.z == fr.tf_range.w) {
@@ -48,7 +49,12 @@ vec4 tf_lookup(float v) {
   } else {
     u = (v - fr.tf_range.x) / (fr.tf_range.y - fr.tf_range.x);
   }
-  const float x = clamp(u * float(n) - 0.5, -1.0, float(n));
+  return clamp(u * float(n) - 0.5, -1.0e30, 1.0e30);
+}
+
+vec4 tf_lookup(float v) {
+  const int n = int(fr.target.w);
+  const float x = clamp(tf_x(v), -1.0, float(n));
   const float i0 = floor(x);
   const float w = x - i0;
   const int a = clamp(int(i0), 0, n - 1);
@@ -119,6 +125,52 @@ void add_piece(inout vec4 acc, inout bool any, float v, float ds) {
     } else {
       acc = max(acc, vec4(c.rgb * c.a, c.a));
     }
+  }
+  any = true;
+}
+
+// Segments Preintegrated (render/preintegration.hpp, which this transcribes): one piece of length
+// ds whose field goes linearly from vf to vb, through the TF's running integrals (rows 1 and 2 of
+// tf_table): their difference over the piece's coordinates is the TF's mean over the values it
+// crosses. Ends less than one entry apart take the TF at the midpoint value, as in add_piece.
+const float kPreintegrationMaxAlpha = 1.0 - 1.0 / 1048576.0; // render::kPreintegrationMaxAlpha
+vec4 preintegration_integrand(vec4 c) {
+  if (kMode == kSliceModeDvr) {
+    const float l = -log1p_(-min(c.a, kPreintegrationMaxAlpha));
+    return vec4(c.rgb * l, l);
+  }
+  return vec4(c.rgb * c.a, c.a);
+}
+// F at table coordinate x: quadratic between entries (the integrand linear there), linear beyond
+// the ends.
+vec4 running_integral(int row, float x) {
+  const int n = int(fr.target.w);
+  const int i = clamp(int(floor(x)), 0, n - 2);
+  const float w = x - float(i);
+  const vec4 F = texelFetch(tf_table, ivec3(i, row, 0), 0);
+  const vec4 fa = preintegration_integrand(texelFetch(tf_table, ivec3(i, 0, 0), 0));
+  const vec4 fb = preintegration_integrand(texelFetch(tf_table, ivec3(i + 1, 0, 0), 0));
+  if (!(x > 0.0)) return F + (x / float(n)) * fa;
+  if (!(x < float(n - 1))) return texelFetch(tf_table, ivec3(n - 1, row, 0), 0) + ((x - float(n - 1)) / float(n)) * fb;
+  return F + (w * fa + (0.5 * w * w) * (fb - fa)) / float(n);
+}
+void add_preintegrated(inout vec4 acc, inout bool any, float vf, float vb, float ds) {
+  if (isnan(vf) || isinf(vf) || isnan(vb) || isinf(vb) || !(ds > 0.0)) return;
+  const float xf = tf_x(vf), xb = tf_x(vb);
+  if (kHasTf == 0 || !(abs(xb - xf) >= 1.0)) {
+    // (Raw emission: the midpoint of a linear field is its mean, exactly.)
+    add_piece(acc, any, 0.5 * (vf + vb), ds);
+    return;
+  }
+  const int n = int(fr.target.w);
+  const int row = kMode == kSliceModeDvr ? 1 : 2;
+  const vec4 m = (running_integral(row, xb) - running_integral(row, xf)) * (float(n) / (xb - xf));
+  if (kMode == kSliceModeDvr) {
+    const float a = -expm1_(-m.a * ds / fr.target.z);
+    const float k = m.a > 0.0 ? a / m.a : 0.0;
+    acc += (1.0 - acc.a) * vec4(m.rgb * k, a);
+  } else {
+    acc += m * (ds / fr.target.z);
   }
   any = true;
 }
@@ -275,8 +327,14 @@ void main() {
     for (int j = 0; j < pieces; ++j) {
       const float a = j == 0 && pieces == 2 ? t_entry : ta;
       const float b = j == 0 && pieces == 2 ? ta : tb;
-      const vec3 pmid = o + (0.5 * (a + b)) * dir;
-      add_piece(acc, any, field_at(P, l0 + (pmid - P.world_lo.xyz) * P.level_inv_dx.xyz), (b - a) * len);
+      if (kSegments == kSliceSegmentsPreintegrated) {
+        const vec3 pa = o + a * dir, pb = o + b * dir;
+        add_preintegrated(acc, any, field_at(P, l0 + (pa - P.world_lo.xyz) * P.level_inv_dx.xyz),
+                          field_at(P, l0 + (pb - P.world_lo.xyz) * P.level_inv_dx.xyz), (b - a) * len);
+      } else {
+        const vec3 pmid = o + (0.5 * (a + b)) * dir;
+        add_piece(acc, any, field_at(P, l0 + (pmid - P.world_lo.xyz) * P.level_inv_dx.xyz), (b - a) * len);
+      }
     }
   }
   if (!any) discard;

@@ -71,7 +71,7 @@ struct Point {
   int max_level = 0;
   int size = 512;
   bool half = false;
-  std::string segments = "-"; // exact, classic or cells where the slicer has the option
+  std::string segments = "-"; // exact, classic, cells, preintegrated: the slicer's setting
   double lod = 0.0;           // level of detail, pixels (0: every level); never on the front
   // results
   double ms = 0.0, gpu_ms = 0.0;
@@ -294,6 +294,10 @@ void bench_accuracy(const BenchAccuracyOptions& o) {
     p.segments = "classic";
     add(p, "segments");
     p.segments = "cells";
+    add(p, "segments");
+    // Pre-integration is for linear sampling: beside the "sampling" row (linear, exact segments).
+    p.segments = "preintegrated";
+    p.sampling = render::Sampling::Linear;
     add(p, "segments");
   }
   // Level of detail (issue 15) for both renderers: its error against the full hierarchy and its

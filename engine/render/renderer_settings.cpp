@@ -28,7 +28,8 @@ constexpr Named<Float16Remedy> kFloat16Remedies[] = {{Float16Remedy::Auto, "auto
                                                      {Float16Remedy::Off, "off"}};
 constexpr Named<SliceSegments> kSliceSegments[] = {{SliceSegments::Exact, "exact"},
                                                    {SliceSegments::Classic, "classic"},
-                                                   {SliceSegments::Cells, "cells"}};
+                                                   {SliceSegments::Cells, "cells"},
+                                                   {SliceSegments::Preintegrated, "preintegrated"}};
 
 template <class E, std::size_t N> const char* name_in(const Named<E> (&names)[N], E v) {
   for (const auto& n : names)

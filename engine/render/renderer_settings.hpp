@@ -21,7 +21,10 @@ enum class Float16Remedy { Auto, Off };
 // as the CPU slice integration does. Classic: the level's plane spacing Δ_L, sampled at the plane
 // (the classic slicer). Cells: the exact segment, integrated over the cells it crosses with
 // nearest sampling (a short walk per fragment): the exact CPU renderer's integral.
-enum class SliceSegments { Exact, Classic, Cells };
+// Preintegrated: the exact segment with linear sampling, its field taken as linear from the
+// value at its front to the value at its back and integrated through the TF's running integrals
+// (render/preintegration.hpp): a narrow TF peak crossed between samples still counts.
+enum class SliceSegments { Exact, Classic, Cells, Preintegrated };
 
 struct RendererSettings {
   RendererKind name = RendererKind::Vulkan;

@@ -3,6 +3,7 @@
 #include "core/error.hpp"
 #include "core/half.hpp"
 #include "render/camera.hpp"
+#include "render/preintegration.hpp"
 #include "render/stagnation.hpp"
 #include "vk/compute.hpp"
 #include "vk/raii.hpp"
@@ -312,11 +313,29 @@ sh::uint slice_mode(bool coverage, render::RenderMode mode) {
 // one there (1 was enough while samples lay on the plane).
 constexpr int kSplitOverlap = 2;
 
+// What each segments setting needs of a frame; DataError naming the setting otherwise.
+void check_segments(SliceSegments s, const render::FrameDescription& desc) {
+  if (s == SliceSegments::Cells && desc.sampling != render::Sampling::Nearest)
+    throw DataError("segments cells integrates nearest sampling cell by cell; with " +
+                    std::string(render::to_string(desc.sampling)) +
+                    " sampling use segments exact or classic");
+  if (s == SliceSegments::Preintegrated && desc.sampling != render::Sampling::Linear)
+    throw DataError("segments preintegrated integrates linear sampling between a segment's ends; "
+                    "with " +
+                    std::string(render::to_string(desc.sampling)) +
+                    " sampling use segments exact or cells");
+  if (s == SliceSegments::Preintegrated && desc.mode == render::RenderMode::Mip)
+    throw DataError("segments preintegrated integrates dvr and emission; mip takes the largest "
+                    "sample, use segments exact");
+}
+
 // The shader's segments constant: render::SliceSegments in its order.
 sh::uint segments_constant(SliceSegments s) {
   static_assert(sh::kSliceSegmentsExact == static_cast<sh::uint>(SliceSegments::Exact) &&
                 sh::kSliceSegmentsClassic == static_cast<sh::uint>(SliceSegments::Classic) &&
-                sh::kSliceSegmentsCells == static_cast<sh::uint>(SliceSegments::Cells));
+                sh::kSliceSegmentsCells == static_cast<sh::uint>(SliceSegments::Cells) &&
+                sh::kSliceSegmentsPreintegrated ==
+                    static_cast<sh::uint>(SliceSegments::Preintegrated));
   return static_cast<sh::uint>(s);
 }
 
@@ -872,22 +891,33 @@ RenderTarget& SliceRenderer::Impl::ensure_target(TargetFormat format, std::uint3
   return *target;
 }
 
-// The table as an N x 1 x 1 RGBA32F image.
+// The table and its pre-integration rows as an N x 3 x 1 RGBA32F image (shared.h). The rows
+// cost 2N texels and a pass over the table when the TF changes, whatever the segments setting:
+// nothing per frame.
 const Image3D& SliceRenderer::Impl::bind_tf(const render::TransferFunction* tf) {
   if (tf == nullptr) return dummy_tf;
   const auto& table = tf->table();
   std::vector<float> texels;
-  texels.reserve(table.size() * 4);
-  for (const auto& e : table)
-    for (const double c : e)
-      texels.push_back(static_cast<float>(c));
-  if (texels != tf_texels) {
+  texels.reserve(table.size() * 12);
+  const auto add_row = [&](const std::vector<render::Rgba>& row) {
+    for (const auto& e : row)
+      for (const double c : e)
+        texels.push_back(static_cast<float>(c));
+  };
+  add_row(table);
+  // The running integrals follow from the table: computed only when it changes.
+  if (!std::equal(texels.begin(), texels.end(), tf_texels.begin(), tf_texels.end())) {
+    const render::PreintegrationTables pre = render::preintegrate(*tf);
+    add_row(pre.extinction);
+    add_row(pre.emission);
     tf_image = Image3D(ctx, Image3DDesc{.width = static_cast<std::uint32_t>(table.size()),
+                                        .height = 3,
                                         .format = ::vk::Format::eR32G32B32A32Sfloat,
                                         .name = "transfer function"});
     StagingUploader up(ctx, std::max<std::uint64_t>(1U << 16U, texels.size() * 4 + 256));
     up.upload(tf_image, std::as_bytes(std::span(texels)));
     up.flush();
+    texels.resize(table.size() * 4);
     tf_texels = std::move(texels);
   }
   return tf_image;
@@ -1141,10 +1171,7 @@ render::Image SliceRenderer::render(const spatial::KdTree& tree, const render::R
   Buffer& readback = m.ensure(m.readback, std::uint64_t{w} * hgt * texel_bytes(target_format),
                               BU::eTransferDst, MemoryUsage::Readback, "slice readback");
   const Image3D& tf_bound = m.bind_tf(tf);
-  if (m.opt.segments == SliceSegments::Cells && desc.sampling != render::Sampling::Nearest)
-    throw DataError("segments cells integrates nearest sampling cell by cell; with " +
-                    std::string(render::to_string(desc.sampling)) +
-                    " sampling use segments exact or classic");
+  check_segments(m.opt.segments, desc);
   const ::vk::Pipeline pipe = m.pipeline({target_format, slice_mode(m.opt.coverage, desc.mode),
                                           desc.sampling, tf != nullptr, log_scale(tf)});
 

@@ -50,7 +50,9 @@ AMRVR_CONST kSliceMaxClipPlanes = 5;
 AMRVR_CONST kSliceFrameBinding = 0;  // uniform SliceFrame
 AMRVR_CONST kSlicePatchBinding = 1;  // readonly SlicePatch[]
 AMRVR_CONST kSliceVertexBinding = 2; // readonly vec4[]: xyz world minus domain centre, w plane
-AMRVR_CONST kSliceTfBinding = 3;     // transfer function table, an N x 1 x 1 RGBA32F image
+// The transfer function, an N x 3 x 1 RGBA32F image: row 0 the table, rows 1 and 2 its running
+// extinction and emission integrals (render/preintegration.hpp).
+AMRVR_CONST kSliceTfBinding = 3;
 AMRVR_CONST kSliceVolumeBinding = 4; // the group's grid pieces, texture3D[group], R32F or R16F
 AMRVR_CONST kSliceVolumeSamplerBinding = 5; // one nearest sampler for them (texelFetch only)
 // Specialization constant ids of slice.frag.
@@ -69,6 +71,7 @@ AMRVR_CONST kSliceModeCoverage = 3; // test instrument: fragment count and summe
 AMRVR_CONST kSliceSegmentsExact = 0;   // the fragment's own ray segment, sampled at its midpoint
 AMRVR_CONST kSliceSegmentsClassic = 1; // s = the level's plane spacing, sampled at the plane
 AMRVR_CONST kSliceSegmentsCells = 2;   // the own segment cell by cell, nearest: exact integral
+AMRVR_CONST kSliceSegmentsPreintegrated = 3; // the own segment, front and back values, TF integrals
 // A Cells fragment walks at most this many cells of its segment (a bound for the loop; a segment
 // crosses 1 to 3 cells at 1 sample per cell); the rest of a longer one takes the last cell's value.
 AMRVR_CONST kSliceCellsMaxWalk = 64;

@@ -137,3 +137,79 @@ TEST_CASE_FIXTURE(GpuFixture, "slicer: segments cells with linear sampling is re
                        doctest::Contains("segments cells integrates nearest sampling"),
                        amrvr::DataError);
 }
+
+namespace {
+
+// How much closer preintegration must come (RMS), measured on lavapipe: see the test's output.
+constexpr double kPreintegrationGain = 3.0;
+
+// Issue 17, part 4: a TF that is zero except a narrow peak (2 % of the range at v = 2 on
+// `small`'s 1..4): point samples at 1 per cell hit or miss it by chance (slicing rings).
+render::TransferFunction narrow_peak() {
+  return render::TransferFunction({{0.0, {0, 0, 0, 0}},
+                                   {0.323, {1.0, 0.8, 0.3, 0.0}},
+                                   {0.333, {1.0, 0.8, 0.3, 0.8}},
+                                   {0.343, {1.0, 0.8, 0.3, 0.0}},
+                                   {1.0, {0, 0, 0, 0}}},
+                                  1.0, 4.0, render::TfScale::Linear);
+}
+
+// RMS over every channel of the slicer's image against the exact CPU renderer with 64 linear
+// sub-steps per cell (the integral the slicer's 1 sample per cell approximates).
+double rms_vs_substepped(avk::Context& ctx, const amrvr::amr::Hierarchy& h,
+                         const render::FrameDescription& fd, avk::SliceSegments segments,
+                         double* peak) {
+  const auto rf = render::resolve(fd, h);
+  const auto tree = amrvr::spatial::KdTree::build(h, rf.max_level);
+  avk::SliceRenderer gpu(ctx, h, {.target = avk::TargetFormat::Rgba32f, .segments = segments});
+  const render::Image g = gpu.render(tree, rf);
+  const render::Image e =
+      render::render_cpu(h, tree, rf, {.threads = 2, .linear_steps_per_cell = 64}).image;
+  REQUIRE(g.rgba.size() == e.rgba.size());
+  double sum = 0.0;
+  *peak = 0.0;
+  for (std::size_t i = 0; i < e.rgba.size(); ++i) {
+    sum += (g.rgba[i] - e.rgba[i]) * (g.rgba[i] - e.rgba[i]);
+    *peak = std::max(*peak, std::abs(e.rgba[i]));
+  }
+  return std::sqrt(sum / static_cast<double>(e.rgba.size()));
+}
+
+} // namespace
+
+TEST_CASE_FIXTURE(GpuFixture, "slicer: segments preintegrated under a narrow TF peak comes closer "
+                              "to the exact integral than midpoint samples (linear, 1 per cell)") {
+  const auto h = amrvr::gen::make_preset("small");
+  for (const auto mode : {render::RenderMode::Dvr, render::RenderMode::Emission}) {
+    CAPTURE(render::to_string(mode));
+    render::FrameDescription fd =
+        frame(render::Camera::default_view(h.prob_lo, h.prob_hi, 48, 48), mode);
+    fd.width = fd.height = 48;
+    fd.sampling = render::Sampling::Linear;
+    fd.tf = narrow_peak();
+    double peak = 0.0;
+    const double plain = rms_vs_substepped(ctx(), h, fd, avk::SliceSegments::Exact, &peak);
+    const double pre = rms_vs_substepped(ctx(), h, fd, avk::SliceSegments::Preintegrated, &peak);
+    std::printf("slicer %s, narrow TF peak, linear, 1 sample per cell: RMS / peak %.2e midpoint, "
+                "%.2e preintegrated (%.1fx)\n",
+                render::to_string(mode), plain / peak, pre / peak, plain / pre);
+    CHECK(peak > 0.05);
+    CHECK(pre * kPreintegrationGain < plain);
+  }
+}
+
+TEST_CASE_FIXTURE(GpuFixture, "slicer: segments preintegrated needs linear sampling and dvr or "
+                              "emission") {
+  const auto h = amrvr::gen::make_preset("small");
+  avk::SliceRenderer gpu(ctx(), h, {.segments = avk::SliceSegments::Preintegrated});
+  auto fd = frame(axis_views()[0].second, render::RenderMode::Emission);
+  const auto tree = amrvr::spatial::KdTree::build(h, -1);
+  CHECK_THROWS_WITH_AS((void)gpu.render(tree, render::resolve(fd, h)),
+                       doctest::Contains("segments preintegrated integrates linear sampling"),
+                       amrvr::DataError);
+  fd.sampling = render::Sampling::Linear;
+  fd.mode = render::RenderMode::Mip;
+  CHECK_THROWS_WITH_AS((void)gpu.render(tree, render::resolve(fd, h)),
+                       doctest::Contains("segments preintegrated integrates dvr and emission"),
+                       amrvr::DataError);
+}

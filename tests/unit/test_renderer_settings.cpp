@@ -44,10 +44,11 @@ TEST_CASE(
   check_names({VolumePrecision::Float, VolumePrecision::Half}, parse_volume_precision);
   check_names({CpuIntegration::Exact, CpuIntegration::Slice}, parse_cpu_integration);
   check_names({Float16Remedy::Auto, Float16Remedy::Off}, parse_float16_remedy);
-  check_names({SliceSegments::Exact, SliceSegments::Classic, SliceSegments::Cells},
+  check_names({SliceSegments::Exact, SliceSegments::Classic, SliceSegments::Cells,
+               SliceSegments::Preintegrated},
               parse_slice_segments);
   CHECK(error_of([] { (void)parse_slice_segments("cell", "--segments"); }) ==
-        "--segments: expected exact, classic or cells, got 'cell'");
+        "--segments: expected exact, classic, cells or preintegrated, got 'cell'");
   CHECK(error_of([] { (void)parse_target_format("rgb565", "--target"); }) ==
         "--target: expected rgba16f, rgba8 or rgba32f, got 'rgb565'");
   CHECK(error_of([] { (void)parse_float16_remedy("Auto", "s.json: renderer.float16_remedy"); }) ==

@@ -245,7 +245,7 @@ TEST_CASE("scene: every bad key is an error naming the file and the key path") {
       {"{" + d + R"(, "renderer": {"float16_remedy": "sometimes"}})",
        "renderer.float16_remedy: expected auto or off"},
       {"{" + d + R"(, "renderer": {"segments": "midpoint"}})",
-       "renderer.segments: expected exact, classic or cells"},
+       "renderer.segments: expected exact, classic, cells or preintegrated"},
       {"{" + d + R"(, "renderer": {"linear_steps": 0}})",
        "renderer.linear_steps: expected 1..1024 sub-steps per cell, got 0"},
       {"{" + d + R"(, "renderer": {"threads": 5000}})",
