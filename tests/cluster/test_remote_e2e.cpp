@@ -85,8 +85,8 @@ private:
   pid_t pid_ = 0;
 };
 
-std::optional<cluster::RemoteFrame> frame_for(cluster::RemoteClient& c, std::uint64_t id,
-                                              std::chrono::milliseconds within) {
+std::optional<cluster::RemoteFrame> frame_answering(cluster::RemoteClient& c, std::uint64_t id,
+                                                    std::chrono::milliseconds within) {
   const auto end = cluster::Clock::now() + within;
   while (cluster::Clock::now() < end)
     if (auto f = c.poll(100ms); f && f->request_id == id) return f;
@@ -175,7 +175,7 @@ TEST_CASE("remote e2e: coordinator --serve with 2 nodes answers a viewer, JPEG m
   // The viewer's scene names another data set: the server renders only its own.
   render::Scene asked = scene;
   asked.dataset = "preset:bubble";
-  const auto moving = frame_for(client, client.request(asked, true), 90s);
+  const auto moving = frame_answering(client, client.request(asked, true), 90s);
   REQUIRE(moving);
   CHECK(moving->encoding == cluster::remote::Encoding::Jpeg);
   CHECK(moving->width == 64);
@@ -184,7 +184,7 @@ TEST_CASE("remote e2e: coordinator --serve with 2 nodes answers a viewer, JPEG m
           moving->render_seconds, " s, round trip ", moving->round_trip_seconds, " s");
   CHECK(psnr > 28.0); // quality 80 on a 64x64 frame with sharp blob edges (measured 31.3 dB)
 
-  const auto still = frame_for(client, client.request(asked, false), 60s);
+  const auto still = frame_answering(client, client.request(asked, false), 60s);
   REQUIRE(still);
   CHECK(still->encoding == cluster::remote::Encoding::Png);
   MESSAGE("resting frame: PNG ", still->encoded_bytes,
@@ -300,7 +300,7 @@ TEST_CASE("remote e2e: a CURVE session of real processes admits each key only on
   co.curve = viewer_keys(viewer, coord.public_key);
   {
     cluster::RemoteClient client(view_ep, co);
-    const auto f = frame_for(client, client.request(scene, false), 120s);
+    const auto f = frame_answering(client, client.request(scene, false), 120s);
     REQUIRE(f);
     CHECK(f->width == 32);
   }
@@ -309,7 +309,7 @@ TEST_CASE("remote e2e: a CURVE session of real processes admits each key only on
   co.curve = viewer_keys(node, coord.public_key);
   cluster::RemoteClient node_as_viewer(view_ep, co);
   const std::uint64_t id = node_as_viewer.request(scene, false);
-  CHECK_THROWS_AS((void)frame_for(node_as_viewer, id, 10s), cluster::RemoteError);
+  CHECK_THROWS_AS((void)frame_answering(node_as_viewer, id, 10s), cluster::RemoteError);
   CHECK(file_shows(log, "refused on amrvr-viewers", 10s));
   CHECK(coordinator.stop() == 0);
 }
