@@ -137,7 +137,14 @@ bool names_series(const std::string& spec) {
   const fs::path p(spec);
   std::error_code ec;
   if (fs::exists(p, ec)) {
-    if (fs::is_directory(p, ec)) return !is_plotfile_dir(p);
+    if (fs::is_directory(p, ec)) {
+      // A directory that holds no data set is most likely a plotfile missing its Header: the
+      // plotfile reader names what it lacks.
+      if (is_plotfile_dir(p)) return false;
+      for (const auto& e : fs::directory_iterator(p, ec))
+        if (is_dataset_entry(e.path())) return true;
+      return false;
+    }
     return is_list_file(p);
   }
   return has_glob_chars(spec);

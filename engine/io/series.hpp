@@ -5,7 +5,8 @@
 //   - a glob (it holds `*`, `?` or `[`; quote it so the shell leaves it alone): 'plt*',
 //     'DD*/data*', '*.athdf'; a pattern may span folders, each component matched by fnmatch;
 //   - a directory that is not itself a data set (no AMReX `Header` in it): its entries that are
-//     data sets (directories with a Header, HDF5 files, Enzo parameter files);
+//     data sets (directories with a Header, HDF5 files, Enzo parameter files); one holding none
+//     is named as one data set (a plotfile missing its Header, whose reader says so);
 //   - a text file listing paths, one a line (blank lines and lines starting with `#` skipped;
 //     relative paths are to the list file's folder), recognized by its first listed path naming
 //     something that exists.

@@ -10,9 +10,7 @@
 #include "render/camera.hpp"
 #include "render/cpu_renderer.hpp"
 #include "spatial/kd_tree.hpp"
-#include "support/fixture_check.hpp"
-#include "support/mutated_copies.hpp"
-#include "support/temp_dir.hpp"
+#include "support/hdf5_fixtures.hpp"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
@@ -35,7 +33,7 @@ namespace {
 using test::kPython;
 
 fs::path write_fixture(const fs::path& dir, const std::string& name, const std::string& args) {
-  return test::write_python_fixture("write_flash.py", dir, name, args);
+  return test::write_h5py_fixture("write_flash.py", dir / name, args);
 }
 
 // The writer's variables at a world point.
@@ -205,7 +203,8 @@ TEST_CASE("flash: open_dataset detects the format, --format forces one, and the 
         1);
   CHECK(out.find("Chombo_global: expected the group of a Chombo file") != std::string::npos);
   // So are the others: each reader names what the FLASH file lacks for its format.
-  for (const auto& [f, lacks] : {std::pair{"enzo", ".hierarchy"}, {"athena", "NumMeshBlocks"}}) {
+  for (const auto& [f, lacks] :
+       {std::pair{"enzo", "TopGridRank"}, {"athena", "attribute Coordinates"}}) {
     CHECK(test::run_command(std::string(AMRVR_BINARY) + " info --format " + f + " " +
                                 file.string() + " 2>&1",
                             &out) == 1);
@@ -293,8 +292,8 @@ TEST_CASE("flash: byte-mutated copies of the fixture end with an error or a resu
   const fs::path fixture = write_fixture(dir.path(), "a_hdf5_plt_cnt_0000", "--real float32");
   // Forced, so that a copy whose detection datasets are hit still reaches the FLASH reader;
   // --scan reads every block's data too. 8 KiB: the small datasets' headers lie further in.
-  const int refused = test::run_mutated_copies(fixture, dir.path(), "_hdf5_plt_cnt_0000",
-                                               "info --format flash --scan", 20261222, 8192);
+  const int refused = test::check_mutated_copies(
+      fixture, dir.path(), 20261222, 8192, 40, "_hdf5_plt_cnt_0000", "info --format flash --scan");
   CHECK(refused > 5); // the copies reach the reader's errors, not only data no check reads
 }
 

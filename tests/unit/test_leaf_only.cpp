@@ -173,7 +173,8 @@ TEST_CASE("leaf-only: coarser views are refused by the kd-tree and widened by re
         spatial::KdTree::build(leaf).patches().size());
 }
 
-TEST_CASE("leaf-only: CPU exact and slice images equal the nested equivalent's") {
+TEST_CASE("leaf-only: CPU exact and slice images equal the nested equivalent's (nearest), "
+          "and come close to it (linear)") {
   const amr::Hierarchy nested = amrvr::test::block_hierarchy(HierarchyKind::Nested);
   const amr::Hierarchy leaf = amrvr::test::block_hierarchy(HierarchyKind::LeafOnly);
   const auto tn = spatial::KdTree::build(nested);
@@ -200,7 +201,13 @@ TEST_CASE("leaf-only: CPU exact and slice images equal the nested equivalent's")
           for (double v : a.image.rgba)
             peak = std::max(peak, v);
           CHECK(peak > 0.05);
-          CHECK(amrvr::test::image_max_abs_diff(a.image, b.image) <= 1e-12 * peak);
+          // Linear sampling reads ghost layers (amr::GhostFiller), interpolated at level
+          // boundaries from the coarser level, whose cells under the fine blocks hold the field
+          // at their centres in the nested hierarchy and nothing in the leaf-only one (whose
+          // ghost cells there come from still coarser cells): the two differ near level
+          // boundaries, measured up to 6.0 % of the peak (README, #18's row).
+          const double bound = sampling == render::Sampling::Nearest ? 1e-12 : 8e-2;
+          CHECK(amrvr::test::image_max_abs_diff(a.image, b.image) <= bound * peak);
         }
 }
 
