@@ -42,29 +42,7 @@ double athena_expected(int variable, const amr::Vec3d& p) {
 }
 
 void check_athena_cells(const amr::Hierarchy& h, double tolerance) {
-  for (int l = 0; l < h.num_levels(); ++l) {
-    const amr::Vec3d dx = h.cell_size(l);
-    for (int g = 0; g < static_cast<int>(h.levels[static_cast<std::size_t>(l)].grids.size()); ++g) {
-      const amr::Box& b = h.grid({l, g}).box;
-      for (int c = 0; c < 3; ++c) {
-        const std::vector<double> v = h.source()->read({l, g}, c);
-        REQUIRE(static_cast<std::int64_t>(v.size()) == b.num_cells());
-        double worst = 0.0;
-        std::size_t k = 0;
-        for (int z = b.lo[2]; z <= b.hi[2]; ++z)
-          for (int y = b.lo[1]; y <= b.hi[1]; ++y)
-            for (int x = b.lo[0]; x <= b.hi[0]; ++x) {
-              const amr::Vec3d centre = h.prob_lo + amr::Vec3d{x + 0.5, y + 0.5, z + 0.5} * dx;
-              const double e = athena_expected(c, centre);
-              worst = std::max(worst, std::abs(v[k++] - e) / std::max(1.0, std::abs(e)));
-            }
-        CAPTURE(l);
-        CAPTURE(g);
-        CAPTURE(c);
-        CHECK(worst <= tolerance); // a block of the wrong level or location fails by far
-      }
-    }
-  }
+  test::check_cells(h, 3, athena_expected, tolerance);
 }
 
 } // namespace

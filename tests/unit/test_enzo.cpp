@@ -14,7 +14,7 @@
 #include "io/enzo/enzo_writer.hpp"
 #include "render/cpu_renderer.hpp"
 #include "spatial/kd_tree.hpp"
-#include "support/temp_dir.hpp"
+#include "support/hdf5_fixtures.hpp"
 
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
@@ -36,18 +36,9 @@ namespace test = amrvr::test;
 
 namespace {
 
-constexpr const char* kEnzoPython = "/usr/bin/python3";
-
 // The fixture's parameter file: OUT/DD0007/data0007.
 fs::path write_enzo_fixture(const fs::path& dir, const std::string& name, const std::string& args) {
-  const fs::path out = dir / name;
-  std::string log;
-  const int rc =
-      test::run_command(std::string(kEnzoPython) + " " + AMRVR_SOURCE_DIR +
-                            "/tests/support/write_enzo.py " + out.string() + " " + args + " 2>&1",
-                        &log);
-  REQUIRE_MESSAGE(rc == 0, "write_enzo.py failed (is python3-h5py installed?):\n" << log);
-  return out / "DD0007" / "data0007";
+  return test::write_h5py_fixture("write_enzo.py", dir / name, args) / "DD0007" / "data0007";
 }
 
 // The writer's fields at a world point.
@@ -56,29 +47,7 @@ double enzo_expected(int field, const amr::Vec3d& p) {
 }
 
 void check_enzo_cells(const amr::Hierarchy& h, double tolerance) {
-  for (int l = 0; l < h.num_levels(); ++l) {
-    const amr::Vec3d dx = h.cell_size(l);
-    for (int g = 0; g < static_cast<int>(h.levels[static_cast<std::size_t>(l)].grids.size()); ++g) {
-      const amr::Box& b = h.grid({l, g}).box;
-      for (int c = 0; c < 2; ++c) {
-        const std::vector<double> v = h.source()->read({l, g}, c);
-        REQUIRE(static_cast<std::int64_t>(v.size()) == b.num_cells());
-        double worst = 0.0;
-        std::size_t k = 0;
-        for (int z = b.lo[2]; z <= b.hi[2]; ++z)
-          for (int y = b.lo[1]; y <= b.hi[1]; ++y)
-            for (int x = b.lo[0]; x <= b.hi[0]; ++x) {
-              const amr::Vec3d p = h.prob_lo + amr::Vec3d(x + 0.5, y + 0.5, z + 0.5) * dx;
-              const double e = enzo_expected(c, p);
-              worst = std::max(worst, std::abs(v[k++] - e) / std::max(1.0, std::abs(e)));
-            }
-        CAPTURE(l);
-        CAPTURE(g);
-        CAPTURE(c);
-        CHECK(worst <= tolerance); // a ghost zone kept (-999) or a shifted box fails by far
-      }
-    }
-  }
+  test::check_cells(h, 2, enzo_expected, tolerance);
 }
 
 const char* kEnzoTwoLevels = R"(
@@ -313,7 +282,7 @@ TEST_CASE("enzo: yt's enzo frontend sees the same grids, cells, data and project
   const int nx = 128, ny = 64;
   std::string out;
   const int rc = test::run_command(
-      std::string(kEnzoPython) + " " + AMRVR_SOURCE_DIR + "/tests/support/yt_check.py " +
+      std::string(test::kPython) + " " + AMRVR_SOURCE_DIR + "/tests/support/yt_check.py " +
           file.string() + " Density enzo --proj 2 " + std::to_string(nx) + " " + std::to_string(ny),
       &out);
   REQUIRE_MESSAGE(rc == 0, "yt_check.py failed (is python3-yt installed?):\n" << out);
@@ -510,7 +479,7 @@ TEST_CASE(
   }
   CHECK(fs::exists(dir / "data0000.cpu0002"));
   std::string out;
-  REQUIRE(test::run_command(std::string(kEnzoPython) + " " + AMRVR_SOURCE_DIR +
+  REQUIRE(test::run_command(std::string(test::kPython) + " " + AMRVR_SOURCE_DIR +
                                 "/tests/support/yt_check.py " + (dir / "data0000").string() + " " +
                                 h.fields[0] + " enzo",
                             &out) == 0);

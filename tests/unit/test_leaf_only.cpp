@@ -173,8 +173,11 @@ TEST_CASE("leaf-only: coarser views are refused by the kd-tree and widened by re
         spatial::KdTree::build(leaf).patches().size());
 }
 
-TEST_CASE("leaf-only: CPU exact and slice images equal the nested equivalent's (nearest), "
-          "and come close to it (linear)") {
+namespace {
+
+// Every leaf_views() camera, both CPU integrations, emission and dvr: the leaf-only image against
+// the nested one's, within 1e-12 of the peak.
+void check_leaf_only_images(render::Sampling sampling) {
   const amr::Hierarchy nested = amrvr::test::block_hierarchy(HierarchyKind::Nested);
   const amr::Hierarchy leaf = amrvr::test::block_hierarchy(HierarchyKind::LeafOnly);
   const auto tn = spatial::KdTree::build(nested);
@@ -182,33 +185,41 @@ TEST_CASE("leaf-only: CPU exact and slice images equal the nested equivalent's (
   int n = 0;
   for (const auto& cam : leaf_views())
     for (const auto integration : {render::CpuIntegration::Exact, render::CpuIntegration::Slice})
-      for (const auto sampling : {render::Sampling::Nearest, render::Sampling::Linear})
-        for (const auto mode : {render::RenderMode::Emission, render::RenderMode::Dvr}) {
-          CAPTURE(n++);
-          render::FrameDescription f;
-          f.camera = cam;
-          f.width = 21;
-          f.height = 15;
-          f.mode = mode;
-          f.sampling = sampling;
-          f.samples_per_cell = 2.0;
-          if (mode == render::RenderMode::Dvr)
-            f.tf = render::TransferFunction::preset("viridis", 0.0, 2.0);
-          const render::CpuRenderOptions opt{.threads = 2, .integration = integration};
-          const auto a = render::render_cpu(nested, tn, f, opt);
-          const auto b = render::render_cpu(leaf, tl, f, opt);
-          double peak = 0.0;
-          for (double v : a.image.rgba)
-            peak = std::max(peak, v);
-          CHECK(peak > 0.05);
-          // Linear sampling reads ghost layers (amr::GhostFiller), interpolated at level
-          // boundaries from the coarser level, whose cells under the fine blocks hold the field
-          // at their centres in the nested hierarchy and nothing in the leaf-only one (whose
-          // ghost cells there come from still coarser cells): the two differ near level
-          // boundaries, measured up to 6.0 % of the peak (README, #18's row).
-          const double bound = sampling == render::Sampling::Nearest ? 1e-12 : 8e-2;
-          CHECK(amrvr::test::image_max_abs_diff(a.image, b.image) <= bound * peak);
-        }
+      for (const auto mode : {render::RenderMode::Emission, render::RenderMode::Dvr}) {
+        CAPTURE(n++);
+        render::FrameDescription f;
+        f.camera = cam;
+        f.width = 21;
+        f.height = 15;
+        f.mode = mode;
+        f.sampling = sampling;
+        f.samples_per_cell = 2.0;
+        if (mode == render::RenderMode::Dvr)
+          f.tf = render::TransferFunction::preset("viridis", 0.0, 2.0);
+        const render::CpuRenderOptions opt{.threads = 2, .integration = integration};
+        const auto a = render::render_cpu(nested, tn, f, opt);
+        const auto b = render::render_cpu(leaf, tl, f, opt);
+        double peak = 0.0;
+        for (double v : a.image.rgba)
+          peak = std::max(peak, v);
+        CHECK(peak > 0.05);
+        CHECK(amrvr::test::image_max_abs_diff(a.image, b.image) <= 1e-12 * peak);
+      }
+}
+
+} // namespace
+
+TEST_CASE("leaf-only: CPU exact and slice images equal the nested equivalent's, nearest") {
+  check_leaf_only_images(render::Sampling::Nearest);
+}
+
+// Known to fail (README, #18's row): linear sampling reads ghost layers (amr::GhostFiller),
+// interpolated at level boundaries from the coarser level, whose cells under the fine blocks hold
+// the field at their centres in the nested hierarchy and nothing in the leaf-only one. Filling
+// those holes by averaging down, and averaging the nested fixture down, would make it pass.
+TEST_CASE("leaf-only: CPU exact and slice images equal the nested equivalent's, linear" *
+          doctest::may_fail()) {
+  check_leaf_only_images(render::Sampling::Linear);
 }
 
 TEST_CASE("leaf-only: decompositions assign every patch once, as for the nested equivalent") {

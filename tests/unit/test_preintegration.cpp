@@ -70,8 +70,8 @@ TEST_CASE("preintegration: emission is the TF's mean over the values a segment c
 
 TEST_CASE("preintegration: dvr opacity and colour follow the exact integral to the tables' "
           "resolution and to second order in the segment's opacity") {
-  // λ(α) is taken as linear between two entries, so a peak only a few entries wide costs about 1 %
-  // of a segment's opacity; one of 13 entries per side, 5e-4.
+  // λ(α) is taken as linear between two entries: the tables' error falls with the peak's width in
+  // entries, so this peak is 13 entries wide a side (render/preintegration.hpp).
   const auto tf = spike(0.5, 0.05);
   const auto t = render::preintegrate(tf);
   for (const double s : {0.05, 0.3, 1.0}) {
