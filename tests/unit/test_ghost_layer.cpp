@@ -127,8 +127,8 @@ TEST_CASE("a ghost fill reads only the grids near its own: a bubble level-2 grid
 TEST_CASE("CPU renderer, linear sampling: raw emission of a linear field within 1e-5 of its "
           "analytic integral on every pixel away from the domain's x and y faces (bubble, deep, "
           "split grids, along z and oblique)") {
-  // Before ghost layers linear sampling clamped at every grid's edge: the issue measured misses
-  // up to 7.6e-4 on 10.5 % of the pixels of a three-level hierarchy along z.
+  // Before ghost layers linear sampling clamped at every grid's edge and missed along every grid
+  // boundary (issue 17's figures).
   std::vector<std::pair<std::string, amr::Hierarchy>> cases;
   cases.emplace_back("bubble", gen::make_preset("bubble"));
   cases.emplace_back("deep", gen::make_preset("deep"));

@@ -374,12 +374,19 @@ template <class Dims> std::string shape_text(const Dims& dims) {
   return s + "]";
 }
 
-void check_shape(const File& f, const std::string& name, const Dataset& d,
-                 const std::vector<std::int64_t>& expected) {
+// The rank and every extent that `expected` fixes (-1: any).
+void check_extents(const File& f, const std::string& name, const Dataset& d,
+                   const std::vector<std::int64_t>& expected) {
   bool ok = d.dims.size() == expected.size();
   for (std::size_t i = 0; ok && i < expected.size(); ++i)
     ok = expected[i] < 0 || static_cast<hsize_t>(expected[i]) == d.dims[i];
   if (!ok) f.fail(name, "expected shape " + shape_text(expected) + ", got " + shape_text(d.dims));
+}
+
+// check_extents, and a size metadata can have.
+void check_shape(const File& f, const std::string& name, const Dataset& d,
+                 const std::vector<std::int64_t>& expected) {
+  check_extents(f, name, d, expected);
   if (d.elements() > kMaxMetadataElements)
     f.fail(name, "expected at most 2^27 entries, got " + std::to_string(d.elements()));
 }
@@ -577,11 +584,7 @@ File::read_name_strings(const std::string& dataset) const {
 void File::require_shape(const std::string& dataset,
                          const std::vector<std::int64_t>& expected) const {
   const std::lock_guard lock(library_mutex());
-  const Dataset d = open_any_dataset(id_, *this, dataset);
-  bool ok = d.dims.size() == expected.size();
-  for (std::size_t i = 0; ok && i < expected.size(); ++i)
-    ok = expected[i] < 0 || static_cast<hsize_t>(expected[i]) == d.dims[i];
-  if (!ok) fail(dataset, "expected shape " + shape_text(expected) + ", got " + shape_text(d.dims));
+  check_extents(*this, dataset, open_any_dataset(id_, *this, dataset), expected);
 }
 
 std::vector<std::int64_t> File::read_ints(const std::string& dataset) const {
